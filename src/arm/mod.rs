@@ -1,0 +1,1 @@
+//! arm (to be written)

@@ -1,0 +1,74 @@
+//! `sdmp-sweep`: the command-line face of the `sdmp` library.
+//!
+//! The binary only parses flags into validated configurations and calls the library;
+//! each subcommand lives in its own file. With no subcommand it runs the style sweep
+//! (`sdmp-sweep --target ball.json`).
+//!
+//! Exit codes: 0 success (for a sweep: target met), 1 bad input or failure,
+//! 2 a sweep searched but no style meets the target.
+
+mod bench;
+mod common;
+mod eval;
+mod learn;
+mod rollout;
+mod style;
+mod sweep;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Stylistic Dynamic Movement Primitives: learn from demonstrations, roll out styles on
+/// the GPU or CPU, and search style space for the motion that meets a target.
+#[derive(Parser, Debug)]
+#[command(
+    name = "sdmp-sweep",
+    version,
+    about,
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+
+    /// With no subcommand: sweep style space for a target (same flags as `sdmp-sweep sweep`).
+    #[command(flatten)]
+    sweep: sweep::Args,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Learn an SDMP from a folder (or JSON file) of demonstrations.
+    Learn(learn::Args),
+    /// Roll out one style of a learned model and write the trajectory as CSV.
+    Rollout(rollout::Args),
+    /// Infer the style of a new demonstration under a learned model.
+    Style(style::Args),
+    /// Evaluate every task measure of one style against a target.
+    Eval(eval::Args),
+    /// Headless batch benchmark of the CPU and GPU backends.
+    Bench(bench::Args),
+    /// Search style space for the motion that meets a target (the default command).
+    Sweep(sweep::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Some(Command::Learn(a)) => learn::run(a),
+        Some(Command::Rollout(a)) => rollout::run(a),
+        Some(Command::Style(a)) => style::run(a),
+        Some(Command::Eval(a)) => eval::run(a),
+        Some(Command::Bench(a)) => bench::run(a),
+        Some(Command::Sweep(a)) => sweep::run(a),
+        None => sweep::run(cli.sweep),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}

@@ -1,0 +1,1 @@
+//! dmp (to be written)

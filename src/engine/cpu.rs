@@ -1,0 +1,1 @@
+//! engine::cpu (to be written)

@@ -1,0 +1,1 @@
+//! engine::gpu (to be written)

@@ -1,0 +1,1 @@
+//! io::demos (to be written)

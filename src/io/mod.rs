@@ -1,0 +1,8 @@
+//! Parsing and validation at the edge, and the writers: every file the library
+//! reads is parsed here into validated types; the math never sees a path.
+
+pub mod demos;
+pub mod plot;
+pub mod result;
+pub mod target;
+pub mod trajectory;

@@ -1,0 +1,1 @@
+//! io::plot (to be written)

@@ -1,0 +1,1 @@
+//! io::result (to be written)

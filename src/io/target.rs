@@ -1,0 +1,1 @@
+//! io::target (to be written)

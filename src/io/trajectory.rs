@@ -1,0 +1,1 @@
+//! io::trajectory (to be written)

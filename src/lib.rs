@@ -1,0 +1,40 @@
+//! # sdmp — Stylistic Dynamic Movement Primitives
+//!
+//! Learn one style-parameterised movement primitive from many demonstrations
+//! (Matsubara et al., "Learning Stylistic Dynamic Movement Primitives from Multiple
+//! Demonstrations"), then roll out thousands to millions of styles in parallel on the
+//! GPU (WGSL compute shaders through `wgpu`) or the CPU, scored against a ball
+//! via-point or an obstacle, and search style space for the motion that meets a target.
+//!
+//! Data flows one way:
+//!
+//! ```text
+//! demos (CSV/JSON) --io--> Demos --learn--> Model --+
+//! arm (URDF) ------arm--> Arm ----------------------+--> engine (cpu | gpu).score(styles) --> Scores --sweep--> Result --io--> JSON / CSV / plot
+//! target (JSON) ---io--> Target --------------------+
+//! ```
+//!
+//! | module | what it is |
+//! |---|---|
+//! | [`dmp`] | the paper's equations (6)-(10): canonical system, kernels, forcing term, the integrator |
+//! | [`learn`] | steps (i)-(iv): alignment, forcing targets, SVD styles, regressors, style inference |
+//! | [`model`] | the learned [`model::Model`] and its JSON format |
+//! | [`rollout`] | the CPU reference path: f64 rollouts, the f32 twin of the shader, batches |
+//! | [`arm`] | serial revolute chains: FK, Jacobian, limits, URDF loading |
+//! | [`task`] | targets (ball, obstacle) and their measures, naturalness |
+//! | [`engine`] | scoring batches of styles: the CPU backend and the GPU (WGSL) backend |
+//! | [`sweep`] | style-space search: cover, refine, polish |
+//! | [`io`] | parsing and validation at the edge, CSV/JSON writers, plots |
+
+pub mod arm;
+pub mod dmp;
+pub mod engine;
+pub mod error;
+pub mod io;
+pub mod learn;
+pub mod model;
+pub mod rollout;
+pub mod sweep;
+pub mod task;
+
+pub use error::{Error, Result};
