@@ -1,1 +1,9 @@
-//! sweep (to be written)
+//! Style-space search: cover, refine, polish.
+//!
+//! (Driver being written; the generic stages are in the submodules.)
+
+pub mod cem;
+pub mod lowdisc;
+pub mod polish;
+pub mod region;
+pub mod rng;
