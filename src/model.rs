@@ -1,1 +1,275 @@
-//! The learned model (to be written)
+//! The learned SDMP ([`Model`]) and its JSON file format.
+//!
+//! A model holds everything a rollout needs, in the one runtime form of eq (9):
+//! kernel weights `w_dji` (flat, row-major `[d][j][i]`) on shared kernels, whatever
+//! regressor produced them. It also keeps every singular value of `F_target^all`, every
+//! demonstration's style (the rows of S) and each demonstration's start, goal, duration
+//! and tau, so that `rollout --demo K` can reproduce demonstration K.
+//!
+//! The JSON file carries `format_version` ([`FORMAT_VERSION`]); [`Model::load`] rejects
+//! other versions and validates every dimension and value (finite numbers, sizes that
+//! agree), naming the field that is wrong.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::dmp::{DmpConstants, ForcingScale, Kernels};
+use crate::learn::Regressor;
+use crate::rollout::PhaseTable;
+use crate::{Error, Result};
+
+/// The model file format this build reads and writes.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// What the model remembers of one demonstration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DemoInfo {
+    /// Name (file stem of the CSV, or the JSON entry's name).
+    pub name: String,
+    /// First sample, one value per DoF.
+    pub y0: Vec<f64>,
+    /// Last sample (the goal g), one value per DoF.
+    pub goal: Vec<f64>,
+    /// Duration `T_m` (last time minus first time), s.
+    pub duration: f64,
+    /// The demo's own temporal scale `tau_m = tau T_m / T_n`, s.
+    pub tau: f64,
+    /// Number of samples of the original demonstration.
+    pub samples: usize,
+}
+
+/// Everything needed to reproduce one demonstration (see [`Model::demo_setup`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DemoSetup {
+    /// Its style, the demo's row of S (length J).
+    pub style: Vec<f64>,
+    /// Its start.
+    pub y0: Vec<f64>,
+    /// Its goal.
+    pub goal: Vec<f64>,
+    /// Its tau, s.
+    pub tau: f64,
+    /// Its duration, s.
+    pub duration: f64,
+    /// Its sample interval `duration / (samples - 1)`, s.
+    pub dt: f64,
+}
+
+/// A learned stylistic DMP.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Model {
+    /// File format version, [`FORMAT_VERSION`].
+    pub format_version: u32,
+    /// DoF names in column order.
+    pub dof_names: Vec<String>,
+    /// The DMP constants; `constants.tau` is the nominal demonstration's tau.
+    pub constants: DmpConstants,
+    /// The shared kernels.
+    pub kernels: Kernels,
+    /// Kernel weights, flat row-major `[d][j][i]`, length D * J * N.
+    pub weights: Vec<f64>,
+    /// Every singular value of `F_target^all`, non-increasing.
+    pub singular_values: Vec<f64>,
+    /// The styles of the demonstrations, M rows of S (each of length J).
+    pub styles: Vec<Vec<f64>>,
+    /// The demonstrations, in learning order.
+    pub demos: Vec<DemoInfo>,
+    /// The regressor that produced the weights.
+    pub regressor: Regressor,
+    /// How the forcing term is scaled per DoF (`k_d`).
+    pub forcing_scale: ForcingScale,
+    /// Per-DoF scale applied to the targets before the SVD (1 when none); used by style inference.
+    pub dof_scale: Vec<f64>,
+    /// Index of the nominal demonstration (0-based).
+    pub nominal: usize,
+    /// Number of samples of the aligned (nominal) time grid.
+    pub samples: usize,
+    /// Sample interval of the nominal grid, s (the default rollout dt).
+    pub dt: f64,
+}
+
+impl Model {
+    /// Number of DoFs D.
+    pub fn dofs(&self) -> usize {
+        self.dof_names.len()
+    }
+
+    /// Style dimension J.
+    pub fn n_styles(&self) -> usize {
+        self.styles.first().map_or(0, |s| s.len())
+    }
+
+    /// Number of kernels N.
+    pub fn n_kernels(&self) -> usize {
+        self.kernels.len()
+    }
+
+    /// The nominal duration `T_n`, s.
+    pub fn nominal_duration(&self) -> f64 {
+        self.demos[self.nominal].duration
+    }
+
+    /// Weights of basis j of DoF d (length N).
+    pub fn weights_of(&self, d: usize, j: usize) -> &[f64] {
+        let n = self.n_kernels();
+        let start = (d * self.n_styles() + j) * n;
+        &self.weights[start..start + n]
+    }
+
+    /// `out[d*J + j] = x sum_i psi_i(x) w_dji / sum_i psi_i(x)` (eq 9 without s and k_d).
+    pub fn basis_forcing(&self, x: f64, out: &mut [f64]) {
+        let n = self.n_kernels();
+        let mut feat = vec![0.0; n];
+        self.kernels.features(x, &mut feat);
+        self.basis_from_features(&feat, out);
+    }
+
+    /// Like [`Model::basis_forcing`] with precomputed features `x psi_i / sum psi`.
+    pub fn basis_from_features(&self, feat: &[f64], out: &mut [f64]) {
+        let n = self.n_kernels();
+        for (o, w) in out.iter_mut().zip(self.weights.chunks_exact(n)) {
+            *o = w.iter().zip(feat).map(|(a, b)| a * b).sum();
+        }
+    }
+
+    /// `d/dx` of [`Model::basis_forcing`], `out[d*J + j]`.
+    pub fn basis_forcing_dx(&self, x: f64, out: &mut [f64]) {
+        let n = self.n_kernels();
+        let mut feat = vec![0.0; n];
+        self.kernels.features_dx(x, &mut feat);
+        self.basis_from_features(&feat, out);
+    }
+
+    /// The phase table `B[k][d][j]` (f64 computed, stored f32) for `k = 0..=steps`,
+    /// `x_k = exp(-alpha_x k dt / tau)`.
+    pub fn phase_table(&self, tau: f64, dt: f64, steps: usize) -> PhaseTable {
+        PhaseTable::from_model(self, tau, dt, steps)
+    }
+
+    /// Start, goal, style, tau and duration of demonstration `k` (0-based).
+    pub fn demo_setup(&self, k: usize) -> Result<DemoSetup> {
+        let demo = self.demos.get(k).ok_or_else(|| {
+            Error::invalid("demo", format!("demonstration {} does not exist (the model has {})", k + 1, self.demos.len()))
+        })?;
+        Ok(DemoSetup {
+            style: self.styles[k].clone(),
+            y0: demo.y0.clone(),
+            goal: demo.goal.clone(),
+            tau: demo.tau,
+            duration: demo.duration,
+            dt: demo.duration / (self.samples.max(2) - 1) as f64,
+        })
+    }
+
+    /// Per-DoF forcing factors `k_d` for a start and goal.
+    pub fn forcing_factors(&self, y0: &[f64], goal: &[f64]) -> Vec<f64> {
+        y0.iter().zip(goal).map(|(a, g)| self.forcing_scale.factor(*a, *g)).collect()
+    }
+
+    /// Checks every dimension and value; `path` only labels errors.
+    pub fn validate(&self, path: &Path) -> Result<()> {
+        let bad = |field: &str, msg: String| Error::parse(path, Some(format!("field \"{field}\"")), msg);
+        if self.format_version != FORMAT_VERSION {
+            return Err(bad(
+                "format_version",
+                format!("unsupported model format version {} (this build reads version {FORMAT_VERSION})", self.format_version),
+            ));
+        }
+        let d = self.dofs();
+        if d == 0 {
+            return Err(bad("dof_names", "no DoFs".into()));
+        }
+        self.constants.validate().map_err(|e| bad("constants", e.to_string()))?;
+        self.kernels.validate().map_err(|e| bad("kernels", e.to_string()))?;
+        let m = self.styles.len();
+        if m == 0 {
+            return Err(bad("styles", "no demonstration styles".into()));
+        }
+        let j = self.n_styles();
+        if j == 0 {
+            return Err(bad("styles", "style dimension J is 0".into()));
+        }
+        for (r, row) in self.styles.iter().enumerate() {
+            if row.len() != j {
+                return Err(bad(&format!("styles[{r}]"), format!("expected {j} values, got {}", row.len())));
+            }
+            if row.iter().any(|v| !v.is_finite()) {
+                return Err(bad(&format!("styles[{r}]"), "non-finite value".into()));
+            }
+        }
+        let n = self.n_kernels();
+        if self.weights.len() != d * j * n {
+            return Err(bad("weights", format!("expected D*J*N = {d}*{j}*{n} = {} values, got {}", d * j * n, self.weights.len())));
+        }
+        if let Some(i) = self.weights.iter().position(|v| !v.is_finite()) {
+            return Err(bad(&format!("weights[{i}]"), "non-finite value".into()));
+        }
+        if self.singular_values.len() < j || self.singular_values.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(bad("singular_values", format!("expected at least J = {j} finite non-negative values")));
+        }
+        if self.demos.len() != m {
+            return Err(bad("demos", format!("expected {m} demonstrations (one per style row), got {}", self.demos.len())));
+        }
+        for (k, demo) in self.demos.iter().enumerate() {
+            if demo.y0.len() != d || demo.goal.len() != d {
+                return Err(bad(&format!("demos[{k}]"), format!("y0 and goal need {d} values")));
+            }
+            if demo.y0.iter().chain(&demo.goal).any(|v| !v.is_finite())
+                || !(demo.duration.is_finite() && demo.duration > 0.0 && demo.tau.is_finite() && demo.tau > 0.0)
+            {
+                return Err(bad(&format!("demos[{k}]"), "y0, goal must be finite; duration and tau finite and > 0".into()));
+            }
+        }
+        if self.dof_scale.len() != d || self.dof_scale.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+            return Err(bad("dof_scale", format!("expected {d} finite positive values")));
+        }
+        if self.nominal >= m {
+            return Err(bad("nominal", format!("index {} out of range (M = {m})", self.nominal)));
+        }
+        if self.samples < 2 {
+            return Err(bad("samples", "need at least 2".into()));
+        }
+        if !(self.dt.is_finite() && self.dt > 0.0) {
+            return Err(bad("dt", "must be finite and > 0".into()));
+        }
+        Ok(())
+    }
+
+    /// Reads and validates a model JSON file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Model> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Model::from_json(&text, path)
+    }
+
+    /// Parses and validates model JSON text; `path` labels errors.
+    pub fn from_json(text: &str, path: &Path) -> Result<Model> {
+        // Check the version first so an old/new file gets a version message, not a field error.
+        let value: serde_json::Value = serde_json::from_str(text)
+            .map_err(|e| Error::parse(path, Some(format!("line {}, column {}", e.line(), e.column())), e.to_string()))?;
+        match value.get("format_version").and_then(|v| v.as_u64()) {
+            Some(v) if v == FORMAT_VERSION as u64 => {}
+            Some(v) => {
+                return Err(Error::parse(
+                    path,
+                    Some("field \"format_version\"".into()),
+                    format!("unsupported model format version {v} (this build reads version {FORMAT_VERSION})"),
+                ))
+            }
+            None => {
+                return Err(Error::parse(path, Some("field \"format_version\"".into()), "missing or not an integer; is this an sdmp model file?"))
+            }
+        }
+        let model: Model = serde_json::from_value(value).map_err(|e| Error::parse(path, None, e.to_string()))?;
+        model.validate(path)?;
+        Ok(model)
+    }
+
+    /// Writes the model as pretty JSON.
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
+        let path = path.as_ref();
+        let text = serde_json::to_string_pretty(self).map_err(|e| Error::invalid("model", e.to_string()))?;
+        std::fs::write(path, text).map_err(|e| Error::io(path, e))
+    }
+}

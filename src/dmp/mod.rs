@@ -1,1 +1,439 @@
-//! dmp (to be written)
+//! The paper's equations (6)-(10): canonical system, kernels, forcing term, and the
+//! exact integrator coefficients.
+//!
+//! Per DoF d (all DoFs share one canonical system and one style vector s in R^J):
+//!
+//! ```text
+//! tau dz/dt = alpha_z (beta_z (g - y) - z)                                  (6)
+//! tau dy/dt = z + f~(x; s)                                                  (7)  (f enters dy/dt, footnote 1)
+//! tau dx/dt = -alpha_x x,   x(0) = 1                                        (8)
+//! f~_d(x; s) = k_d x sum_j s_j (sum_i psi_i(x) w_dji) / (sum_i psi_i(x))    (9)
+//! psi_i(x) = exp(-h_i (x - c_i)^2)                                          (10)
+//! ```
+//!
+//! `k_d = 1` is the paper's form ([`ForcingScale::Unit`], the default);
+//! [`ForcingScale::GoalOffset`] uses `k_d = g_d - y0_d` (the classic DMP scaling), an option.
+//!
+//! # Choices the paper leaves open (defaults and options)
+//!
+//! * **Kernels**: one set of N kernels shared by every (d, j) (the paper allows per-j
+//!   kernels). Centres are spaced evenly in *time* over the nominal duration T:
+//!   `c_i = exp(-alpha_x t_i / tau)`, `t_i = i T / (N - 1)`; widths
+//!   `h_i = 4 ln 2 / (c_{i+1} - c_i)^2` (neighbouring kernels cross at half height; the
+//!   last kernel reuses the previous gap). Option: [`Kernels::new`] takes any `N >= 2`
+//!   and a width factor; [`Kernels::from_parts`] takes explicit centres and widths.
+//! * **Normalisation** is evaluated in the numerically stable form
+//!   `psi_i / sum psi = exp(-h_i (x-c_i)^2 + m) / sum_l exp(-h_l (x-c_l)^2 + m)` with
+//!   `m = min_l h_l (x-c_l)^2`, identical to eq (9) but never 0/0 far from every centre.
+//!
+//! # The integrator
+//!
+//! With `e = y - g` the output system per DoF is linear time-invariant for fixed tau:
+//! `d/dt [e, z] = A [e, z] + b f(t)`, `A = (1/tau) [[0, 1], [-alpha_z beta_z, -alpha_z]]`,
+//! `b = (1/tau) [1, 0]`. [`StepCoeffs`] is its **exact discretisation with a
+//! first-order hold** on f (f linear between samples), computed by Van Loan's block
+//! matrix exponential of
+//!
+//! ```text
+//! M = [[A, b, 0], [0, 0, 1/h], [0, 0, 0]],  expm(M h) = [[Phi, G0, G1], [0, 1, 1], [0, 0, 1]]
+//! [e, z]_{k+1} = Phi [e, z]_k + (G0 - G1) f_k + G1 f_{k+1}
+//! ```
+//!
+//! (no inverse of A is needed). The only error of the scheme is the deviation of f from
+//! a straight line within one step.
+
+use serde::{Deserialize, Serialize};
+
+use crate::{Error, Result};
+
+/// The DMP time constants of eqs (6)-(8).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DmpConstants {
+    /// `alpha_z` of eq (6), 1/s-free gain (dimensionless).
+    pub alpha_z: f64,
+    /// `beta_z` of eq (6) (dimensionless).
+    pub beta_z: f64,
+    /// `alpha_x` of eq (8) (dimensionless).
+    pub alpha_x: f64,
+    /// Temporal scaling `tau` of the nominal demonstration, s.
+    pub tau: f64,
+}
+
+impl Default for DmpConstants {
+    /// `alpha_z = 25`, `beta_z = alpha_z / 4` (critically damped), `alpha_x = 3`, `tau = 1`.
+    fn default() -> Self {
+        DmpConstants { alpha_z: 25.0, beta_z: 6.25, alpha_x: 3.0, tau: 1.0 }
+    }
+}
+
+impl DmpConstants {
+    /// Checks that every constant is finite and positive.
+    pub fn validate(&self) -> Result<()> {
+        for (name, v) in [("alpha_z", self.alpha_z), ("beta_z", self.beta_z), ("alpha_x", self.alpha_x), ("tau", self.tau)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::invalid(name, format!("must be finite and > 0, got {v}")));
+            }
+        }
+        Ok(())
+    }
+
+    /// The phase `x(t) = exp(-alpha_x t / tau)` for this `tau` (eq 8, solved exactly).
+    pub fn phase(&self, t: f64, tau: f64) -> f64 {
+        (-self.alpha_x * t / tau).exp()
+    }
+}
+
+/// How the forcing term is scaled per DoF (`k_d` of eq 9).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ForcingScale {
+    /// `k_d = 1`: the paper's form (default).
+    #[default]
+    Unit,
+    /// `k_d = g_d - y0_d`: targets were divided by each demo's `g - y0` before the SVD.
+    GoalOffset,
+}
+
+impl ForcingScale {
+    /// `k_d` for one DoF.
+    pub fn factor(&self, y0: f64, goal: f64) -> f64 {
+        match self {
+            ForcingScale::Unit => 1.0,
+            ForcingScale::GoalOffset => goal - y0,
+        }
+    }
+}
+
+/// The Gaussian kernels `psi_i(x) = exp(-h_i (x - c_i)^2)` of eq (10), shared by every (d, j).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Kernels {
+    /// Centres `c_i` in phase space.
+    pub centers: Vec<f64>,
+    /// Widths (bandwidths) `h_i`, > 0.
+    pub widths: Vec<f64>,
+}
+
+impl Kernels {
+    /// `count` kernels spaced evenly in time over `[0, duration]` for phase constant
+    /// `alpha_x` and temporal scale `tau`; widths `h_i = width_factor * 4 ln 2 / gap_i^2`
+    /// (`width_factor = 1` makes neighbours cross at half height).
+    pub fn new(count: usize, alpha_x: f64, tau: f64, duration: f64, width_factor: f64) -> Result<Kernels> {
+        if count < 2 {
+            return Err(Error::invalid("kernels", format!("need at least 2 kernels, got {count}")));
+        }
+        if !(duration.is_finite() && duration > 0.0 && tau.is_finite() && tau > 0.0 && alpha_x > 0.0) {
+            return Err(Error::invalid("kernels", "duration, tau and alpha_x must be finite and > 0"));
+        }
+        if !(width_factor.is_finite() && width_factor > 0.0) {
+            return Err(Error::invalid("kernel width factor", format!("must be > 0, got {width_factor}")));
+        }
+        let centers: Vec<f64> = (0..count)
+            .map(|i| (-alpha_x * (i as f64 * duration / (count - 1) as f64) / tau).exp())
+            .collect();
+        let widths = (0..count)
+            .map(|i| {
+                let gap = if i + 1 < count { centers[i] - centers[i + 1] } else { centers[i - 1] - centers[i] };
+                width_factor * 4.0 * std::f64::consts::LN_2 / (gap * gap)
+            })
+            .collect();
+        Ok(Kernels { centers, widths })
+    }
+
+    /// Kernels from explicit centres and widths (validated: same length >= 1, finite, widths > 0).
+    pub fn from_parts(centers: Vec<f64>, widths: Vec<f64>) -> Result<Kernels> {
+        let k = Kernels { centers, widths };
+        k.validate()?;
+        Ok(k)
+    }
+
+    /// Checks lengths and values.
+    pub fn validate(&self) -> Result<()> {
+        if self.centers.is_empty() {
+            return Err(Error::invalid("kernels", "no kernels"));
+        }
+        if self.centers.len() != self.widths.len() {
+            return Err(Error::Dimension { what: "kernel widths".into(), expected: self.centers.len(), got: self.widths.len() });
+        }
+        if self.centers.iter().any(|c| !c.is_finite()) || self.widths.iter().any(|h| !(h.is_finite() && *h > 0.0)) {
+            return Err(Error::invalid("kernels", "centres must be finite and widths finite and > 0"));
+        }
+        Ok(())
+    }
+
+    /// Number of kernels N.
+    pub fn len(&self) -> usize {
+        self.centers.len()
+    }
+
+    /// Whether there are no kernels.
+    pub fn is_empty(&self) -> bool {
+        self.centers.is_empty()
+    }
+
+    /// `out[i] = psi_i(x)` (eq 10). `out.len()` must be N.
+    pub fn eval(&self, x: f64, out: &mut [f64]) {
+        for ((o, c), h) in out.iter_mut().zip(&self.centers).zip(&self.widths) {
+            *o = (-h * (x - c) * (x - c)).exp();
+        }
+    }
+
+    /// `out[i] = psi_i(x) / sum_l psi_l(x)`, in the stable shifted form (see module docs).
+    pub fn normalized(&self, x: f64, out: &mut [f64]) {
+        let mut m = f64::INFINITY;
+        for (c, h) in self.centers.iter().zip(&self.widths) {
+            m = m.min(h * (x - c) * (x - c));
+        }
+        let mut sum = 0.0;
+        for ((o, c), h) in out.iter_mut().zip(&self.centers).zip(&self.widths) {
+            *o = (-h * (x - c) * (x - c) + m).exp();
+            sum += *o;
+        }
+        for o in out.iter_mut() {
+            *o /= sum;
+        }
+    }
+
+    /// The regression features of eq (12): `out[i] = x psi_i(x) / sum_l psi_l(x)`.
+    pub fn features(&self, x: f64, out: &mut [f64]) {
+        self.normalized(x, out);
+        for o in out.iter_mut() {
+            *o *= x;
+        }
+    }
+
+    /// `out[i] = d/dx (x psi_i / sum psi)`, for the analytic df/dt of the f64 reference.
+    pub fn features_dx(&self, x: f64, out: &mut [f64]) {
+        // n_i = psi_i / S; dn_i/dx = n_i (a_i - sum_l n_l a_l), a_i = -2 h_i (x - c_i).
+        self.normalized(x, out);
+        let mut mean_a = 0.0;
+        for ((o, c), h) in out.iter().zip(&self.centers).zip(&self.widths) {
+            mean_a += o * (-2.0 * h * (x - c));
+        }
+        for ((o, c), h) in out.iter_mut().zip(&self.centers).zip(&self.widths) {
+            let n = *o;
+            let dn = n * (-2.0 * h * (x - c) - mean_a);
+            *o = n + x * dn;
+        }
+    }
+}
+
+/// The exact FOH step coefficients of the output system (see module docs), f64.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StepCoeffs {
+    /// `Phi[0][0]`.
+    pub p00: f64,
+    /// `Phi[0][1]`.
+    pub p01: f64,
+    /// `Phi[1][0]`.
+    pub p10: f64,
+    /// `Phi[1][1]`.
+    pub p11: f64,
+    /// `G0[0] - G1[0]`: weight of `f_k` in `e_{k+1}`.
+    pub a0: f64,
+    /// `G1[0]`: weight of `f_{k+1}` in `e_{k+1}`.
+    pub a1: f64,
+    /// `G0[1] - G1[1]`: weight of `f_k` in `z_{k+1}`.
+    pub b0: f64,
+    /// `G1[1]`: weight of `f_{k+1}` in `z_{k+1}`.
+    pub b1: f64,
+}
+
+/// [`StepCoeffs`] rounded to f32, the form the shader, the f32 twin and the batch use.
+#[derive(Debug, Clone, Copy, PartialEq, Default, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C)]
+pub struct StepCoeffsF32 {
+    /// `Phi[0][0]`.
+    pub p00: f32,
+    /// `Phi[0][1]`.
+    pub p01: f32,
+    /// `Phi[1][0]`.
+    pub p10: f32,
+    /// `Phi[1][1]`.
+    pub p11: f32,
+    /// `G0[0] - G1[0]`.
+    pub a0: f32,
+    /// `G1[0]`.
+    pub a1: f32,
+    /// `G0[1] - G1[1]`.
+    pub b0: f32,
+    /// `G1[1]`.
+    pub b1: f32,
+}
+
+impl StepCoeffs {
+    /// The coefficients for one step `dt` of the output system with these constants and `tau`.
+    ///
+    /// Van Loan: `expm` of the 4x4 block matrix `M dt` by scaling and squaring with a
+    /// degree-24 Taylor polynomial (norm scaled below 1/2, so the truncation is far below
+    /// f64 round-off).
+    pub fn new(alpha_z: f64, beta_z: f64, tau: f64, dt: f64) -> StepCoeffs {
+        let mut m = [[0.0f64; 4]; 4];
+        m[0][1] = dt / tau;
+        m[1][0] = -alpha_z * beta_z * dt / tau;
+        m[1][1] = -alpha_z * dt / tau;
+        m[0][2] = dt / tau;
+        m[2][3] = 1.0; // (1/h) * h
+        let e = expm4(&m);
+        StepCoeffs {
+            p00: e[0][0],
+            p01: e[0][1],
+            p10: e[1][0],
+            p11: e[1][1],
+            a0: e[0][2] - e[0][3],
+            a1: e[0][3],
+            b0: e[1][2] - e[1][3],
+            b1: e[1][3],
+        }
+    }
+
+    /// Validating constructor: errors on non-finite or non-positive inputs.
+    pub fn checked(alpha_z: f64, beta_z: f64, tau: f64, dt: f64) -> Result<StepCoeffs> {
+        for (name, v) in [("alpha_z", alpha_z), ("beta_z", beta_z), ("tau", tau), ("dt", dt)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::invalid(name, format!("must be finite and > 0, got {v}")));
+            }
+        }
+        let c = StepCoeffs::new(alpha_z, beta_z, tau, dt);
+        if [c.p00, c.p01, c.p10, c.p11, c.a0, c.a1, c.b0, c.b1].iter().any(|v| !v.is_finite()) {
+            return Err(Error::Numerical { what: "step coefficients".into(), message: format!("non-finite for tau={tau}, dt={dt}") });
+        }
+        Ok(c)
+    }
+
+    /// Rounds every coefficient to f32.
+    pub fn to_f32(&self) -> StepCoeffsF32 {
+        StepCoeffsF32 {
+            p00: self.p00 as f32,
+            p01: self.p01 as f32,
+            p10: self.p10 as f32,
+            p11: self.p11 as f32,
+            a0: self.a0 as f32,
+            a1: self.a1 as f32,
+            b0: self.b0 as f32,
+            b1: self.b1 as f32,
+        }
+    }
+}
+
+fn matmul4(a: &[[f64; 4]; 4], b: &[[f64; 4]; 4]) -> [[f64; 4]; 4] {
+    let mut c = [[0.0; 4]; 4];
+    for i in 0..4 {
+        for j in 0..4 {
+            let mut s = 0.0;
+            for (k, bk) in b.iter().enumerate() {
+                s += a[i][k] * bk[j];
+            }
+            c[i][j] = s;
+        }
+    }
+    c
+}
+
+/// Matrix exponential of a 4x4 matrix (scaling and squaring, Taylor degree 24).
+fn expm4(m: &[[f64; 4]; 4]) -> [[f64; 4]; 4] {
+    let norm = m.iter().map(|r| r.iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max);
+    let mut squarings = 0u32;
+    let mut scale = 1.0;
+    while norm * scale > 0.5 {
+        scale *= 0.5;
+        squarings += 1;
+    }
+    let mut a = *m;
+    for r in a.iter_mut() {
+        for v in r.iter_mut() {
+            *v *= scale;
+        }
+    }
+    // Horner: I + A (I + A/2 (I + A/3 (...)))
+    let mut r = [[0.0; 4]; 4];
+    for (i, row) in r.iter_mut().enumerate() {
+        row[i] = 1.0;
+    }
+    for n in (1..=24).rev() {
+        let mut t = matmul4(&a, &r);
+        for (i, row) in t.iter_mut().enumerate() {
+            for v in row.iter_mut() {
+                *v /= n as f64;
+            }
+            row[i] += 1.0;
+        }
+        r = t;
+    }
+    for _ in 0..squarings {
+        r = matmul4(&r, &r);
+    }
+    r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The FOH step is exact for a linear forcing: compare with the closed-form solution
+    /// of a critically damped system driven by f(t) = c0 + c1 t, obtained by fine RK4.
+    #[test]
+    fn step_coeffs_match_fine_rk4_with_linear_forcing() {
+        let (az, bz, tau, h) = (25.0, 6.25, 0.7, 0.05);
+        let c = StepCoeffs::new(az, bz, tau, h);
+        let (e0, z0, f0, f1) = (0.3, -1.2, 2.0, -5.0);
+        let e1 = c.p00 * e0 + c.p01 * z0 + c.a0 * f0 + c.a1 * f1;
+        let z1 = c.p10 * e0 + c.p11 * z0 + c.b0 * f0 + c.b1 * f1;
+        // RK4 reference, 20000 sub-steps.
+        let n = 20000;
+        let dtt = h / n as f64;
+        let rhs = |t: f64, e: f64, z: f64| {
+            let f = f0 + (f1 - f0) * t / h;
+            ((z + f) / tau, (az * (-bz * e - z)) / tau)
+        };
+        let (mut e, mut z) = (e0, z0);
+        for i in 0..n {
+            let t = i as f64 * dtt;
+            let k1 = rhs(t, e, z);
+            let k2 = rhs(t + dtt / 2.0, e + dtt / 2.0 * k1.0, z + dtt / 2.0 * k1.1);
+            let k3 = rhs(t + dtt / 2.0, e + dtt / 2.0 * k2.0, z + dtt / 2.0 * k2.1);
+            let k4 = rhs(t + dtt, e + dtt * k3.0, z + dtt * k3.1);
+            e += dtt / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
+            z += dtt / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
+        }
+        assert!((e1 - e).abs() < 1e-11, "e {e1} vs {e}");
+        assert!((z1 - z).abs() < 1e-9, "z {z1} vs {z}");
+    }
+
+    /// Phi of the undriven, critically damped system has the closed form
+    /// e(h) = (e0 + (w e0 + z0/tau) h) exp(-w h), w = alpha_z / (2 tau) when beta_z = alpha_z / 4.
+    #[test]
+    fn phi_matches_closed_form_critical_damping() {
+        let (az, tau, h) = (20.0, 1.3, 0.01);
+        let c = StepCoeffs::new(az, az / 4.0, tau, h);
+        let w = az / (2.0 * tau);
+        let (e0, z0) = (1.0, 0.0);
+        let e = (e0 + (w * e0 + z0 / tau) * h) * (-w * h).exp();
+        assert!((c.p00 * e0 + c.p01 * z0 - e).abs() < 1e-14);
+    }
+
+    #[test]
+    fn normalized_kernels_sum_to_one_and_never_nan() {
+        let k = Kernels::new(30, 3.0, 1.0, 1.0, 1.0).unwrap();
+        let mut out = vec![0.0; 30];
+        for x in [1.0, 0.5, 0.05, 1e-9, 0.0, -3.0, 40.0] {
+            k.normalized(x, &mut out);
+            let s: f64 = out.iter().sum();
+            assert!((s - 1.0).abs() < 1e-12, "x={x} sum={s}");
+        }
+    }
+
+    #[test]
+    fn features_dx_matches_finite_difference() {
+        let k = Kernels::new(12, 3.0, 1.0, 1.0, 1.0).unwrap();
+        let (mut a, mut b, mut d) = (vec![0.0; 12], vec![0.0; 12], vec![0.0; 12]);
+        let x = 0.37;
+        let h = 1e-6;
+        k.features(x + h, &mut a);
+        k.features(x - h, &mut b);
+        k.features_dx(x, &mut d);
+        for i in 0..12 {
+            let fd = (a[i] - b[i]) / (2.0 * h);
+            assert!((fd - d[i]).abs() < 1e-5 * (1.0 + fd.abs()), "{i}: {fd} vs {}", d[i]);
+        }
+    }
+}

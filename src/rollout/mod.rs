@@ -1,1 +1,394 @@
-//! rollout (to be written)
+//! Rolling a learned model out: the f64 reference, the f32 twin of the shader, and the
+//! lane-parallel f32 batch.
+//!
+//! All three integrate eqs (6)-(8) with the **exact first-order-hold discretisation** of
+//! [`crate::dmp::StepCoeffs`] (see `ARCHITECTURE.md`): with `e = y - g`,
+//!
+//! ```text
+//! f_k     = k_d x_k sum_j s_j(t_k) B_dj(x_k),   x_k = exp(-alpha_x k dt / tau)
+//! e_{k+1} = p00 e_k + p01 z_k + a0 f_k + a1 f_{k+1}
+//! z_{k+1} = p10 e_k + p11 z_k + b0 f_k + b1 f_{k+1}
+//! y_k     = g + e_k,    y_0 = y0,  z_0 = 0
+//! ```
+//!
+//! The scheme is exact when f is linear between samples; its only error is the curvature
+//! of f within a step (measured in `tests/rollout.rs`: at the default dt, the nominal
+//! sample interval, positions stay within 1e-3 of the range of a 16x finer f64 solution).
+//!
+//! * [`rollout`] (f64): positions, velocities `dy/dt = (z + f)/tau` and accelerations
+//!   `d2y/dt2 = (dz/dt + df/dt)/tau` with the analytic `df/dt` (eq 9 differentiated,
+//!   `dx/dt = -alpha_x x / tau`, plus `ds/dt` of a style schedule). The forcing is
+//!   evaluated exactly in f64 (no table). The style may follow a [`StyleSchedule`] of
+//!   keyframes, blended linearly (held before the first and after the last keyframe).
+//! * [`twin::rollout_f32`]: exactly the f32 arithmetic of the shader and the batch.
+//! * [`batch`]: the SIMD-lane, rayon-parallel f32 batch generic over an observer.
+//! * [`affine`]: for a constant style the trajectory is affine in s,
+//!   `y_k(s) = base_k + gain_k s`; [`AffineRollout`] holds both (f64).
+
+pub mod batch;
+mod table;
+pub mod twin;
+
+pub use table::PhaseTable;
+pub use twin::{rollout_f32, twin_positions};
+
+use crate::dmp::StepCoeffs;
+use crate::model::Model;
+use crate::{Error, Result};
+
+/// One keyframe of a style schedule.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Keyframe {
+    /// Time from the start of the motion, s.
+    pub time: f64,
+    /// Style at that time (length J).
+    pub style: Vec<f64>,
+}
+
+/// The style over the motion.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StyleSchedule {
+    /// One style for the whole motion.
+    Constant(Vec<f64>),
+    /// Keyframes in increasing time, blended linearly; held before the first and after the last.
+    Keyframes(Vec<Keyframe>),
+}
+
+impl StyleSchedule {
+    /// Style dimension.
+    pub fn len(&self) -> usize {
+        match self {
+            StyleSchedule::Constant(s) => s.len(),
+            StyleSchedule::Keyframes(k) => k.first().map_or(0, |f| f.style.len()),
+        }
+    }
+
+    /// Whether the schedule has no style values.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Checks sizes, finiteness and keyframe order.
+    pub fn validate(&self, j: usize) -> Result<()> {
+        match self {
+            StyleSchedule::Constant(s) => {
+                if s.len() != j {
+                    return Err(Error::Dimension { what: "style".into(), expected: j, got: s.len() });
+                }
+                if s.iter().any(|v| !v.is_finite()) {
+                    return Err(Error::invalid("style", "values must be finite"));
+                }
+            }
+            StyleSchedule::Keyframes(frames) => {
+                if frames.is_empty() {
+                    return Err(Error::invalid("style schedule", "no keyframes"));
+                }
+                for (i, f) in frames.iter().enumerate() {
+                    if f.style.len() != j {
+                        return Err(Error::Dimension { what: format!("style of keyframe {i}"), expected: j, got: f.style.len() });
+                    }
+                    if !f.time.is_finite() || f.style.iter().any(|v| !v.is_finite()) {
+                        return Err(Error::invalid("style schedule", format!("keyframe {i} has non-finite values")));
+                    }
+                    if i > 0 && f.time <= frames[i - 1].time {
+                        return Err(Error::invalid("style schedule", format!("keyframe times must increase (keyframe {i})")));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The style at time t into `out`, and its time derivative into `dout`.
+    pub fn at(&self, t: f64, out: &mut [f64], dout: &mut [f64]) {
+        match self {
+            StyleSchedule::Constant(s) => {
+                out.copy_from_slice(s);
+                dout.iter_mut().for_each(|v| *v = 0.0);
+            }
+            StyleSchedule::Keyframes(frames) => {
+                let last = frames.len() - 1;
+                if t <= frames[0].time || last == 0 {
+                    out.copy_from_slice(if t <= frames[0].time { &frames[0].style } else { &frames[last].style });
+                    dout.iter_mut().for_each(|v| *v = 0.0);
+                    return;
+                }
+                if t >= frames[last].time {
+                    out.copy_from_slice(&frames[last].style);
+                    dout.iter_mut().for_each(|v| *v = 0.0);
+                    return;
+                }
+                let i = frames.partition_point(|f| f.time <= t) - 1;
+                let (a, b) = (&frames[i], &frames[i + 1]);
+                let span = b.time - a.time;
+                let u = (t - a.time) / span;
+                for j in 0..out.len() {
+                    out[j] = a.style[j] + u * (b.style[j] - a.style[j]);
+                    dout[j] = (b.style[j] - a.style[j]) / span;
+                }
+            }
+        }
+    }
+}
+
+/// What to roll out.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RolloutSpec {
+    /// The style (constant or scheduled).
+    pub style: StyleSchedule,
+    /// Start, one value per DoF.
+    pub y0: Vec<f64>,
+    /// Goal, one value per DoF.
+    pub goal: Vec<f64>,
+    /// Temporal scale, s.
+    pub tau: f64,
+    /// Step, s.
+    pub dt: f64,
+    /// Duration, s; `steps = round(duration / dt)`.
+    pub duration: f64,
+}
+
+impl RolloutSpec {
+    /// Reproduces demonstration `k` (0-based): its style, start, goal, tau, duration and sample interval.
+    pub fn for_demo(model: &Model, k: usize) -> Result<RolloutSpec> {
+        let s = model.demo_setup(k)?;
+        Ok(RolloutSpec { style: StyleSchedule::Constant(s.style), y0: s.y0, goal: s.goal, tau: s.tau, dt: s.dt, duration: s.duration })
+    }
+
+    /// `round(duration / dt)`.
+    pub fn steps(&self) -> usize {
+        (self.duration / self.dt).round() as usize
+    }
+
+    /// Checks the spec against a model.
+    pub fn validate(&self, model: &Model) -> Result<()> {
+        let d = model.dofs();
+        if self.y0.len() != d {
+            return Err(Error::Dimension { what: "start y0".into(), expected: d, got: self.y0.len() });
+        }
+        if self.goal.len() != d {
+            return Err(Error::Dimension { what: "goal".into(), expected: d, got: self.goal.len() });
+        }
+        if self.y0.iter().chain(&self.goal).any(|v| !v.is_finite()) {
+            return Err(Error::invalid("goal/start", "values must be finite"));
+        }
+        self.style.validate(model.n_styles())?;
+        for (name, v) in [("tau", self.tau), ("dt", self.dt), ("duration", self.duration)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::invalid(name, format!("must be finite and > 0 s, got {v}")));
+            }
+        }
+        let steps = self.duration / self.dt;
+        if steps > 1e8 {
+            return Err(Error::invalid("duration / dt", format!("{steps:.0} steps is too many (max 1e8)")));
+        }
+        if self.steps() == 0 {
+            return Err(Error::invalid("duration", "shorter than half a step"));
+        }
+        Ok(())
+    }
+}
+
+/// A rolled-out trajectory (f64), row-major `[k][d]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    /// DoF names.
+    pub dof_names: Vec<String>,
+    /// Sample times `t_k = k dt`, s.
+    pub t: Vec<f64>,
+    /// Positions `[k][d]`.
+    pub positions: Vec<f64>,
+    /// Velocities `[k][d]`, units/s.
+    pub velocities: Vec<f64>,
+    /// Accelerations `[k][d]`, units/s^2.
+    pub accelerations: Vec<f64>,
+}
+
+impl Trajectory {
+    /// Number of samples (`steps + 1`).
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// Whether there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    /// D.
+    pub fn dofs(&self) -> usize {
+        self.dof_names.len()
+    }
+
+    /// Positions at sample k.
+    pub fn position(&self, k: usize) -> &[f64] {
+        let d = self.dofs();
+        &self.positions[k * d..(k + 1) * d]
+    }
+
+    /// Position of DoF d at every sample.
+    pub fn dof(&self, d: usize) -> Vec<f64> {
+        self.positions.iter().skip(d).step_by(self.dofs()).copied().collect()
+    }
+}
+
+/// The f64 reference rollout (see module docs).
+pub fn rollout(model: &Model, spec: &RolloutSpec) -> Result<Trajectory> {
+    spec.validate(model)?;
+    let (dn, jn) = (model.dofs(), model.n_styles());
+    let steps = spec.steps();
+    let c = StepCoeffs::checked(model.constants.alpha_z, model.constants.beta_z, spec.tau, spec.dt)?;
+    let kd = model.forcing_factors(&spec.y0, &spec.goal);
+    let (az, bz, ax, tau) = (model.constants.alpha_z, model.constants.beta_z, model.constants.alpha_x, spec.tau);
+
+    let mut basis = vec![0.0; dn * jn];
+    let mut dbasis = vec![0.0; dn * jn];
+    let mut s = vec![0.0; jn];
+    let mut ds = vec![0.0; jn];
+    // forcing and its time derivative at sample k
+    let mut forcing = |k: usize, f: &mut [f64], df: &mut [f64]| {
+        let t = k as f64 * spec.dt;
+        let x = model.constants.phase(t, tau);
+        model.basis_forcing(x, &mut basis);
+        model.basis_forcing_dx(x, &mut dbasis);
+        spec.style.at(t, &mut s, &mut ds);
+        let xdot = -ax * x / tau;
+        for d in 0..dn {
+            let (mut a, mut b) = (0.0, 0.0);
+            for j in 0..jn {
+                a += s[j] * basis[d * jn + j];
+                b += s[j] * dbasis[d * jn + j] * xdot + ds[j] * basis[d * jn + j];
+            }
+            f[d] = kd[d] * a;
+            df[d] = kd[d] * b;
+        }
+    };
+
+    let n = steps + 1;
+    let mut out = Trajectory {
+        dof_names: model.dof_names.clone(),
+        t: (0..n).map(|k| k as f64 * spec.dt).collect(),
+        positions: vec![0.0; n * dn],
+        velocities: vec![0.0; n * dn],
+        accelerations: vec![0.0; n * dn],
+    };
+    let mut e: Vec<f64> = spec.y0.iter().zip(&spec.goal).map(|(y, g)| y - g).collect();
+    let mut z = vec![0.0; dn];
+    let (mut f, mut df) = (vec![0.0; dn], vec![0.0; dn]);
+    let (mut fnext, mut dfnext) = (vec![0.0; dn], vec![0.0; dn]);
+    forcing(0, &mut f, &mut df);
+    for k in 0..n {
+        for d in 0..dn {
+            let i = k * dn + d;
+            out.positions[i] = if k == 0 { spec.y0[d] } else { spec.goal[d] + e[d] };
+            out.velocities[i] = (z[d] + f[d]) / tau;
+            let zdot = az * (-bz * e[d] - z[d]) / tau;
+            out.accelerations[i] = (zdot + df[d]) / tau;
+        }
+        if k == steps {
+            break;
+        }
+        forcing(k + 1, &mut fnext, &mut dfnext);
+        for d in 0..dn {
+            let (e0, z0) = (e[d], z[d]);
+            e[d] = c.p00 * e0 + c.p01 * z0 + c.a0 * f[d] + c.a1 * fnext[d];
+            z[d] = c.p10 * e0 + c.p11 * z0 + c.b0 * f[d] + c.b1 * fnext[d];
+        }
+        std::mem::swap(&mut f, &mut fnext);
+        std::mem::swap(&mut df, &mut dfnext);
+    }
+    if out.positions.iter().any(|v| !v.is_finite()) {
+        return Err(Error::Numerical { what: "rollout".into(), message: "the state diverged (non-finite values)".into() });
+    }
+    Ok(out)
+}
+
+/// A constant-style rollout written as `y_k(s) = base[k][d] + sum_j gain[k][d][j] s_j`.
+///
+/// Exact (to f64 round-off) because the FOH recursion is linear in (e, z, f) and f is
+/// linear in s. With [`crate::dmp::ForcingScale::GoalOffset`], `k_d` is folded into `gain`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AffineRollout {
+    /// D.
+    pub dofs: usize,
+    /// J.
+    pub styles: usize,
+    /// Number of steps; `steps + 1` samples.
+    pub steps: usize,
+    /// Step, s.
+    pub dt: f64,
+    /// The rollout with s = 0, `[k][d]`.
+    pub base: Vec<f64>,
+    /// d y_k,d / d s_j, `[k][d][j]`.
+    pub gain: Vec<f64>,
+}
+
+impl AffineRollout {
+    /// `base[k][d]`.
+    pub fn base(&self, k: usize, d: usize) -> f64 {
+        self.base[k * self.dofs + d]
+    }
+
+    /// `gain[k][d][j]`.
+    pub fn gain(&self, k: usize, d: usize, j: usize) -> f64 {
+        self.gain[(k * self.dofs + d) * self.styles + j]
+    }
+
+    /// Positions `[k][d]` for style s.
+    pub fn eval(&self, s: &[f64]) -> Vec<f64> {
+        let mut out = self.base.clone();
+        for (i, o) in out.iter_mut().enumerate() {
+            let g = &self.gain[i * self.styles..(i + 1) * self.styles];
+            *o += g.iter().zip(s).map(|(a, b)| a * b).sum::<f64>();
+        }
+        out
+    }
+}
+
+/// The affine form of the rollout from `y0` to `goal` with `tau`, `dt`, `steps` (f64).
+pub fn affine(model: &Model, y0: &[f64], goal: &[f64], tau: f64, dt: f64, steps: usize) -> Result<AffineRollout> {
+    let (dn, jn) = (model.dofs(), model.n_styles());
+    if y0.len() != dn || goal.len() != dn {
+        return Err(Error::Dimension { what: "start/goal".into(), expected: dn, got: y0.len().min(goal.len()) });
+    }
+    let c = StepCoeffs::checked(model.constants.alpha_z, model.constants.beta_z, tau, dt)?;
+    let kd = model.forcing_factors(y0, goal);
+    let n = steps + 1;
+    let mut base = vec![0.0; n * dn];
+    let mut gain = vec![0.0; n * dn * jn];
+    let mut bprev = vec![0.0; dn * jn];
+    let mut bnext = vec![0.0; dn * jn];
+    model.basis_forcing(1.0, &mut bprev);
+    // state: e (base part) and the per-j responses (ge, gz)
+    let mut e: Vec<f64> = y0.iter().zip(goal).map(|(y, g)| y - g).collect();
+    let mut z = vec![0.0; dn];
+    let mut ge = vec![0.0; dn * jn];
+    let mut gz = vec![0.0; dn * jn];
+    for k in 0..n {
+        for d in 0..dn {
+            base[k * dn + d] = if k == 0 { y0[d] } else { goal[d] + e[d] };
+            for j in 0..jn {
+                gain[(k * dn + d) * jn + j] = ge[d * jn + j];
+            }
+        }
+        if k == steps {
+            break;
+        }
+        let x = model.constants.phase((k + 1) as f64 * dt, tau);
+        model.basis_forcing(x, &mut bnext);
+        for d in 0..dn {
+            let (e0, z0) = (e[d], z[d]);
+            e[d] = c.p00 * e0 + c.p01 * z0;
+            z[d] = c.p10 * e0 + c.p11 * z0;
+            for j in 0..jn {
+                let i = d * jn + j;
+                let (f0, f1) = (kd[d] * bprev[i], kd[d] * bnext[i]);
+                let (e0, z0) = (ge[i], gz[i]);
+                ge[i] = c.p00 * e0 + c.p01 * z0 + c.a0 * f0 + c.a1 * f1;
+                gz[i] = c.p10 * e0 + c.p11 * z0 + c.b0 * f0 + c.b1 * f1;
+            }
+        }
+        std::mem::swap(&mut bprev, &mut bnext);
+    }
+    Ok(AffineRollout { dofs: dn, styles: jn, steps, dt, base, gain })
+}

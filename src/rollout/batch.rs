@@ -1,0 +1,299 @@
+//! The lane-parallel f32 batch integrator.
+//!
+//! Rollouts are laid across [`LANES`] SIMD lanes (structure of arrays: `e[d][lane]`,
+//! `z[d][lane]`, `f[d][lane]`, `s[j][lane]`); a *block* is one group of `LANES` rollouts,
+//! and blocks run in parallel with rayon. Every rollout of a call shares one tau and dt,
+//! hence one [`PhaseTable`]: the forcing of DoF d at step k is a J-term dot product of the
+//! lane's style with the table row `B[k][d][..]` (a broadcast scalar per j). The step is
+//! exactly the f32 arithmetic of [`super::twin`] (same operations, same order, no FMA
+//! contraction), so a batch rollout equals the twin bit for bit.
+//!
+//! The step loop allocates nothing: the block state lives in fixed-size arrays
+//! (`D <= MAX_DOFS`, `J <= MAX_STYLES`). What happens with the positions is up to a
+//! [`BatchObserver`]: the engine's CPU backend adds FK and scoring per step;
+//! [`FinalState`] keeps only the final positions (workload W1).
+//!
+//! Rollouts with different tau: [`run_taus`] groups them by tau (each group its own
+//! table and coefficients) and scatters the results back into input order.
+
+use rayon::prelude::*;
+
+use super::twin::forcing_factors_f32;
+use super::PhaseTable;
+use crate::dmp::{ForcingScale, StepCoeffs, StepCoeffsF32};
+use crate::model::Model;
+use crate::{Error, Result};
+
+/// Rollouts per block (SIMD lanes; 16 f32 = one AVX-512 register).
+pub const LANES: usize = 16;
+/// Largest D the batch path handles.
+pub const MAX_DOFS: usize = 16;
+/// Largest J the batch path handles.
+pub const MAX_STYLES: usize = 16;
+
+/// Per-step hook of the batch integrator.
+///
+/// One `State` per block of [`LANES`] rollouts: [`BatchObserver::init`] makes it,
+/// [`BatchObserver::observe`] sees the absolute positions `y[d][lane]` of the block at
+/// samples `k = 0..=steps` (or only at `0` and `steps` when `EVERY_STEP` is false), and
+/// [`BatchObserver::finish`] writes one `Output` per *valid* lane (`out.len()` may be
+/// less than `LANES` for the last block; padding lanes hold style 0 and must be ignored).
+pub trait BatchObserver: Sync {
+    /// Per-block accumulator (e.g. running minima per lane).
+    type State: Send;
+    /// Per-rollout result. `Default` only fills the output buffer before it is written.
+    type Output: Send + Copy + Default;
+    /// When false, `observe` is called only at `k = 0` and `k = steps` (saves the
+    /// per-step `y = g + e` for reductions that need only the final state).
+    const EVERY_STEP: bool = true;
+    /// A fresh state for a block with `lanes` valid rollouts.
+    fn init(&self, lanes: usize) -> Self::State;
+    /// Called at sample k with absolute positions `y[d][lane]` (length D) of one block.
+    fn observe(&self, state: &mut Self::State, k: usize, y: &[[f32; LANES]]);
+    /// Writes the results of the block's valid lanes.
+    fn finish(&self, state: Self::State, out: &mut [Self::Output]);
+}
+
+/// Goals of a batch.
+#[derive(Debug, Clone, Copy)]
+pub enum GoalSpec<'a> {
+    /// One goal (length D) for every rollout.
+    Shared(&'a [f32]),
+    /// One goal per rollout, row-major `n x D`.
+    PerRollout(&'a [f32]),
+}
+
+/// Final positions of one rollout (the first D entries are used).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FinalPositions {
+    /// `y_d(T)`, d < D; the rest are 0.
+    pub y: [f32; MAX_DOFS],
+}
+
+/// Keeps only the final state (workload W1).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FinalState;
+
+impl BatchObserver for FinalState {
+    type State = [[f32; LANES]; MAX_DOFS];
+    type Output = FinalPositions;
+    const EVERY_STEP: bool = false;
+    fn init(&self, _lanes: usize) -> Self::State {
+        [[0.0; LANES]; MAX_DOFS]
+    }
+    fn observe(&self, state: &mut Self::State, _k: usize, y: &[[f32; LANES]]) {
+        state[..y.len()].copy_from_slice(y);
+    }
+    fn finish(&self, state: Self::State, out: &mut [FinalPositions]) {
+        for (lane, o) in out.iter_mut().enumerate() {
+            for (d, row) in state.iter().enumerate() {
+                o.y[d] = row[lane];
+            }
+        }
+    }
+}
+
+/// Checks the inputs of [`run`]; returns the number of rollouts n.
+fn check(table: &PhaseTable, styles: &[f32], goals: GoalSpec<'_>, y0: &[f32]) -> Result<usize> {
+    let (dn, jn) = (table.dofs, table.styles);
+    if dn == 0 || dn > MAX_DOFS {
+        return Err(Error::invalid("batch", format!("D = {dn} DoFs; the batch path handles 1..={MAX_DOFS}")));
+    }
+    if jn == 0 || jn > MAX_STYLES {
+        return Err(Error::invalid("batch", format!("J = {jn} styles; the batch path handles 1..={MAX_STYLES}")));
+    }
+    if table.data.len() != (table.steps + 1) * dn * jn {
+        return Err(Error::Dimension { what: "phase table".into(), expected: (table.steps + 1) * dn * jn, got: table.data.len() });
+    }
+    if styles.len() % jn != 0 {
+        return Err(Error::invalid("batch styles", format!("length {} is not a multiple of J = {jn}", styles.len())));
+    }
+    let n = styles.len() / jn;
+    if y0.len() != dn {
+        return Err(Error::Dimension { what: "batch y0".into(), expected: dn, got: y0.len() });
+    }
+    match goals {
+        GoalSpec::Shared(g) if g.len() != dn => return Err(Error::Dimension { what: "batch goal".into(), expected: dn, got: g.len() }),
+        GoalSpec::PerRollout(g) if g.len() != n * dn => {
+            return Err(Error::Dimension { what: "batch goals (n x D)".into(), expected: n * dn, got: g.len() })
+        }
+        _ => {}
+    }
+    Ok(n)
+}
+
+/// Rolls out `styles.len() / J` rollouts (styles row-major `n x J`) sharing one table and
+/// coefficients, and returns the observer's output per rollout, in input order.
+pub fn run<O: BatchObserver>(
+    table: &PhaseTable,
+    coeffs: &StepCoeffsF32,
+    styles: &[f32],
+    goals: GoalSpec<'_>,
+    y0: &[f32],
+    scale: ForcingScale,
+    observer: &O,
+) -> Result<Vec<O::Output>> {
+    let n = check(table, styles, goals, y0)?;
+    let mut out = vec![O::Output::default(); n];
+    out.par_chunks_mut(LANES).enumerate().for_each(|(b, chunk)| {
+        run_block(table, coeffs, styles, goals, y0, scale, observer, b * LANES, chunk);
+    });
+    Ok(out)
+}
+
+/// Like [`run`] for rollouts with their own tau (`taus.len() = n`): groups equal taus,
+/// builds each group's table and coefficients from `model`, and restores input order.
+#[allow(clippy::too_many_arguments)]
+pub fn run_taus<O: BatchObserver>(
+    model: &Model,
+    dt: f64,
+    steps: usize,
+    taus: &[f64],
+    styles: &[f32],
+    goals: GoalSpec<'_>,
+    y0: &[f32],
+    observer: &O,
+) -> Result<Vec<O::Output>> {
+    let (dn, jn) = (model.dofs(), model.n_styles());
+    let n = taus.len();
+    if styles.len() != n * jn {
+        return Err(Error::Dimension { what: "batch styles (n x J)".into(), expected: n * jn, got: styles.len() });
+    }
+    if let Some(t) = taus.iter().find(|t| !(t.is_finite() && **t > 0.0)) {
+        return Err(Error::invalid("tau", format!("must be finite and > 0 s, got {t}")));
+    }
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|a, b| taus[*a].total_cmp(&taus[*b]));
+    let mut out = vec![O::Output::default(); n];
+    let mut start = 0;
+    while start < n {
+        let tau = taus[order[start]];
+        let end = start + order[start..].iter().take_while(|i| taus[**i] == tau).count();
+        let idx = &order[start..end];
+        let table = model.phase_table(tau, dt, steps);
+        let coeffs = StepCoeffs::checked(model.constants.alpha_z, model.constants.beta_z, tau, dt)?.to_f32();
+        let s: Vec<f32> = idx.iter().flat_map(|i| styles[i * jn..(i + 1) * jn].iter().copied()).collect();
+        let g_buf: Vec<f32>;
+        let g = match goals {
+            GoalSpec::Shared(g) => GoalSpec::Shared(g),
+            GoalSpec::PerRollout(g) => {
+                if g.len() != n * dn {
+                    return Err(Error::Dimension { what: "batch goals (n x D)".into(), expected: n * dn, got: g.len() });
+                }
+                g_buf = idx.iter().flat_map(|i| g[i * dn..(i + 1) * dn].iter().copied()).collect();
+                GoalSpec::PerRollout(&g_buf)
+            }
+        };
+        let res = run(&table, &coeffs, &s, g, y0, model.forcing_scale, observer)?;
+        for (r, i) in res.into_iter().zip(idx) {
+            out[*i] = r;
+        }
+        start = end;
+    }
+    Ok(out)
+}
+
+/// One block of up to LANES rollouts starting at rollout `first`.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn run_block<O: BatchObserver>(
+    table: &PhaseTable,
+    c: &StepCoeffsF32,
+    styles: &[f32],
+    goals: GoalSpec<'_>,
+    y0: &[f32],
+    scale: ForcingScale,
+    observer: &O,
+    first: usize,
+    out: &mut [O::Output],
+) {
+    let (dn, jn) = (table.dofs, table.styles);
+    let lanes = out.len();
+    let mut s = [[0.0f32; LANES]; MAX_STYLES];
+    let mut g = [[0.0f32; LANES]; MAX_DOFS];
+    let mut kd = [[1.0f32; LANES]; MAX_DOFS];
+    let mut e = [[0.0f32; LANES]; MAX_DOFS];
+    let mut z = [[0.0f32; LANES]; MAX_DOFS];
+    let mut f = [[0.0f32; LANES]; MAX_DOFS];
+    let mut y = [[0.0f32; LANES]; MAX_DOFS];
+    for lane in 0..LANES {
+        // padding lanes repeat the last valid rollout's goal with style 0
+        let r = first + lane.min(lanes - 1);
+        let goal = match goals {
+            GoalSpec::Shared(gl) => gl,
+            GoalSpec::PerRollout(gl) => &gl[r * dn..(r + 1) * dn],
+        };
+        let k = forcing_factors_f32(scale, y0, goal);
+        for d in 0..dn {
+            g[d][lane] = goal[d];
+            kd[d][lane] = k[d];
+        }
+        if lane < lanes {
+            for j in 0..jn {
+                s[j][lane] = styles[r * jn + j];
+            }
+        }
+    }
+    let scaled = scale != ForcingScale::Unit;
+    // sample 0
+    let row0 = table.row(0);
+    for d in 0..dn {
+        let fd = forcing(&s, &row0[d * jn..(d + 1) * jn]);
+        for l in 0..LANES {
+            e[d][l] = y0[d] - g[d][l];
+            z[d][l] = 0.0;
+            f[d][l] = if scaled { kd[d][l] * fd[l] } else { fd[l] };
+            y[d][l] = g[d][l] + e[d][l];
+        }
+    }
+    let mut state = observer.init(lanes);
+    observer.observe(&mut state, 0, &y[..dn]);
+    for k in 0..table.steps {
+        let row = table.row(k + 1);
+        for d in 0..dn {
+            let mut fnv = forcing(&s, &row[d * jn..(d + 1) * jn]);
+            if scaled {
+                for l in 0..LANES {
+                    fnv[l] *= kd[d][l];
+                }
+            }
+            step(c, &mut e[d], &mut z[d], &mut f[d], &fnv);
+        }
+        if O::EVERY_STEP || k + 1 == table.steps {
+            for d in 0..dn {
+                for l in 0..LANES {
+                    y[d][l] = g[d][l] + e[d][l];
+                }
+            }
+            observer.observe(&mut state, k + 1, &y[..dn]);
+        }
+    }
+    observer.finish(state, out);
+}
+
+/// `s_0 B_0 + s_1 B_1 + ...` per lane, summed in j order.
+#[inline(always)]
+fn forcing(s: &[[f32; LANES]; MAX_STYLES], row: &[f32]) -> [f32; LANES] {
+    let mut acc = [0.0f32; LANES];
+    let b0 = row[0];
+    for l in 0..LANES {
+        acc[l] = s[0][l] * b0;
+    }
+    for (j, &b) in row.iter().enumerate().skip(1) {
+        for l in 0..LANES {
+            acc[l] += s[j][l] * b;
+        }
+    }
+    acc
+}
+
+/// The FOH step for one DoF across the lanes (left-to-right sums, as in the twin).
+#[inline(always)]
+fn step(c: &StepCoeffsF32, e: &mut [f32; LANES], z: &mut [f32; LANES], f: &mut [f32; LANES], fnv: &[f32; LANES]) {
+    for l in 0..LANES {
+        let (e0, z0, f0, f1) = (e[l], z[l], f[l], fnv[l]);
+        e[l] = c.p00 * e0 + c.p01 * z0 + c.a0 * f0 + c.a1 * f1;
+        z[l] = c.p10 * e0 + c.p11 * z0 + c.b0 * f0 + c.b1 * f1;
+        f[l] = f1;
+    }
+}
