@@ -7,3 +7,4 @@ pub mod lowdisc;
 pub mod polish;
 pub mod region;
 pub mod rng;
+pub mod objective;
