@@ -1,1 +1,88 @@
-//! task (to be written)
+//! Targets and the measures of a motion against them (f64; the reference for every
+//! engine, ARCHITECTURE.md "Scores").
+//!
+//! A motion is a sequence of samples `k = 0..=steps` at times `t_k`, with joint postures
+//! `q_k` and (through [`crate::arm::Arm::fk`]) elbow and tip points. Every sample is scored,
+//! the initial one included; ties go to the first sample.
+//!
+//! * [`ball::Ball`]: miss distance `min_k |tip_k - c|` (within the optional time window);
+//!   hit when `<= radius`.
+//! * [`obstacle::Obstacle`]: clearance = the lowest height above the box top of the
+//!   forearm segment elbow->tip (tip included), counting only the part of the segment over
+//!   the footprint; `+inf` when nothing ever passes over it; cleared when `>= margin`.
+//! * Joint-limit margin `min_{k,d} min(q_d - lo_d, hi_d - q_d)` ([`limit_margin`]).
+//! * [`Naturalness`]: Mahalanobis distance of a style to the demonstrations' styles.
+
+pub mod ball;
+pub mod naturalness;
+pub mod obstacle;
+
+pub use ball::Ball;
+pub use naturalness::Naturalness;
+pub use obstacle::Obstacle;
+
+/// A task target, all coordinates in metres in the arm's base frame.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Target {
+    /// Pass the tip through a ball (a via-point).
+    Ball(Ball),
+    /// Pass over a box-shaped obstacle.
+    Obstacle(Obstacle),
+}
+
+/// The measure of one motion against one target.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outcome {
+    /// Ball: miss distance (m). Obstacle: clearance (m, `+inf` if never over the footprint).
+    pub measure: f64,
+    /// Time of the sample that gave `measure` (NaN when no sample counted).
+    pub time: f64,
+    /// Index of that sample.
+    pub index: Option<usize>,
+    /// Whether the target is met (hit: `measure <= radius`; cleared: `measure >= margin`).
+    pub met: bool,
+}
+
+impl Target {
+    /// `"ball"` or `"obstacle"`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Target::Ball(_) => "ball",
+            Target::Obstacle(_) => "obstacle",
+        }
+    }
+
+    /// Measures a motion given its sample times and the elbow and tip points of each sample
+    /// (all three slices of the same length).
+    pub fn evaluate(&self, times: &[f64], elbow: &[[f64; 3]], tip: &[[f64; 3]]) -> Outcome {
+        match self {
+            Target::Ball(b) => {
+                let m = ball::miss(b, times, tip);
+                Outcome {
+                    measure: m.distance,
+                    time: m.time,
+                    index: m.index,
+                    met: m.distance <= b.radius,
+                }
+            }
+            Target::Obstacle(o) => {
+                let c = obstacle::clearance(o, times, elbow, tip);
+                Outcome {
+                    measure: c.clearance,
+                    time: c.time,
+                    index: c.index,
+                    met: c.clearance >= o.margin,
+                }
+            }
+        }
+    }
+}
+
+/// Joint-limit margin of a motion: `min_{k,d} min(q_kd - lo_d, hi_d - q_kd)`
+/// (`+inf` when no joint has a finite limit or the motion is empty).
+pub fn limit_margin<Q: AsRef<[f64]>>(limits: &[(f64, f64)], postures: &[Q]) -> f64 {
+    postures
+        .iter()
+        .map(|q| crate::arm::limit_margin(limits, q.as_ref()))
+        .fold(f64::INFINITY, f64::min)
+}

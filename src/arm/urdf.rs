@@ -1,0 +1,313 @@
+//! URDF loading: the serial chain of revolute joints between a base link and a tip link,
+//! rewritten into the canonical z-form ([`super::chain`]).
+//!
+//! * The path is found by walking parent joints up from the tip link to the base link
+//!   (a URDF is a tree, so the path is unique when it exists).
+//! * `fixed` joints on the path are multiplied into the neighbouring fixed transforms.
+//! * `revolute` joints keep their `<limit lower upper>`; `continuous` joints get
+//!   `(-inf, inf)`.
+//! * `prismatic`, `floating`, `planar`, `spherical` joints, `mimic` joints, zero axes and
+//!   revolute joints with `lower > upper` are refused with [`Error::Robot`] naming the joint.
+//! * Without an explicit base, the tree's root link is the base; without an explicit tip,
+//!   the unique leaf link is the tip (several leaves, i.e. a branching tree, is an error
+//!   listing them).
+
+use super::chain::Fixed;
+use crate::{Error, Result};
+use std::collections::HashMap;
+use std::path::Path;
+
+/// A link on the chain and where it sits: `T_link = Z_joint * offset`, where `Z_joint` is
+/// the frame after `F_joint Rz(q_joint)` (or the base frame when `joint` is `None`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct LinkFrame {
+    /// URDF link name.
+    pub name: String,
+    /// The last joint before this link on the chain.
+    pub joint: Option<usize>,
+    /// Fixed transform from that joint's z-form frame (or the base) to the link frame.
+    pub offset: Fixed,
+}
+
+/// What the URDF loader produces.
+#[derive(Clone, Debug)]
+pub struct ParsedChain {
+    /// Robot name from the URDF.
+    pub robot: String,
+    /// Base link name.
+    pub base: String,
+    /// Tip link name.
+    pub tip: String,
+    /// Revolute/continuous joint names, base to tip.
+    pub joint_names: Vec<String>,
+    /// Joint limits in radians.
+    pub limits: Vec<(f64, f64)>,
+    /// `F_0 .. F_{n-1}, F_tip`.
+    pub fixed: Vec<Fixed>,
+    /// Every link on the path, base to tip.
+    pub links: Vec<LinkFrame>,
+}
+
+fn robot_err(path: Option<&Path>, message: impl Into<String>) -> Error {
+    Error::Robot {
+        path: path.map(Path::to_path_buf),
+        message: message.into(),
+    }
+}
+
+/// Parses URDF text and extracts the chain `base -> tip`. `path` only labels errors.
+pub fn parse_chain(
+    text: &str,
+    path: Option<&Path>,
+    base: Option<&str>,
+    tip: Option<&str>,
+) -> Result<ParsedChain> {
+    let robot = urdf_rs::read_from_string(text)
+        .map_err(|e| robot_err(path, format!("not a valid URDF: {e}")))?;
+    extract(&robot, path, base, tip)
+}
+
+fn extract(
+    robot: &urdf_rs::Robot,
+    path: Option<&Path>,
+    base: Option<&str>,
+    tip: Option<&str>,
+) -> Result<ParsedChain> {
+    let link_names: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
+    if link_names.is_empty() {
+        return Err(robot_err(path, "the URDF has no links"));
+    }
+    // child link -> joint index
+    let mut parent_joint: HashMap<&str, usize> = HashMap::new();
+    let mut has_children: HashMap<&str, bool> = HashMap::new();
+    for (k, j) in robot.joints.iter().enumerate() {
+        for l in [&j.parent.link, &j.child.link] {
+            if !link_names.contains(&l.as_str()) {
+                return Err(robot_err(
+                    path,
+                    format!(
+                        "joint `{}` refers to link `{l}`, which is not defined",
+                        j.name
+                    ),
+                ));
+            }
+        }
+        if parent_joint.insert(j.child.link.as_str(), k).is_some() {
+            return Err(robot_err(
+                path,
+                format!("link `{}` has two parent joints (not a tree)", j.child.link),
+            ));
+        }
+        has_children.insert(j.parent.link.as_str(), true);
+    }
+    let check_link = |name: &str, role: &str| -> Result<()> {
+        if link_names.contains(&name) {
+            Ok(())
+        } else {
+            Err(robot_err(
+                path,
+                format!(
+                    "{role} link `{name}` is not in the URDF (links: {})",
+                    link_names.join(", ")
+                ),
+            ))
+        }
+    };
+    let base_name: String = match base {
+        Some(b) => {
+            check_link(b, "base")?;
+            b.to_string()
+        }
+        None => {
+            let roots: Vec<&str> = link_names
+                .iter()
+                .copied()
+                .filter(|l| !parent_joint.contains_key(l))
+                .collect();
+            if roots.len() != 1 {
+                return Err(robot_err(
+                    path,
+                    format!(
+                        "expected one root link, found {} ({}); give the base link",
+                        roots.len(),
+                        roots.join(", ")
+                    ),
+                ));
+            }
+            roots[0].to_string()
+        }
+    };
+    let tip_name: String = match tip {
+        Some(t) => {
+            check_link(t, "tip")?;
+            t.to_string()
+        }
+        None => {
+            // Leaves below the base.
+            let leaves: Vec<&str> = link_names
+                .iter()
+                .copied()
+                .filter(|l| !has_children.contains_key(l))
+                .filter(|l| is_below(l, &base_name, &parent_joint, robot))
+                .collect();
+            match leaves.len() {
+                1 => leaves[0].to_string(),
+                0 => {
+                    return Err(robot_err(
+                        path,
+                        format!("no link below base `{base_name}`: the chain has no joints"),
+                    ))
+                }
+                _ => {
+                    return Err(robot_err(
+                        path,
+                        format!(
+                            "the tree branches below `{base_name}` (leaves: {}); give the tip link",
+                            leaves.join(", ")
+                        ),
+                    ))
+                }
+            }
+        }
+    };
+
+    // Walk up from the tip.
+    let mut path_joints: Vec<usize> = Vec::new();
+    let mut cur = tip_name.as_str();
+    while cur != base_name {
+        match parent_joint.get(cur) {
+            Some(&k) => {
+                path_joints.push(k);
+                cur = robot.joints[k].parent.link.as_str();
+                if path_joints.len() > robot.joints.len() {
+                    return Err(robot_err(path, "the joint graph has a cycle"));
+                }
+            }
+            None => {
+                return Err(robot_err(
+                    path,
+                    format!("there is no chain from base `{base_name}` down to tip `{tip_name}` (reached root `{cur}`)"),
+                ))
+            }
+        }
+    }
+    path_joints.reverse();
+
+    let mut joint_names = Vec::new();
+    let mut limits = Vec::new();
+    let mut fixed = Vec::new();
+    let mut links = vec![LinkFrame {
+        name: base_name.clone(),
+        joint: None,
+        offset: Fixed::IDENTITY,
+    }];
+    // Accumulated URDF transform since the last revolute joint's child frame (or base),
+    // and that joint's Q (axis rotation).
+    let mut acc = Fixed::IDENTITY;
+    let mut q_prev = Fixed::IDENTITY;
+    for &k in &path_joints {
+        let j = &robot.joints[k];
+        let origin = Fixed::from_xyz_rpy(*j.origin.xyz, *j.origin.rpy);
+        for v in j.origin.xyz.iter().chain(j.origin.rpy.iter()) {
+            if !v.is_finite() {
+                return Err(robot_err(
+                    path,
+                    format!("joint `{}`: origin is not finite", j.name),
+                ));
+            }
+        }
+        match j.joint_type {
+            urdf_rs::JointType::Fixed => {
+                acc = acc.then(&origin);
+            }
+            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
+                if j.mimic.is_some() {
+                    return Err(robot_err(path, format!("joint `{}` is a mimic joint, which is not supported", j.name)));
+                }
+                let a = *j.axis.xyz;
+                let norm = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+                if !norm.is_finite() || norm < 1e-12 {
+                    return Err(robot_err(path, format!("joint `{}`: axis {a:?} is zero or not finite", j.name)));
+                }
+                let axis = [a[0] / norm, a[1] / norm, a[2] / norm];
+                let q = Fixed::z_to_axis(axis);
+                let a_i = acc.then(&origin);
+                fixed.push(q_prev.inverse().then(&a_i).then(&q).cleaned());
+                let lim = if j.joint_type == urdf_rs::JointType::Continuous {
+                    (f64::NEG_INFINITY, f64::INFINITY)
+                } else {
+                    let (lo, hi) = (j.limit.lower, j.limit.upper);
+                    if lo.is_nan() || hi.is_nan() || lo > hi {
+                        return Err(robot_err(path, format!("joint `{}`: limit lower {lo} > upper {hi}", j.name)));
+                    }
+                    (lo, hi)
+                };
+                joint_names.push(j.name.clone());
+                limits.push(lim);
+                q_prev = q;
+                acc = Fixed::IDENTITY;
+            }
+            ref other => {
+                return Err(robot_err(
+                    path,
+                    format!(
+                        "joint `{}` is {other:?}; only revolute, continuous and fixed joints are supported",
+                        j.name
+                    ),
+                ))
+            }
+        }
+        let joint = if joint_names.is_empty() {
+            None
+        } else {
+            Some(joint_names.len() - 1)
+        };
+        let offset = if joint.is_some() {
+            q_prev.inverse().then(&acc).cleaned()
+        } else {
+            acc
+        };
+        links.push(LinkFrame {
+            name: j.child.link.clone(),
+            joint,
+            offset,
+        });
+    }
+    if joint_names.is_empty() {
+        return Err(robot_err(
+            path,
+            format!("no revolute joint between `{base_name}` and `{tip_name}`"),
+        ));
+    }
+    // F_tip = Q_{n-1}^T A_tip.
+    fixed.push(q_prev.inverse().then(&acc).cleaned());
+    // F_0 = A_0 Q_0 (q_prev for joint 0 was identity, so the formula above already holds).
+    Ok(ParsedChain {
+        robot: robot.name.clone(),
+        base: base_name,
+        tip: tip_name,
+        joint_names,
+        limits,
+        fixed,
+        links,
+    })
+}
+
+fn is_below(
+    link: &str,
+    base: &str,
+    parent_joint: &HashMap<&str, usize>,
+    robot: &urdf_rs::Robot,
+) -> bool {
+    let mut cur = link;
+    for _ in 0..=robot.joints.len() {
+        if cur == base {
+            return true;
+        }
+        match parent_joint.get(cur) {
+            Some(&k) => cur = robot.joints[k].parent.link.as_str(),
+            None => return false,
+        }
+    }
+    false
+}
