@@ -1,0 +1,184 @@
+//! The sweep driver on a synthetic demonstration set (independent of the built-in sets):
+//! 12 smooth joint motions of the built-in arm between one start and one goal posture,
+//! each bent by three bump shapes with different amplitudes. Balls placed on the tip
+//! path of a style *between* the demonstrations must be hit within 1 mm, the reported
+//! measures must agree with the f64 reference, and an out-of-reach ball is reported with
+//! its true miss distance.
+
+use sdmp::arm::Arm;
+use sdmp::engine::cpu::CpuEngine;
+use sdmp::learn::{learn, Demonstration, Demonstrations, LearnConfig, StyleCount};
+use sdmp::model::Model;
+use sdmp::sweep::{self, rng::Rng, SweepConfig};
+use sdmp::task::{Ball, Naturalness, Target};
+
+const Q_START: [f64; 4] = [0.3, 0.4, -0.5, 0.8];
+const Q_END: [f64; 4] = [1.4, 0.6, 0.6, 0.5];
+
+fn demos() -> Demonstrations {
+    let mut rng = Rng::new(2024);
+    let n = 201;
+    let mut out = Vec::new();
+    for m in 0..12 {
+        let a: Vec<f64> = (0..3).map(|_| 0.5 * (rng.uniform() - 0.5)).collect();
+        let dur = 1.0 + 0.1 * (rng.uniform() - 0.5);
+        let times: Vec<f64> = (0..n).map(|i| dur * i as f64 / (n - 1) as f64).collect();
+        let mut pos = Vec::with_capacity(n * 4);
+        for &t in &times {
+            let u = t / dur;
+            let mj = 10.0 * u.powi(3) - 15.0 * u.powi(4) + 6.0 * u.powi(5);
+            let bump = [
+                (std::f64::consts::PI * u).sin().powi(2),
+                (2.0 * std::f64::consts::PI * u).sin() * (std::f64::consts::PI * u).sin(),
+                (std::f64::consts::PI * u).sin().powi(4),
+            ];
+            for d in 0..4 {
+                let mix = [
+                    [1.0, 0.3, 0.0],
+                    [0.2, 1.0, 0.4],
+                    [0.0, 0.5, 1.0],
+                    [0.6, 0.0, 0.8],
+                ][d];
+                let b: f64 = (0..3).map(|k| a[k] * mix[k] * bump[k]).sum();
+                pos.push(Q_START[d] + (Q_END[d] - Q_START[d]) * mj + b);
+            }
+        }
+        out.push(Demonstration::new(format!("demo{m:02}"), 4, times, pos).unwrap());
+    }
+    Demonstrations::new((1..=4).map(|d| format!("q{d}")).collect(), out).unwrap()
+}
+
+fn model() -> Model {
+    let cfg = LearnConfig {
+        styles: StyleCount::Fixed(3),
+        ..LearnConfig::default()
+    };
+    learn(&demos(), &cfg).unwrap().0
+}
+
+fn cfg(samples: usize) -> SweepConfig {
+    SweepConfig {
+        samples,
+        rounds: 3,
+        top: 4,
+        seed: 7,
+        ..SweepConfig::default()
+    }
+}
+
+#[test]
+fn balls_between_demos_are_hit_within_a_millimetre_and_confirmed_on_the_reference() {
+    let model = model();
+    let arm = Arm::builtin();
+    let setup = sweep::default_setup(&model).unwrap();
+    let nat = Naturalness::from_styles(&model.styles).unwrap();
+    let mut engine = CpuEngine::new();
+    let mut rng = Rng::new(99);
+    let mut hits = 0;
+    let trials = 6;
+    for trial in 0..trials {
+        // A style inside the demos' span: a random convex mix of three demo styles.
+        let w: Vec<f64> = (0..3).map(|_| rng.uniform() + 0.1).collect();
+        let ws: f64 = w.iter().sum();
+        let idx = [trial % 12, (trial + 5) % 12, (trial + 9) % 12];
+        let style: Vec<f64> = (0..3)
+            .map(|j| (0..3).map(|k| w[k] / ws * model.styles[idx[k]][j]).sum())
+            .collect();
+        let m = sweep::motion(&model, &arm, &setup, &style).unwrap();
+        let k = m.tip.len() * (3 + trial % 4) / 8;
+        let target = Target::Ball(Ball {
+            position: m.tip[k],
+            radius: 0.02,
+            window: None,
+        });
+        let res = sweep::sweep(
+            &mut engine,
+            &model,
+            &arm,
+            &target,
+            &setup,
+            &cfg(4096),
+            &mut |_| {},
+        )
+        .unwrap();
+        eprintln!(
+            "trial {trial}: met {} miss {:?} nat {:.2} stage {} stages {:?}",
+            res.met,
+            res.best.measures.miss_distance,
+            res.best.measures.naturalness,
+            res.best.stage,
+            res.stages
+                .iter()
+                .map(|s| (s.rollouts, s.best_cost))
+                .collect::<Vec<_>>()
+        );
+        assert!(res.reachable);
+        assert_eq!(res.stages.len(), 3);
+        assert_eq!(res.stages[0].rollouts, 4096);
+        let miss = res.best.measures.miss_distance.unwrap();
+        if res.met && miss <= 1e-3 {
+            hits += 1;
+        }
+        // The reported measures are those of the f64 reference path.
+        let again = sweep::reference_measures(&model, &arm, &target, &setup, &nat, &res.best.style);
+        assert_eq!(again, res.best.measures);
+        assert!(res.top.len() >= 1 && res.top[0] == res.best);
+    }
+    assert!(
+        hits >= trials - 0,
+        "{hits} of {trials} balls hit within 1 mm"
+    );
+}
+
+#[test]
+fn same_seed_same_result_and_unreachable_ball_reports_true_distance() {
+    let model = model();
+    let arm = Arm::builtin();
+    let setup = sweep::default_setup(&model).unwrap();
+    let mut engine = CpuEngine::new();
+    let target = Target::Ball(Ball {
+        position: [2.0, 0.3, -0.2],
+        radius: 0.02,
+        window: None,
+    });
+    let a = sweep::sweep(
+        &mut engine,
+        &model,
+        &arm,
+        &target,
+        &setup,
+        &cfg(2048),
+        &mut |_| {},
+    )
+    .unwrap();
+    let b = sweep::sweep(
+        &mut engine,
+        &model,
+        &arm,
+        &target,
+        &setup,
+        &cfg(2048),
+        &mut |_| {},
+    )
+    .unwrap();
+    assert_eq!(a.best, b.best);
+    assert!(!a.met && !a.reachable);
+    assert!(a.unreachable_reason.is_some());
+    assert_eq!(
+        a.stages[1].rollouts, 0,
+        "no refine for an unreachable target"
+    );
+    // True distance: the reference miss of the best style, at least the workspace bound.
+    let (p0, r) = sweep::reach_bound(&arm);
+    let d = ((2.0 - p0[0]).powi(2) + (0.3 - p0[1]).powi(2) + (-0.2 - p0[2]).powi(2)).sqrt();
+    let miss = a.best.measures.miss_distance.unwrap();
+    assert!(
+        miss >= d - r - 1e-9,
+        "miss {miss} below the bound {}",
+        d - r
+    );
+    assert!(
+        miss < d,
+        "the polish should bring the tip towards the ball: {miss} vs {d}"
+    );
+}
