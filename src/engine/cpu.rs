@@ -1,1 +1,382 @@
-//! engine::cpu (to be written)
+//! The CPU backend: the lane-parallel f32 batch integrator of [`crate::rollout::batch`]
+//! (rayon over blocks of [`LANES`] rollouts) plus a scoring observer.
+//!
+//! There is no integration loop here: [`crate::rollout::batch::run`] integrates (the f32
+//! step of ARCHITECTURE.md, bit-identical to the f32 twin) and calls
+//! [`ScoreObserver::observe`] with the block's positions `y[d][lane]` at every sample.
+//! The observer does, per sample and lane, what the shader does:
+//!
+//! * divergence: `sum_d |y_d|` (in d order) non-finite -> [`FLAG_DIVERGED`];
+//! * limits: `margin = min(margin, min(y_d - lo_d, hi_d - y_d))` over the arm's joints;
+//! * ball (samples in the window): tip by the arm's f32 lane FK
+//!   ([`crate::arm::fk_lanes`]), `r = tip - c`, `d2 = r.x r.x + r.y r.y + r.z r.z`, keep
+//!   the first minimum; measure `sqrt(d2_min)`;
+//! * obstacle: elbow and tip by the same FK; Liang-Barsky clip of the segment
+//!   elbow->tip to the footprint in xy (`p s <= q` for the four edges), heights above
+//!   the top at both clip ends, keep the first minimum;
+//! * joint: `max_d |y_d(T) - g_d|` at the last sample.
+//!
+//! Values that never got a sample (`BIG`) and limit margins `>= 1e38` are reported as
+//! `+inf`. A diverged rollout's measure and time are unspecified (only its flag counts).
+//! The `joint` objective without an arm observes only the first and last samples
+//! (the integrator's `EVERY_STEP = false` path, workload W1); a non-finite state never
+//! becomes finite again, so the final check flags the same rollouts.
+//!
+//! Per-rollout tau: grouped by tau like the GPU engine ([`Problem::tau_groups`]).
+
+use rayon::prelude::*;
+
+use super::problem::{ChainF32, BIG};
+use super::score::FLAG_DIVERGED;
+use super::{BackendInfo, Batch, Engine, Objective, PhaseTiming, Problem, Score, TauTables};
+use crate::arm::fk_lanes;
+use crate::dmp::{ForcingScale, StepCoeffsF32};
+use crate::rollout::batch::{self, BatchObserver, GoalSpec, LANES};
+use crate::rollout::twin::forcing_factors_f32;
+use crate::rollout::{twin_positions, PhaseTable};
+use crate::{Error, Result};
+
+const MAXD: usize = super::problem::MAX_DOFS;
+
+/// Per-rollout output of the observer: the score and the final positions.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Observed {
+    /// The score (measure filled in for task objectives).
+    pub score: Score,
+    /// `y_d(T)`.
+    pub y_final: [f32; MAXD],
+}
+
+/// Per-block running values.
+#[derive(Debug, Clone)]
+pub struct ScoreState {
+    best: [f32; LANES],
+    best_k: [u32; LANES],
+    margin: [f32; LANES],
+    flags: [u32; LANES],
+    y_final: [[f32; LANES]; MAXD],
+}
+
+/// The scoring observer (see the module docs).
+#[derive(Debug, Clone)]
+pub struct ScoreObserver<'a> {
+    chain: Option<&'a ChainF32>,
+    objective: Objective,
+    k_window: (u32, u32),
+    steps: usize,
+    dt: f32,
+}
+
+impl<'a> ScoreObserver<'a> {
+    /// The observer for a problem.
+    pub fn new(problem: &'a Problem) -> ScoreObserver<'a> {
+        ScoreObserver {
+            chain: problem.chain(),
+            objective: *problem.objective(),
+            k_window: problem.k_window(),
+            steps: problem.steps(),
+            dt: problem.dt() as f32,
+        }
+    }
+}
+
+#[inline(always)]
+fn non_finite(x: f32) -> bool {
+    (x.to_bits() & 0x7f80_0000) == 0x7f80_0000
+}
+
+/// Liang-Barsky: lowest height above `top` of the part of segment e->t over the
+/// footprint `[x0, x1] x [y0, y1]`; `BIG` when none is (same arithmetic as the shader).
+#[inline(always)]
+pub fn clearance_f32(e: [f32; 3], t: [f32; 3], fp: [f32; 4], top: f32) -> f32 {
+    let d = [t[0] - e[0], t[1] - e[1], t[2] - e[2]];
+    let ps = [-d[0], d[0], -d[1], d[1]];
+    let qs = [e[0] - fp[0], fp[1] - e[0], e[1] - fp[2], fp[3] - e[1]];
+    let mut s0 = 0.0f32;
+    let mut s1 = 1.0f32;
+    let mut inside = true;
+    for m in 0..4 {
+        let (pm, qm) = (ps[m], qs[m]);
+        if pm == 0.0 {
+            if qm < 0.0 {
+                inside = false;
+            }
+        } else {
+            let r = qm / pm;
+            if pm < 0.0 {
+                s0 = s0.max(r);
+            } else {
+                s1 = s1.min(r);
+            }
+        }
+    }
+    if !inside || s0 > s1 {
+        return BIG;
+    }
+    let h0 = e[2] + s0 * d[2] - top;
+    let h1 = e[2] + s1 * d[2] - top;
+    h0.min(h1)
+}
+
+impl BatchObserver for ScoreObserver<'_> {
+    type State = ScoreState;
+    type Output = Observed;
+
+    fn init(&self, _lanes: usize) -> ScoreState {
+        ScoreState { best: [BIG; LANES], best_k: [0; LANES], margin: [BIG; LANES], flags: [0; LANES], y_final: [[0.0; LANES]; MAXD] }
+    }
+
+    #[inline]
+    fn observe(&self, st: &mut ScoreState, k: usize, y: &[[f32; LANES]]) {
+        let dn = y.len();
+        // divergence
+        let mut chk = [0.0f32; LANES];
+        for l in 0..LANES {
+            chk[l] = y[0][l].abs();
+        }
+        for row in &y[1..] {
+            for l in 0..LANES {
+                chk[l] += row[l].abs();
+            }
+        }
+        for l in 0..LANES {
+            st.flags[l] |= non_finite(chk[l]) as u32 * FLAG_DIVERGED;
+        }
+        if k == self.steps {
+            st.y_final[..dn].copy_from_slice(y);
+        }
+        let Some(chain) = self.chain else { return };
+        for (d, row) in y.iter().enumerate() {
+            let (lo, hi) = (chain.lo[d], chain.hi[d]);
+            for l in 0..LANES {
+                st.margin[l] = st.margin[l].min((row[l] - lo).min(hi - row[l]));
+            }
+        }
+        match self.objective {
+            Objective::Joint => {}
+            Objective::Ball(b) => {
+                let kk = k as u32;
+                if kk < self.k_window.0 || kk > self.k_window.1 {
+                    return;
+                }
+                let mut elbow = [[0.0f32; LANES]; 3];
+                let mut tip = [[0.0f32; LANES]; 3];
+                fk_lanes(&chain.zchain, y, &mut elbow, &mut tip);
+                let c = [b.center[0] as f32, b.center[1] as f32, b.center[2] as f32];
+                for l in 0..LANES {
+                    let rx = tip[0][l] - c[0];
+                    let ry = tip[1][l] - c[1];
+                    let rz = tip[2][l] - c[2];
+                    let d2 = rx * rx + ry * ry + rz * rz;
+                    if d2 < st.best[l] {
+                        st.best[l] = d2;
+                        st.best_k[l] = kk;
+                    }
+                }
+            }
+            Objective::Obstacle(o) => {
+                let mut elbow = [[0.0f32; LANES]; 3];
+                let mut tip = [[0.0f32; LANES]; 3];
+                fk_lanes(&chain.zchain, y, &mut elbow, &mut tip);
+                let fp = [o.x.0 as f32, o.x.1 as f32, o.y.0 as f32, o.y.1 as f32];
+                let top = o.top as f32;
+                for l in 0..LANES {
+                    let h = clearance_f32(
+                        [elbow[0][l], elbow[1][l], elbow[2][l]],
+                        [tip[0][l], tip[1][l], tip[2][l]],
+                        fp,
+                        top,
+                    );
+                    if h < st.best[l] {
+                        st.best[l] = h;
+                        st.best_k[l] = k as u32;
+                    }
+                }
+            }
+        }
+    }
+
+    fn finish(&self, st: ScoreState, out: &mut [Observed]) {
+        for (l, o) in out.iter_mut().enumerate() {
+            let (measure, time) = match self.objective {
+                Objective::Joint => (0.0, self.steps as f32 * self.dt),
+                _ => {
+                    let m = if st.best[l] >= BIG {
+                        f32::INFINITY
+                    } else if matches!(self.objective, Objective::Ball(_)) {
+                        st.best[l].sqrt()
+                    } else {
+                        st.best[l]
+                    };
+                    (m, st.best_k[l] as f32 * self.dt)
+                }
+            };
+            let margin = if st.margin[l] >= 1.0e38 { f32::INFINITY } else { st.margin[l] };
+            o.score = Score { measure, time, limit_margin: margin, flags: st.flags[l] };
+            for d in 0..MAXD {
+                o.y_final[d] = st.y_final[d][l];
+            }
+        }
+    }
+}
+
+/// Positions only at the first and last sample (the `joint` objective without an arm).
+struct FinalObserver {
+    steps: usize,
+    dt: f32,
+}
+
+impl BatchObserver for FinalObserver {
+    type State = ([u32; LANES], [[f32; LANES]; MAXD]);
+    type Output = Observed;
+    const EVERY_STEP: bool = false;
+    fn init(&self, _lanes: usize) -> Self::State {
+        ([0; LANES], [[0.0; LANES]; MAXD])
+    }
+    fn observe(&self, st: &mut Self::State, k: usize, y: &[[f32; LANES]]) {
+        for l in 0..LANES {
+            let mut chk = y[0][l].abs();
+            for row in &y[1..] {
+                chk += row[l].abs();
+            }
+            st.0[l] |= non_finite(chk) as u32 * FLAG_DIVERGED;
+        }
+        if k == self.steps {
+            st.1[..y.len()].copy_from_slice(y);
+        }
+    }
+    fn finish(&self, st: Self::State, out: &mut [Observed]) {
+        for (l, o) in out.iter_mut().enumerate() {
+            o.score = Score { measure: 0.0, time: self.steps as f32 * self.dt, limit_margin: f32::INFINITY, flags: st.0[l] };
+            for d in 0..MAXD {
+                o.y_final[d] = st.1[d][l];
+            }
+        }
+    }
+}
+
+fn phase_table(problem: &Problem, t: &TauTables) -> PhaseTable {
+    PhaseTable {
+        steps: problem.steps(),
+        dofs: problem.dofs(),
+        styles: problem.n_styles(),
+        tau: t.tau,
+        dt: problem.dt(),
+        data: t.phase.clone(),
+    }
+}
+
+fn coeffs(t: &TauTables) -> StepCoeffsF32 {
+    let c = t.coeffs;
+    StepCoeffsF32 { p00: c[0], p01: c[1], p10: c[2], p11: c[3], a0: c[4], a1: c[5], b0: c[6], b1: c[7] }
+}
+
+/// The multi-threaded CPU backend (rayon's global pool).
+#[derive(Debug, Default)]
+pub struct CpuEngine {
+    timing: PhaseTiming,
+}
+
+impl CpuEngine {
+    /// A CPU engine on the global rayon pool.
+    pub fn new() -> CpuEngine {
+        CpuEngine::default()
+    }
+
+    /// Scores rollouts sharing one tau (styles/goals already gathered).
+    fn score_group(problem: &Problem, tables: &TauTables, styles: &[f32], goals: Option<&[f32]>) -> Result<Vec<Score>> {
+        let table = phase_table(problem, tables);
+        let c = coeffs(tables);
+        let goal_spec = match goals {
+            Some(g) => GoalSpec::PerRollout(g),
+            None => GoalSpec::Shared(problem.goal()),
+        };
+        let scale = if problem.goal_offset_scale() { ForcingScale::GoalOffset } else { ForcingScale::Unit };
+        let observed = if problem.chain().is_none() && matches!(problem.objective(), Objective::Joint) {
+            let obs = FinalObserver { steps: problem.steps(), dt: problem.dt() as f32 };
+            batch::run(&table, &c, styles, goal_spec, problem.y0(), scale, &obs)?
+        } else {
+            let obs = ScoreObserver::new(problem);
+            batch::run(&table, &c, styles, goal_spec, problem.y0(), scale, &obs)?
+        };
+        let dn = problem.dofs();
+        let joint = matches!(problem.objective(), Objective::Joint);
+        Ok(observed
+            .par_iter()
+            .enumerate()
+            .map(|(i, o)| {
+                let mut s = o.score;
+                if joint {
+                    let g = goals.map_or(problem.goal(), |g| &g[i * dn..(i + 1) * dn]);
+                    let mut m = (o.y_final[0] - g[0]).abs();
+                    for d in 1..dn {
+                        m = m.max((o.y_final[d] - g[d]).abs());
+                    }
+                    s.measure = m;
+                }
+                s
+            })
+            .collect())
+    }
+}
+
+fn gather(src: &[f32], width: usize, idx: &[u32]) -> Vec<f32> {
+    idx.iter().flat_map(|&i| src[i as usize * width..(i as usize + 1) * width].iter().copied()).collect()
+}
+
+impl Engine for CpuEngine {
+    fn info(&self) -> BackendInfo {
+        BackendInfo { backend: "cpu".into(), adapter: format!("{} threads, {LANES} f32 lanes", rayon::current_num_threads()), device_type: "Cpu".into() }
+    }
+
+    fn score(&mut self, problem: &Problem, batch: &Batch<'_>) -> Result<Vec<Score>> {
+        let t0 = std::time::Instant::now();
+        let n = problem.check_batch(batch)?;
+        let out = match problem.tau_groups(batch) {
+            None => CpuEngine::score_group(problem, problem.tables(), batch.styles, batch.goals)?,
+            Some(groups) => {
+                let mut out = vec![Score::default(); n];
+                let (j, d) = (problem.n_styles(), problem.dofs());
+                for (tau, idx) in groups {
+                    let tables = problem.tables_for(tau)?;
+                    let s = gather(batch.styles, j, &idx);
+                    let g = batch.goals.map(|g| gather(g, d, &idx));
+                    let res = CpuEngine::score_group(problem, &tables, &s, g.as_deref())?;
+                    for (r, &i) in res.into_iter().zip(&idx) {
+                        out[i as usize] = r;
+                    }
+                }
+                out
+            }
+        };
+        self.timing = PhaseTiming { dispatch: t0.elapsed().as_secs_f64(), ..Default::default() };
+        Ok(out)
+    }
+
+    fn timing(&self) -> PhaseTiming {
+        self.timing
+    }
+
+    fn trajectories(&mut self, problem: &Problem, batch: &Batch<'_>, which: &[usize]) -> Result<Vec<Vec<f32>>> {
+        let n = problem.check_batch(batch)?;
+        if let Some(&bad) = which.iter().find(|&&w| w >= n) {
+            return Err(Error::invalid("trajectory index", format!("rollout {bad} of a batch of {n}")));
+        }
+        let (j, d) = (problem.n_styles(), problem.dofs());
+        let scale = if problem.goal_offset_scale() { ForcingScale::GoalOffset } else { ForcingScale::Unit };
+        let mut out = Vec::with_capacity(which.len());
+        for &w in which {
+            let tau = batch.taus.map_or(problem.setup().tau as f32, |t| t[w]);
+            let tables = problem.tables_for(tau)?;
+            let table = phase_table(problem, &tables);
+            let s = &batch.styles[w * j..(w + 1) * j];
+            let g = batch.goals.map_or(problem.goal(), |g| &g[w * d..(w + 1) * d]);
+            let kd = forcing_factors_f32(scale, problem.y0(), g);
+            let mut y = vec![0.0f32; (problem.steps() + 1) * d];
+            // the f32 twin: bit-identical to the batch integrator
+            twin_positions(&table, &coeffs(&tables), s, g, problem.y0(), &kd, &mut y);
+            out.push(y);
+        }
+        Ok(out)
+    }
+}

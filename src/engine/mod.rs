@@ -12,8 +12,11 @@ pub mod cpu;
 pub mod gpu;
 pub mod problem;
 pub mod score;
+pub mod workload;
 
-pub use problem::{Batch, Problem, RolloutSetup};
+pub use problem::{
+    BallSpec, Batch, ChainF32, Objective, ObstacleSpec, Problem, RolloutSetup, TauTables,
+};
 pub use score::Score;
 
 use crate::Result;
@@ -37,4 +40,78 @@ pub trait Engine {
     /// Integrates every rollout of `batch` under `problem` and scores it against the
     /// problem's target. Returns one [`Score`] per rollout, in batch order.
     fn score(&mut self, problem: &Problem, batch: &Batch<'_>) -> Result<Vec<Score>>;
+
+    /// Where the time of the last [`Engine::score`] call went.
+    fn timing(&self) -> PhaseTiming {
+        PhaseTiming::default()
+    }
+
+    /// The joint trajectories `y[k][d]` (`(steps + 1) * D` values, row-major) of the
+    /// rollouts `which` of `batch`, integrated exactly as [`Engine::score`] does.
+    fn trajectories(
+        &mut self,
+        problem: &Problem,
+        batch: &Batch<'_>,
+        which: &[usize],
+    ) -> Result<Vec<Vec<f32>>>;
+}
+
+/// Time split of one scoring call, seconds.
+///
+/// `setup`: device creation (first GPU engine of the process) and pipeline compilation
+/// (first use of a problem shape); `upload`: writing inputs; `dispatch`: computing
+/// (GPU: host time blocked on the queue; CPU: the whole parallel integration);
+/// `readback`: copying scores out.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PhaseTiming {
+    /// Device / pipeline creation, s.
+    pub setup: f64,
+    /// Input upload, s.
+    pub upload: f64,
+    /// Compute, s.
+    pub dispatch: f64,
+    /// Score read-back, s.
+    pub readback: f64,
+}
+
+impl PhaseTiming {
+    /// Sum of the four phases, s.
+    pub fn total(&self) -> f64 {
+        self.setup + self.upload + self.dispatch + self.readback
+    }
+}
+
+/// Which engine to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BackendChoice {
+    /// A GPU adapter when one exists, else the CPU backend.
+    #[default]
+    Auto,
+    /// The GPU engine; an error when no adapter exists.
+    Gpu,
+    /// The CPU engine.
+    Cpu,
+}
+
+/// Creates the engine for `choice`. Returns it and, for `Auto`, a note saying which
+/// backend was picked and why (e.g. "no GPU adapter (...): using the CPU backend").
+pub fn select_backend(choice: BackendChoice) -> Result<(Box<dyn Engine>, Option<String>)> {
+    match choice {
+        BackendChoice::Cpu => Ok((Box::new(cpu::CpuEngine::new()), None)),
+        BackendChoice::Gpu => Ok((Box::new(gpu::GpuEngine::new()?), None)),
+        BackendChoice::Auto => match gpu::GpuEngine::new() {
+            Ok(g) => {
+                let i = g.info();
+                let note = format!(
+                    "backend auto: using the GPU adapter {} [{}]",
+                    i.adapter, i.device_type
+                );
+                Ok((Box::new(g), Some(note)))
+            }
+            Err(e) => Ok((
+                Box::new(cpu::CpuEngine::new()),
+                Some(format!("backend auto: {e}; using the CPU backend")),
+            )),
+        },
+    }
 }

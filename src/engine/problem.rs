@@ -1,14 +1,551 @@
-//! engine::problem (placeholder; the engine owner replaces it).
+//! Everything a batch of rollouts needs, pre-tabulated in f32 once per problem.
+//!
+//! A [`Problem`] fixes the model (D DoFs, J style dimensions), the rollout setup
+//! (`y0`, default goal `g`, `tau`, `dt`, `steps`), the arm (its z-form chain and joint
+//! limits, when the target is in task space) and the [`Objective`]. From them it
+//! tabulates, in f64 and stored as f32 (ARCHITECTURE.md, "The integrator"):
+//!
+//! * the phase table `B[k][d][j] = x_k sum_i psi_i(x_k) w_dji / sum_i psi_i(x_k)`,
+//!   `x_k = exp(-alpha_x k dt / tau)`, row-major `[k][d][j]`, `k = 0..=steps`;
+//! * the FOH step coefficients `p00 p01 p10 p11 a0 a1 b0 b1` of
+//!   `[e, z]_{k+1} = Phi [e, z]_k + (G0 - G1) f_k + G1 f_{k+1}`;
+//! * the chain `F_0 .. F_{n-1}, F_tip` and the limits `lo_d, hi_d` (unlimited joints get
+//!   `-BIG/+BIG`, `BIG = 3e38`, so every backend reports `+inf` for them);
+//! * the target: ball centre, radius and the sample window `k_lo..=k_hi`, or the
+//!   obstacle footprint, top height and margin.
+//!
+//! Both tables depend on `tau`. A [`Batch`] may carry a `tau` per rollout; engines then
+//! **group the rollouts by tau** (bitwise-equal f32 values) and retabulate once per
+//! distinct tau through [`Problem::tables_for`] (cost `O(steps * D * J * N)` per distinct
+//! tau on the CPU, independent of the group's size). This keeps the per-step kernel as
+//! cheap as the shared-tau case; a batch where every rollout has its own tau pays one
+//! table per rollout, which is documented rather than hidden.
 
-/// The rollout setup shared by a batch (placeholder).
-#[derive(Debug, Clone)]
-pub struct RolloutSetup {}
-/// A scoring problem (placeholder).
-#[derive(Debug)]
-pub struct Problem {}
-/// A batch of styles (placeholder).
-#[derive(Debug)]
+use std::sync::Arc;
+
+use crate::arm::{Arm, ZChainF32};
+use crate::dmp::{ForcingScale, StepCoeffs};
+use crate::model::Model;
+use crate::{Error, Result};
+
+/// Sentinel for "unlimited" joint limits and "nothing found yet" (finite, so that
+/// finite-math shader compilers cannot fold it away). Results `>= 1e38` are reported as `+inf`.
+pub const BIG: f32 = 3.0e38;
+
+/// The rollout setup shared by a batch (f64, as given by the caller).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RolloutSetup {
+    /// Initial position per DoF (`z(0) = 0`).
+    pub y0: Vec<f64>,
+    /// Default goal per DoF (a batch may override it per rollout).
+    pub goal: Vec<f64>,
+    /// Temporal scaling tau, s (> 0).
+    pub tau: f64,
+    /// Time step, s (> 0).
+    pub dt: f64,
+    /// Number of steps; samples are `t_k = k dt`, `k = 0..=steps`.
+    pub steps: usize,
+}
+
+/// A ball via-point in task space (the tip must pass within `radius` of `center`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BallSpec {
+    /// Centre, m, in the arm's base frame.
+    pub center: [f64; 3],
+    /// Hit radius, m.
+    pub radius: f64,
+    /// Optional time window `[t0, t1]`, s: only samples with `t0 <= t_k <= t1` count.
+    pub window: Option<(f64, f64)>,
+}
+
+/// A box obstacle: footprint `[x_lo, x_hi] x [y_lo, y_hi]`, top at height `top`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObstacleSpec {
+    /// Footprint extent in x, m (`x.0 < x.1`).
+    pub x: (f64, f64),
+    /// Footprint extent in y, m (`y.0 < y.1`).
+    pub y: (f64, f64),
+    /// Height of the top face, m.
+    pub top: f64,
+    /// Required clearance, m.
+    pub margin: f64,
+}
+
+/// What a rollout is scored against (ARCHITECTURE.md, "Scores").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Objective {
+    /// Final goal error in joint space, `max_d |y_d(T) - g_d|` (no arm needed).
+    Joint,
+    /// Miss distance of the tip to a ball.
+    Ball(BallSpec),
+    /// Clearance of the forearm and tip over a box.
+    Obstacle(ObstacleSpec),
+}
+
+impl Objective {
+    /// Shader code of the objective: 0 joint, 1 ball, 2 obstacle.
+    pub fn code(&self) -> u32 {
+        match self {
+            Objective::Joint => 0,
+            Objective::Ball(_) => 1,
+            Objective::Obstacle(_) => 2,
+        }
+    }
+
+    /// Short name: `joint`, `ball` or `obstacle`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Objective::Joint => "joint",
+            Objective::Ball(_) => "ball",
+            Objective::Obstacle(_) => "obstacle",
+        }
+    }
+}
+
+/// The arm as the engines see it: the f32 z-form chain (`F_0 .. F_{n-1}, F_tip`, elbow
+/// joint) and the joint limits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainF32 {
+    /// The chain in f32 (shared with the CPU lane FK).
+    pub zchain: ZChainF32,
+    /// Lower joint limits, rad (`-BIG`: unlimited).
+    pub lo: Vec<f32>,
+    /// Upper joint limits, rad (`+BIG`: unlimited).
+    pub hi: Vec<f32>,
+}
+
+impl ChainF32 {
+    /// The engines' view of an arm: f32 chain, limits clamped to `[-BIG, BIG]`
+    /// (continuous joints, with infinite limits, become `-BIG/+BIG`).
+    pub fn from_arm(arm: &Arm) -> ChainF32 {
+        let clamp = |v: f64| (v.clamp(-(BIG as f64), BIG as f64)) as f32;
+        ChainF32 {
+            zchain: arm.zchain_f32(),
+            lo: arm.limits().iter().map(|l| clamp(l.0)).collect(),
+            hi: arm.limits().iter().map(|l| clamp(l.1)).collect(),
+        }
+    }
+
+    /// Number of joints.
+    pub fn joints(&self) -> usize {
+        self.zchain.fixed.len().saturating_sub(1)
+    }
+
+    /// Elbow joint index.
+    pub fn elbow(&self) -> usize {
+        self.zchain.elbow
+    }
+}
+
+/// The tau-dependent tables: phase table and FOH step coefficients, in f32.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TauTables {
+    /// The tau they were computed for, s.
+    pub tau: f64,
+    /// `B[k][d][j]`, row-major, `(steps + 1) * D * J` values.
+    pub phase: Vec<f32>,
+    /// `[p00, p01, p10, p11, a0, a1, b0, b1]`.
+    pub coeffs: [f32; 8],
+}
+
+/// Computes [`TauTables`] for a tau (the model's kernels, weights and gains live inside).
+pub type Tabulator = Arc<dyn Fn(f64) -> Result<TauTables> + Send + Sync>;
+
+/// A scoring problem: everything a batch needs, in f32.
+#[derive(Clone)]
+pub struct Problem {
+    dofs: usize,
+    n_styles: usize,
+    setup: RolloutSetup,
+    y0: Vec<f32>,
+    goal: Vec<f32>,
+    goal_offset_scale: bool,
+    tables: TauTables,
+    tabulator: Tabulator,
+    chain: Option<ChainF32>,
+    objective: Objective,
+    k_window: (u32, u32),
+}
+
+impl std::fmt::Debug for Problem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Problem")
+            .field("dofs", &self.dofs)
+            .field("n_styles", &self.n_styles)
+            .field("setup", &self.setup)
+            .field("goal_offset_scale", &self.goal_offset_scale)
+            .field("objective", &self.objective)
+            .field("chain", &self.chain)
+            .finish_non_exhaustive()
+    }
+}
+
+/// The largest DoF count the engines support (shader register arrays).
+pub const MAX_DOFS: usize = 8;
+/// The largest style dimension the engines support.
+pub const MAX_STYLES: usize = 16;
+
+fn finite_all(what: &str, v: &[f64]) -> Result<()> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(Error::invalid(
+            what,
+            format!("entry {i} is {} (expected a finite number)", v[i]),
+        )),
+        None => Ok(()),
+    }
+}
+
+impl Problem {
+    /// The problem of rolling out `model` from `setup`, on `arm` (needed for ball and
+    /// obstacle objectives; for `Joint` it adds the joint-limit margin), scored by
+    /// `objective`. Tabulates the phase table and step coefficients for `setup.tau`
+    /// (and keeps a copy of the model to retabulate for per-rollout taus).
+    pub fn new(
+        model: &Model,
+        arm: Option<&Arm>,
+        objective: Objective,
+        setup: RolloutSetup,
+    ) -> Result<Problem> {
+        let c = model.constants;
+        // validates alpha_z, beta_z, tau, dt once, with a clear error
+        StepCoeffs::checked(c.alpha_z, c.beta_z, setup.tau, setup.dt)?;
+        let m = Arc::new(model.clone());
+        let (dt, steps) = (setup.dt, setup.steps);
+        let tabulator: Tabulator = Arc::new(move |tau: f64| {
+            let coeffs =
+                StepCoeffs::checked(m.constants.alpha_z, m.constants.beta_z, tau, dt)?.to_f32();
+            let table = m.phase_table(tau, dt, steps);
+            Ok(TauTables {
+                tau,
+                phase: table.data,
+                coeffs: [
+                    coeffs.p00, coeffs.p01, coeffs.p10, coeffs.p11, coeffs.a0, coeffs.a1,
+                    coeffs.b0, coeffs.b1,
+                ],
+            })
+        });
+        let scaled = model.forcing_scale != ForcingScale::Unit;
+        Problem::from_parts(
+            model.dofs(),
+            model.n_styles(),
+            setup,
+            scaled,
+            tabulator,
+            arm.map(ChainF32::from_arm),
+            objective,
+        )
+    }
+
+    /// Builds a problem from its parts (the low-level constructor behind `Problem::new`).
+    ///
+    /// `tabulator(tau)` must return the phase table (`(steps + 1) * dofs * n_styles`
+    /// values) and step coefficients for that tau; it is called once here for
+    /// `setup.tau` and again by engines for per-rollout taus. `goal_offset_scale`
+    /// selects `k_d = g_d - y0_d` instead of `k_d = 1`.
+    pub fn from_parts(
+        dofs: usize,
+        n_styles: usize,
+        setup: RolloutSetup,
+        goal_offset_scale: bool,
+        tabulator: Tabulator,
+        chain: Option<ChainF32>,
+        objective: Objective,
+    ) -> Result<Problem> {
+        if dofs == 0 || dofs > MAX_DOFS {
+            return Err(Error::invalid(
+                "dofs",
+                format!("{dofs} DoFs (expected 1..={MAX_DOFS})"),
+            ));
+        }
+        if n_styles == 0 || n_styles > MAX_STYLES {
+            return Err(Error::invalid(
+                "styles",
+                format!("{n_styles} style dimensions (expected 1..={MAX_STYLES})"),
+            ));
+        }
+        if setup.y0.len() != dofs {
+            return Err(Error::Dimension {
+                what: "y0".into(),
+                expected: dofs,
+                got: setup.y0.len(),
+            });
+        }
+        if setup.goal.len() != dofs {
+            return Err(Error::Dimension {
+                what: "goal".into(),
+                expected: dofs,
+                got: setup.goal.len(),
+            });
+        }
+        finite_all("y0", &setup.y0)?;
+        finite_all("goal", &setup.goal)?;
+        if !(setup.tau.is_finite() && setup.tau > 0.0) {
+            return Err(Error::invalid(
+                "tau",
+                format!("{} (expected a finite tau > 0)", setup.tau),
+            ));
+        }
+        if !(setup.dt.is_finite() && setup.dt > 0.0) {
+            return Err(Error::invalid(
+                "dt",
+                format!("{} (expected a finite dt > 0)", setup.dt),
+            ));
+        }
+        if setup.steps == 0 || setup.steps >= u32::MAX as usize / 2 {
+            return Err(Error::invalid(
+                "steps",
+                format!("{} (expected 1..2^31)", setup.steps),
+            ));
+        }
+        if let Some(c) = &chain {
+            if c.joints() != dofs {
+                return Err(Error::Dimension {
+                    what: "arm joints (must equal the model's DoFs)".into(),
+                    expected: dofs,
+                    got: c.joints(),
+                });
+            }
+            if c.lo.len() != dofs || c.hi.len() != dofs {
+                return Err(Error::Dimension {
+                    what: "joint limits".into(),
+                    expected: dofs,
+                    got: c.lo.len().min(c.hi.len()),
+                });
+            }
+            if c.elbow() >= dofs {
+                return Err(Error::invalid(
+                    "elbow",
+                    format!("elbow joint {} of a {dofs}-joint arm", c.elbow()),
+                ));
+            }
+        }
+        let mut k_window = (0u32, setup.steps as u32);
+        match &objective {
+            Objective::Joint => {}
+            Objective::Ball(b) => {
+                if chain.is_none() {
+                    return Err(Error::invalid("target", "a ball target needs an arm"));
+                }
+                finite_all("ball center", &b.center)?;
+                if !(b.radius.is_finite() && b.radius >= 0.0) {
+                    return Err(Error::invalid(
+                        "ball radius",
+                        format!("{} (expected >= 0)", b.radius),
+                    ));
+                }
+                if let Some((t0, t1)) = b.window {
+                    if !(t0.is_finite() && t1.is_finite() && t0 <= t1) {
+                        return Err(Error::invalid(
+                            "ball window",
+                            format!("[{t0}, {t1}] (expected finite t0 <= t1)"),
+                        ));
+                    }
+                    // samples with t0 <= k dt <= t1 (a tiny slack so that k dt == t0 counts)
+                    let eps = 1e-9 * setup.dt;
+                    let lo = ((t0 - eps) / setup.dt).ceil().max(0.0);
+                    let hi = ((t1 + eps) / setup.dt).floor().min(setup.steps as f64);
+                    if hi < lo {
+                        k_window = (1, 0); // empty: no sample scored, measure = +inf
+                    } else {
+                        k_window = (lo as u32, hi as u32);
+                    }
+                }
+            }
+            Objective::Obstacle(o) => {
+                if chain.is_none() {
+                    return Err(Error::invalid("target", "an obstacle target needs an arm"));
+                }
+                finite_all("obstacle", &[o.x.0, o.x.1, o.y.0, o.y.1, o.top, o.margin])?;
+                if !(o.x.0 < o.x.1 && o.y.0 < o.y.1) {
+                    return Err(Error::invalid(
+                        "obstacle footprint",
+                        "expected x_lo < x_hi and y_lo < y_hi",
+                    ));
+                }
+            }
+        }
+        let tables = tabulator(setup.tau)?;
+        let expect = (setup.steps + 1) * dofs * n_styles;
+        if tables.phase.len() != expect {
+            return Err(Error::Dimension {
+                what: "phase table".into(),
+                expected: expect,
+                got: tables.phase.len(),
+            });
+        }
+        let y0 = setup.y0.iter().map(|&v| v as f32).collect();
+        let goal = setup.goal.iter().map(|&v| v as f32).collect();
+        Ok(Problem {
+            dofs,
+            n_styles,
+            setup,
+            y0,
+            goal,
+            goal_offset_scale,
+            tables,
+            tabulator,
+            chain,
+            objective,
+            k_window,
+        })
+    }
+
+    /// DoFs D.
+    pub fn dofs(&self) -> usize {
+        self.dofs
+    }
+    /// Style dimension J.
+    pub fn n_styles(&self) -> usize {
+        self.n_styles
+    }
+    /// Steps T (samples `0..=T`).
+    pub fn steps(&self) -> usize {
+        self.setup.steps
+    }
+    /// Time step, s.
+    pub fn dt(&self) -> f64 {
+        self.setup.dt
+    }
+    /// The setup this problem was built from.
+    pub fn setup(&self) -> &RolloutSetup {
+        &self.setup
+    }
+    /// `y0` in f32.
+    pub fn y0(&self) -> &[f32] {
+        &self.y0
+    }
+    /// Default goal in f32.
+    pub fn goal(&self) -> &[f32] {
+        &self.goal
+    }
+    /// Whether `k_d = g_d - y0_d` (else 1).
+    pub fn goal_offset_scale(&self) -> bool {
+        self.goal_offset_scale
+    }
+    /// The tables for the setup's tau.
+    pub fn tables(&self) -> &TauTables {
+        &self.tables
+    }
+    /// The arm, when the objective needs one (or one was given).
+    pub fn chain(&self) -> Option<&ChainF32> {
+        self.chain.as_ref()
+    }
+    /// The objective.
+    pub fn objective(&self) -> &Objective {
+        &self.objective
+    }
+    /// Ball: the scored sample range `k_lo..=k_hi` (empty when `k_lo > k_hi`); else `0..=steps`.
+    pub fn k_window(&self) -> (u32, u32) {
+        self.k_window
+    }
+
+    /// The tables for `tau` (the setup's own when bitwise equal in f32, else retabulated).
+    pub fn tables_for(&self, tau: f32) -> Result<std::borrow::Cow<'_, TauTables>> {
+        if tau.to_bits() == (self.setup.tau as f32).to_bits() {
+            return Ok(std::borrow::Cow::Borrowed(&self.tables));
+        }
+        if !(tau.is_finite() && tau > 0.0) {
+            return Err(Error::invalid(
+                "tau",
+                format!("{tau} (expected a finite tau > 0)"),
+            ));
+        }
+        let t = (self.tabulator)(tau as f64)?;
+        if t.phase.len() != self.tables.phase.len() {
+            return Err(Error::Dimension {
+                what: "phase table".into(),
+                expected: self.tables.phase.len(),
+                got: t.phase.len(),
+            });
+        }
+        Ok(std::borrow::Cow::Owned(t))
+    }
+
+    /// Checks a batch against this problem and returns its number of rollouts.
+    pub fn check_batch(&self, batch: &Batch<'_>) -> Result<usize> {
+        let j = self.n_styles;
+        if batch.styles.len() % j != 0 {
+            return Err(Error::invalid(
+                "styles",
+                format!(
+                    "{} values is not a multiple of the style dimension {j}",
+                    batch.styles.len()
+                ),
+            ));
+        }
+        let n = batch.styles.len() / j;
+        if let Some(g) = batch.goals {
+            if g.len() != n * self.dofs {
+                return Err(Error::Dimension {
+                    what: "per-rollout goals (n * D)".into(),
+                    expected: n * self.dofs,
+                    got: g.len(),
+                });
+            }
+            if let Some(i) = g.iter().position(|v| !v.is_finite()) {
+                return Err(Error::invalid(
+                    "goals",
+                    format!(
+                        "rollout {} DoF {}: {} is not finite",
+                        i / self.dofs,
+                        i % self.dofs,
+                        g[i]
+                    ),
+                ));
+            }
+        }
+        if let Some(t) = batch.taus {
+            if t.len() != n {
+                return Err(Error::Dimension {
+                    what: "per-rollout tau".into(),
+                    expected: n,
+                    got: t.len(),
+                });
+            }
+            if let Some(i) = t.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+                return Err(Error::invalid(
+                    "taus",
+                    format!("rollout {i}: tau {} (expected finite > 0)", t[i]),
+                ));
+            }
+        }
+        Ok(n)
+    }
+
+    /// Splits a batch's rollouts into groups of equal tau: `(tau, indices)`; `None` when
+    /// the batch has no per-rollout tau (one group: all rollouts, in order).
+    pub fn tau_groups(&self, batch: &Batch<'_>) -> Option<Vec<(f32, Vec<u32>)>> {
+        let taus = batch.taus?;
+        let mut map: std::collections::BTreeMap<u32, Vec<u32>> = std::collections::BTreeMap::new();
+        for (i, t) in taus.iter().enumerate() {
+            map.entry(t.to_bits()).or_default().push(i as u32);
+        }
+        Some(
+            map.into_iter()
+                .map(|(b, v)| (f32::from_bits(b), v))
+                .collect(),
+        )
+    }
+}
+
+/// A batch of styles, optionally with per-rollout goals and tau.
+#[derive(Debug, Clone, Copy)]
 pub struct Batch<'a> {
-    /// Styles, row-major n x J.
+    /// Styles, row-major `n x J`.
     pub styles: &'a [f32],
+    /// Per-rollout goals, row-major `n x D` (else the problem's goal).
+    pub goals: Option<&'a [f32]>,
+    /// Per-rollout tau, `n` values (else the problem's tau).
+    pub taus: Option<&'a [f32]>,
+}
+
+impl<'a> Batch<'a> {
+    /// A batch of styles with the problem's goal and tau.
+    pub fn new(styles: &'a [f32]) -> Batch<'a> {
+        Batch {
+            styles,
+            goals: None,
+            taus: None,
+        }
+    }
 }

@@ -5,7 +5,17 @@ pub const FLAG_DIVERGED: u32 = 1;
 
 /// The score of one rollout. Same layout on the CPU and in the WGSL shader (16 bytes).
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Default,
+    bytemuck::Pod,
+    bytemuck::Zeroable,
+    serde::Serialize,
+    serde::Deserialize,
+)]
 pub struct Score {
     /// Task measure: final goal error (joint), miss distance in m (ball), clearance in m (obstacle).
     pub measure: f32,

@@ -1,0 +1,280 @@
+// sdmp batch rollouts: integrate + FK + score, one invocation per rollout.
+//
+// The arithmetic is the contract of ARCHITECTURE.md ("The f32 step", "Kinematics: the
+// canonical z-form", "Scores"); src/engine/gpu/mod.rs documents the bindings and the
+// operation count per step. The whole time loop runs inside one invocation; only the
+// 16-byte Score per rollout is written (plus, when `record` is set, the joint trajectory).
+//
+// Non-finite values: WGSL lets implementations assume finite math, so the shader never
+// tests `x != x` or compares against an infinity literal. Divergence is detected from the
+// bit pattern (exponent all ones) and "no value yet" uses the finite sentinel BIG.
+
+const MAX_D: u32 = 8u;    // largest number of DoFs (= arm joints) a pipeline supports
+const MAX_J: u32 = 16u;   // largest style dimension
+const BIG: f32 = 3.0e38;  // "nothing yet" sentinel, replaced by +inf on output
+const INF_BITS: u32 = 0x7f800000u;
+
+override D: u32 = 1u;          // DoFs of the model
+override J: u32 = 1u;          // style dimension
+override NJ: u32 = 0u;         // joints of the arm (0: no arm; else == D)
+override ELBOW: u32 = 0u;      // index e of the elbow joint (elbow point = origin after F_e)
+override OBJECTIVE: u32 = 0u;  // 0 joint, 1 ball, 2 obstacle
+
+struct Params {
+    n: u32,          // rollouts in this dispatch
+    steps: u32,      // samples k = 0..=steps
+    k_lo: u32,       // ball: first sample in the time window
+    k_hi: u32,       // ball: last sample in the time window
+    goal_mode: u32,  // 0: shared goal (P.goal), 1: per-rollout goals (buffer `goals`)
+    scale_mode: u32, // 0: k_d = 1, 1: k_d = g_d - y0_d
+    record: u32,     // 1: write y_k into `traj`
+    _pad0: u32,
+    dt: f32,
+    _pad1: f32,
+    _pad2: f32,
+    _pad3: f32,
+    c0: vec4<f32>,   // p00 p01 p10 p11
+    c1: vec4<f32>,   // a0 a1 b0 b1
+    t0: vec4<f32>,   // ball: cx cy cz -;    obstacle: x_lo x_hi y_lo y_hi
+    t1: vec4<f32>,   // obstacle: top - - -
+    y0: array<vec4<f32>, 2>,
+    goal: array<vec4<f32>, 2>,
+    lo: array<vec4<f32>, 2>,   // joint limits (-BIG/+BIG: unlimited)
+    hi: array<vec4<f32>, 2>,
+    // z-form chain: frame i (i < NJ: F_i, i == NJ: F_tip) is rows 3i..3i+2,
+    // each (R[r][0], R[r][1], R[r][2], p[r]).
+    chain: array<vec4<f32>, 27>,
+}
+
+struct Score {
+    measure: f32,
+    time: f32,
+    limit_margin: f32,
+    flags: u32,
+}
+
+@group(0) @binding(0) var<uniform> P: Params;
+@group(0) @binding(1) var<storage, read> phase: array<f32>;       // [k][d][j], k = 0..=steps
+@group(0) @binding(2) var<storage, read> styles: array<f32>;      // [i][j]
+@group(0) @binding(3) var<storage, read> goals: array<f32>;       // [i][d] (goal_mode 1)
+@group(0) @binding(4) var<storage, read_write> scores: array<Score>;
+@group(0) @binding(5) var<storage, read_write> traj: array<f32>;  // [i][k][d] (record 1)
+
+fn v4(a: array<vec4<f32>, 2>, d: u32) -> f32 {
+    return a[d / 4u][d % 4u];
+}
+
+fn non_finite(x: f32) -> bool {
+    return (bitcast<u32>(x) & INF_BITS) == INF_BITS;
+}
+
+struct Points {
+    elbow: vec3<f32>,
+    tip: vec3<f32>,
+}
+
+// T_tip(q) = F_0 Rz(q_0) F_1 Rz(q_1) ... F_{n-1} Rz(q_{n-1}) F_tip, walked as
+// p <- p + R_prev F.p, R <- (R F.R) Rz(q), the elbow point is p right after F_ELBOW.
+fn fk(q: ptr<function, array<f32, MAX_D>>) -> Points {
+    var out: Points;
+    // frame 0 starts from the identity: R F_0.R = F_0.R, p = F_0.p
+    var a = P.chain[0];
+    var b = P.chain[1];
+    var c = P.chain[2];
+    var p = vec3<f32>(a.w, b.w, c.w);
+    var m0 = a.xyz;
+    var m1 = b.xyz;
+    var m2 = c.xyz;
+    if (ELBOW == 0u) {
+        out.elbow = p;
+    }
+    var cq = cos((*q)[0]);
+    var sq = sin((*q)[0]);
+    var r0 = vec3<f32>(cq * m0.x + sq * m0.y, cq * m0.y - sq * m0.x, m0.z);
+    var r1 = vec3<f32>(cq * m1.x + sq * m1.y, cq * m1.y - sq * m1.x, m1.z);
+    var r2 = vec3<f32>(cq * m2.x + sq * m2.y, cq * m2.y - sq * m2.x, m2.z);
+    for (var i = 1u; i < NJ; i++) {
+        a = P.chain[3u * i];
+        b = P.chain[3u * i + 1u];
+        c = P.chain[3u * i + 2u];
+        let fp = vec3<f32>(a.w, b.w, c.w);
+        p = p + vec3<f32>(dot(r0, fp), dot(r1, fp), dot(r2, fp));
+        if (i == ELBOW) {
+            out.elbow = p;
+        }
+        m0 = r0.x * a.xyz + r0.y * b.xyz + r0.z * c.xyz;
+        m1 = r1.x * a.xyz + r1.y * b.xyz + r1.z * c.xyz;
+        m2 = r2.x * a.xyz + r2.y * b.xyz + r2.z * c.xyz;
+        cq = cos((*q)[i]);
+        sq = sin((*q)[i]);
+        r0 = vec3<f32>(cq * m0.x + sq * m0.y, cq * m0.y - sq * m0.x, m0.z);
+        r1 = vec3<f32>(cq * m1.x + sq * m1.y, cq * m1.y - sq * m1.x, m1.z);
+        r2 = vec3<f32>(cq * m2.x + sq * m2.y, cq * m2.y - sq * m2.x, m2.z);
+    }
+    a = P.chain[3u * NJ];
+    b = P.chain[3u * NJ + 1u];
+    c = P.chain[3u * NJ + 2u];
+    let tp = vec3<f32>(a.w, b.w, c.w);
+    out.tip = p + vec3<f32>(dot(r0, tp), dot(r1, tp), dot(r2, tp));
+    return out;
+}
+
+// Lowest height above the box top of the part of segment e->t over the footprint
+// (Liang-Barsky clip in xy); BIG when no part is over the footprint.
+fn clearance(e: vec3<f32>, t: vec3<f32>) -> f32 {
+    let d = t - e;
+    var s0 = 0.0;
+    var s1 = 1.0;
+    var inside = true;
+    // edges: x >= x_lo, x <= x_hi, y >= y_lo, y <= y_hi as  p * s <= q
+    var ps = array<f32, 4>(-d.x, d.x, -d.y, d.y);
+    var qs = array<f32, 4>(e.x - P.t0.x, P.t0.y - e.x, e.y - P.t0.z, P.t0.w - e.y);
+    for (var m = 0u; m < 4u; m++) {
+        let pm = ps[m];
+        let qm = qs[m];
+        if (pm == 0.0) {
+            if (qm < 0.0) {
+                inside = false;
+            }
+        } else {
+            let r = qm / pm;
+            if (pm < 0.0) {
+                s0 = max(s0, r);
+            } else {
+                s1 = min(s1, r);
+            }
+        }
+    }
+    if (!inside || s0 > s1) {
+        return BIG;
+    }
+    let h0 = e.z + s0 * d.z - P.t1.x;
+    let h1 = e.z + s1 * d.z - P.t1.x;
+    return min(h0, h1);
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= P.n) {
+        return;
+    }
+    let p00 = P.c0.x;
+    let p01 = P.c0.y;
+    let p10 = P.c0.z;
+    let p11 = P.c0.w;
+    let a0 = P.c1.x;
+    let a1 = P.c1.y;
+    let b0 = P.c1.z;
+    let b1 = P.c1.w;
+
+    var s: array<f32, MAX_J>;
+    for (var j = 0u; j < J; j++) {
+        s[j] = styles[i * J + j];
+    }
+    var g: array<f32, MAX_D>;
+    var kd: array<f32, MAX_D>;
+    var e: array<f32, MAX_D>;
+    var z: array<f32, MAX_D>;
+    var f: array<f32, MAX_D>;
+    var y: array<f32, MAX_D>;
+    for (var d = 0u; d < D; d++) {
+        let y0 = v4(P.y0, d);
+        var gd = v4(P.goal, d);
+        if (P.goal_mode == 1u) {
+            gd = goals[i * D + d];
+        }
+        g[d] = gd;
+        kd[d] = select(1.0, gd - y0, P.scale_mode == 1u);
+        e[d] = y0 - gd;
+        z[d] = 0.0;
+        var acc = s[0] * phase[d * J];
+        for (var j = 1u; j < J; j++) {
+            acc = acc + s[j] * phase[d * J + j];
+        }
+        f[d] = kd[d] * acc;
+        y[d] = gd + e[d];
+    }
+
+    var best = BIG;        // ball: squared miss distance; obstacle: clearance
+    var best_k = 0u;
+    var margin = BIG;
+    var flags = 0u;
+    let rec_base = i * (P.steps + 1u) * D;
+
+    for (var k = 0u; k <= P.steps; k++) {
+        if (k > 0u) {
+            let base = k * D * J;
+            for (var d = 0u; d < D; d++) {
+                var acc = s[0] * phase[base + d * J];
+                for (var j = 1u; j < J; j++) {
+                    acc = acc + s[j] * phase[base + d * J + j];
+                }
+                let fnew = kd[d] * acc;
+                let en = p00 * e[d] + p01 * z[d] + a0 * f[d] + a1 * fnew;
+                let zn = p10 * e[d] + p11 * z[d] + b0 * f[d] + b1 * fnew;
+                e[d] = en;
+                z[d] = zn;
+                f[d] = fnew;
+                y[d] = g[d] + en;
+            }
+        }
+        // divergence: sum of |y_d| in d order is non-finite
+        var chk = abs(y[0]);
+        for (var d = 1u; d < D; d++) {
+            chk = chk + abs(y[d]);
+        }
+        if (non_finite(chk)) {
+            flags = flags | 1u;
+        }
+        if (P.record == 1u) {
+            for (var d = 0u; d < D; d++) {
+                traj[rec_base + k * D + d] = y[d];
+            }
+        }
+        for (var d = 0u; d < NJ; d++) {
+            margin = min(margin, min(y[d] - v4(P.lo, d), v4(P.hi, d) - y[d]));
+        }
+        if (OBJECTIVE == 1u) {
+            if (k >= P.k_lo && k <= P.k_hi) {
+                let pts = fk(&y);
+                let r = pts.tip - P.t0.xyz;
+                let d2 = dot(r, r);
+                if (d2 < best) {
+                    best = d2;
+                    best_k = k;
+                }
+            }
+        } else if (OBJECTIVE == 2u) {
+            let pts = fk(&y);
+            let h = clearance(pts.elbow, pts.tip);
+            if (h < best) {
+                best = h;
+                best_k = k;
+            }
+        }
+    }
+
+    let inf = bitcast<f32>(INF_BITS);
+    var out: Score;
+    if (OBJECTIVE == 0u) {
+        var m = abs(y[0] - g[0]);
+        for (var d = 1u; d < D; d++) {
+            m = max(m, abs(y[d] - g[d]));
+        }
+        out.measure = m;
+        out.time = f32(P.steps) * P.dt;
+    } else {
+        if (best >= BIG) {
+            out.measure = inf;
+        } else if (OBJECTIVE == 1u) {
+            out.measure = sqrt(best);
+        } else {
+            out.measure = best;
+        }
+        out.time = f32(best_k) * P.dt;
+    }
+    out.limit_margin = select(margin, inf, margin >= 1.0e38);
+    out.flags = flags;
+    scores[i] = out;
+}

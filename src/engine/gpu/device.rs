@@ -1,0 +1,121 @@
+//! The process-wide GPU context: instance, adapter, device and queue, created once.
+//!
+//! Adapter choice (headless, no surface):
+//! * `WGPU_BACKEND` (e.g. `vulkan`, `metal`, `dx12`) restricts the backends searched;
+//! * `WGPU_ADAPTER_NAME` picks the first adapter whose name contains it (case-insensitive);
+//!   no match is an error that lists the adapters found;
+//! * otherwise the best adapter by type: discrete > integrated > virtual > other > CPU
+//!   (lavapipe / llvmpipe is a `Cpu` adapter and is used when nothing else exists).
+//!
+//! The device is requested with the adapter's own limits, so chunking (see `chunk.rs`)
+//! can use the largest buffers the hardware allows.
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
+use std::time::{Duration, Instant};
+
+use crate::{Error, Result};
+
+/// The device, queue and what is known about the adapter.
+pub struct GpuContext {
+    /// The adapter.
+    pub adapter: wgpu::Adapter,
+    /// The logical device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+    /// Adapter name, backend, device type...
+    pub info: wgpu::AdapterInfo,
+    /// The device's limits (= the adapter's).
+    pub limits: wgpu::Limits,
+    /// How long instance + adapter + device creation took.
+    pub setup_time: Duration,
+    pub(crate) pipelines:
+        Mutex<HashMap<super::pipeline::PipelineKey, Arc<super::pipeline::RolloutPipeline>>>,
+}
+
+impl std::fmt::Debug for GpuContext {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GpuContext")
+            .field("info", &self.info)
+            .field("setup_time", &self.setup_time)
+            .finish_non_exhaustive()
+    }
+}
+
+static CONTEXT: OnceLock<std::result::Result<Arc<GpuContext>, String>> = OnceLock::new();
+
+/// The process-wide context, created on first use (later calls return the same one, or
+/// the same error).
+pub fn context() -> Result<Arc<GpuContext>> {
+    CONTEXT
+        .get_or_init(|| create().map(Arc::new))
+        .clone()
+        .map_err(|message| Error::Gpu { message })
+}
+
+fn type_rank(t: wgpu::DeviceType) -> u32 {
+    match t {
+        wgpu::DeviceType::DiscreteGpu => 0,
+        wgpu::DeviceType::IntegratedGpu => 1,
+        wgpu::DeviceType::VirtualGpu => 2,
+        wgpu::DeviceType::Other => 3,
+        wgpu::DeviceType::Cpu => 4,
+    }
+}
+
+fn create() -> std::result::Result<GpuContext, String> {
+    let t0 = Instant::now();
+    let desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    let backends = desc.backends;
+    let instance = wgpu::Instance::new(desc);
+    let adapters = pollster::block_on(instance.enumerate_adapters(backends));
+    if adapters.is_empty() {
+        return Err(format!(
+            "no GPU adapter found (backends {backends:?}; set WGPU_BACKEND to widen, or install a Vulkan driver such as Mesa lavapipe)"
+        ));
+    }
+    let names: Vec<String> = adapters
+        .iter()
+        .map(|a| a.get_info())
+        .map(|i| format!("{} ({:?}, {:?})", i.name, i.device_type, i.backend))
+        .collect();
+    let adapter = match std::env::var("WGPU_ADAPTER_NAME") {
+        Ok(want) if !want.is_empty() => {
+            let w = want.to_lowercase();
+            adapters
+                .into_iter()
+                .find(|a| a.get_info().name.to_lowercase().contains(&w))
+                .ok_or_else(|| {
+                    format!(
+                        "WGPU_ADAPTER_NAME={want} matches no adapter; found: {}",
+                        names.join("; ")
+                    )
+                })?
+        }
+        _ => adapters
+            .into_iter()
+            .min_by_key(|a| type_rank(a.get_info().device_type))
+            .expect("non-empty"),
+    };
+    let info = adapter.get_info();
+    let limits = adapter.limits();
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        label: Some("sdmp"),
+        required_features: wgpu::Features::empty(),
+        required_limits: limits.clone(),
+        experimental_features: wgpu::ExperimentalFeatures::disabled(),
+        memory_hints: wgpu::MemoryHints::Performance,
+        trace: wgpu::Trace::Off,
+    }))
+    .map_err(|e| format!("adapter {}: could not create a device: {e}", info.name))?;
+    Ok(GpuContext {
+        adapter,
+        device,
+        queue,
+        info,
+        limits,
+        setup_time: t0.elapsed(),
+        pipelines: Mutex::new(HashMap::new()),
+    })
+}

@@ -1,0 +1,244 @@
+//! The compute pipeline of `shaders/rollout.wgsl` and its uniform block.
+//!
+//! The shader is embedded with `include_str!` and specialised per problem shape through
+//! WGSL `override` constants (`D`, `J`, `NJ`, `ELBOW`, `OBJECTIVE`), so loops have
+//! constant trip counts and the per-rollout arrays live in registers. Naga parses and
+//! validates the module when the pipeline is created; any validation error is returned
+//! as [`Error::Gpu`] (never a panic). Pipelines are cached per shape in the context, so
+//! each shape is compiled once per process.
+
+use std::sync::Arc;
+
+use super::device::GpuContext;
+use crate::engine::problem::{Problem, BIG, MAX_DOFS};
+use crate::{Error, Result};
+
+/// The WGSL source of the rollout kernel.
+pub const ROLLOUT_WGSL: &str = include_str!("../../../shaders/rollout.wgsl");
+
+/// Workgroup size of the kernel (must match `@workgroup_size` in the shader).
+pub const WORKGROUP: u32 = 64;
+
+/// The specialisation of the kernel: one pipeline per distinct key.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct PipelineKey {
+    /// DoFs.
+    pub d: u32,
+    /// Style dimension.
+    pub j: u32,
+    /// Arm joints (0: no arm).
+    pub nj: u32,
+    /// Elbow joint.
+    pub elbow: u32,
+    /// Objective code (0 joint, 1 ball, 2 obstacle).
+    pub objective: u32,
+}
+
+impl PipelineKey {
+    /// The key of a problem.
+    pub fn of(problem: &Problem) -> PipelineKey {
+        let (nj, elbow) = problem
+            .chain()
+            .map(|c| (c.joints() as u32, c.elbow() as u32))
+            .unwrap_or((0, 0));
+        PipelineKey {
+            d: problem.dofs() as u32,
+            j: problem.n_styles() as u32,
+            nj,
+            elbow,
+            objective: problem.objective().code(),
+        }
+    }
+}
+
+/// A compiled pipeline and its bind group layout.
+pub struct RolloutPipeline {
+    /// The pipeline.
+    pub pipeline: wgpu::ComputePipeline,
+    /// Group 0: params, phase, styles, goals, scores, traj.
+    pub layout: wgpu::BindGroupLayout,
+}
+
+/// The uniform block `Params` of the shader (672 bytes, std140-compatible layout).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Params {
+    /// Rollouts in this dispatch.
+    pub n: u32,
+    /// Steps.
+    pub steps: u32,
+    /// Ball window, first sample.
+    pub k_lo: u32,
+    /// Ball window, last sample.
+    pub k_hi: u32,
+    /// 1: per-rollout goals.
+    pub goal_mode: u32,
+    /// 1: `k_d = g_d - y0_d`.
+    pub scale_mode: u32,
+    /// 1: record trajectories.
+    pub record: u32,
+    /// Padding.
+    pub pad0: u32,
+    /// Time step, s.
+    pub dt: f32,
+    /// Padding.
+    pub pad1: [f32; 3],
+    /// `p00 p01 p10 p11`.
+    pub c0: [f32; 4],
+    /// `a0 a1 b0 b1`.
+    pub c1: [f32; 4],
+    /// Target parameters (see the shader).
+    pub t0: [f32; 4],
+    /// Target parameters (see the shader).
+    pub t1: [f32; 4],
+    /// Initial positions.
+    pub y0: [f32; 8],
+    /// Shared goal.
+    pub goal: [f32; 8],
+    /// Lower limits.
+    pub lo: [f32; 8],
+    /// Upper limits.
+    pub hi: [f32; 8],
+    /// Chain frames, three rows `(R[r][0..3], p[r])` per frame.
+    pub chain: [[f32; 4]; 27],
+}
+
+const _: () = assert!(std::mem::size_of::<Params>() == 672);
+const _: () = assert!(MAX_DOFS == 8);
+
+impl Params {
+    /// The uniform block for `problem` with the tables' coefficients (n, record set later).
+    pub fn new(problem: &Problem, coeffs: &[f32; 8], per_rollout_goals: bool) -> Params {
+        let mut p: Params = bytemuck::Zeroable::zeroed();
+        p.steps = problem.steps() as u32;
+        let (k_lo, k_hi) = problem.k_window();
+        p.k_lo = k_lo;
+        p.k_hi = k_hi;
+        p.goal_mode = per_rollout_goals as u32;
+        p.scale_mode = problem.goal_offset_scale() as u32;
+        p.dt = problem.dt() as f32;
+        p.c0.copy_from_slice(&coeffs[0..4]);
+        p.c1.copy_from_slice(&coeffs[4..8]);
+        for (d, (&y, &g)) in problem.y0().iter().zip(problem.goal()).enumerate() {
+            p.y0[d] = y;
+            p.goal[d] = g;
+        }
+        p.lo = [-BIG; 8];
+        p.hi = [BIG; 8];
+        if let Some(c) = problem.chain() {
+            p.lo[..c.lo.len()].copy_from_slice(&c.lo);
+            p.hi[..c.hi.len()].copy_from_slice(&c.hi);
+            for (i, f) in c.zchain.fixed.iter().enumerate() {
+                for r in 0..3 {
+                    p.chain[3 * i + r] = [f.rot[r][0], f.rot[r][1], f.rot[r][2], f.trans[r]];
+                }
+            }
+        }
+        match problem.objective() {
+            crate::engine::Objective::Joint => {}
+            crate::engine::Objective::Ball(b) => {
+                p.t0 = [
+                    b.center[0] as f32,
+                    b.center[1] as f32,
+                    b.center[2] as f32,
+                    b.radius as f32,
+                ];
+            }
+            crate::engine::Objective::Obstacle(o) => {
+                p.t0 = [o.x.0 as f32, o.x.1 as f32, o.y.0 as f32, o.y.1 as f32];
+                p.t1 = [o.top as f32, o.margin as f32, 0.0, 0.0];
+            }
+        }
+        p
+    }
+}
+
+fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+/// The cached pipeline for `key`, compiled (and validated by naga) on first use.
+/// Returns it and the time spent compiling (zero on a cache hit).
+pub fn pipeline(
+    ctx: &GpuContext,
+    key: PipelineKey,
+) -> Result<(Arc<RolloutPipeline>, std::time::Duration)> {
+    if let Some(p) = ctx
+        .pipelines
+        .lock()
+        .expect("pipeline cache poisoned")
+        .get(&key)
+    {
+        return Ok((p.clone(), std::time::Duration::ZERO));
+    }
+    let t0 = std::time::Instant::now();
+    let device = &ctx.device;
+    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("rollout.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(ROLLOUT_WGSL.into()),
+    });
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("rollout bindings"),
+        entries: &[
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            },
+            storage(1, true),
+            storage(2, true),
+            storage(3, true),
+            storage(4, false),
+            storage(5, false),
+        ],
+    });
+    let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("rollout layout"),
+        bind_group_layouts: &[Some(&layout)],
+        immediate_size: 0,
+    });
+    let constants = [
+        ("D", key.d as f64),
+        ("J", key.j as f64),
+        ("NJ", key.nj as f64),
+        ("ELBOW", key.elbow as f64),
+        ("OBJECTIVE", key.objective as f64),
+    ];
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("rollout"),
+        layout: Some(&pl),
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: wgpu::PipelineCompilationOptions {
+            constants: &constants,
+            zero_initialize_workgroup_memory: false,
+        },
+        cache: None,
+    });
+    if let Some(e) = pollster::block_on(scope.pop()) {
+        return Err(Error::Gpu {
+            message: format!("shaders/rollout.wgsl failed validation for {key:?}: {e}"),
+        });
+    }
+    let p = Arc::new(RolloutPipeline { pipeline, layout });
+    ctx.pipelines
+        .lock()
+        .expect("pipeline cache poisoned")
+        .insert(key, p.clone());
+    Ok((p, t0.elapsed()))
+}

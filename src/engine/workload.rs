@@ -1,0 +1,168 @@
+//! Benchmark and validation workloads: a model, the built-in arm and a target per
+//! objective, sized by the caller.
+//!
+//! * `joint`: workload W1 (integration only, final goal error);
+//! * `ball`: W1 + FK of the built-in 4-joint arm and the ball miss distance every step;
+//! * `obstacle`: W1 + FK + forearm clearance over a box every step.
+//!
+//! The model is either the caller's (e.g. learned from `examples/demos/swing`) or
+//! [`synthetic_model`]: D = 4 DoFs, J = 4 styles, 15 kernels over a 1 s motion with
+//! smooth deterministic weights (`w_dji = 6 sin(0.7 (d + 1)(i + 1) + 1.3 j) / (j + 1)`),
+//! `alpha_z = 25, beta_z = 6.25, alpha_x = 3, tau = 1`.
+//!
+//! The targets are placed where the motions go: with `q_mid = (y0 + g) / 2`, the ball is
+//! centred at `tip(q_mid)` (radius 5 cm) and the box footprint is the 0.2 m x 0.2 m square
+//! under `tip(q_mid)`, its top 0.15 m below it (margin 5 cm).
+
+use crate::arm::Arm;
+use crate::dmp::{DmpConstants, ForcingScale, Kernels};
+use crate::learn::Regressor;
+use crate::model::{DemoInfo, Model, FORMAT_VERSION};
+use crate::Result;
+
+use super::problem::{BallSpec, Objective, ObstacleSpec, Problem, RolloutSetup};
+
+/// Start posture of the workloads (inside the built-in arm's limits).
+pub const Y0: [f64; 4] = [0.0, 0.3, 0.0, 0.5];
+/// Goal posture of the workloads.
+pub const GOAL: [f64; 4] = [1.2, 1.0, 0.4, 1.4];
+
+/// Which workload.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WorkloadKind {
+    /// Integration only.
+    Joint,
+    /// Integration + FK + ball.
+    Ball,
+    /// Integration + FK + obstacle.
+    Obstacle,
+}
+
+impl WorkloadKind {
+    /// `joint`, `ball` or `obstacle`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            WorkloadKind::Joint => "joint",
+            WorkloadKind::Ball => "ball",
+            WorkloadKind::Obstacle => "obstacle",
+        }
+    }
+}
+
+/// The synthetic 4-DoF, 4-style model described in the module docs.
+pub fn synthetic_model() -> Model {
+    let (dn, jn, nk) = (4usize, 4usize, 15usize);
+    let constants = DmpConstants::default();
+    let kernels = Kernels::new(nk, constants.alpha_x, constants.tau, 1.0, 1.0)
+        .expect("valid kernel parameters");
+    let mut weights = Vec::with_capacity(dn * jn * nk);
+    for d in 0..dn {
+        for j in 0..jn {
+            for i in 0..nk {
+                weights.push(
+                    6.0 * (0.7 * ((d + 1) * (i + 1)) as f64 + 1.3 * j as f64).sin()
+                        / (j + 1) as f64,
+                );
+            }
+        }
+    }
+    let styles: Vec<Vec<f64>> = (0..jn + 1)
+        .map(|m| {
+            (0..jn)
+                .map(|j| if m == j + 1 { 1.0 } else { 0.0 })
+                .collect()
+        })
+        .collect();
+    let demos = (0..jn + 1)
+        .map(|m| DemoInfo {
+            name: format!("synthetic{m}"),
+            y0: Y0.to_vec(),
+            goal: GOAL.to_vec(),
+            duration: 1.0,
+            tau: 1.0,
+            samples: 1001,
+        })
+        .collect();
+    Model {
+        format_version: FORMAT_VERSION,
+        dof_names: (0..dn).map(|d| format!("q{d}")).collect(),
+        constants,
+        kernels,
+        weights,
+        singular_values: vec![1.0; jn],
+        styles,
+        demos,
+        regressor: Regressor::default(),
+        forcing_scale: ForcingScale::Unit,
+        dof_scale: vec![1.0; dn],
+        nominal: 0,
+        samples: 1001,
+        dt: 0.001,
+    }
+}
+
+/// The workload problem for `model` (its nominal demo's start and goal when it has
+/// `arm.dof()` DoFs and they are given, else [`Y0`]/[`GOAL`]), `steps` steps over the
+/// nominal duration, on `arm`.
+pub fn problem(model: &Model, arm: &Arm, kind: WorkloadKind, steps: usize) -> Result<Problem> {
+    let (y0, goal) = match model.demos.get(model.nominal) {
+        Some(d) if d.y0.len() == model.dofs() => (d.y0.clone(), d.goal.clone()),
+        _ => (Y0.to_vec(), GOAL.to_vec()),
+    };
+    let duration = model.demos.get(model.nominal).map_or(1.0, |d| d.duration);
+    let setup = RolloutSetup {
+        y0: y0.clone(),
+        goal: goal.clone(),
+        tau: model.constants.tau,
+        dt: duration / steps as f64,
+        steps,
+    };
+    let mid: Vec<f64> = y0.iter().zip(&goal).map(|(a, b)| 0.5 * (a + b)).collect();
+    let objective = match kind {
+        WorkloadKind::Joint => Objective::Joint,
+        WorkloadKind::Ball => {
+            let tip = arm.fk(&mid).tip;
+            Objective::Ball(BallSpec {
+                center: tip,
+                radius: 0.05,
+                window: None,
+            })
+        }
+        WorkloadKind::Obstacle => {
+            let tip = arm.fk(&mid).tip;
+            Objective::Obstacle(ObstacleSpec {
+                x: (tip[0] - 0.1, tip[0] + 0.1),
+                y: (tip[1] - 0.1, tip[1] + 0.1),
+                top: tip[2] - 0.15,
+                margin: 0.05,
+            })
+        }
+    };
+    let arm = if arm.dof() == model.dofs() {
+        Some(arm)
+    } else {
+        None
+    };
+    Problem::new(model, arm, objective, setup)
+}
+
+/// `n` styles of dimension `j`, a deterministic low-discrepancy (R_j sequence) cover of
+/// `[-amp, amp]^j`, row-major.
+pub fn styles(n: usize, j: usize, amp: f32) -> Vec<f32> {
+    // generalised golden ratio: phi_j is the root of x^(j+1) = x + 1
+    let mut phi = 2.0f64;
+    for _ in 0..64 {
+        phi = (1.0 + phi).powf(1.0 / (j as f64 + 1.0));
+    }
+    let alpha: Vec<f64> = (1..=j)
+        .map(|k| (1.0 / phi.powi(k as i32)).fract())
+        .collect();
+    let mut out = Vec::with_capacity(n * j);
+    for i in 0..n {
+        for a in &alpha {
+            let u = (0.5 + a * (i + 1) as f64).fract();
+            out.push(((2.0 * u - 1.0) * amp as f64) as f32);
+        }
+    }
+    out
+}
