@@ -71,7 +71,11 @@ pub fn sincos_f32(q: f32) -> (f32, f32) {
     let ki = k as i32;
     let (sw_s, sw_c) = if ki & 1 == 0 { (s, c) } else { (c, s) };
     let sin = if ki & 2 == 0 { sw_s } else { -sw_s };
-    let cos = if (ki + 1) & 2 == 0 { sw_c } else { -sw_c };
+    let cos = if ki.wrapping_add(1) & 2 == 0 {
+        sw_c
+    } else {
+        -sw_c
+    };
     (sin, cos)
 }
 

@@ -3,7 +3,7 @@
 //!
 //! Iterates `dq = J^T (J J^T + lambda^2 I)^-1 e + (I - J^+ J) k (q_rest - q)` where
 //! `e = x* - x(q)` is the tip position error, `J` the 3 x n position Jacobian and `J^+`
-//! its damped pseudo-inverse; `q` is clamped to the limits after every step, and the step
+//! its damped pseudo-inverse (the null-space term only while `|e| > 1e-5` m); `q` is clamped to the limits after every step, and the step
 //! is shortened to at most `max_step` rad. Converged when `|e| <= tol`.
 
 use super::Arm;
@@ -74,7 +74,9 @@ pub fn position_ik(
         };
         let jpinv = j.transpose() * inv; // n x 3
         let mut dq: DVector<f64> = &jpinv * e;
-        if opts.null_gain > 0.0 {
+        // The damped projector leaks a little into task space; near convergence the null-space
+        // pull is switched off so the task error can reach `tol`.
+        if opts.null_gain > 0.0 && err_norm > 1e-5 {
             let proj = DMatrix::<f64>::identity(n, n) - &jpinv * &j;
             let pull = DVector::from_iterator(n, (0..n).map(|i| opts.null_gain * (rest[i] - q[i])));
             dq += proj * pull;
