@@ -1,1 +1,118 @@
-//! io::result (to be written)
+//! Writers for a sweep's results: the result JSON and the best motion's CSV.
+//!
+//! **Result JSON** (`--out`, [`crate::sweep::SweepResult`] serialised with
+//! `format_version`): one object for one target, an array of objects for several. Fields:
+//! `target`, `met`, `reachable`, `unreachable_reason`, `best` (`style`, `measures`,
+//! `stage`), `top` (K distinct styles with their measures, best first), `stages` (per
+//! stage: `name`, `rollouts`, `seconds`, `best_cost`), `rollouts`, `seconds`, `backend`
+//! (`backend`, `adapter`, `device_type`), `seed`, `samples`, `rounds`, `region`, `setup`,
+//! `model`, `arm`. `measures` holds `met`, `hit`/`miss_distance`/`miss_time` (ball) or
+//! `cleared`/`clearance`/`clearance_time` (obstacle), `limit_margin`, `feasible`,
+//! `naturalness`, `diverged`; a non-finite number is written as `null`.
+//!
+//! **Motion CSV** (`--trajectory`): header `t,<joint names...>,tip_x,tip_y,tip_z,elbow_x,elbow_y,elbow_z`,
+//! one row per sample `k = 0..=steps`, joint angles in rad, points in m (base frame),
+//! numbers in Rust's shortest round-trip form.
+
+use std::io::Write;
+use std::path::Path;
+
+use crate::sweep::{Motion, SweepResult};
+use crate::{Error, Result};
+
+/// The JSON text of one or more results (object for one, array for several).
+pub fn to_json(results: &[SweepResult]) -> Result<String> {
+    let text = if results.len() == 1 {
+        serde_json::to_string_pretty(&results[0])
+    } else {
+        serde_json::to_string_pretty(results)
+    };
+    text.map_err(|e| Error::invalid("result", format!("could not serialise: {e}")))
+}
+
+/// Writes [`to_json`] to `path` (`-` writes to stdout).
+pub fn write_json(path: impl AsRef<Path>, results: &[SweepResult]) -> Result<()> {
+    let path = path.as_ref();
+    let mut text = to_json(results)?;
+    text.push('\n');
+    if path == Path::new("-") {
+        std::io::stdout()
+            .write_all(text.as_bytes())
+            .map_err(|e| Error::io(path, e))
+    } else {
+        std::fs::write(path, text).map_err(|e| Error::io(path, e))
+    }
+}
+
+/// Writes the motion CSV (see the module docs).
+pub fn write_motion_csv(
+    path: impl AsRef<Path>,
+    joint_names: &[String],
+    motion: &Motion,
+) -> Result<()> {
+    let path = path.as_ref();
+    let tr = &motion.trajectory;
+    let d = tr.dofs();
+    if joint_names.len() != d {
+        return Err(Error::Dimension {
+            what: "joint names".into(),
+            expected: d,
+            got: joint_names.len(),
+        });
+    }
+    let mut out = String::with_capacity(tr.len() * (d + 7) * 12);
+    out.push('t');
+    for n in joint_names {
+        out.push(',');
+        out.push_str(n);
+    }
+    out.push_str(",tip_x,tip_y,tip_z,elbow_x,elbow_y,elbow_z\n");
+    for k in 0..tr.len() {
+        out.push_str(&tr.t[k].to_string());
+        for v in tr.position(k) {
+            out.push(',');
+            out.push_str(&v.to_string());
+        }
+        for v in motion.tip[k].iter().chain(motion.elbow[k].iter()) {
+            out.push(',');
+            out.push_str(&v.to_string());
+        }
+        out.push('\n');
+    }
+    std::fs::write(path, out).map_err(|e| Error::io(path, e))
+}
+
+/// `best.csv` -> `best-2.csv` for the second of several targets (`index` 0-based; the
+/// first keeps `stem-1`). With one target the path is unchanged.
+pub fn numbered(path: &Path, index: usize, count: usize) -> std::path::PathBuf {
+    if count <= 1 {
+        return path.to_path_buf();
+    }
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let name = match path.extension() {
+        Some(e) => format!("{stem}-{}.{}", index + 1, e.to_string_lossy()),
+        None => format!("{stem}-{}", index + 1),
+    };
+    path.with_file_name(name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbered_paths() {
+        assert_eq!(
+            numbered(Path::new("out/best.csv"), 0, 1),
+            Path::new("out/best.csv")
+        );
+        assert_eq!(
+            numbered(Path::new("out/best.csv"), 1, 3),
+            Path::new("out/best-2.csv")
+        );
+        assert_eq!(numbered(Path::new("plot"), 0, 2), Path::new("plot-1"));
+    }
+}

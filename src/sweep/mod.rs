@@ -744,6 +744,7 @@ pub fn sweep(
                     b.position,
                     (k0 as usize, k1 as usize),
                     &m.style,
+                    &run.whitener,
                     &cfg.gauss_newton,
                 )?;
                 polish_rollouts += rep.evaluations;
@@ -912,12 +913,17 @@ fn rank_key(target: &Target, m: &Measures) -> (u8, f64) {
 
 /// Gauss-Newton on the style for a ball at `c`: residual `tip(q_k*(s)) - c` at the
 /// sample `k*` in the window `[k0, k1]` closest to `c`, Jacobian `J_pos(q_k*) gain_k*`.
+///
+/// The unknowns are the whitened coordinates `u` of `s = mu + L u` ([`Whitener`]), so the
+/// damped (minimum-norm) steps of an underdetermined problem (J > 3) move towards the
+/// most natural styles first. The report's `x` is the style `s`.
 pub fn polish_ball(
     aff: &rollout::AffineRollout,
     arm: &Arm,
     c: [f64; 3],
     window: (usize, usize),
     start: &[f64],
+    whitener: &Whitener,
     opts: &GaussNewtonOptions,
 ) -> Result<polish::GaussNewtonReport> {
     let (dn, jn) = (aff.dofs, aff.styles);
@@ -925,13 +931,39 @@ pub fn polish_ball(
     if k0 > k1 {
         return Err(Error::invalid("ball window", "holds no sample"));
     }
+    if start.len() != jn || whitener.dim() != jn {
+        return Err(Error::Dimension {
+            what: "polish start style".into(),
+            expected: jn,
+            got: start.len(),
+        });
+    }
+    // Columns of L: ds/du_i.
+    let mut lcol = vec![0.0; jn * jn];
+    {
+        let mut e = vec![0.0; jn];
+        let mut col = vec![0.0; jn];
+        for i in 0..jn {
+            e.iter_mut().for_each(|v| *v = 0.0);
+            e[i] = 1.0;
+            whitener.color(&e, &mut col);
+            for r in 0..jn {
+                lcol[r * jn + i] = col[r] - whitener.mean()[r];
+            }
+        }
+    }
+    let mut u0 = vec![0.0; jn];
+    whitener.whiten(start, &mut u0);
     let mut q = vec![0.0; dn];
-    polish::gauss_newton(start, opts, |s, r, jac| {
+    let mut s = vec![0.0; jn];
+    let mut js = vec![0.0; 3 * jn];
+    let mut rep = polish::gauss_newton(&u0, opts, |u, r, jac| {
+        whitener.color(u, &mut s);
         let mut best = (f64::INFINITY, k0, [0.0; 3]);
         for k in k0..=k1 {
             for d in 0..dn {
                 let g = &aff.gain[(k * dn + d) * jn..(k * dn + d + 1) * jn];
-                q[d] = aff.base[k * dn + d] + g.iter().zip(s).map(|(a, b)| a * b).sum::<f64>();
+                q[d] = aff.base[k * dn + d] + g.iter().zip(&s).map(|(a, b)| a * b).sum::<f64>();
             }
             let p = arm.fk(&q).tip;
             let d2 = (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2);
@@ -942,22 +974,32 @@ pub fn polish_ball(
         let (_, k, p) = best;
         for d in 0..dn {
             let g = &aff.gain[(k * dn + d) * jn..(k * dn + d + 1) * jn];
-            q[d] = aff.base[k * dn + d] + g.iter().zip(s).map(|(a, b)| a * b).sum::<f64>();
+            q[d] = aff.base[k * dn + d] + g.iter().zip(&s).map(|(a, b)| a * b).sum::<f64>();
         }
         let jp = arm.position_jacobian(&q);
         r.clear();
         r.extend_from_slice(&[p[0] - c[0], p[1] - c[1], p[2] - c[2]]);
-        jac.clear();
-        jac.resize(3 * jn, 0.0);
+        // d tip / d s = J_pos gain_k, then d / d u = (d tip / d s) L.
         for i in 0..3 {
             for jj in 0..jn {
                 let mut acc = 0.0;
                 for d in 0..dn {
                     acc += jp[(i, d)] * aff.gain[(k * dn + d) * jn + jj];
                 }
-                jac[i * jn + jj] = acc;
+                js[i * jn + jj] = acc;
+            }
+        }
+        jac.clear();
+        jac.resize(3 * jn, 0.0);
+        for i in 0..3 {
+            for jj in 0..jn {
+                jac[i * jn + jj] = (0..jn).map(|m| js[i * jn + m] * lcol[m * jn + jj]).sum();
             }
         }
         Ok(())
-    })
+    })?;
+    let mut out = vec![0.0; jn];
+    whitener.color(&rep.x, &mut out);
+    rep.x = out;
+    Ok(rep)
 }

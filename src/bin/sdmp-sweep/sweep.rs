@@ -1,12 +1,363 @@
-//! `sdmp-sweep sweep` (to be written).
+//! `sdmp-sweep [sweep] --target T.json`: search style space for the motion that meets a
+//! target (the default command).
+//!
+//! With no other files: the built-in arm (`examples/arm4.urdf`) and the built-in
+//! demonstration set that fits the target's kind (`examples/demos/swing` for a ball,
+//! `examples/demos/reach` for an obstacle), learned on the fly with the default settings.
+//! `--model` or `--demos` replace the demonstrations for every target, `--arm` the arm.
+//! Several targets (`--target` holding an array, or `--targets`) are swept one after
+//! another with the same engine. Exit codes: 0 every target met, 2 some target not met
+//! (the best found is still written), 1 bad input or failure.
 
+use std::collections::HashMap;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use sdmp::arm::Arm;
+use sdmp::engine::{self, Engine};
+use sdmp::io;
+use sdmp::learn::{self, LearnConfig};
+use sdmp::model::Model;
+use sdmp::sweep::{self, Motion, SweepConfig, SweepResult};
+use sdmp::task::Target;
+use sdmp::{Error, Result};
+
+use crate::common::BackendChoice;
 
 /// Flags of `sdmp-sweep sweep`.
-#[derive(clap::Args, Debug)]
-pub struct Args {}
+#[derive(clap::Args, Debug, Default)]
+pub struct Args {
+    /// Target file: one target object or a JSON array of targets (ball or obstacle).
+    #[arg(long, value_name = "FILE")]
+    pub target: Option<PathBuf>,
+    /// More targets (a file holding one target or an array), swept after `--target`.
+    #[arg(long, value_name = "FILE")]
+    pub targets: Option<PathBuf>,
+    /// A learned model (JSON) instead of learning from demonstrations.
+    #[arg(long, value_name = "FILE", conflicts_with = "demos")]
+    pub model: Option<PathBuf>,
+    /// Demonstrations (folder of CSV or a JSON file) to learn from, for every target.
+    #[arg(long, value_name = "DIR")]
+    pub demos: Option<PathBuf>,
+    /// The arm (URDF); default the built-in 4-DoF arm.
+    #[arg(long, value_name = "URDF")]
+    pub arm: Option<PathBuf>,
+    /// Cover samples (low-discrepancy styles).
+    #[arg(long, value_name = "N", default_value_t = sweep::DEFAULT_SAMPLES)]
+    pub samples: usize,
+    /// Cross-entropy refine rounds.
+    #[arg(long, value_name = "K", default_value_t = 4)]
+    pub rounds: usize,
+    /// Distinct candidates refined and reported.
+    #[arg(long, value_name = "K", default_value_t = 5)]
+    pub top: usize,
+    /// Seed of the cover scrambling and the refine draws.
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    pub seed: u64,
+    /// Which engine rolls the styles out.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
+    /// Result JSON (`-`: stdout).
+    #[arg(long, value_name = "FILE", default_value = "result.json")]
+    pub out: PathBuf,
+    /// Write the best motion as CSV (joints, tip and elbow); numbered per target.
+    #[arg(long, value_name = "FILE")]
+    pub trajectory: Option<PathBuf>,
+    /// Draw the best motion (.png or .svg); numbered per target.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// No progress bar and no summary on stderr.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// A model ready to sweep with, and how it was obtained.
+struct Source {
+    model: Model,
+    label: String,
+    /// The demonstrations' own motions, for the plot (rolled out lazily).
+    demo_motions: Option<Vec<Motion>>,
+}
+
+/// The folder of a built-in demonstration set: `examples/demos/<kind>` under the current
+/// directory, else under the source tree this binary was built from.
+fn builtin_demos(kind: &str) -> Result<PathBuf> {
+    let rel = Path::new("examples").join("demos").join(kind);
+    if rel.is_dir() {
+        return Ok(rel);
+    }
+    let abs = Path::new(env!("CARGO_MANIFEST_DIR")).join(&rel);
+    if abs.is_dir() {
+        return Ok(abs);
+    }
+    Err(Error::invalid(
+        "demonstrations",
+        format!("the built-in set `{}` was not found (looked in ./{} and {}); pass --demos DIR or --model FILE", kind, rel.display(), abs.display()),
+    ))
+}
+
+fn learn_from(path: &Path) -> Result<Model> {
+    let demos = io::demos::load(path)?;
+    Ok(learn::learn(&demos, &LearnConfig::default())?.0)
+}
+
+fn backend(choice: BackendChoice) -> engine::BackendChoice {
+    match choice {
+        BackendChoice::Auto => engine::BackendChoice::Auto,
+        BackendChoice::Gpu => engine::BackendChoice::Gpu,
+        BackendChoice::Cpu => engine::BackendChoice::Cpu,
+    }
+}
 
 /// Runs `sdmp-sweep sweep`.
-pub fn run(_args: Args) -> sdmp::Result<ExitCode> {
-    Err(sdmp::Error::invalid("command", "`sweep` is not implemented yet"))
+pub fn run(args: Args) -> Result<ExitCode> {
+    let t_start = Instant::now();
+    let mut targets: Vec<Target> = Vec::new();
+    for p in [&args.target, &args.targets].into_iter().flatten() {
+        targets.extend(io::target::load(p)?);
+    }
+    if targets.is_empty() {
+        return Err(Error::invalid(
+            "--target",
+            "no target given (pass --target FILE or --targets FILE)",
+        ));
+    }
+    let cfg = SweepConfig {
+        samples: args.samples,
+        rounds: args.rounds,
+        top: args.top,
+        seed: args.seed,
+        ..SweepConfig::default()
+    };
+    cfg.validate()?;
+    if let Some(p) = &args.plot {
+        let ext = p
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
+        if ext != "png" && ext != "svg" {
+            return Err(Error::invalid(
+                "--plot",
+                format!("{}: expected a .png or .svg file name", p.display()),
+            ));
+        }
+    }
+    let (arm, arm_label) = match &args.arm {
+        Some(p) => (Arm::from_urdf_file(p, None, None)?, p.display().to_string()),
+        None => (
+            Arm::builtin(),
+            format!("built-in {} (examples/arm4.urdf)", Arm::builtin().name()),
+        ),
+    };
+    // Models: one for all targets (--model / --demos), or one per built-in set, learned once.
+    let mut fixed: Option<Source> = match (&args.model, &args.demos) {
+        (Some(p), _) => Some(Source {
+            model: Model::load(p)?,
+            label: p.display().to_string(),
+            demo_motions: None,
+        }),
+        (None, Some(p)) => Some(Source {
+            model: learn_from(p)?,
+            label: format!("learned from {}", p.display()),
+            demo_motions: None,
+        }),
+        (None, None) => None,
+    };
+    let mut builtin: HashMap<&'static str, Source> = HashMap::new();
+    let (mut eng, note): (Box<dyn Engine>, Option<String>) =
+        engine::select_backend(backend(args.backend))?;
+    let show = !args.quiet && std::io::stderr().is_terminal();
+    if let (Some(n), false) = (&note, args.quiet) {
+        eprintln!("{n}");
+    }
+    let mut results: Vec<SweepResult> = Vec::with_capacity(targets.len());
+    let n_targets = targets.len();
+    for (ti, target) in targets.iter().enumerate() {
+        let src: &mut Source = match fixed.as_mut() {
+            Some(s) => s,
+            None => {
+                let kind = if matches!(target, Target::Ball(_)) {
+                    "swing"
+                } else {
+                    "reach"
+                };
+                if !builtin.contains_key(kind) {
+                    let dir = builtin_demos(kind)?;
+                    let model = learn_from(&dir)?;
+                    builtin.insert(
+                        kind,
+                        Source {
+                            model,
+                            label: format!(
+                                "learned from the built-in `{kind}` set ({})",
+                                dir.display()
+                            ),
+                            demo_motions: None,
+                        },
+                    );
+                }
+                builtin.get_mut(kind).expect("inserted above")
+            }
+        };
+        let setup = sweep::default_setup(&src.model)?;
+        let bar = if show {
+            ProgressBar::with_draw_target(Some(1), ProgressDrawTarget::stderr())
+        } else {
+            ProgressBar::hidden()
+        };
+        bar.set_style(
+            ProgressStyle::with_template("{prefix} {msg:7} [{bar:30}] {pos}/{len} rollouts")
+                .expect("valid template")
+                .progress_chars("=> "),
+        );
+        bar.set_prefix(if n_targets > 1 {
+            format!("target {}/{}", ti + 1, n_targets)
+        } else {
+            "sweep".to_string()
+        });
+        let mut stage_now = String::new();
+        let mut res = sweep::sweep(
+            eng.as_mut(),
+            &src.model,
+            &arm,
+            target,
+            &setup,
+            &cfg,
+            &mut |p| {
+                if p.stage != stage_now {
+                    stage_now = p.stage.to_string();
+                    bar.set_message(stage_now.clone());
+                    bar.set_length(p.total as u64);
+                }
+                bar.set_position(p.done as u64);
+            },
+        )?;
+        bar.finish_and_clear();
+        res.model = src.label.clone();
+        res.arm = arm_label.clone();
+        let best = sweep::motion(&src.model, &arm, &setup, &res.best.style).ok();
+        if let (Some(p), Some(m)) = (&args.trajectory, &best) {
+            io::result::write_motion_csv(
+                io::result::numbered(p, ti, n_targets),
+                arm.joint_names(),
+                m,
+            )?;
+        }
+        if let (Some(p), Some(m)) = (&args.plot, &best) {
+            if src.demo_motions.is_none() {
+                let motions = (0..src.model.demos.len())
+                    .filter_map(|k| {
+                        sweep::motion(&src.model, &arm, &setup, &src.model.styles[k]).ok()
+                    })
+                    .collect();
+                src.demo_motions = Some(motions);
+            }
+            let measure_time = res
+                .best
+                .measures
+                .miss_time
+                .or(res.best.measures.clearance_time);
+            let input = io::plot::PlotInput {
+                target,
+                best: m,
+                demos: src.demo_motions.as_deref().unwrap_or(&[]),
+                joint_names: arm.joint_names(),
+                measure_time,
+            };
+            io::plot::plot(io::result::numbered(p, ti, n_targets), &input)?;
+        }
+        if !args.quiet {
+            summary(&res, ti, n_targets);
+        }
+        results.push(res);
+    }
+    io::result::write_json(&args.out, &results)?;
+    if !args.quiet {
+        let met = results.iter().filter(|r| r.met).count();
+        if n_targets > 1 {
+            eprintln!("{met} of {n_targets} targets met");
+        }
+        eprintln!(
+            "total {:.2} s (learning, search and output); result: {}",
+            t_start.elapsed().as_secs_f64(),
+            args.out.display()
+        );
+    }
+    Ok(if results.iter().all(|r| r.met) {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(2)
+    })
+}
+
+fn mm(v: Option<f64>) -> String {
+    match v {
+        Some(x) if x.is_finite() => format!("{:.2} mm", x * 1e3),
+        Some(x) if x == f64::INFINITY => "inf (never over the footprint)".into(),
+        _ => "n/a".into(),
+    }
+}
+
+fn summary(r: &SweepResult, i: usize, n: usize) {
+    let head = if n > 1 {
+        format!("target {}/{}: ", i + 1, n)
+    } else {
+        String::new()
+    };
+    let m = &r.best.measures;
+    let what = match (m.hit, m.cleared) {
+        (Some(h), _) => format!(
+            "ball {} — miss {} at t = {:.3} s",
+            if m.met {
+                "HIT"
+            } else if h {
+                "hit but infeasible"
+            } else {
+                "MISSED"
+            },
+            mm(m.miss_distance),
+            m.miss_time.unwrap_or(f64::NAN)
+        ),
+        (_, Some(c)) => format!(
+            "obstacle {} — clearance {}",
+            if m.met {
+                "CLEARED"
+            } else if c {
+                "cleared but infeasible"
+            } else {
+                "NOT CLEARED"
+            },
+            mm(m.clearance)
+        ),
+        _ => String::new(),
+    };
+    eprintln!(
+        "{head}{what}; limit margin {:.3} rad; naturalness {:.2}",
+        m.limit_margin, m.naturalness
+    );
+    if let Some(reason) = &r.unreachable_reason {
+        eprintln!("  out of reach: {reason}");
+    }
+    let style: Vec<String> = r.best.style.iter().map(|v| format!("{v:.4}")).collect();
+    eprintln!(
+        "  best style [{}] from {}; {} distinct candidates",
+        style.join(", "),
+        r.best.stage,
+        r.top.len()
+    );
+    let st: Vec<String> = r
+        .stages
+        .iter()
+        .map(|s| format!("{} {} rollouts {:.3} s", s.name, s.rollouts, s.seconds))
+        .collect();
+    eprintln!(
+        "  {} on {} ({}, {})",
+        st.join(" | "),
+        r.backend.backend,
+        r.backend.adapter,
+        r.backend.device_type
+    );
 }
