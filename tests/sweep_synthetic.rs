@@ -182,3 +182,83 @@ fn same_seed_same_result_and_unreachable_ball_reports_true_distance() {
         "the polish should bring the tip towards the ball: {miss} vs {d}"
     );
 }
+
+/// An engine wrapper that counts what it was asked to score: the sweep must only use the
+/// `Engine` trait, and its reported engine rollouts must be what it really scored.
+struct Counting<E: sdmp::engine::Engine> {
+    inner: E,
+    rollouts: usize,
+    calls: usize,
+}
+
+impl<E: sdmp::engine::Engine> sdmp::engine::Engine for Counting<E> {
+    fn info(&self) -> sdmp::engine::BackendInfo {
+        sdmp::engine::BackendInfo {
+            backend: "mock".into(),
+            ..self.inner.info()
+        }
+    }
+    fn score(
+        &mut self,
+        problem: &sdmp::engine::Problem,
+        batch: &sdmp::engine::Batch<'_>,
+    ) -> sdmp::Result<Vec<sdmp::engine::Score>> {
+        self.calls += 1;
+        self.rollouts += batch.styles.len() / problem.n_styles();
+        self.inner.score(problem, batch)
+    }
+    fn trajectories(
+        &mut self,
+        problem: &sdmp::engine::Problem,
+        batch: &sdmp::engine::Batch<'_>,
+        which: &[usize],
+    ) -> sdmp::Result<Vec<Vec<f32>>> {
+        self.inner.trajectories(problem, batch, which)
+    }
+}
+
+#[test]
+fn reported_engine_rollouts_are_the_scored_ones() {
+    let model = model();
+    let arm = Arm::builtin();
+    let setup = sweep::default_setup(&model).unwrap();
+    let mean: Vec<f64> = (0..3)
+        .map(|j| model.styles.iter().map(|s| s[j]).sum::<f64>() / 12.0)
+        .collect();
+    let m = sweep::motion(&model, &arm, &setup, &mean).unwrap();
+    let target = Target::Ball(Ball {
+        position: m.tip[m.tip.len() / 3],
+        radius: 0.01,
+        window: None,
+    });
+    let mut eng = Counting {
+        inner: CpuEngine::new(),
+        rollouts: 0,
+        calls: 0,
+    };
+    let mut c = cfg(3000);
+    c.chunk = 1000;
+    let mut events = 0;
+    let res = sweep::sweep(&mut eng, &model, &arm, &target, &setup, &c, &mut |_| {
+        events += 1
+    })
+    .unwrap();
+    assert_eq!(res.backend.backend, "mock");
+    // The ball polish runs on the f64 affine path, not on the engine.
+    assert_eq!(
+        eng.rollouts,
+        res.stages[0].rollouts + res.stages[1].rollouts
+    );
+    assert_eq!(res.stages[0].rollouts, 3000);
+    // Refine: 3 rounds of per_mode draws for each of the (at most `top`) modes.
+    let per_round = res.stages[1].rollouts / 3;
+    assert_eq!(res.stages[1].rollouts % (3 * c.cem.per_mode), 0);
+    assert!(per_round >= c.cem.per_mode && per_round <= c.top * c.cem.per_mode);
+    // Cover in chunks of 1000 (3 calls), then each round's batch in chunks of 1000.
+    assert_eq!(eng.calls, 3 + 3 * per_round.div_ceil(1000));
+    assert!(events >= eng.calls);
+    assert_eq!(
+        res.rollouts,
+        res.stages.iter().map(|s| s.rollouts).sum::<usize>()
+    );
+}
