@@ -97,25 +97,52 @@ impl BatchObserver for FinalState {
 fn check(table: &PhaseTable, styles: &[f32], goals: GoalSpec<'_>, y0: &[f32]) -> Result<usize> {
     let (dn, jn) = (table.dofs, table.styles);
     if dn == 0 || dn > MAX_DOFS {
-        return Err(Error::invalid("batch", format!("D = {dn} DoFs; the batch path handles 1..={MAX_DOFS}")));
+        return Err(Error::invalid(
+            "batch",
+            format!("D = {dn} DoFs; the batch path handles 1..={MAX_DOFS}"),
+        ));
     }
     if jn == 0 || jn > MAX_STYLES {
-        return Err(Error::invalid("batch", format!("J = {jn} styles; the batch path handles 1..={MAX_STYLES}")));
+        return Err(Error::invalid(
+            "batch",
+            format!("J = {jn} styles; the batch path handles 1..={MAX_STYLES}"),
+        ));
     }
     if table.data.len() != (table.steps + 1) * dn * jn {
-        return Err(Error::Dimension { what: "phase table".into(), expected: (table.steps + 1) * dn * jn, got: table.data.len() });
+        return Err(Error::Dimension {
+            what: "phase table".into(),
+            expected: (table.steps + 1) * dn * jn,
+            got: table.data.len(),
+        });
     }
     if styles.len() % jn != 0 {
-        return Err(Error::invalid("batch styles", format!("length {} is not a multiple of J = {jn}", styles.len())));
+        return Err(Error::invalid(
+            "batch styles",
+            format!("length {} is not a multiple of J = {jn}", styles.len()),
+        ));
     }
     let n = styles.len() / jn;
     if y0.len() != dn {
-        return Err(Error::Dimension { what: "batch y0".into(), expected: dn, got: y0.len() });
+        return Err(Error::Dimension {
+            what: "batch y0".into(),
+            expected: dn,
+            got: y0.len(),
+        });
     }
     match goals {
-        GoalSpec::Shared(g) if g.len() != dn => return Err(Error::Dimension { what: "batch goal".into(), expected: dn, got: g.len() }),
+        GoalSpec::Shared(g) if g.len() != dn => {
+            return Err(Error::Dimension {
+                what: "batch goal".into(),
+                expected: dn,
+                got: g.len(),
+            })
+        }
         GoalSpec::PerRollout(g) if g.len() != n * dn => {
-            return Err(Error::Dimension { what: "batch goals (n x D)".into(), expected: n * dn, got: g.len() })
+            return Err(Error::Dimension {
+                what: "batch goals (n x D)".into(),
+                expected: n * dn,
+                got: g.len(),
+            })
         }
         _ => {}
     }
@@ -135,9 +162,28 @@ pub fn run<O: BatchObserver>(
 ) -> Result<Vec<O::Output>> {
     let n = check(table, styles, goals, y0)?;
     let mut out = vec![O::Output::default(); n];
-    out.par_chunks_mut(LANES).enumerate().for_each(|(b, chunk)| {
-        run_block(table, coeffs, styles, goals, y0, scale, observer, b * LANES, chunk);
-    });
+    let (dn, jn) = (table.dofs, table.styles);
+    macro_rules! arms {
+        ($( ($d:literal, $j:literal) ),*) => {
+            match (dn, jn) {
+                $( ($d, $j) => out.par_chunks_mut(LANES).enumerate().for_each(|(b, chunk)| {
+                    run_block_fixed::<O, $d, $j>(table, coeffs, styles, goals, y0, scale, observer, b * LANES, chunk)
+                }), )*
+                _ => out.par_chunks_mut(LANES).enumerate().for_each(|(b, chunk)| {
+                    run_block(table, coeffs, styles, goals, y0, scale, observer, b * LANES, chunk)
+                }),
+            }
+        };
+    }
+    arms!(
+        (1, 1), (1, 2), (1, 3), (1, 4), (1, 5), (1, 6), (1, 7), (1, 8),
+        (2, 1), (2, 2), (2, 3), (2, 4), (2, 5), (2, 6), (2, 7), (2, 8),
+        (3, 1), (3, 2), (3, 3), (3, 4), (3, 5), (3, 6), (3, 7), (3, 8),
+        (4, 1), (4, 2), (4, 3), (4, 4), (4, 5), (4, 6), (4, 7), (4, 8),
+        (5, 1), (5, 2), (5, 3), (5, 4), (5, 5), (5, 6), (5, 7), (5, 8),
+        (6, 1), (6, 2), (6, 3), (6, 4), (6, 5), (6, 6), (6, 7), (6, 8),
+        (7, 1), (7, 2), (7, 3), (7, 4), (7, 5), (7, 6), (7, 7), (7, 8)
+    );
     Ok(out)
 }
 
@@ -157,10 +203,17 @@ pub fn run_taus<O: BatchObserver>(
     let (dn, jn) = (model.dofs(), model.n_styles());
     let n = taus.len();
     if styles.len() != n * jn {
-        return Err(Error::Dimension { what: "batch styles (n x J)".into(), expected: n * jn, got: styles.len() });
+        return Err(Error::Dimension {
+            what: "batch styles (n x J)".into(),
+            expected: n * jn,
+            got: styles.len(),
+        });
     }
     if let Some(t) = taus.iter().find(|t| !(t.is_finite() && **t > 0.0)) {
-        return Err(Error::invalid("tau", format!("must be finite and > 0 s, got {t}")));
+        return Err(Error::invalid(
+            "tau",
+            format!("must be finite and > 0 s, got {t}"),
+        ));
     }
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|a, b| taus[*a].total_cmp(&taus[*b]));
@@ -168,19 +221,34 @@ pub fn run_taus<O: BatchObserver>(
     let mut start = 0;
     while start < n {
         let tau = taus[order[start]];
-        let end = start + order[start..].iter().take_while(|i| taus[**i] == tau).count();
+        let end = start
+            + order[start..]
+                .iter()
+                .take_while(|i| taus[**i] == tau)
+                .count();
         let idx = &order[start..end];
         let table = model.phase_table(tau, dt, steps);
-        let coeffs = StepCoeffs::checked(model.constants.alpha_z, model.constants.beta_z, tau, dt)?.to_f32();
-        let s: Vec<f32> = idx.iter().flat_map(|i| styles[i * jn..(i + 1) * jn].iter().copied()).collect();
+        let coeffs =
+            StepCoeffs::checked(model.constants.alpha_z, model.constants.beta_z, tau, dt)?.to_f32();
+        let s: Vec<f32> = idx
+            .iter()
+            .flat_map(|i| styles[i * jn..(i + 1) * jn].iter().copied())
+            .collect();
         let g_buf: Vec<f32>;
         let g = match goals {
             GoalSpec::Shared(g) => GoalSpec::Shared(g),
             GoalSpec::PerRollout(g) => {
                 if g.len() != n * dn {
-                    return Err(Error::Dimension { what: "batch goals (n x D)".into(), expected: n * dn, got: g.len() });
+                    return Err(Error::Dimension {
+                        what: "batch goals (n x D)".into(),
+                        expected: n * dn,
+                        got: g.len(),
+                    });
                 }
-                g_buf = idx.iter().flat_map(|i| g[i * dn..(i + 1) * dn].iter().copied()).collect();
+                g_buf = idx
+                    .iter()
+                    .flat_map(|i| g[i * dn..(i + 1) * dn].iter().copied())
+                    .collect();
                 GoalSpec::PerRollout(&g_buf)
             }
         };
@@ -271,6 +339,100 @@ fn run_block<O: BatchObserver>(
     observer.finish(state, out);
 }
 
+/// [`run_block`] with D and J known at compile time, so the block state stays in
+/// registers (the same arithmetic, bit for bit).
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn run_block_fixed<O: BatchObserver, const D: usize, const J: usize>(
+    table: &PhaseTable,
+    c: &StepCoeffsF32,
+    styles: &[f32],
+    goals: GoalSpec<'_>,
+    y0: &[f32],
+    scale: ForcingScale,
+    observer: &O,
+    first: usize,
+    out: &mut [O::Output],
+) {
+    let lanes = out.len();
+    let mut s = [[0.0f32; LANES]; J];
+    let mut g = [[0.0f32; LANES]; D];
+    let mut kd = [[1.0f32; LANES]; D];
+    let mut e = [[0.0f32; LANES]; D];
+    let mut z = [[0.0f32; LANES]; D];
+    let mut f = [[0.0f32; LANES]; D];
+    let mut y = [[0.0f32; LANES]; D];
+    for lane in 0..LANES {
+        let r = first + lane.min(lanes - 1);
+        let goal = match goals {
+            GoalSpec::Shared(gl) => gl,
+            GoalSpec::PerRollout(gl) => &gl[r * D..(r + 1) * D],
+        };
+        for d in 0..D {
+            g[d][lane] = goal[d];
+            kd[d][lane] = match scale {
+                ForcingScale::Unit => 1.0,
+                ForcingScale::GoalOffset => goal[d] - y0[d],
+            };
+        }
+        if lane < lanes {
+            for j in 0..J {
+                s[j][lane] = styles[r * J + j];
+            }
+        }
+    }
+    let scaled = scale != ForcingScale::Unit;
+    let rows = &table.data;
+    for d in 0..D {
+        let fd = forcing_fixed::<J>(&s, &rows[d * J..(d + 1) * J]);
+        for l in 0..LANES {
+            e[d][l] = y0[d] - g[d][l];
+            z[d][l] = 0.0;
+            f[d][l] = if scaled { kd[d][l] * fd[l] } else { fd[l] };
+            y[d][l] = g[d][l] + e[d][l];
+        }
+    }
+    let mut state = observer.init(lanes);
+    observer.observe(&mut state, 0, &y);
+    for (k, row) in rows.chunks_exact(D * J).skip(1).enumerate() {
+        for d in 0..D {
+            let mut fnv = forcing_fixed::<J>(&s, &row[d * J..(d + 1) * J]);
+            if scaled {
+                for l in 0..LANES {
+                    fnv[l] *= kd[d][l];
+                }
+            }
+            step(c, &mut e[d], &mut z[d], &mut f[d], &fnv);
+        }
+        if O::EVERY_STEP || k + 1 == table.steps {
+            for d in 0..D {
+                for l in 0..LANES {
+                    y[d][l] = g[d][l] + e[d][l];
+                }
+            }
+            observer.observe(&mut state, k + 1, &y);
+        }
+    }
+    observer.finish(state, out);
+}
+
+/// [`forcing`] for a compile-time J.
+#[inline(always)]
+fn forcing_fixed<const J: usize>(s: &[[f32; LANES]; J], row: &[f32]) -> [f32; LANES] {
+    let mut acc = [0.0f32; LANES];
+    let b0 = row[0];
+    for l in 0..LANES {
+        acc[l] = s[0][l] * b0;
+    }
+    for j in 1..J {
+        let b = row[j];
+        for l in 0..LANES {
+            acc[l] += s[j][l] * b;
+        }
+    }
+    acc
+}
+
 /// `s_0 B_0 + s_1 B_1 + ...` per lane, summed in j order.
 #[inline(always)]
 fn forcing(s: &[[f32; LANES]; MAX_STYLES], row: &[f32]) -> [f32; LANES] {
@@ -289,7 +451,13 @@ fn forcing(s: &[[f32; LANES]; MAX_STYLES], row: &[f32]) -> [f32; LANES] {
 
 /// The FOH step for one DoF across the lanes (left-to-right sums, as in the twin).
 #[inline(always)]
-fn step(c: &StepCoeffsF32, e: &mut [f32; LANES], z: &mut [f32; LANES], f: &mut [f32; LANES], fnv: &[f32; LANES]) {
+fn step(
+    c: &StepCoeffsF32,
+    e: &mut [f32; LANES],
+    z: &mut [f32; LANES],
+    f: &mut [f32; LANES],
+    fnv: &[f32; LANES],
+) {
     for l in 0..LANES {
         let (e0, z0, f0, f1) = (e[l], z[l], f[l], fnv[l]);
         e[l] = c.p00 * e0 + c.p01 * z0 + c.a0 * f0 + c.a1 * f1;

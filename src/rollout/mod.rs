@@ -73,7 +73,11 @@ impl StyleSchedule {
         match self {
             StyleSchedule::Constant(s) => {
                 if s.len() != j {
-                    return Err(Error::Dimension { what: "style".into(), expected: j, got: s.len() });
+                    return Err(Error::Dimension {
+                        what: "style".into(),
+                        expected: j,
+                        got: s.len(),
+                    });
                 }
                 if s.iter().any(|v| !v.is_finite()) {
                     return Err(Error::invalid("style", "values must be finite"));
@@ -85,13 +89,23 @@ impl StyleSchedule {
                 }
                 for (i, f) in frames.iter().enumerate() {
                     if f.style.len() != j {
-                        return Err(Error::Dimension { what: format!("style of keyframe {i}"), expected: j, got: f.style.len() });
+                        return Err(Error::Dimension {
+                            what: format!("style of keyframe {i}"),
+                            expected: j,
+                            got: f.style.len(),
+                        });
                     }
                     if !f.time.is_finite() || f.style.iter().any(|v| !v.is_finite()) {
-                        return Err(Error::invalid("style schedule", format!("keyframe {i} has non-finite values")));
+                        return Err(Error::invalid(
+                            "style schedule",
+                            format!("keyframe {i} has non-finite values"),
+                        ));
                     }
                     if i > 0 && f.time <= frames[i - 1].time {
-                        return Err(Error::invalid("style schedule", format!("keyframe times must increase (keyframe {i})")));
+                        return Err(Error::invalid(
+                            "style schedule",
+                            format!("keyframe times must increase (keyframe {i})"),
+                        ));
                     }
                 }
             }
@@ -109,7 +123,11 @@ impl StyleSchedule {
             StyleSchedule::Keyframes(frames) => {
                 let last = frames.len() - 1;
                 if t <= frames[0].time || last == 0 {
-                    out.copy_from_slice(if t <= frames[0].time { &frames[0].style } else { &frames[last].style });
+                    out.copy_from_slice(if t <= frames[0].time {
+                        &frames[0].style
+                    } else {
+                        &frames[last].style
+                    });
                     dout.iter_mut().for_each(|v| *v = 0.0);
                     return;
                 }
@@ -152,7 +170,14 @@ impl RolloutSpec {
     /// Reproduces demonstration `k` (0-based): its style, start, goal, tau, duration and sample interval.
     pub fn for_demo(model: &Model, k: usize) -> Result<RolloutSpec> {
         let s = model.demo_setup(k)?;
-        Ok(RolloutSpec { style: StyleSchedule::Constant(s.style), y0: s.y0, goal: s.goal, tau: s.tau, dt: s.dt, duration: s.duration })
+        Ok(RolloutSpec {
+            style: StyleSchedule::Constant(s.style),
+            y0: s.y0,
+            goal: s.goal,
+            tau: s.tau,
+            dt: s.dt,
+            duration: s.duration,
+        })
     }
 
     /// `round(duration / dt)`.
@@ -164,23 +189,41 @@ impl RolloutSpec {
     pub fn validate(&self, model: &Model) -> Result<()> {
         let d = model.dofs();
         if self.y0.len() != d {
-            return Err(Error::Dimension { what: "start y0".into(), expected: d, got: self.y0.len() });
+            return Err(Error::Dimension {
+                what: "start y0".into(),
+                expected: d,
+                got: self.y0.len(),
+            });
         }
         if self.goal.len() != d {
-            return Err(Error::Dimension { what: "goal".into(), expected: d, got: self.goal.len() });
+            return Err(Error::Dimension {
+                what: "goal".into(),
+                expected: d,
+                got: self.goal.len(),
+            });
         }
         if self.y0.iter().chain(&self.goal).any(|v| !v.is_finite()) {
             return Err(Error::invalid("goal/start", "values must be finite"));
         }
         self.style.validate(model.n_styles())?;
-        for (name, v) in [("tau", self.tau), ("dt", self.dt), ("duration", self.duration)] {
+        for (name, v) in [
+            ("tau", self.tau),
+            ("dt", self.dt),
+            ("duration", self.duration),
+        ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(Error::invalid(name, format!("must be finite and > 0 s, got {v}")));
+                return Err(Error::invalid(
+                    name,
+                    format!("must be finite and > 0 s, got {v}"),
+                ));
             }
         }
         let steps = self.duration / self.dt;
         if steps > 1e8 {
-            return Err(Error::invalid("duration / dt", format!("{steps:.0} steps is too many (max 1e8)")));
+            return Err(Error::invalid(
+                "duration / dt",
+                format!("{steps:.0} steps is too many (max 1e8)"),
+            ));
         }
         if self.steps() == 0 {
             return Err(Error::invalid("duration", "shorter than half a step"));
@@ -228,7 +271,12 @@ impl Trajectory {
 
     /// Position of DoF d at every sample.
     pub fn dof(&self, d: usize) -> Vec<f64> {
-        self.positions.iter().skip(d).step_by(self.dofs()).copied().collect()
+        self.positions
+            .iter()
+            .skip(d)
+            .step_by(self.dofs())
+            .copied()
+            .collect()
     }
 }
 
@@ -237,9 +285,19 @@ pub fn rollout(model: &Model, spec: &RolloutSpec) -> Result<Trajectory> {
     spec.validate(model)?;
     let (dn, jn) = (model.dofs(), model.n_styles());
     let steps = spec.steps();
-    let c = StepCoeffs::checked(model.constants.alpha_z, model.constants.beta_z, spec.tau, spec.dt)?;
+    let c = StepCoeffs::checked(
+        model.constants.alpha_z,
+        model.constants.beta_z,
+        spec.tau,
+        spec.dt,
+    )?;
     let kd = model.forcing_factors(&spec.y0, &spec.goal);
-    let (az, bz, ax, tau) = (model.constants.alpha_z, model.constants.beta_z, model.constants.alpha_x, spec.tau);
+    let (az, bz, ax, tau) = (
+        model.constants.alpha_z,
+        model.constants.beta_z,
+        model.constants.alpha_x,
+        spec.tau,
+    );
 
     let mut basis = vec![0.0; dn * jn];
     let mut dbasis = vec![0.0; dn * jn];
@@ -280,7 +338,11 @@ pub fn rollout(model: &Model, spec: &RolloutSpec) -> Result<Trajectory> {
     for k in 0..n {
         for d in 0..dn {
             let i = k * dn + d;
-            out.positions[i] = if k == 0 { spec.y0[d] } else { spec.goal[d] + e[d] };
+            out.positions[i] = if k == 0 {
+                spec.y0[d]
+            } else {
+                spec.goal[d] + e[d]
+            };
             out.velocities[i] = (z[d] + f[d]) / tau;
             let zdot = az * (-bz * e[d] - z[d]) / tau;
             out.accelerations[i] = (zdot + df[d]) / tau;
@@ -298,7 +360,10 @@ pub fn rollout(model: &Model, spec: &RolloutSpec) -> Result<Trajectory> {
         std::mem::swap(&mut df, &mut dfnext);
     }
     if out.positions.iter().any(|v| !v.is_finite()) {
-        return Err(Error::Numerical { what: "rollout".into(), message: "the state diverged (non-finite values)".into() });
+        return Err(Error::Numerical {
+            what: "rollout".into(),
+            message: "the state diverged (non-finite values)".into(),
+        });
     }
     Ok(out)
 }
@@ -346,10 +411,21 @@ impl AffineRollout {
 }
 
 /// The affine form of the rollout from `y0` to `goal` with `tau`, `dt`, `steps` (f64).
-pub fn affine(model: &Model, y0: &[f64], goal: &[f64], tau: f64, dt: f64, steps: usize) -> Result<AffineRollout> {
+pub fn affine(
+    model: &Model,
+    y0: &[f64],
+    goal: &[f64],
+    tau: f64,
+    dt: f64,
+    steps: usize,
+) -> Result<AffineRollout> {
     let (dn, jn) = (model.dofs(), model.n_styles());
     if y0.len() != dn || goal.len() != dn {
-        return Err(Error::Dimension { what: "start/goal".into(), expected: dn, got: y0.len().min(goal.len()) });
+        return Err(Error::Dimension {
+            what: "start/goal".into(),
+            expected: dn,
+            got: y0.len().min(goal.len()),
+        });
     }
     let c = StepCoeffs::checked(model.constants.alpha_z, model.constants.beta_z, tau, dt)?;
     let kd = model.forcing_factors(y0, goal);
@@ -390,5 +466,12 @@ pub fn affine(model: &Model, y0: &[f64], goal: &[f64], tau: f64, dt: f64, steps:
         }
         std::mem::swap(&mut bprev, &mut bnext);
     }
-    Ok(AffineRollout { dofs: dn, styles: jn, steps, dt, base, gain })
+    Ok(AffineRollout {
+        dofs: dn,
+        styles: jn,
+        steps,
+        dt,
+        base,
+        gain,
+    })
 }

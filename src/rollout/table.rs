@@ -37,7 +37,14 @@ impl PhaseTable {
             model.basis_from_features(&feat, &mut row);
             data.extend(row.iter().map(|v| *v as f32));
         }
-        PhaseTable { steps, dofs: d, styles: j, tau, dt, data }
+        PhaseTable {
+            steps,
+            dofs: d,
+            styles: j,
+            tau,
+            dt,
+            data,
+        }
     }
 
     /// Row k: `D * J` values `[d][j]`.

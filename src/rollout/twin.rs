@@ -32,7 +32,15 @@ pub fn forcing_factors_f32(scale: ForcingScale, y0: &[f32], goal: &[f32]) -> Vec
 /// Integrates one rollout in f32 and writes positions `[k][d]` (`(steps + 1) * D` values) to `out`.
 ///
 /// Panics only on inconsistent slice lengths (callers validate; see [`rollout_f32`]).
-pub fn twin_positions(table: &PhaseTable, c: &StepCoeffsF32, style: &[f32], goal: &[f32], y0: &[f32], kd: &[f32], out: &mut [f32]) {
+pub fn twin_positions(
+    table: &PhaseTable,
+    c: &StepCoeffsF32,
+    style: &[f32],
+    goal: &[f32],
+    y0: &[f32],
+    kd: &[f32],
+    out: &mut [f32],
+) {
     let (dn, jn) = (table.dofs, table.styles);
     assert_eq!(out.len(), (table.steps + 1) * dn);
     let forcing = |k: usize, d: usize| -> f32 {
@@ -66,12 +74,21 @@ pub fn rollout_f32(model: &Model, spec: &RolloutSpec) -> Result<Vec<f32>> {
     let style: Vec<f32> = match &spec.style {
         StyleSchedule::Constant(s) => s.iter().map(|v| *v as f32).collect(),
         StyleSchedule::Keyframes(_) => {
-            return Err(Error::invalid("style", "the f32 twin (like the GPU shader) takes one constant style, not a schedule"))
+            return Err(Error::invalid(
+                "style",
+                "the f32 twin (like the GPU shader) takes one constant style, not a schedule",
+            ))
         }
     };
     let steps = spec.steps();
     let table = model.phase_table(spec.tau, spec.dt, steps);
-    let c = StepCoeffs::checked(model.constants.alpha_z, model.constants.beta_z, spec.tau, spec.dt)?.to_f32();
+    let c = StepCoeffs::checked(
+        model.constants.alpha_z,
+        model.constants.beta_z,
+        spec.tau,
+        spec.dt,
+    )?
+    .to_f32();
     let goal: Vec<f32> = spec.goal.iter().map(|v| *v as f32).collect();
     let y0: Vec<f32> = spec.y0.iter().map(|v| *v as f32).collect();
     let kd = forcing_factors_f32(model.forcing_scale, &y0, &goal);

@@ -1,0 +1,93 @@
+//! Batch rollout throughput, workload W1: 4 DoF, J = 3, 30 kernels, 1000 steps, 65 536
+//! styles, final state only (`FinalState` observer), CPU batch path (all cores).
+//!
+//! `cargo bench --bench rollout`; criterion reports rollouts/s (group `w1_rollouts`) and
+//! rollout-steps/s (group `w1_rollout_steps`, one element = one rollout advanced one step).
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use sdmp::dmp::StepCoeffs;
+use sdmp::learn::{
+    learn, Demonstration, Demonstrations, KernelConfig, LearnConfig, Regressor, StyleCount,
+};
+use sdmp::model::Model;
+use sdmp::rollout::batch::{self, FinalState, GoalSpec};
+
+const N: usize = 65_536;
+const STEPS: usize = 1000;
+
+/// 15 synthetic 4-DoF demos (different amplitudes, phases and durations).
+fn w1_model() -> Model {
+    let demos = (0..15)
+        .map(|m| {
+            let dur = 1.0 + 0.05 * m as f64;
+            let t: Vec<f64> = (0..1000).map(|c| dur * c as f64 / 999.0).collect();
+            let mut y = Vec::with_capacity(4000);
+            for &tt in &t {
+                let u = tt / dur;
+                for d in 0..4 {
+                    let a = 0.3 + 0.05 * ((m * (d + 1)) % 7) as f64;
+                    y.push(
+                        a * (std::f64::consts::PI * u * (1.0 + d as f64)).sin() * (1.0 - u)
+                            + 0.2 * d as f64 * u,
+                    );
+                }
+            }
+            Demonstration::new(format!("d{m}"), 4, t, y).unwrap()
+        })
+        .collect();
+    let demos = Demonstrations::new((1..=4).map(|d| format!("q{d}")).collect(), demos).unwrap();
+    let cfg = LearnConfig {
+        styles: StyleCount::Fixed(3),
+        kernels: KernelConfig {
+            count: 30,
+            ..Default::default()
+        },
+        regressor: Regressor::Ls,
+        ..Default::default()
+    };
+    learn(&demos, &cfg).unwrap().0
+}
+
+fn bench(c: &mut Criterion) {
+    let model = w1_model();
+    let tau = model.constants.tau;
+    let dt = model.nominal_duration() / STEPS as f64;
+    let table = model.phase_table(tau, dt, STEPS);
+    let coeffs = StepCoeffs::new(model.constants.alpha_z, model.constants.beta_z, tau, dt).to_f32();
+    let styles: Vec<f32> = (0..N * 3)
+        .map(|i| ((i * 7919 % 1000) as f32 / 1000.0 - 0.5) * 0.8)
+        .collect();
+    let goal: Vec<f32> = model.demos[0].goal.iter().map(|v| *v as f32).collect();
+    let y0: Vec<f32> = model.demos[0].y0.iter().map(|v| *v as f32).collect();
+    let run = || {
+        batch::run(
+            &table,
+            &coeffs,
+            &styles,
+            GoalSpec::Shared(&goal),
+            &y0,
+            model.forcing_scale,
+            &FinalState,
+        )
+        .unwrap()
+    };
+
+    let mut g = c.benchmark_group("w1_rollouts");
+    g.throughput(Throughput::Elements(N as u64));
+    g.sample_size(20);
+    g.bench_function("cpu_batch_65536x1000_final_state", |b| {
+        b.iter(|| std::hint::black_box(run()))
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("w1_rollout_steps");
+    g.throughput(Throughput::Elements((N * STEPS) as u64));
+    g.sample_size(20);
+    g.bench_function("cpu_batch_65536x1000_final_state", |b| {
+        b.iter(|| std::hint::black_box(run()))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
