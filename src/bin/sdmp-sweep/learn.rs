@@ -1,12 +1,113 @@
-//! `sdmp-sweep learn` (to be written).
+//! `sdmp-sweep learn`: demonstrations -> model JSON, printing the spectrum and the fit.
 
+use std::path::PathBuf;
 use std::process::ExitCode;
+
+use sdmp::dmp::{DmpConstants, ForcingScale};
+use sdmp::learn::{self, KernelConfig, LearnConfig, LearnOptions, Regressor, StyleCount, TauRule};
+use sdmp::{Error, Result};
+
+/// The regressor of step (iv).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RegressorChoice {
+    /// Locally weighted regression.
+    Lwr,
+    /// Regularised least squares on the normalised kernel features.
+    Ls,
+    /// Gaussian-process regression, projected on the kernel form (the paper's choice).
+    Gpr,
+}
 
 /// Flags of `sdmp-sweep learn`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// Folder of *.csv demonstrations (file-name order) or one .json file holding them all.
+    #[arg(long, value_name = "DIR|FILE")]
+    pub demos: PathBuf,
+    /// Number of styles J (1..=M). Default: chosen by --energy.
+    #[arg(long, value_name = "J", conflicts_with = "energy")]
+    pub styles: Option<usize>,
+    /// Choose the smallest J whose singular values hold this fraction of sum(sigma^2), in (0, 1].
+    #[arg(long, value_name = "E", default_value_t = 0.99)]
+    pub energy: f64,
+    /// Number of Gaussian kernels N (>= 2).
+    #[arg(long, value_name = "N", default_value_t = 50)]
+    pub kernels: usize,
+    /// Regressor for the basis targets.
+    #[arg(long, value_enum, default_value_t = RegressorChoice::Gpr)]
+    pub regressor: RegressorChoice,
+    /// alpha_z of eq (6) (dimensionless).
+    #[arg(long, value_name = "A", default_value_t = 25.0)]
+    pub alpha_z: f64,
+    /// beta_z of eq (6) (dimensionless). Default alpha_z / 4 (critical damping).
+    #[arg(long, value_name = "B")]
+    pub beta_z: Option<f64>,
+    /// alpha_x of eq (8) (dimensionless).
+    #[arg(long, value_name = "A", default_value_t = 3.0)]
+    pub alpha_x: f64,
+    /// tau of the nominal demonstration, s. Default: such that x = 0.05 at its end.
+    #[arg(long, value_name = "T")]
+    pub tau: Option<f64>,
+    /// Scale the forcing term by g - y0 per DoF (classic DMP form) instead of the paper's unit scale.
+    #[arg(long)]
+    pub goal_scaling: bool,
+    /// Where to write the model JSON.
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
+/// Validates the flags into a learning configuration.
+pub fn config(a: &Args) -> Result<LearnConfig> {
+    let styles = match a.styles {
+        Some(j) if j == 0 => return Err(Error::invalid("--styles", "J must be at least 1")),
+        Some(j) => StyleCount::Fixed(j),
+        None => StyleCount::Energy(a.energy),
+    };
+    let beta_z = a.beta_z.unwrap_or(a.alpha_z / 4.0);
+    let constants = DmpConstants { alpha_z: a.alpha_z, beta_z, alpha_x: a.alpha_x, tau: a.tau.unwrap_or(1.0) };
+    for (flag, v) in [("--alpha-z", a.alpha_z), ("--beta-z", beta_z), ("--alpha-x", a.alpha_x), ("--tau", constants.tau)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(Error::invalid(flag, format!("must be finite and > 0, got {v}")));
+        }
+    }
+    Ok(LearnConfig {
+        styles,
+        kernels: KernelConfig { count: a.kernels, ..Default::default() },
+        regressor: match a.regressor {
+            RegressorChoice::Lwr => Regressor::Lwr,
+            RegressorChoice::Ls => Regressor::Ls,
+            RegressorChoice::Gpr => Regressor::Gpr,
+        },
+        constants,
+        options: LearnOptions {
+            tau_rule: if a.tau.is_some() { TauRule::Fixed } else { TauRule::PhaseAtEnd(0.05) },
+            forcing_scale: if a.goal_scaling { ForcingScale::GoalOffset } else { ForcingScale::Unit },
+            ..Default::default()
+        },
+    })
+}
 
 /// Runs `sdmp-sweep learn`.
-pub fn run(_args: Args) -> sdmp::Result<ExitCode> {
-    Err(sdmp::Error::invalid("command", "`learn` is not implemented yet"))
+pub fn run(a: Args) -> Result<ExitCode> {
+    let cfg = config(&a)?;
+    let demos = sdmp::io::demos::load(&a.demos)?;
+    let (model, report) = learn::learn(&demos, &cfg)?;
+    model.save(&a.out)?;
+    let total: f64 = report.singular_values.iter().map(|s| s * s).sum();
+    println!("{} demonstrations, {} DoFs ({}), nominal: {} (tau = {:.6} s)", demos.len(), demos.dofs(), demos.dof_names().join(","), model.demos[report.nominal].name, report.tau);
+    println!("singular spectrum (sigma, cumulative energy):");
+    let mut acc = 0.0;
+    for (i, s) in report.singular_values.iter().enumerate() {
+        acc += s * s;
+        let mark = if i + 1 == report.styles { "  <- J" } else { "" };
+        println!("  {:>3}  {:>14.6e}  {:>9.6}{mark}", i + 1, s, if total > 0.0 { acc / total } else { 1.0 });
+    }
+    println!("chosen J = {} (energy {:.6}), regressor {}, {} kernels", report.styles, report.energy, model.regressor, model.n_kernels());
+    println!("reconstruction (rollout from each demo's own style, start, goal, tau):");
+    println!("  {:>3}  {:<24} {:>12} {:>10}", "k", "demo", "rmse", "% range");
+    for (k, d) in report.demos.iter().enumerate() {
+        println!("  {:>3}  {:<24} {:>12.6e} {:>9.4}%", k + 1, d.name, d.rmse, 100.0 * d.rmse / d.range.max(f64::MIN_POSITIVE));
+    }
+    println!("wrote {}", a.out.display());
+    Ok(ExitCode::SUCCESS)
 }

@@ -1,12 +1,140 @@
-//! `sdmp-sweep rollout` (to be written).
+//! `sdmp-sweep rollout`: one style (or one demonstration's setup) -> trajectory CSV.
 
+use std::path::PathBuf;
 use std::process::ExitCode;
+
+use sdmp::io::trajectory::{write_csv, ExtraColumns};
+use sdmp::model::Model;
+use sdmp::rollout::{rollout, Keyframe, RolloutSpec, StyleSchedule};
+use sdmp::{Error, Result};
+
+use crate::common::parse_list;
 
 /// Flags of `sdmp-sweep rollout`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// The learned model (JSON from `sdmp-sweep learn`).
+    #[arg(long, value_name = "FILE")]
+    pub model: PathBuf,
+    /// Style s, J comma-separated numbers (dimensionless), e.g. 0.3,-0.1,0.05.
+    #[arg(long, value_name = "S1,S2,...", conflicts_with_all = ["demo", "keyframe"], allow_hyphen_values = true)]
+    pub style: Option<String>,
+    /// Reproduce demonstration K (1-based, file-name order): its style, start, goal, tau and duration.
+    #[arg(long, value_name = "K", conflicts_with = "keyframe")]
+    pub demo: Option<usize>,
+    /// Style keyframe `TIME:S1,S2,...` (TIME in s from the start); repeat for a schedule,
+    /// styles are blended linearly between keyframes and held outside them.
+    #[arg(long, value_name = "T:S1,...", allow_hyphen_values = true)]
+    pub keyframe: Vec<String>,
+    /// Goal g, one value per DoF (DoF units). Default: the demonstration's (--demo) or the nominal demo's goal.
+    #[arg(long, value_name = "G1,...", allow_hyphen_values = true)]
+    pub goal: Option<String>,
+    /// Start y0, one value per DoF (DoF units). Default: the demonstration's or the nominal demo's start.
+    #[arg(long, value_name = "Y1,...", allow_hyphen_values = true)]
+    pub start: Option<String>,
+    /// Temporal scale tau, s. Default: the demonstration's or the model's nominal tau.
+    #[arg(long, value_name = "T")]
+    pub tau: Option<f64>,
+    /// Integration step, s. Default: the demonstration's sample interval.
+    #[arg(long, value_name = "DT")]
+    pub dt: Option<f64>,
+    /// Duration, s. Default: the demonstration's duration scaled by tau.
+    #[arg(long, value_name = "D")]
+    pub duration: Option<f64>,
+    /// URDF of the arm whose joints the DoFs are: adds tip_x..elbow_z columns (m) from its FK.
+    #[arg(long, value_name = "URDF")]
+    pub arm: Option<PathBuf>,
+    /// Where to write the trajectory CSV (t, positions, velocities[, tip and elbow]).
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
+fn parse_keyframe(text: &str) -> Result<Keyframe> {
+    let (t, s) = text
+        .split_once(':')
+        .ok_or_else(|| Error::invalid("--keyframe", format!("`{text}` is not TIME:S1,S2,... (e.g. 0.5:0.1,0.2)")))?;
+    let time: f64 = t.trim().parse().map_err(|_| Error::invalid("--keyframe", format!("time `{t}` is not a number (s)")))?;
+    Ok(Keyframe { time, style: parse_list("--keyframe", s)? })
+}
+
+/// Validates the flags into a rollout spec for `model`.
+pub fn spec(a: &Args, model: &Model) -> Result<RolloutSpec> {
+    let base_index = match a.demo {
+        Some(0) => return Err(Error::invalid("--demo", "K is 1-based (1..=M)")),
+        Some(k) if k > model.demos.len() => {
+            return Err(Error::invalid("--demo", format!("K = {k} but the model has {} demonstrations", model.demos.len())))
+        }
+        Some(k) => k - 1,
+        None => model.nominal,
+    };
+    let mut sp = RolloutSpec::for_demo(model, base_index)?;
+    if let Some(s) = &a.style {
+        sp.style = StyleSchedule::Constant(parse_list("--style", s)?);
+    } else if !a.keyframe.is_empty() {
+        sp.style = StyleSchedule::Keyframes(a.keyframe.iter().map(|k| parse_keyframe(k)).collect::<Result<_>>()?);
+    } else if a.demo.is_none() {
+        return Err(Error::invalid("--style", "give --style S1,..., --keyframe T:S1,... or --demo K"));
+    }
+    if let Some(g) = &a.goal {
+        sp.goal = parse_list("--goal", g)?;
+    }
+    if let Some(y) = &a.start {
+        sp.y0 = parse_list("--start", y)?;
+    }
+    if let Some(t) = a.tau {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(Error::invalid("--tau", format!("must be finite and > 0 s, got {t}")));
+        }
+        // same motion, time-scaled: duration and dt follow tau unless given
+        let r = t / sp.tau;
+        sp.duration *= r;
+        sp.dt *= r;
+        sp.tau = t;
+    }
+    if let Some(dt) = a.dt {
+        sp.dt = dt;
+    }
+    if let Some(d) = a.duration {
+        sp.duration = d;
+    }
+    for (flag, v) in [("--dt", sp.dt), ("--duration", sp.duration)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(Error::invalid(flag, format!("must be finite and > 0 s, got {v}")));
+        }
+    }
+    sp.validate(model).map_err(|e| match e {
+        Error::Dimension { what, expected, got } => Error::invalid(
+            if what.contains("goal") { "--goal" } else if what.contains("start") { "--start" } else { "--style" },
+            format!("expected {expected} values, got {got}"),
+        ),
+        other => other,
+    })?;
+    Ok(sp)
+}
 
 /// Runs `sdmp-sweep rollout`.
-pub fn run(_args: Args) -> sdmp::Result<ExitCode> {
-    Err(sdmp::Error::invalid("command", "`rollout` is not implemented yet"))
+pub fn run(a: Args) -> Result<ExitCode> {
+    let model = Model::load(&a.model)?;
+    let sp = spec(&a, &model)?;
+    let traj = rollout(&model, &sp)?;
+    let extra = match &a.arm {
+        None => None,
+        Some(urdf) => {
+            let arm = sdmp::arm::Arm::from_urdf_file(urdf, None, None)?;
+            if arm.dof() != model.dofs() {
+                return Err(Error::invalid("--arm", format!("the arm has {} joints but the model has {} DoFs", arm.dof(), model.dofs())));
+            }
+            let mut values = Vec::with_capacity(traj.len() * 6);
+            for k in 0..traj.len() {
+                let pose = arm.fk(traj.position(k));
+                values.extend_from_slice(&pose.tip);
+                values.extend_from_slice(&pose.elbow);
+            }
+            let names = ["tip_x", "tip_y", "tip_z", "elbow_x", "elbow_y", "elbow_z"].iter().map(|s| s.to_string()).collect();
+            Some(ExtraColumns { names, values })
+        }
+    };
+    write_csv(&a.out, &traj, extra.as_ref())?;
+    println!("wrote {} samples ({} s, dt {} s, tau {} s) to {}", traj.len(), sp.steps() as f64 * sp.dt, sp.dt, sp.tau, a.out.display());
+    Ok(ExitCode::SUCCESS)
 }
