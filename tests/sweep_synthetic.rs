@@ -262,3 +262,53 @@ fn reported_engine_rollouts_are_the_scored_ones() {
         res.stages.iter().map(|s| s.rollouts).sum::<usize>()
     );
 }
+
+#[test]
+fn obstacle_is_cleared_by_the_most_natural_clearing_style() {
+    let model = model();
+    let arm = Arm::builtin();
+    let setup = sweep::default_setup(&model).unwrap();
+    let nat = Naturalness::from_styles(&model.styles).unwrap();
+    let target = Target::Obstacle(sdmp::task::Obstacle {
+        height: -0.25,
+        floor: -1.45,
+        footprint_min: [0.5, -0.4],
+        footprint_max: [0.56, -0.2],
+        margin: 0.02,
+    });
+    // The most natural style of all (the demos' mean) does not clear: the answer must
+    // lie on the boundary of the clearing set.
+    let mean = nat.mean().to_vec();
+    let at_mean = sweep::reference_measures(&model, &arm, &target, &setup, &nat, &mean);
+    assert!(!at_mean.met, "{at_mean:?}");
+    let mut engine = CpuEngine::new();
+    let res = sweep::sweep(
+        &mut engine,
+        &model,
+        &arm,
+        &target,
+        &setup,
+        &cfg(8192),
+        &mut |_| {},
+    )
+    .unwrap();
+    assert!(res.met, "{:?}", res.best);
+    let m = &res.best.measures;
+    let c = m.clearance.unwrap();
+    assert!(c >= 0.02, "clearance {c}");
+    // On the boundary: within 2 mm above the margin (SAFETY is 0.1 mm; the polish stops
+    // when its search radius falls below 1e-3 whitened units).
+    assert!(
+        c - 0.02 < 2e-3,
+        "clearance {c} is far above the margin: not the most natural"
+    );
+    for other in &res.top[1..] {
+        if other.measures.met {
+            assert!(other.measures.naturalness >= m.naturalness);
+        }
+    }
+    assert_eq!(
+        sweep::reference_measures(&model, &arm, &target, &setup, &nat, &res.best.style),
+        *m
+    );
+}
