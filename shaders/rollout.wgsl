@@ -265,14 +265,15 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         out.measure = m;
         out.time = f32(P.steps) * P.dt;
     } else {
+        out.time = f32(best_k) * P.dt;
         if (best >= BIG) {
             out.measure = inf;
+            out.time = bitcast<f32>(0x7fc00000u); // NaN: no sample counted
         } else if (OBJECTIVE == 1u) {
             out.measure = sqrt(best);
         } else {
             out.measure = best;
         }
-        out.time = f32(best_k) * P.dt;
     }
     out.limit_margin = select(margin, inf, margin >= 1.0e38);
     out.flags = flags;

@@ -56,9 +56,25 @@ fn assert_scores_close(a: &[Score], b: &[Score], rel: f32, dt: f32, what: &str) 
         if x.diverged() {
             continue;
         }
-        assert!(close(x.measure, y.measure, rel, 1e-6), "{what}: rollout {i} measure {x:?} vs {y:?}");
-        assert!(close(x.limit_margin, y.limit_margin, rel, 1e-6), "{what}: rollout {i} margin {x:?} vs {y:?}");
-        assert!((x.time - y.time).abs() <= dt * 1.001, "{what}: rollout {i} time {x:?} vs {y:?}");
+        assert!(
+            close(x.measure, y.measure, rel, 1e-6),
+            "{what}: rollout {i} measure {x:?} vs {y:?}"
+        );
+        assert!(
+            close(x.limit_margin, y.limit_margin, rel, 1e-6),
+            "{what}: rollout {i} margin {x:?} vs {y:?}"
+        );
+        if x.measure.is_finite() {
+            assert!(
+                (x.time - y.time).abs() <= dt * 1.001,
+                "{what}: rollout {i} time {x:?} vs {y:?}"
+            );
+        } else {
+            assert!(
+                x.time.is_nan() && y.time.is_nan(),
+                "{what}: rollout {i}: no sample counted, time must be NaN"
+            );
+        }
         if x.measure.is_finite() {
             worst = worst.max((x.measure - y.measure).abs() / x.measure.abs().max(1e-6));
         }
@@ -78,9 +94,15 @@ fn best(scores: &[Score]) -> usize {
 
 #[test]
 fn gpu_matches_cpu_f32_on_every_objective() {
-    let Some(mut g) = gpu(GpuConfig::default()) else { return };
+    let Some(mut g) = gpu(GpuConfig::default()) else {
+        return;
+    };
     let mut c = CpuEngine::new();
-    for kind in [WorkloadKind::Joint, WorkloadKind::Ball, WorkloadKind::Obstacle] {
+    for kind in [
+        WorkloadKind::Joint,
+        WorkloadKind::Ball,
+        WorkloadKind::Obstacle,
+    ] {
         let p = problem(kind, 500);
         let styles = workload::styles(1024, p.n_styles(), 2.0);
         let batch = Batch::new(&styles);
@@ -91,7 +113,11 @@ fn gpu_matches_cpu_f32_on_every_objective() {
         if kind != WorkloadKind::Joint {
             // the workload must be informative: some rollouts score finite, not all equal
             let finite = sg.iter().filter(|s| s.measure.is_finite()).count();
-            assert!(finite > 10, "{}: only {finite} finite measures", kind.name());
+            assert!(
+                finite > 10,
+                "{}: only {finite} finite measures",
+                kind.name()
+            );
         }
     }
 }
@@ -110,12 +136,17 @@ fn ball_distance_f64(p: &Problem, style: &[f32]) -> (f64, f64) {
         duration: setup.dt * setup.steps as f64,
     };
     let tr = rollout(&model, &spec).unwrap();
-    let Objective::Ball(b) = p.objective() else { panic!("ball problem expected") };
+    let Objective::Ball(b) = p.objective() else {
+        panic!("ball problem expected")
+    };
     let d = p.dofs();
     let mut best = (f64::INFINITY, 0.0);
     for k in 0..=setup.steps {
         let tip = arm.fk(&tr.positions[k * d..(k + 1) * d]).tip;
-        let r = ((tip[0] - b.center[0]).powi(2) + (tip[1] - b.center[1]).powi(2) + (tip[2] - b.center[2]).powi(2)).sqrt();
+        let r = ((tip[0] - b.center[0]).powi(2)
+            + (tip[1] - b.center[1]).powi(2)
+            + (tip[2] - b.center[2]).powi(2))
+        .sqrt();
         if r < best.0 {
             best = (r, tr.t[k]);
         }
@@ -125,7 +156,9 @@ fn ball_distance_f64(p: &Problem, style: &[f32]) -> (f64, f64) {
 
 #[test]
 fn gpu_matches_f64_reference_over_1000_steps() {
-    let Some(mut g) = gpu(GpuConfig::default()) else { return };
+    let Some(mut g) = gpu(GpuConfig::default()) else {
+        return;
+    };
     let p = problem(WorkloadKind::Ball, 1000);
     let styles = workload::styles(48, p.n_styles(), 2.0);
     let sg = g.score(&p, &Batch::new(&styles)).unwrap();
@@ -140,12 +173,18 @@ fn gpu_matches_f64_reference_over_1000_steps() {
     }
     eprintln!("GPU vs f64: worst miss-distance difference {worst:.3e} m");
     assert!(worst <= 1e-4, "GPU vs f64 reference: {worst} m");
-    assert_eq!(best(&sg), best_ref.1, "best style differs from the f64 reference");
+    assert_eq!(
+        best(&sg),
+        best_ref.1,
+        "best style differs from the f64 reference"
+    );
 }
 
 #[test]
 fn divergent_styles_are_flagged_by_both_backends() {
-    let Some(mut g) = gpu(GpuConfig::default()) else { return };
+    let Some(mut g) = gpu(GpuConfig::default()) else {
+        return;
+    };
     let mut c = CpuEngine::new();
     for kind in [WorkloadKind::Joint, WorkloadKind::Ball] {
         let p = problem(kind, 300);
@@ -159,62 +198,111 @@ fn divergent_styles_are_flagged_by_both_backends() {
         let sc = c.score(&p, &Batch::new(&styles)).unwrap();
         for (i, (a, b)) in sg.iter().zip(&sc).enumerate() {
             let expect = bad.contains(&i) || i == 100;
-            assert_eq!(a.diverged(), expect, "{}: GPU rollout {i}: {a:?}", kind.name());
-            assert_eq!(b.diverged(), expect, "{}: CPU rollout {i}: {b:?}", kind.name());
+            assert_eq!(
+                a.diverged(),
+                expect,
+                "{}: GPU rollout {i}: {a:?}",
+                kind.name()
+            );
+            assert_eq!(
+                b.diverged(),
+                expect,
+                "{}: CPU rollout {i}: {b:?}",
+                kind.name()
+            );
         }
     }
 }
 
 #[test]
 fn chunked_and_unchunked_agree_exactly() {
-    let Some(mut whole) = gpu(GpuConfig::default()) else { return };
+    let Some(mut whole) = gpu(GpuConfig::default()) else {
+        return;
+    };
     let mut tiny = GpuEngine::with_config(GpuConfig {
-        chunk: ChunkConfig { max_chunk_rollouts: Some(100), ..Default::default() },
+        chunk: ChunkConfig {
+            max_chunk_rollouts: Some(100),
+            ..Default::default()
+        },
     })
     .unwrap();
     let p = problem(WorkloadKind::Obstacle, 200);
     let n = 777;
     let styles = workload::styles(n, 4, 2.0);
-    let goals: Vec<f32> = (0..n).flat_map(|i| workload::GOAL.map(|g| g as f32 + 0.001 * (i % 7) as f32)).collect();
+    let goals: Vec<f32> = (0..n)
+        .flat_map(|i| workload::GOAL.map(|g| g as f32 + 0.001 * (i % 7) as f32))
+        .collect();
     let taus: Vec<f32> = (0..n).map(|i| [1.0f32, 0.9, 1.1][i % 3]).collect();
     for batch in [
         Batch::new(&styles),
-        Batch { styles: &styles, goals: Some(&goals), taus: Some(&taus) },
+        Batch {
+            styles: &styles,
+            goals: Some(&goals),
+            taus: Some(&taus),
+        },
     ] {
         // 100 is rounded down to whole workgroups; 777 = 12 x 64 + 9 also ends on a partial one
         assert_eq!(tiny.chunk_capacity(&p).unwrap(), 64);
         let a = whole.score(&p, &batch).unwrap();
         let b = tiny.score(&p, &batch).unwrap();
-        assert!(a.iter().zip(&b).all(|(x, y)| bytemuck::bytes_of(x) == bytemuck::bytes_of(y)), "chunked != unchunked");
+        assert!(
+            a.iter()
+                .zip(&b)
+                .all(|(x, y)| bytemuck::bytes_of(x) == bytemuck::bytes_of(y)),
+            "chunked != unchunked"
+        );
     }
 }
 
 #[test]
 fn per_rollout_goals_and_taus_match_cpu() {
-    let Some(mut g) = gpu(GpuConfig::default()) else { return };
+    let Some(mut g) = gpu(GpuConfig::default()) else {
+        return;
+    };
     let mut c = CpuEngine::new();
     let p = problem(WorkloadKind::Ball, 400);
     let n = 300;
     let styles = workload::styles(n, 4, 1.5);
-    let goals: Vec<f32> = (0..n).flat_map(|i| workload::GOAL.map(|v| v as f32 - 0.002 * (i % 11) as f32)).collect();
+    let goals: Vec<f32> = (0..n)
+        .flat_map(|i| workload::GOAL.map(|v| v as f32 - 0.002 * (i % 11) as f32))
+        .collect();
     let taus: Vec<f32> = (0..n).map(|i| 0.8 + 0.1 * (i % 5) as f32).collect();
-    let batch = Batch { styles: &styles, goals: Some(&goals), taus: Some(&taus) };
+    let batch = Batch {
+        styles: &styles,
+        goals: Some(&goals),
+        taus: Some(&taus),
+    };
     let sg = g.score(&p, &batch).unwrap();
     let sc = c.score(&p, &batch).unwrap();
     assert_scores_close(&sg, &sc, 1e-5, p.dt() as f32, "goals+taus");
     // and they matter: the shared-goal, shared-tau scores differ
     let plain = g.score(&p, &Batch::new(&styles)).unwrap();
-    assert!(plain.iter().zip(&sg).filter(|(a, b)| a.measure != b.measure).count() > n / 2);
+    assert!(
+        plain
+            .iter()
+            .zip(&sg)
+            .filter(|(a, b)| a.measure != b.measure)
+            .count()
+            > n / 2
+    );
 }
 
 #[test]
 fn trajectories_match_the_f32_twin() {
-    let Some(mut g) = gpu(GpuConfig::default()) else { return };
+    let Some(mut g) = gpu(GpuConfig::default()) else {
+        return;
+    };
     let mut c = CpuEngine::new();
     let p = problem(WorkloadKind::Ball, 250);
     let styles = workload::styles(64, 4, 2.0);
-    let taus: Vec<f32> = (0..64).map(|i| if i % 2 == 0 { 1.0 } else { 1.2 }).collect();
-    let batch = Batch { styles: &styles, goals: None, taus: Some(&taus) };
+    let taus: Vec<f32> = (0..64)
+        .map(|i| if i % 2 == 0 { 1.0 } else { 1.2 })
+        .collect();
+    let batch = Batch {
+        styles: &styles,
+        goals: None,
+        taus: Some(&taus),
+    };
     let which = [0usize, 7, 8, 63];
     let tg = g.trajectories(&p, &batch, &which).unwrap();
     let tc = c.trajectories(&p, &batch, &which).unwrap();

@@ -17,19 +17,21 @@
 //! * joint: `max_d |y_d(T) - g_d|` at the last sample.
 //!
 //! Values that never got a sample (`BIG`) and limit margins `>= 1e38` are reported as
-//! `+inf`. A diverged rollout's measure and time are unspecified (only its flag counts).
+//! `+inf` (with time NaN, like `task`). A diverged rollout's measure and time are unspecified (only its flag counts).
 //! The `joint` objective without an arm observes only the first and last samples
 //! (the integrator's `EVERY_STEP = false` path, workload W1); a non-finite state never
 //! becomes finite again, so the final check flags the same rollouts.
 //!
 //! Per-rollout tau: grouped by tau like the GPU engine ([`Problem::tau_groups`]).
 
+#![allow(clippy::needless_range_loop)] // lane loops index several arrays in lockstep
+
 use rayon::prelude::*;
 
 use super::problem::{ChainF32, BIG};
 use super::score::FLAG_DIVERGED;
 use super::{BackendInfo, Batch, Engine, Objective, PhaseTiming, Problem, Score, TauTables};
-use crate::arm::fk_lanes;
+use crate::arm::{fk_lanes, ZChainF32};
 use crate::dmp::{ForcingScale, StepCoeffsF32};
 use crate::rollout::batch::{self, BatchObserver, GoalSpec, LANES};
 use crate::rollout::twin::forcing_factors_f32;
@@ -118,12 +120,122 @@ pub fn clearance_f32(e: [f32; 3], t: [f32; 3], fp: [f32; 4], top: f32) -> f32 {
     h0.min(h1)
 }
 
+// ---- lane FK specialised for the scoring loop ---------------------------------------
+//
+// The same arithmetic as `arm::fk_batch::fk_lanes` (and its `sincos_f32` polynomial),
+// restructured for speed: the joint count is a const generic (the chain unrolls and R, p
+// stay in registers), joint 0 starts from R = I without multiplying by it, and the sincos
+// quadrant is computed in f32 (`k mod 4`) instead of through a saturating `as i32` per
+// lane, so the whole step vectorises. `fast_fk_is_bitwise_fk_lanes` (tests below) checks
+// that the results are bit-identical to `fk_lanes`.
+
+const FRAC_2_PI: f32 = std::f32::consts::FRAC_2_PI;
+const PIO2_1: f32 = 1.570_312_5;
+const PIO2_2: f32 = 4.837_513e-4;
+const PIO2_3: f32 = 7.549_79e-8;
+
+type V = [f32; LANES];
+type W = wide::f32x16;
+
+#[inline(always)]
+fn sincos_w(x: W) -> (W, W) {
+    let k = (x * W::splat(FRAC_2_PI)).round_ties_even();
+    let r = ((x - k * W::splat(PIO2_1)) - k * W::splat(PIO2_2)) - k * W::splat(PIO2_3);
+    let z = r * r;
+    let s = r + r
+        * z
+        * (W::splat(-1.666_665_5e-1)
+            + z * (W::splat(8.332_161e-3) + z * W::splat(-1.951_529_6e-4)));
+    let c = W::splat(1.0) - W::splat(0.5) * z
+        + z * z
+            * (W::splat(4.166_664_6e-2)
+                + z * (W::splat(-1.388_731_6e-3) + z * W::splat(2.443_315_7e-5)));
+    let kq = k - W::splat(4.0) * (k * W::splat(0.25)).floor(); // k mod 4 in {0, 1, 2, 3}
+    let is1 = kq.simd_eq(W::splat(1.0));
+    let is2 = kq.simd_eq(W::splat(2.0));
+    let is3 = kq.simd_eq(W::splat(3.0));
+    let odd = is1 | is3;
+    let ss = odd.bitselect(c, s);
+    let cc = odd.bitselect(s, c);
+    let sin = (is2 | is3).bitselect(-ss, ss);
+    let cos = (is1 | is2).bitselect(-cc, cc);
+    (sin, cos)
+}
+
+#[inline(always)]
+fn fk_fixed<const N: usize>(chain: &ZChainF32, q: &[V], elbow: &mut [V; 3], tip: &mut [V; 3]) {
+    let f = &chain.fixed;
+    let zero = W::splat(0.0);
+    let mut r = [[zero; 3]; 3];
+    let mut p = [zero; 3];
+    let mut el = [zero; 3];
+    for i in 0..N {
+        let fi = &f[i];
+        let t = fi.trans.map(W::splat);
+        if i == 0 {
+            // R = I: p = F.p (what 1 * t0 + 0 * t1 + 0 * t2 gives for finite t)
+            p = t;
+        } else {
+            for row in 0..3 {
+                p[row] += r[row][0] * t[0] + r[row][1] * t[1] + r[row][2] * t[2];
+            }
+        }
+        if i == chain.elbow {
+            el = p;
+        }
+        let (s, c) = sincos_w(W::from(q[i]));
+        let mut m = [[zero; 3]; 3];
+        for row in 0..3 {
+            for col in 0..3 {
+                m[row][col] = if i == 0 {
+                    W::splat(fi.rot[row][col])
+                } else {
+                    r[row][0] * W::splat(fi.rot[0][col])
+                        + r[row][1] * W::splat(fi.rot[1][col])
+                        + r[row][2] * W::splat(fi.rot[2][col])
+                };
+            }
+        }
+        for row in 0..3 {
+            let (a, b) = (m[row][0], m[row][1]);
+            r[row] = [c * a + s * b, c * b - s * a, m[row][2]];
+        }
+    }
+    let t = f[N].trans.map(W::splat);
+    for row in 0..3 {
+        tip[row] = (p[row] + r[row][0] * t[0] + r[row][1] * t[1] + r[row][2] * t[2]).to_array();
+        elbow[row] = el[row].to_array();
+    }
+}
+
+/// Elbow and tip of a block of postures `q[d][lane]` (`q.len() == chain.dof()`).
+#[inline]
+pub fn fk_block(chain: &ZChainF32, q: &[V], elbow: &mut [V; 3], tip: &mut [V; 3]) {
+    match chain.dof() {
+        1 => fk_fixed::<1>(chain, q, elbow, tip),
+        2 => fk_fixed::<2>(chain, q, elbow, tip),
+        3 => fk_fixed::<3>(chain, q, elbow, tip),
+        4 => fk_fixed::<4>(chain, q, elbow, tip),
+        5 => fk_fixed::<5>(chain, q, elbow, tip),
+        6 => fk_fixed::<6>(chain, q, elbow, tip),
+        7 => fk_fixed::<7>(chain, q, elbow, tip),
+        8 => fk_fixed::<8>(chain, q, elbow, tip),
+        _ => fk_lanes(chain, q, elbow, tip),
+    }
+}
+
 impl BatchObserver for ScoreObserver<'_> {
     type State = ScoreState;
     type Output = Observed;
 
     fn init(&self, _lanes: usize) -> ScoreState {
-        ScoreState { best: [BIG; LANES], best_k: [0; LANES], margin: [BIG; LANES], flags: [0; LANES], y_final: [[0.0; LANES]; MAXD] }
+        ScoreState {
+            best: [BIG; LANES],
+            best_k: [0; LANES],
+            margin: [BIG; LANES],
+            flags: [0; LANES],
+            y_final: [[0.0; LANES]; MAXD],
+        }
     }
 
     #[inline]
@@ -161,7 +273,7 @@ impl BatchObserver for ScoreObserver<'_> {
                 }
                 let mut elbow = [[0.0f32; LANES]; 3];
                 let mut tip = [[0.0f32; LANES]; 3];
-                fk_lanes(&chain.zchain, y, &mut elbow, &mut tip);
+                fk_block(&chain.zchain, y, &mut elbow, &mut tip);
                 let c = [b.center[0] as f32, b.center[1] as f32, b.center[2] as f32];
                 for l in 0..LANES {
                     let rx = tip[0][l] - c[0];
@@ -177,7 +289,7 @@ impl BatchObserver for ScoreObserver<'_> {
             Objective::Obstacle(o) => {
                 let mut elbow = [[0.0f32; LANES]; 3];
                 let mut tip = [[0.0f32; LANES]; 3];
-                fk_lanes(&chain.zchain, y, &mut elbow, &mut tip);
+                fk_block(&chain.zchain, y, &mut elbow, &mut tip);
                 let fp = [o.x.0 as f32, o.x.1 as f32, o.y.0 as f32, o.y.1 as f32];
                 let top = o.top as f32;
                 for l in 0..LANES {
@@ -208,11 +320,25 @@ impl BatchObserver for ScoreObserver<'_> {
                     } else {
                         st.best[l]
                     };
-                    (m, st.best_k[l] as f32 * self.dt)
+                    let t = if st.best[l] >= BIG {
+                        f32::NAN
+                    } else {
+                        st.best_k[l] as f32 * self.dt
+                    };
+                    (m, t)
                 }
             };
-            let margin = if st.margin[l] >= 1.0e38 { f32::INFINITY } else { st.margin[l] };
-            o.score = Score { measure, time, limit_margin: margin, flags: st.flags[l] };
+            let margin = if st.margin[l] >= 1.0e38 {
+                f32::INFINITY
+            } else {
+                st.margin[l]
+            };
+            o.score = Score {
+                measure,
+                time,
+                limit_margin: margin,
+                flags: st.flags[l],
+            };
             for d in 0..MAXD {
                 o.y_final[d] = st.y_final[d][l];
             }
@@ -247,7 +373,12 @@ impl BatchObserver for FinalObserver {
     }
     fn finish(&self, st: Self::State, out: &mut [Observed]) {
         for (l, o) in out.iter_mut().enumerate() {
-            o.score = Score { measure: 0.0, time: self.steps as f32 * self.dt, limit_margin: f32::INFINITY, flags: st.0[l] };
+            o.score = Score {
+                measure: 0.0,
+                time: self.steps as f32 * self.dt,
+                limit_margin: f32::INFINITY,
+                flags: st.0[l],
+            };
             for d in 0..MAXD {
                 o.y_final[d] = st.1[d][l];
             }
@@ -268,7 +399,16 @@ fn phase_table(problem: &Problem, t: &TauTables) -> PhaseTable {
 
 fn coeffs(t: &TauTables) -> StepCoeffsF32 {
     let c = t.coeffs;
-    StepCoeffsF32 { p00: c[0], p01: c[1], p10: c[2], p11: c[3], a0: c[4], a1: c[5], b0: c[6], b1: c[7] }
+    StepCoeffsF32 {
+        p00: c[0],
+        p01: c[1],
+        p10: c[2],
+        p11: c[3],
+        a0: c[4],
+        a1: c[5],
+        b0: c[6],
+        b1: c[7],
+    }
 }
 
 /// The multi-threaded CPU backend (rayon's global pool).
@@ -284,21 +424,34 @@ impl CpuEngine {
     }
 
     /// Scores rollouts sharing one tau (styles/goals already gathered).
-    fn score_group(problem: &Problem, tables: &TauTables, styles: &[f32], goals: Option<&[f32]>) -> Result<Vec<Score>> {
+    fn score_group(
+        problem: &Problem,
+        tables: &TauTables,
+        styles: &[f32],
+        goals: Option<&[f32]>,
+    ) -> Result<Vec<Score>> {
         let table = phase_table(problem, tables);
         let c = coeffs(tables);
         let goal_spec = match goals {
             Some(g) => GoalSpec::PerRollout(g),
             None => GoalSpec::Shared(problem.goal()),
         };
-        let scale = if problem.goal_offset_scale() { ForcingScale::GoalOffset } else { ForcingScale::Unit };
-        let observed = if problem.chain().is_none() && matches!(problem.objective(), Objective::Joint) {
-            let obs = FinalObserver { steps: problem.steps(), dt: problem.dt() as f32 };
-            batch::run(&table, &c, styles, goal_spec, problem.y0(), scale, &obs)?
+        let scale = if problem.goal_offset_scale() {
+            ForcingScale::GoalOffset
         } else {
-            let obs = ScoreObserver::new(problem);
-            batch::run(&table, &c, styles, goal_spec, problem.y0(), scale, &obs)?
+            ForcingScale::Unit
         };
+        let observed =
+            if problem.chain().is_none() && matches!(problem.objective(), Objective::Joint) {
+                let obs = FinalObserver {
+                    steps: problem.steps(),
+                    dt: problem.dt() as f32,
+                };
+                batch::run(&table, &c, styles, goal_spec, problem.y0(), scale, &obs)?
+            } else {
+                let obs = ScoreObserver::new(problem);
+                batch::run(&table, &c, styles, goal_spec, problem.y0(), scale, &obs)?
+            };
         let dn = problem.dofs();
         let joint = matches!(problem.objective(), Objective::Joint);
         Ok(observed
@@ -321,12 +474,25 @@ impl CpuEngine {
 }
 
 fn gather(src: &[f32], width: usize, idx: &[u32]) -> Vec<f32> {
-    idx.iter().flat_map(|&i| src[i as usize * width..(i as usize + 1) * width].iter().copied()).collect()
+    idx.iter()
+        .flat_map(|&i| {
+            src[i as usize * width..(i as usize + 1) * width]
+                .iter()
+                .copied()
+        })
+        .collect()
 }
 
 impl Engine for CpuEngine {
     fn info(&self) -> BackendInfo {
-        BackendInfo { backend: "cpu".into(), adapter: format!("{} threads, {LANES} f32 lanes", rayon::current_num_threads()), device_type: "Cpu".into() }
+        BackendInfo {
+            backend: "cpu".into(),
+            adapter: format!(
+                "{} threads, {LANES} f32 lanes",
+                rayon::current_num_threads()
+            ),
+            device_type: "Cpu".into(),
+        }
     }
 
     fn score(&mut self, problem: &Problem, batch: &Batch<'_>) -> Result<Vec<Score>> {
@@ -349,7 +515,10 @@ impl Engine for CpuEngine {
                 out
             }
         };
-        self.timing = PhaseTiming { dispatch: t0.elapsed().as_secs_f64(), ..Default::default() };
+        self.timing = PhaseTiming {
+            dispatch: t0.elapsed().as_secs_f64(),
+            ..Default::default()
+        };
         Ok(out)
     }
 
@@ -357,20 +526,34 @@ impl Engine for CpuEngine {
         self.timing
     }
 
-    fn trajectories(&mut self, problem: &Problem, batch: &Batch<'_>, which: &[usize]) -> Result<Vec<Vec<f32>>> {
+    fn trajectories(
+        &mut self,
+        problem: &Problem,
+        batch: &Batch<'_>,
+        which: &[usize],
+    ) -> Result<Vec<Vec<f32>>> {
         let n = problem.check_batch(batch)?;
         if let Some(&bad) = which.iter().find(|&&w| w >= n) {
-            return Err(Error::invalid("trajectory index", format!("rollout {bad} of a batch of {n}")));
+            return Err(Error::invalid(
+                "trajectory index",
+                format!("rollout {bad} of a batch of {n}"),
+            ));
         }
         let (j, d) = (problem.n_styles(), problem.dofs());
-        let scale = if problem.goal_offset_scale() { ForcingScale::GoalOffset } else { ForcingScale::Unit };
+        let scale = if problem.goal_offset_scale() {
+            ForcingScale::GoalOffset
+        } else {
+            ForcingScale::Unit
+        };
         let mut out = Vec::with_capacity(which.len());
         for &w in which {
             let tau = batch.taus.map_or(problem.setup().tau as f32, |t| t[w]);
             let tables = problem.tables_for(tau)?;
             let table = phase_table(problem, &tables);
             let s = &batch.styles[w * j..(w + 1) * j];
-            let g = batch.goals.map_or(problem.goal(), |g| &g[w * d..(w + 1) * d]);
+            let g = batch
+                .goals
+                .map_or(problem.goal(), |g| &g[w * d..(w + 1) * d]);
             let kd = forcing_factors_f32(scale, problem.y0(), g);
             let mut y = vec![0.0f32; (problem.steps() + 1) * d];
             // the f32 twin: bit-identical to the batch integrator
@@ -378,5 +561,51 @@ impl Engine for CpuEngine {
             out.push(y);
         }
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::arm::Arm;
+
+    #[test]
+    fn fast_fk_is_bitwise_fk_lanes() {
+        let chain = Arm::builtin().zchain_f32();
+        let n = chain.dof();
+        let mut worst = 0u32;
+        for b in 0..200 {
+            let q: Vec<V> = (0..n)
+                .map(|d| {
+                    std::array::from_fn(|l| {
+                        ((b * 16 + l) as f32 * 0.173 + d as f32 * 1.1).sin() * (3.0 + b as f32)
+                    })
+                })
+                .collect();
+            let (mut e1, mut t1, mut e2, mut t2) = (
+                [[0.0; LANES]; 3],
+                [[0.0; LANES]; 3],
+                [[0.0; LANES]; 3],
+                [[0.0; LANES]; 3],
+            );
+            fk_lanes(&chain, &q, &mut e1, &mut t1);
+            fk_block(&chain, &q, &mut e2, &mut t2);
+            for a in 0..3 {
+                for l in 0..LANES {
+                    assert_eq!(
+                        e1[a][l].to_bits(),
+                        e2[a][l].to_bits(),
+                        "elbow axis {a} lane {l} block {b}"
+                    );
+                    assert_eq!(
+                        t1[a][l].to_bits(),
+                        t2[a][l].to_bits(),
+                        "tip axis {a} lane {l} block {b}"
+                    );
+                    worst = worst.max(t1[a][l].to_bits() ^ t2[a][l].to_bits());
+                }
+            }
+        }
+        assert_eq!(worst, 0);
     }
 }

@@ -464,7 +464,7 @@ impl Problem {
     /// Checks a batch against this problem and returns its number of rollouts.
     pub fn check_batch(&self, batch: &Batch<'_>) -> Result<usize> {
         let j = self.n_styles;
-        if batch.styles.len() % j != 0 {
+        if !batch.styles.len().is_multiple_of(j) {
             return Err(Error::invalid(
                 "styles",
                 format!(

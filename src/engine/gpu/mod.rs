@@ -369,6 +369,7 @@ impl GpuEngine {
     }
 
     /// Scores one tau group: all rollouts (`indices == None`) or the listed ones.
+    #[allow(clippy::too_many_arguments)]
     fn run_group(
         &mut self,
         problem: &Problem,
