@@ -159,9 +159,9 @@ fn hit_writes_result_csv_and_plots_and_is_confirmed_on_the_reference() {
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    assert_eq!(header.len(), 1 + 4 + 6);
+    assert_eq!(header.len(), 1 + 4 + 4 + 6, "{header:?}");
     assert_eq!(
-        &header[5..],
+        &header[9..],
         ["tip_x", "tip_y", "tip_z", "elbow_x", "elbow_y", "elbow_z"]
     );
     let rows: Vec<Vec<f64>> = lines
@@ -174,7 +174,7 @@ fn hit_writes_result_csv_and_plots_and_is_confirmed_on_the_reference() {
     let best_csv = rows
         .iter()
         .map(|row| {
-            ((row[5] - c[0]).powi(2) + (row[6] - c[1]).powi(2) + (row[7] - c[2]).powi(2)).sqrt()
+            ((row[9] - c[0]).powi(2) + (row[10] - c[1]).powi(2) + (row[11] - c[2]).powi(2)).sqrt()
         })
         .fold(f64::INFINITY, f64::min);
     assert!(
@@ -321,4 +321,43 @@ fn same_seed_same_answer_and_bad_input_exits_1() {
         &["--target", target.to_str().unwrap(), "--no-such-flag"],
     );
     assert_eq!(code, 1);
+}
+
+#[test]
+fn default_command_with_no_other_files_learns_the_builtin_swing_set() {
+    // Run from the repository root (cargo sets the integration tests' working directory
+    // there), so examples/demos/swing is found like a user in a checkout would.
+    let tmp = tempfile::tempdir().unwrap();
+    let target = tmp.path().join("ball.json");
+    std::fs::write(
+        &target,
+        r#"{"ball": {"position": [0.41, -0.3, -0.3], "radius": 0.02}}"#,
+    )
+    .unwrap();
+    let out = tmp.path().join("r.json");
+    let o = Command::new(exe())
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "--target",
+            target.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--samples",
+            "8192",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert!(
+        r["model"].as_str().unwrap().contains("swing"),
+        "{}",
+        r["model"]
+    );
+    assert!(r["arm"].as_str().unwrap().contains("built-in"));
+    assert!(r["best"]["measures"]["miss_distance"].as_f64().unwrap() <= 1e-3);
 }

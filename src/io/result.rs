@@ -10,13 +10,14 @@
 //! `cleared`/`clearance`/`clearance_time` (obstacle), `limit_margin`, `feasible`,
 //! `naturalness`, `diverged`; a non-finite number is written as `null`.
 //!
-//! **Motion CSV** (`--trajectory`): header `t,<joint names...>,tip_x,tip_y,tip_z,elbow_x,elbow_y,elbow_z`,
-//! one row per sample `k = 0..=steps`, joint angles in rad, points in m (base frame),
-//! numbers in Rust's shortest round-trip form.
+//! **Motion CSV** (`--trajectory`): the rollout CSV of [`crate::io::trajectory`] (`t`, the
+//! joint angles, their velocities `<name>_dot`) with the arm columns
+//! `tip_x,tip_y,tip_z,elbow_x,elbow_y,elbow_z` ([`arm_columns`], metres, base frame).
 
 use std::io::Write;
 use std::path::Path;
 
+use crate::io::trajectory::ExtraColumns;
 use crate::sweep::{Motion, SweepResult};
 use crate::{Error, Result};
 
@@ -44,42 +45,19 @@ pub fn write_json(path: impl AsRef<Path>, results: &[SweepResult]) -> Result<()>
     }
 }
 
-/// Writes the motion CSV (see the module docs).
-pub fn write_motion_csv(
-    path: impl AsRef<Path>,
-    joint_names: &[String],
-    motion: &Motion,
-) -> Result<()> {
-    let path = path.as_ref();
-    let tr = &motion.trajectory;
-    let d = tr.dofs();
-    if joint_names.len() != d {
-        return Err(Error::Dimension {
-            what: "joint names".into(),
-            expected: d,
-            got: joint_names.len(),
-        });
-    }
-    let mut out = String::with_capacity(tr.len() * (d + 7) * 12);
-    out.push('t');
-    for n in joint_names {
-        out.push(',');
-        out.push_str(n);
-    }
-    out.push_str(",tip_x,tip_y,tip_z,elbow_x,elbow_y,elbow_z\n");
-    for k in 0..tr.len() {
-        out.push_str(&tr.t[k].to_string());
-        for v in tr.position(k) {
-            out.push(',');
-            out.push_str(&v.to_string());
-        }
-        for v in motion.tip[k].iter().chain(motion.elbow[k].iter()) {
-            out.push(',');
-            out.push_str(&v.to_string());
-        }
-        out.push('\n');
-    }
-    std::fs::write(path, out).map_err(|e| Error::io(path, e))
+/// The arm columns `tip_x,tip_y,tip_z,elbow_x,elbow_y,elbow_z` of a motion, for
+/// [`crate::io::trajectory::write_csv`].
+pub fn arm_columns(motion: &Motion) -> ExtraColumns {
+    let names = ["tip_x", "tip_y", "tip_z", "elbow_x", "elbow_y", "elbow_z"]
+        .map(String::from)
+        .to_vec();
+    let values = motion
+        .tip
+        .iter()
+        .zip(&motion.elbow)
+        .flat_map(|(t, e)| [t[0], t[1], t[2], e[0], e[1], e[2]])
+        .collect();
+    ExtraColumns { names, values }
 }
 
 /// `best.csv` -> `best-2.csv` for the second of several targets (`index` 0-based; the

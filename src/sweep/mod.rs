@@ -524,10 +524,23 @@ pub fn unreachable_reason(arm: &Arm, target: &Target, setup: &RolloutSetup) -> O
             None
         }
         Target::Obstacle(o) => {
+            // Every motion starts at y0 and ends at the goal: a forearm already over the
+            // footprint and too low there can never clear.
+            for (name, q) in [("start", &setup.y0), ("goal", &setup.goal)] {
+                let p = arm.fk(q);
+                if let Some(c) = task::obstacle::sample_clearance(o, p.elbow, p.tip) {
+                    if c < o.margin {
+                        return Some(format!(
+                            "the forearm is over the footprint at the {name} posture with clearance {c:.3} m < margin {:.3} m: no motion clears",
+                            o.margin
+                        ));
+                    }
+                }
+            }
             let top = p0[2] + r;
             if o.height + o.margin > top {
                 return Some(format!(
-                    "the obstacle top plus margin ({:.3} m) is above the highest point the arm can reach ({top:.3} m): no path over it clears",
+                    "the obstacle top plus margin ({:.3} m) is above the highest point the arm can reach ({top:.3} m): no path over it clears (only motions that never pass over the footprint can)",
                     o.height + o.margin
                 ));
             }
@@ -753,7 +766,7 @@ pub fn sweep(
                 }
             }
         }
-        Target::Obstacle(_) if reachable => {
+        Target::Obstacle(_) => {
             for (idx, m) in modes.iter().enumerate() {
                 if m.cost >= objective::FAIL {
                     continue;
@@ -796,7 +809,6 @@ pub fn sweep(
                 pool.push((s.iter().map(|&v| v as f32 as f64).collect(), "polish"));
             }
         }
-        Target::Obstacle(_) => {}
     }
     progress(Progress {
         stage: "polish",

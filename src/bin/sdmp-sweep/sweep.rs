@@ -240,10 +240,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
         res.arm = arm_label.clone();
         let best = sweep::motion(&src.model, &arm, &setup, &res.best.style).ok();
         if let (Some(p), Some(m)) = (&args.trajectory, &best) {
-            io::result::write_motion_csv(
+            io::trajectory::write_csv(
                 io::result::numbered(p, ti, n_targets),
-                arm.joint_names(),
-                m,
+                &m.trajectory,
+                Some(&io::result::arm_columns(m)),
             )?;
         }
         if let (Some(p), Some(m)) = (&args.plot, &best) {
@@ -339,7 +339,11 @@ fn summary(r: &SweepResult, i: usize, n: usize) {
         m.limit_margin, m.naturalness
     );
     if let Some(reason) = &r.unreachable_reason {
-        eprintln!("  out of reach: {reason}");
+        if r.met {
+            eprintln!("  note: {reason}");
+        } else {
+            eprintln!("  out of reach: {reason}");
+        }
     }
     let style: Vec<String> = r.best.style.iter().map(|v| format!("{v:.4}")).collect();
     eprintln!(
