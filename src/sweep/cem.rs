@@ -18,6 +18,10 @@
 //! end the modes' bests are merged with [`select_distinct`] again (two modes that walked
 //! to the same minimum become one).
 
+// Index loops over small fixed dimensions (DoFs, style components) read like the
+// equations they implement.
+#![allow(clippy::needless_range_loop)]
+
 use crate::sweep::region::Region;
 use crate::sweep::rng::Rng;
 use crate::{Error, Result};

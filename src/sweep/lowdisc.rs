@@ -24,6 +24,10 @@
 //! interval a plain Sobol point set does) while making the set a seeded random variable,
 //! so different seeds give independent, equally good covers.
 
+// Index loops over small fixed dimensions (DoFs, style components) read like the
+// equations they implement.
+#![allow(clippy::needless_range_loop)]
+
 use crate::sweep::rng::Rng;
 use crate::{Error, Result};
 

@@ -32,6 +32,10 @@
 //!
 //! The same seed and backend give the same result.
 
+// Index loops over small fixed dimensions (DoFs, style components) read like the
+// equations they implement.
+#![allow(clippy::needless_range_loop)]
+
 pub mod cem;
 pub mod lowdisc;
 pub mod objective;

@@ -20,6 +20,10 @@
 //! A style **meets** the target when it is feasible (`m_q >= 0`, not diverged) and hits
 //! (`d <= radius`) or clears (`c >= m`).
 
+// Index loops over small fixed dimensions (DoFs, style components) read like the
+// equations they implement.
+#![allow(clippy::needless_range_loop)]
+
 use crate::engine::Score;
 use crate::task::Target;
 use crate::{Error, Result};

@@ -23,6 +23,10 @@
 //! `u`; when none improves, `r <- r / 2`. It stops after `iterations` or when `r` is below
 //! `tolerance`. On a convex feasible set this converges to the nearest feasible point.
 
+// Index loops over small fixed dimensions (DoFs, style components) read like the
+// equations they implement.
+#![allow(clippy::needless_range_loop)]
+
 use crate::sweep::rng::Rng;
 use crate::{Error, Result};
 use nalgebra::{DMatrix, DVector};

@@ -12,6 +12,10 @@
 //! point `u in [0, 1)^J` to `s = lo + u * (hi - lo)`. Distances between candidates (for
 //! "distinct") are measured in the region's normalised coordinates `(s_j - lo_j) / (hi_j - lo_j)`.
 
+// Index loops over small fixed dimensions (DoFs, style components) read like the
+// equations they implement.
+#![allow(clippy::needless_range_loop)]
+
 use crate::{Error, Result};
 
 /// Default growth factor `g` of the demos' style box (each side moves out by `g` spans).
@@ -34,7 +38,7 @@ impl Region {
         if dims == 0 {
             return Err(Error::invalid("styles", "style dimension is 0"));
         }
-        if styles.is_empty() || styles.len() % dims != 0 {
+        if styles.is_empty() || !styles.len().is_multiple_of(dims) {
             return Err(Error::Dimension {
                 what: "demo styles (rows x dims)".into(),
                 expected: dims,
