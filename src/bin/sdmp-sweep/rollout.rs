@@ -33,13 +33,13 @@ pub struct Args {
     #[arg(long, value_name = "Y1,...", allow_hyphen_values = true)]
     pub start: Option<String>,
     /// Temporal scale tau, s. Default: the demonstration's or the model's nominal tau.
-    #[arg(long, value_name = "T")]
+    #[arg(long, value_name = "T", allow_hyphen_values = true)]
     pub tau: Option<f64>,
     /// Integration step, s. Default: the demonstration's sample interval.
-    #[arg(long, value_name = "DT")]
+    #[arg(long, value_name = "DT", allow_hyphen_values = true)]
     pub dt: Option<f64>,
     /// Duration, s. Default: the demonstration's duration scaled by tau.
-    #[arg(long, value_name = "D")]
+    #[arg(long, value_name = "D", allow_hyphen_values = true)]
     pub duration: Option<f64>,
     /// URDF of the arm whose joints the DoFs are: adds tip_x..elbow_z columns (m) from its FK.
     #[arg(long, value_name = "URDF")]
@@ -50,11 +50,20 @@ pub struct Args {
 }
 
 fn parse_keyframe(text: &str) -> Result<Keyframe> {
-    let (t, s) = text
-        .split_once(':')
-        .ok_or_else(|| Error::invalid("--keyframe", format!("`{text}` is not TIME:S1,S2,... (e.g. 0.5:0.1,0.2)")))?;
-    let time: f64 = t.trim().parse().map_err(|_| Error::invalid("--keyframe", format!("time `{t}` is not a number (s)")))?;
-    Ok(Keyframe { time, style: parse_list("--keyframe", s)? })
+    let (t, s) = text.split_once(':').ok_or_else(|| {
+        Error::invalid(
+            "--keyframe",
+            format!("`{text}` is not TIME:S1,S2,... (e.g. 0.5:0.1,0.2)"),
+        )
+    })?;
+    let time: f64 = t
+        .trim()
+        .parse()
+        .map_err(|_| Error::invalid("--keyframe", format!("time `{t}` is not a number (s)")))?;
+    Ok(Keyframe {
+        time,
+        style: parse_list("--keyframe", s)?,
+    })
 }
 
 /// Validates the flags into a rollout spec for `model`.
@@ -62,7 +71,13 @@ pub fn spec(a: &Args, model: &Model) -> Result<RolloutSpec> {
     let base_index = match a.demo {
         Some(0) => return Err(Error::invalid("--demo", "K is 1-based (1..=M)")),
         Some(k) if k > model.demos.len() => {
-            return Err(Error::invalid("--demo", format!("K = {k} but the model has {} demonstrations", model.demos.len())))
+            return Err(Error::invalid(
+                "--demo",
+                format!(
+                    "K = {k} but the model has {} demonstrations",
+                    model.demos.len()
+                ),
+            ))
         }
         Some(k) => k - 1,
         None => model.nominal,
@@ -71,9 +86,17 @@ pub fn spec(a: &Args, model: &Model) -> Result<RolloutSpec> {
     if let Some(s) = &a.style {
         sp.style = StyleSchedule::Constant(parse_list("--style", s)?);
     } else if !a.keyframe.is_empty() {
-        sp.style = StyleSchedule::Keyframes(a.keyframe.iter().map(|k| parse_keyframe(k)).collect::<Result<_>>()?);
+        sp.style = StyleSchedule::Keyframes(
+            a.keyframe
+                .iter()
+                .map(|k| parse_keyframe(k))
+                .collect::<Result<_>>()?,
+        );
     } else if a.demo.is_none() {
-        return Err(Error::invalid("--style", "give --style S1,..., --keyframe T:S1,... or --demo K"));
+        return Err(Error::invalid(
+            "--style",
+            "give --style S1,..., --keyframe T:S1,... or --demo K",
+        ));
     }
     if let Some(g) = &a.goal {
         sp.goal = parse_list("--goal", g)?;
@@ -83,7 +106,10 @@ pub fn spec(a: &Args, model: &Model) -> Result<RolloutSpec> {
     }
     if let Some(t) = a.tau {
         if !(t.is_finite() && t > 0.0) {
-            return Err(Error::invalid("--tau", format!("must be finite and > 0 s, got {t}")));
+            return Err(Error::invalid(
+                "--tau",
+                format!("must be finite and > 0 s, got {t}"),
+            ));
         }
         // same motion, time-scaled: duration and dt follow tau unless given
         let r = t / sp.tau;
@@ -99,12 +125,25 @@ pub fn spec(a: &Args, model: &Model) -> Result<RolloutSpec> {
     }
     for (flag, v) in [("--dt", sp.dt), ("--duration", sp.duration)] {
         if !(v.is_finite() && v > 0.0) {
-            return Err(Error::invalid(flag, format!("must be finite and > 0 s, got {v}")));
+            return Err(Error::invalid(
+                flag,
+                format!("must be finite and > 0 s, got {v}"),
+            ));
         }
     }
     sp.validate(model).map_err(|e| match e {
-        Error::Dimension { what, expected, got } => Error::invalid(
-            if what.contains("goal") { "--goal" } else if what.contains("start") { "--start" } else { "--style" },
+        Error::Dimension {
+            what,
+            expected,
+            got,
+        } => Error::invalid(
+            if what.contains("goal") {
+                "--goal"
+            } else if what.contains("start") {
+                "--start"
+            } else {
+                "--style"
+            },
             format!("expected {expected} values, got {got}"),
         ),
         other => other,
@@ -122,7 +161,14 @@ pub fn run(a: Args) -> Result<ExitCode> {
         Some(urdf) => {
             let arm = sdmp::arm::Arm::from_urdf_file(urdf, None, None)?;
             if arm.dof() != model.dofs() {
-                return Err(Error::invalid("--arm", format!("the arm has {} joints but the model has {} DoFs", arm.dof(), model.dofs())));
+                return Err(Error::invalid(
+                    "--arm",
+                    format!(
+                        "the arm has {} joints but the model has {} DoFs",
+                        arm.dof(),
+                        model.dofs()
+                    ),
+                ));
             }
             let mut values = Vec::with_capacity(traj.len() * 6);
             for k in 0..traj.len() {
@@ -130,11 +176,21 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 values.extend_from_slice(&pose.tip);
                 values.extend_from_slice(&pose.elbow);
             }
-            let names = ["tip_x", "tip_y", "tip_z", "elbow_x", "elbow_y", "elbow_z"].iter().map(|s| s.to_string()).collect();
+            let names = ["tip_x", "tip_y", "tip_z", "elbow_x", "elbow_y", "elbow_z"]
+                .iter()
+                .map(|s| s.to_string())
+                .collect();
             Some(ExtraColumns { names, values })
         }
     };
     write_csv(&a.out, &traj, extra.as_ref())?;
-    println!("wrote {} samples ({} s, dt {} s, tau {} s) to {}", traj.len(), sp.steps() as f64 * sp.dt, sp.dt, sp.tau, a.out.display());
+    println!(
+        "wrote {} samples ({} s, dt {} s, tau {} s) to {}",
+        traj.len(),
+        sp.steps() as f64 * sp.dt,
+        sp.dt,
+        sp.tau,
+        a.out.display()
+    );
     Ok(ExitCode::SUCCESS)
 }
