@@ -3,8 +3,7 @@
 //! compiler keeps them in SIMD registers (AVX-512: `L = 16`).
 //!
 //! Same product as the f64 path and the shader (ARCHITECTURE.md, "Kinematics"):
-//! `p <- p + R F_i.p`, `R <- R (F_i.R Rz(q_i))`, elbow = `p` after `F_e`, tip = `p + R F_tip.p`
-//! (the parenthesised product first: same value, different f32 rounding than `(R F.R) Rz`).
+//! `p <- p + R F_i.p`, `R <- (R F_i.R) Rz(q_i)`, elbow = `p` after `F_e`, tip = `p + R F_tip.p`.
 //!
 //! `cos`/`sin` come from [`sincos_lanes`], a branch-free polynomial: Cody-Waite reduction
 //! by `pi/2` (`r = q - k pi/2`, `k = round(2q/pi)`, three-part `pi/2`), then the Cephes
@@ -97,10 +96,8 @@ pub fn sincos_lanes<const L: usize>(q: &[f32; L]) -> ([f32; L], [f32; L]) {
 /// (`q.len() == chain.dof()`). Writes `elbow_out[axis][l]` and `tip_out[axis][l]`.
 /// Panics if `q.len() != chain.dof()`.
 ///
-/// Per joint: `p += R F.p`, then `M = F.R Rz(q)` (columns `c F.R_0 + s F.R_1`,
-/// `c F.R_1 - s F.R_0`, `F.R_2`; independent of `R`, so off the dependency chain) and
-/// `R <- R M`. The first joint starts from `R = I` (so `R = M`); the last joint only needs
-/// `R M F_tip.p`.
+/// The arithmetic order is the contract's (`R <- (R F.R) Rz(q)`, products summed left to
+/// right); `engine::cpu` has a const-generic copy that must stay bitwise equal.
 #[inline]
 pub fn fk_lanes<const L: usize>(
     chain: &ZChainF32,
@@ -115,82 +112,44 @@ pub fn fk_lanes<const L: usize>(
         "fk_lanes: expected {n} joint rows, got {}",
         q.len()
     );
-    let tip_t = chain.fixed[n].trans;
     // r[row][col][lane]
     let mut r = [[[0.0f32; L]; 3]; 3];
+    for i in 0..3 {
+        r[i][i] = [1.0; L];
+    }
     let mut p = [[0.0f32; L]; 3];
-    for (i, (f, qi)) in chain.fixed[..n].iter().zip(q).enumerate() {
-        // p += R F.p  (R = I before the first joint)
-        if i == 0 {
-            for row in 0..3 {
-                p[row] = [f.trans[row]; L];
-            }
-        } else {
-            for row in 0..3 {
-                for l in 0..L {
-                    p[row][l] += r[row][0][l] * f.trans[0]
-                        + r[row][1][l] * f.trans[1]
-                        + r[row][2][l] * f.trans[2];
-                }
+    for (i, f) in chain.fixed[..n].iter().enumerate() {
+        // p += R F.p
+        for row in 0..3 {
+            for l in 0..L {
+                p[row][l] += r[row][0][l] * f.trans[0]
+                    + r[row][1][l] * f.trans[1]
+                    + r[row][2][l] * f.trans[2];
             }
         }
         if i == chain.elbow {
             *elbow_out = p;
         }
-        let (s, c) = sincos_lanes(qi);
-        // M = F.R Rz(q): m[k][j][lane] for j = 0, 1; column 2 is F.R[k][2].
-        let mut m = [[[0.0f32; L]; 2]; 3];
-        for k in 0..3 {
-            let (a, b) = (f.rot[k][0], f.rot[k][1]);
+        // R <- (R F.R) Rz(q), one row and lane at a time (same operations and order as the
+        // contract; fused so that the row stays in registers).
+        let (s, c) = sincos_lanes(&q[i]);
+        for row in r.iter_mut() {
             for l in 0..L {
-                m[k][0][l] = a * c[l] + b * s[l];
-                m[k][1][l] = b * c[l] - a * s[l];
+                let (r0, r1, r2) = (row[0][l], row[1][l], row[2][l]);
+                let m0 = r0 * f.rot[0][0] + r1 * f.rot[1][0] + r2 * f.rot[2][0];
+                let m1 = r0 * f.rot[0][1] + r1 * f.rot[1][1] + r2 * f.rot[2][1];
+                let m2 = r0 * f.rot[0][2] + r1 * f.rot[1][2] + r2 * f.rot[2][2];
+                row[0][l] = c[l] * m0 + s[l] * m1;
+                row[1][l] = c[l] * m1 - s[l] * m0;
+                row[2][l] = m2;
             }
         }
-        if i + 1 == n {
-            // tip = p + R M t
-            let mut v = [[0.0f32; L]; 3];
-            for k in 0..3 {
-                let t2 = f.rot[k][2] * tip_t[2];
-                for l in 0..L {
-                    v[k][l] = m[k][0][l] * tip_t[0] + m[k][1][l] * tip_t[1] + t2;
-                }
-            }
-            if i == 0 {
-                for row in 0..3 {
-                    for l in 0..L {
-                        tip_out[row][l] = p[row][l] + v[row][l];
-                    }
-                }
-            } else {
-                for row in 0..3 {
-                    for l in 0..L {
-                        tip_out[row][l] = p[row][l]
-                            + r[row][0][l] * v[0][l]
-                            + r[row][1][l] * v[1][l]
-                            + r[row][2][l] * v[2][l];
-                    }
-                }
-            }
-            return;
-        }
-        if i == 0 {
-            for row in 0..3 {
-                r[row][0] = m[row][0];
-                r[row][1] = m[row][1];
-                r[row][2] = [f.rot[row][2]; L];
-            }
-        } else {
-            let mut nr = [[[0.0f32; L]; 3]; 3];
-            for row in 0..3 {
-                for l in 0..L {
-                    let (r0, r1, r2) = (r[row][0][l], r[row][1][l], r[row][2][l]);
-                    nr[row][0][l] = r0 * m[0][0][l] + r1 * m[1][0][l] + r2 * m[2][0][l];
-                    nr[row][1][l] = r0 * m[0][1][l] + r1 * m[1][1][l] + r2 * m[2][1][l];
-                    nr[row][2][l] = r0 * f.rot[0][2] + r1 * f.rot[1][2] + r2 * f.rot[2][2];
-                }
-            }
-            r = nr;
+    }
+    let t = chain.fixed[n].trans;
+    for row in 0..3 {
+        for l in 0..L {
+            tip_out[row][l] =
+                p[row][l] + r[row][0][l] * t[0] + r[row][1][l] * t[1] + r[row][2][l] * t[2];
         }
     }
 }
