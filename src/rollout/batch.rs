@@ -176,13 +176,62 @@ pub fn run<O: BatchObserver>(
         };
     }
     arms!(
-        (1, 1), (1, 2), (1, 3), (1, 4), (1, 5), (1, 6), (1, 7), (1, 8),
-        (2, 1), (2, 2), (2, 3), (2, 4), (2, 5), (2, 6), (2, 7), (2, 8),
-        (3, 1), (3, 2), (3, 3), (3, 4), (3, 5), (3, 6), (3, 7), (3, 8),
-        (4, 1), (4, 2), (4, 3), (4, 4), (4, 5), (4, 6), (4, 7), (4, 8),
-        (5, 1), (5, 2), (5, 3), (5, 4), (5, 5), (5, 6), (5, 7), (5, 8),
-        (6, 1), (6, 2), (6, 3), (6, 4), (6, 5), (6, 6), (6, 7), (6, 8),
-        (7, 1), (7, 2), (7, 3), (7, 4), (7, 5), (7, 6), (7, 7), (7, 8)
+        (1, 1),
+        (1, 2),
+        (1, 3),
+        (1, 4),
+        (1, 5),
+        (1, 6),
+        (1, 7),
+        (1, 8),
+        (2, 1),
+        (2, 2),
+        (2, 3),
+        (2, 4),
+        (2, 5),
+        (2, 6),
+        (2, 7),
+        (2, 8),
+        (3, 1),
+        (3, 2),
+        (3, 3),
+        (3, 4),
+        (3, 5),
+        (3, 6),
+        (3, 7),
+        (3, 8),
+        (4, 1),
+        (4, 2),
+        (4, 3),
+        (4, 4),
+        (4, 5),
+        (4, 6),
+        (4, 7),
+        (4, 8),
+        (5, 1),
+        (5, 2),
+        (5, 3),
+        (5, 4),
+        (5, 5),
+        (5, 6),
+        (5, 7),
+        (5, 8),
+        (6, 1),
+        (6, 2),
+        (6, 3),
+        (6, 4),
+        (6, 5),
+        (6, 6),
+        (6, 7),
+        (6, 8),
+        (7, 1),
+        (7, 2),
+        (7, 3),
+        (7, 4),
+        (7, 5),
+        (7, 6),
+        (7, 7),
+        (7, 8)
     );
     Ok(out)
 }
@@ -355,13 +404,9 @@ fn run_block_fixed<O: BatchObserver, const D: usize, const J: usize>(
     out: &mut [O::Output],
 ) {
     let lanes = out.len();
-    let mut s = [[0.0f32; LANES]; J];
-    let mut g = [[0.0f32; LANES]; D];
-    let mut kd = [[1.0f32; LANES]; D];
-    let mut e = [[0.0f32; LANES]; D];
-    let mut z = [[0.0f32; LANES]; D];
-    let mut f = [[0.0f32; LANES]; D];
-    let mut y = [[0.0f32; LANES]; D];
+    let mut s_a = [[0.0f32; LANES]; J];
+    let mut g_a = [[0.0f32; LANES]; D];
+    let mut kd_a = [[1.0f32; LANES]; D];
     for lane in 0..LANES {
         let r = first + lane.min(lanes - 1);
         let goal = match goals {
@@ -369,46 +414,61 @@ fn run_block_fixed<O: BatchObserver, const D: usize, const J: usize>(
             GoalSpec::PerRollout(gl) => &gl[r * D..(r + 1) * D],
         };
         for d in 0..D {
-            g[d][lane] = goal[d];
-            kd[d][lane] = match scale {
+            g_a[d][lane] = goal[d];
+            kd_a[d][lane] = match scale {
                 ForcingScale::Unit => 1.0,
                 ForcingScale::GoalOffset => goal[d] - y0[d],
             };
         }
         if lane < lanes {
             for j in 0..J {
-                s[j][lane] = styles[r * J + j];
+                s_a[j][lane] = styles[r * J + j];
             }
         }
     }
+    let s: [V; J] = std::array::from_fn(|j| V::from(s_a[j]));
+    let g: [V; D] = std::array::from_fn(|d| V::from(g_a[d]));
+    let kd: [V; D] = std::array::from_fn(|d| V::from(kd_a[d]));
+    let (p00, p01, p10, p11) = (
+        V::splat(c.p00),
+        V::splat(c.p01),
+        V::splat(c.p10),
+        V::splat(c.p11),
+    );
+    let (a0, a1, b0, b1) = (
+        V::splat(c.a0),
+        V::splat(c.a1),
+        V::splat(c.b0),
+        V::splat(c.b1),
+    );
     let scaled = scale != ForcingScale::Unit;
     let rows = &table.data;
+    let mut e = [V::splat(0.0); D];
+    let mut z = [V::splat(0.0); D];
+    let mut f = [V::splat(0.0); D];
+    let mut y = [[0.0f32; LANES]; D];
     for d in 0..D {
-        let fd = forcing_fixed::<J>(&s, &rows[d * J..(d + 1) * J]);
-        for l in 0..LANES {
-            e[d][l] = y0[d] - g[d][l];
-            z[d][l] = 0.0;
-            f[d][l] = if scaled { kd[d][l] * fd[l] } else { fd[l] };
-            y[d][l] = g[d][l] + e[d][l];
-        }
+        let fd = forcing_simd::<J>(&s, &rows[d * J..(d + 1) * J]);
+        e[d] = V::splat(y0[d]) - g[d];
+        f[d] = if scaled { kd[d] * fd } else { fd };
+        y[d] = (g[d] + e[d]).to_array();
     }
     let mut state = observer.init(lanes);
     observer.observe(&mut state, 0, &y);
     for (k, row) in rows.chunks_exact(D * J).skip(1).enumerate() {
         for d in 0..D {
-            let mut fnv = forcing_fixed::<J>(&s, &row[d * J..(d + 1) * J]);
+            let mut fnv = forcing_simd::<J>(&s, &row[d * J..(d + 1) * J]);
             if scaled {
-                for l in 0..LANES {
-                    fnv[l] *= kd[d][l];
-                }
+                fnv = kd[d] * fnv;
             }
-            step(c, &mut e[d], &mut z[d], &mut f[d], &fnv);
+            let (e0, z0, f0) = (e[d], z[d], f[d]);
+            e[d] = p00 * e0 + p01 * z0 + a0 * f0 + a1 * fnv;
+            z[d] = p10 * e0 + p11 * z0 + b0 * f0 + b1 * fnv;
+            f[d] = fnv;
         }
         if O::EVERY_STEP || k + 1 == table.steps {
             for d in 0..D {
-                for l in 0..LANES {
-                    y[d][l] = g[d][l] + e[d][l];
-                }
+                y[d] = (g[d] + e[d]).to_array();
             }
             observer.observe(&mut state, k + 1, &y);
         }
@@ -416,19 +476,16 @@ fn run_block_fixed<O: BatchObserver, const D: usize, const J: usize>(
     observer.finish(state, out);
 }
 
-/// [`forcing`] for a compile-time J.
+/// One SIMD register of lanes (`wide::f32x16`: AVX-512 when the target has it; separate
+/// multiply and add, never fused, so the result equals the scalar twin bit for bit).
+type V = wide::f32x16;
+
+/// [`forcing`] on SIMD registers for a compile-time J.
 #[inline(always)]
-fn forcing_fixed<const J: usize>(s: &[[f32; LANES]; J], row: &[f32]) -> [f32; LANES] {
-    let mut acc = [0.0f32; LANES];
-    let b0 = row[0];
-    for l in 0..LANES {
-        acc[l] = s[0][l] * b0;
-    }
+fn forcing_simd<const J: usize>(s: &[V; J], row: &[f32]) -> V {
+    let mut acc = s[0] * V::splat(row[0]);
     for j in 1..J {
-        let b = row[j];
-        for l in 0..LANES {
-            acc[l] += s[j][l] * b;
-        }
+        acc += s[j] * V::splat(row[j]);
     }
     acc
 }
