@@ -49,13 +49,13 @@ pub struct Observed {
     pub y_final: [f32; MAXD],
 }
 
-/// Per-block running values.
+/// Per-block running values (one SIMD vector per quantity, lane = rollout).
 #[derive(Debug, Clone)]
 pub struct ScoreState {
-    best: [f32; LANES],
-    best_k: [u32; LANES],
-    margin: [f32; LANES],
-    flags: [u32; LANES],
+    best: W,
+    best_k: W,
+    margin: W,
+    diverged: W,
     y_final: [[f32; LANES]; MAXD],
 }
 
@@ -224,16 +224,47 @@ pub fn fk_block(chain: &ZChainF32, q: &[V], elbow: &mut [V; 3], tip: &mut [V; 3]
     }
 }
 
+/// [`clearance_f32`] on 16 lanes (same operations; lanes select instead of branching).
+#[inline(always)]
+fn clearance_w(e: [W; 3], t: [W; 3], fp: [f32; 4], top: f32) -> W {
+    let zero = W::splat(0.0);
+    let d = [t[0] - e[0], t[1] - e[1], t[2] - e[2]];
+    let ps = [-d[0], d[0], -d[1], d[1]];
+    let qs = [
+        e[0] - W::splat(fp[0]),
+        W::splat(fp[1]) - e[0],
+        e[1] - W::splat(fp[2]),
+        W::splat(fp[3]) - e[1],
+    ];
+    let mut s0 = zero;
+    let mut s1 = W::splat(1.0);
+    let mut reject = zero;
+    for m in 0..4 {
+        let (pm, qm) = (ps[m], qs[m]);
+        let par = pm.simd_eq(zero);
+        reject |= par & qm.simd_lt(zero);
+        let r = qm / pm;
+        s0 = pm.simd_lt(zero).bitselect(s0.max(r), s0);
+        s1 = pm.simd_gt(zero).bitselect(s1.min(r), s1);
+    }
+    reject |= s0.simd_gt(s1);
+    let tz = W::splat(top);
+    let h0 = e[2] + s0 * d[2] - tz;
+    let h1 = e[2] + s1 * d[2] - tz;
+    reject.bitselect(W::splat(BIG), h0.min(h1))
+}
+
 impl BatchObserver for ScoreObserver<'_> {
     type State = ScoreState;
     type Output = Observed;
 
     fn init(&self, _lanes: usize) -> ScoreState {
+        let big = W::splat(BIG);
         ScoreState {
-            best: [BIG; LANES],
-            best_k: [0; LANES],
-            margin: [BIG; LANES],
-            flags: [0; LANES],
+            best: big,
+            best_k: W::splat(0.0),
+            margin: big,
+            diverged: W::splat(0.0),
             y_final: [[0.0; LANES]; MAXD],
         }
     }
@@ -241,29 +272,23 @@ impl BatchObserver for ScoreObserver<'_> {
     #[inline]
     fn observe(&self, st: &mut ScoreState, k: usize, y: &[[f32; LANES]]) {
         let dn = y.len();
-        // divergence
-        let mut chk = [0.0f32; LANES];
-        for l in 0..LANES {
-            chk[l] = y[0][l].abs();
-        }
+        // divergence: sum_d |y_d| (d order) non-finite
+        let mut chk = W::from(y[0]).abs();
         for row in &y[1..] {
-            for l in 0..LANES {
-                chk[l] += row[l].abs();
-            }
+            chk += W::from(*row).abs();
         }
-        for l in 0..LANES {
-            st.flags[l] |= non_finite(chk[l]) as u32 * FLAG_DIVERGED;
-        }
+        st.diverged |= chk.is_nan() | chk.is_inf();
         if k == self.steps {
             st.y_final[..dn].copy_from_slice(y);
         }
         let Some(chain) = self.chain else { return };
         for (d, row) in y.iter().enumerate() {
-            let (lo, hi) = (chain.lo[d], chain.hi[d]);
-            for l in 0..LANES {
-                st.margin[l] = st.margin[l].min((row[l] - lo).min(hi - row[l]));
-            }
+            let q = W::from(*row);
+            st.margin = st
+                .margin
+                .min((q - W::splat(chain.lo[d])).min(W::splat(chain.hi[d]) - q));
         }
+        let kf = W::splat(k as f32);
         match self.objective {
             Objective::Joint => {}
             Objective::Ball(b) => {
@@ -274,70 +299,68 @@ impl BatchObserver for ScoreObserver<'_> {
                 let mut elbow = [[0.0f32; LANES]; 3];
                 let mut tip = [[0.0f32; LANES]; 3];
                 fk_block(&chain.zchain, y, &mut elbow, &mut tip);
-                let c = [b.center[0] as f32, b.center[1] as f32, b.center[2] as f32];
-                for l in 0..LANES {
-                    let rx = tip[0][l] - c[0];
-                    let ry = tip[1][l] - c[1];
-                    let rz = tip[2][l] - c[2];
-                    let d2 = rx * rx + ry * ry + rz * rz;
-                    if d2 < st.best[l] {
-                        st.best[l] = d2;
-                        st.best_k[l] = kk;
-                    }
-                }
+                let rx = W::from(tip[0]) - W::splat(b.center[0] as f32);
+                let ry = W::from(tip[1]) - W::splat(b.center[1] as f32);
+                let rz = W::from(tip[2]) - W::splat(b.center[2] as f32);
+                let d2 = rx * rx + ry * ry + rz * rz;
+                let better = d2.simd_lt(st.best);
+                st.best = better.bitselect(d2, st.best);
+                st.best_k = better.bitselect(kf, st.best_k);
             }
             Objective::Obstacle(o) => {
                 let mut elbow = [[0.0f32; LANES]; 3];
                 let mut tip = [[0.0f32; LANES]; 3];
                 fk_block(&chain.zchain, y, &mut elbow, &mut tip);
+                let e = elbow.map(W::from);
+                let t = tip.map(W::from);
                 let fp = [o.x.0 as f32, o.x.1 as f32, o.y.0 as f32, o.y.1 as f32];
-                let top = o.top as f32;
-                for l in 0..LANES {
-                    let h = clearance_f32(
-                        [elbow[0][l], elbow[1][l], elbow[2][l]],
-                        [tip[0][l], tip[1][l], tip[2][l]],
-                        fp,
-                        top,
-                    );
-                    if h < st.best[l] {
-                        st.best[l] = h;
-                        st.best_k[l] = k as u32;
-                    }
-                }
+                let h = clearance_w(e, t, fp, o.top as f32);
+                let better = h.simd_lt(st.best);
+                st.best = better.bitselect(h, st.best);
+                st.best_k = better.bitselect(kf, st.best_k);
             }
         }
     }
 
     fn finish(&self, st: ScoreState, out: &mut [Observed]) {
+        let best = st.best.to_array();
+        let best_k = st.best_k.to_array();
+        let margin = st.margin.to_array();
+        let diverged = st.diverged.to_array();
         for (l, o) in out.iter_mut().enumerate() {
             let (measure, time) = match self.objective {
                 Objective::Joint => (0.0, self.steps as f32 * self.dt),
                 _ => {
-                    let m = if st.best[l] >= BIG {
+                    let m = if best[l] >= BIG {
                         f32::INFINITY
                     } else if matches!(self.objective, Objective::Ball(_)) {
-                        st.best[l].sqrt()
+                        best[l].sqrt()
                     } else {
-                        st.best[l]
+                        best[l]
                     };
-                    let t = if st.best[l] >= BIG {
+                    let t = if best[l] >= BIG {
                         f32::NAN
                     } else {
-                        st.best_k[l] as f32 * self.dt
+                        best_k[l] * self.dt
                     };
                     (m, t)
                 }
             };
-            let margin = if st.margin[l] >= 1.0e38 {
+            let m = if margin[l] >= 1.0e38 {
                 f32::INFINITY
             } else {
-                st.margin[l]
+                margin[l]
+            };
+            let flags = if diverged[l].to_bits() != 0 {
+                FLAG_DIVERGED
+            } else {
+                0
             };
             o.score = Score {
                 measure,
                 time,
-                limit_margin: margin,
-                flags: st.flags[l],
+                limit_margin: m,
+                flags,
             };
             for d in 0..MAXD {
                 o.y_final[d] = st.y_final[d][l];

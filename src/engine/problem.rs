@@ -182,6 +182,8 @@ impl std::fmt::Debug for Problem {
 
 /// The largest DoF count the engines support (shader register arrays).
 pub const MAX_DOFS: usize = 8;
+/// The largest number of steps (sample indices stay exact in f32).
+pub const MAX_STEPS: usize = 1 << 24;
 /// The largest style dimension the engines support.
 pub const MAX_STYLES: usize = 16;
 
@@ -291,10 +293,11 @@ impl Problem {
                 format!("{} (expected a finite dt > 0)", setup.dt),
             ));
         }
-        if setup.steps == 0 || setup.steps >= u32::MAX as usize / 2 {
+        // sample indices are carried in f32 lanes on the CPU backend: exact up to 2^24
+        if setup.steps == 0 || setup.steps > MAX_STEPS {
             return Err(Error::invalid(
                 "steps",
-                format!("{} (expected 1..2^31)", setup.steps),
+                format!("{} (expected 1..={MAX_STEPS})", setup.steps),
             ));
         }
         if let Some(c) = &chain {

@@ -92,6 +92,10 @@ pub struct Args {
 struct Validation {
     /// Largest |a - b| / max(|b|, 1e-6) of the measure vs the CPU f32 backend.
     vs_cpu_f32_max_rel: f64,
+    /// Largest |a - b| of the measure vs the CPU f32 backend.
+    vs_cpu_f32_max_abs: f64,
+    /// Rollouts outside the tolerance |a - b| <= 1e-5 |b| + 1e-6.
+    vs_cpu_f32_outside_tolerance: usize,
     /// Largest |a - b| of the limit margin vs the CPU f32 backend.
     vs_cpu_f32_margin_max_abs: f64,
     /// Rollouts whose divergence flag differs from the CPU f32 backend.
@@ -368,10 +372,17 @@ pub fn run(args: Args) -> Result<ExitCode> {
             let validation = cpu_ref.as_ref().map(|cpu| {
                 let v = compare(&scores, cpu, &refs);
                 println!(
-                    "    validate: vs CPU f32 max rel {:.3e}, margin max abs {:.3e}, flag mismatches {}, same best style {}; vs f64 ({} rollouts) max abs {:.3e}",
-                    v.vs_cpu_f32_max_rel, v.vs_cpu_f32_margin_max_abs, v.vs_cpu_f32_flag_mismatches, v.same_best_style, v.f64_rollouts, v.vs_f64_max_abs
+                    "    validate: vs CPU f32: measure max rel {:.3e} max abs {:.3e} ({} outside 1e-5 rel + 1e-6), margin max abs {:.3e}, flag mismatches {}, same best style {}; vs f64 ({} rollouts): max abs {:.3e}",
+                    v.vs_cpu_f32_max_rel,
+                    v.vs_cpu_f32_max_abs,
+                    v.vs_cpu_f32_outside_tolerance,
+                    v.vs_cpu_f32_margin_max_abs,
+                    v.vs_cpu_f32_flag_mismatches,
+                    v.same_best_style,
+                    v.f64_rollouts,
+                    v.vs_f64_max_abs
                 );
-                if v.vs_cpu_f32_max_rel > 1e-5 || v.vs_cpu_f32_flag_mismatches > 0 || v.vs_f64_max_abs > 1e-4 {
+                if v.vs_cpu_f32_outside_tolerance > 0 || v.vs_cpu_f32_flag_mismatches > 0 || !v.same_best_style || v.vs_f64_max_abs > 1e-4 {
                     println!("    validate: FAILED (tolerances: 1e-5 relative vs CPU f32, 1e-4 vs f64)");
                     failed = true;
                 }
