@@ -361,3 +361,65 @@ fn default_command_with_no_other_files_learns_the_builtin_swing_set() {
     assert!(r["arm"].as_str().unwrap().contains("built-in"));
     assert!(r["best"]["measures"]["miss_distance"].as_f64().unwrap() <= 1e-3);
 }
+
+#[test]
+fn a_saved_model_is_used_with_model_and_results_name_it() {
+    let f = fixture();
+    let c = reachable_ball(&f);
+    let demos = sdmp::io::demos::load(&f.demos).unwrap();
+    let model = sdmp::learn::learn(&demos, &sdmp::learn::LearnConfig::default())
+        .unwrap()
+        .0;
+    let mp = f.root.join("model.json");
+    model.save(&mp).unwrap();
+    let target = f.root.join("ball.json");
+    std::fs::write(
+        &target,
+        format!(
+            r#"{{"ball": {{"position": [{}, {}, {}], "radius": 0.02}}}}"#,
+            c[0], c[1], c[2]
+        ),
+    )
+    .unwrap();
+    let out = f.root.join("r.json");
+    let o = Command::new(exe())
+        .args([
+            "sweep",
+            "--target",
+            target.to_str().unwrap(),
+            "--model",
+            mp.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--samples",
+            "2048",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(r["model"].as_str().unwrap(), mp.to_str().unwrap());
+    assert_eq!(r["met"], true);
+    // --model and --demos together are refused.
+    let o = Command::new(exe())
+        .args([
+            "--target",
+            target.to_str().unwrap(),
+            "--model",
+            mp.to_str().unwrap(),
+            "--demos",
+            f.demos.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+}

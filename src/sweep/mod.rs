@@ -300,8 +300,8 @@ pub enum TargetReport {
         height: f64,
         /// Bottom face z.
         floor: f64,
-        /// Footprint `min` and `max` corners.
-        footprint: ([f64; 2], [f64; 2]),
+        /// Footprint corners.
+        footprint: Footprint,
         /// Required clearance.
         margin: f64,
     },
@@ -319,11 +319,23 @@ impl TargetReport {
             Target::Obstacle(o) => TargetReport::Obstacle {
                 height: o.height,
                 floor: o.floor,
-                footprint: (o.footprint_min, o.footprint_max),
+                footprint: Footprint {
+                    min: o.footprint_min,
+                    max: o.footprint_max,
+                },
                 margin: o.margin,
             },
         }
     }
+}
+
+/// An obstacle's footprint rectangle, as in the target file.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Footprint {
+    /// `[x, y]` of the lower corner.
+    pub min: [f64; 2],
+    /// `[x, y]` of the upper corner.
+    pub max: [f64; 2],
 }
 
 /// The rollout setup as searched.
