@@ -52,7 +52,7 @@ const PIO2_1T: f64 = 6.077_100_506_506_192e-11;
 /// `(sin q, cos q)` (see the module docs).
 #[inline(always)]
 pub fn sincos(q: f64) -> (f64, f64) {
-    if !(q.abs() < 1e5) {
+    if q.is_nan() || q.abs() >= 1e5 {
         return q.sin_cos();
     }
     sincos_reduced(q)

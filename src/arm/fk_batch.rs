@@ -57,7 +57,7 @@ impl From<&ZChain> for ZChainF32 {
 
 const FRAC_2_PI: f32 = std::f32::consts::FRAC_2_PI;
 const PIO2_1: f32 = 1.570_312_5;
-const PIO2_2: f32 = 4.837_512_969_970_703e-4;
+const PIO2_2: f32 = 4.837_513e-4;
 const PIO2_3: f32 = 7.549_79e-8;
 
 /// `(sin q, cos q)` of one f32, by the same polynomial as [`sincos_lanes`].
@@ -114,8 +114,8 @@ pub fn fk_lanes<const L: usize>(
     );
     // r[row][col][lane]
     let mut r = [[[0.0f32; L]; 3]; 3];
-    for i in 0..3 {
-        r[i][i] = [1.0; L];
+    for (i, row) in r.iter_mut().enumerate() {
+        row[i] = [1.0; L];
     }
     let mut p = [[0.0f32; L]; 3];
     for (i, f) in chain.fixed[..n].iter().enumerate() {
