@@ -152,7 +152,7 @@ fn hit_writes_result_csv_and_plots_and_is_confirmed_on_the_reference() {
     assert_eq!(r["stages"][0]["rollouts"], 4096);
     let miss = r["best"]["measures"]["miss_distance"].as_f64().unwrap();
     assert!(miss <= 1e-3, "miss {miss}");
-    assert!(r["top"].as_array().unwrap().len() >= 1);
+    assert!(!r["top"].as_array().unwrap().is_empty());
     assert!(r["model"].as_str().unwrap().contains("demos"));
 
     // The CSV: header and one row per sample; its tip passes within 1 mm of the ball.

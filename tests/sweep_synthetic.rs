@@ -122,12 +122,9 @@ fn balls_between_demos_are_hit_within_a_millimetre_and_confirmed_on_the_referenc
         // The reported measures are those of the f64 reference path.
         let again = sweep::reference_measures(&model, &arm, &target, &setup, &nat, &res.best.style);
         assert_eq!(again, res.best.measures);
-        assert!(res.top.len() >= 1 && res.top[0] == res.best);
+        assert!(!res.top.is_empty() && res.top[0] == res.best);
     }
-    assert!(
-        hits >= trials - 0,
-        "{hits} of {trials} balls hit within 1 mm"
-    );
+    assert_eq!(hits, trials, "{hits} of {trials} balls hit within 1 mm");
 }
 
 #[test]
