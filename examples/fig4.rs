@@ -101,15 +101,24 @@ where
     let mut builder = ChartBuilder::on(area);
     builder.margin(8);
     if text {
-        builder.caption(title, ("sans-serif", 18)).x_label_area_size(30).y_label_area_size(40);
+        builder
+            .caption(title, ("sans-serif", 18))
+            .x_label_area_size(30)
+            .y_label_area_size(40);
     }
     let mut chart = builder.build_cartesian_2d(0.0..tmax, (lo - pad)..(hi + pad))?;
     if text {
         chart.configure_mesh().x_desc("t [s]").y_desc("y").draw()?;
     } else {
         // no font rasteriser in this build: a frame and the zero line instead of labels
-        chart.draw_series(std::iter::once(Rectangle::new([(0.0, lo - pad), (tmax, hi + pad)], BLACK.stroke_width(1))))?;
-        chart.draw_series(LineSeries::new([(0.0, 0.0), (tmax, 0.0)], RGBColor(180, 180, 180)))?;
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(0.0, lo - pad), (tmax, hi + pad)],
+            BLACK.stroke_width(1),
+        )))?;
+        chart.draw_series(LineSeries::new(
+            [(0.0, 0.0), (tmax, 0.0)],
+            RGBColor(180, 180, 180),
+        ))?;
     }
     let n = curves.len().max(1);
     for (i, (name, c)) in curves.iter().enumerate() {

@@ -17,7 +17,9 @@ fn extent(demos: &Demonstrations) -> f64 {
                 .demos()
                 .iter()
                 .flat_map(|dm| dm.positions().iter().skip(k).step_by(d))
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                    (a.min(*v), b.max(*v))
+                });
             hi - lo
         })
         .fold(0.0, f64::max)
@@ -31,7 +33,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .unwrap_or_else(|| "target/lasa".into()),
     );
     let mut shapes: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .map_err(|e| format!("{}: {e} (fetch with bash ../shared/data/lasa/fetch.sh {})", dir.display(), dir.display()))?
+        .map_err(|e| {
+            format!(
+                "{}: {e} (fetch with bash ../shared/data/lasa/fetch.sh {})",
+                dir.display(),
+                dir.display()
+            )
+        })?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.is_dir())
         .collect();
@@ -45,9 +53,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for shape in &shapes {
         let demos = sdmp::io::demos::load(shape)?;
         let ext = extent(&demos);
-        print!("{:<18}", shape.file_name().unwrap_or_default().to_string_lossy());
+        print!(
+            "{:<18}",
+            shape.file_name().unwrap_or_default().to_string_lossy()
+        );
         for j in 1..=7usize {
-            let cfg = LearnConfig { styles: StyleCount::Fixed(j.min(demos.len())), ..Default::default() };
+            let cfg = LearnConfig {
+                styles: StyleCount::Fixed(j.min(demos.len())),
+                ..Default::default()
+            };
             let (_, report) = learn(&demos, &cfg)?;
             let mean = report.demos.iter().map(|d| d.rmse).sum::<f64>() / report.demos.len() as f64;
             let pct = 100.0 * mean / ext;

@@ -150,7 +150,14 @@ impl Model {
     /// Start, goal, style, tau and duration of demonstration `k` (0-based).
     pub fn demo_setup(&self, k: usize) -> Result<DemoSetup> {
         let demo = self.demos.get(k).ok_or_else(|| {
-            Error::invalid("demo", format!("demonstration {} does not exist (the model has {})", k + 1, self.demos.len()))
+            Error::invalid(
+                "demo",
+                format!(
+                    "demonstration {} does not exist (the model has {})",
+                    k + 1,
+                    self.demos.len()
+                ),
+            )
         })?;
         Ok(DemoSetup {
             style: self.styles[k].clone(),
@@ -164,12 +171,16 @@ impl Model {
 
     /// Per-DoF forcing factors `k_d` for a start and goal.
     pub fn forcing_factors(&self, y0: &[f64], goal: &[f64]) -> Vec<f64> {
-        y0.iter().zip(goal).map(|(a, g)| self.forcing_scale.factor(*a, *g)).collect()
+        y0.iter()
+            .zip(goal)
+            .map(|(a, g)| self.forcing_scale.factor(*a, *g))
+            .collect()
     }
 
     /// Checks every dimension and value; `path` only labels errors.
     pub fn validate(&self, path: &Path) -> Result<()> {
-        let bad = |field: &str, msg: String| Error::parse(path, Some(format!("field \"{field}\"")), msg);
+        let bad =
+            |field: &str, msg: String| Error::parse(path, Some(format!("field \"{field}\"")), msg);
         if self.format_version != FORMAT_VERSION {
             return Err(bad(
                 "format_version",
@@ -180,8 +191,12 @@ impl Model {
         if d == 0 {
             return Err(bad("dof_names", "no DoFs".into()));
         }
-        self.constants.validate().map_err(|e| bad("constants", e.to_string()))?;
-        self.kernels.validate().map_err(|e| bad("kernels", e.to_string()))?;
+        self.constants
+            .validate()
+            .map_err(|e| bad("constants", e.to_string()))?;
+        self.kernels
+            .validate()
+            .map_err(|e| bad("kernels", e.to_string()))?;
         let m = self.styles.len();
         if m == 0 {
             return Err(bad("styles", "no demonstration styles".into()));
@@ -192,7 +207,10 @@ impl Model {
         }
         for (r, row) in self.styles.iter().enumerate() {
             if row.len() != j {
-                return Err(bad(&format!("styles[{r}]"), format!("expected {j} values, got {}", row.len())));
+                return Err(bad(
+                    &format!("styles[{r}]"),
+                    format!("expected {j} values, got {}", row.len()),
+                ));
             }
             if row.iter().any(|v| !v.is_finite()) {
                 return Err(bad(&format!("styles[{r}]"), "non-finite value".into()));
@@ -200,32 +218,69 @@ impl Model {
         }
         let n = self.n_kernels();
         if self.weights.len() != d * j * n {
-            return Err(bad("weights", format!("expected D*J*N = {d}*{j}*{n} = {} values, got {}", d * j * n, self.weights.len())));
+            return Err(bad(
+                "weights",
+                format!(
+                    "expected D*J*N = {d}*{j}*{n} = {} values, got {}",
+                    d * j * n,
+                    self.weights.len()
+                ),
+            ));
         }
         if let Some(i) = self.weights.iter().position(|v| !v.is_finite()) {
             return Err(bad(&format!("weights[{i}]"), "non-finite value".into()));
         }
-        if self.singular_values.len() < j || self.singular_values.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
-            return Err(bad("singular_values", format!("expected at least J = {j} finite non-negative values")));
+        if self.singular_values.len() < j
+            || self
+                .singular_values
+                .iter()
+                .any(|v| !(v.is_finite() && *v >= 0.0))
+        {
+            return Err(bad(
+                "singular_values",
+                format!("expected at least J = {j} finite non-negative values"),
+            ));
         }
         if self.demos.len() != m {
-            return Err(bad("demos", format!("expected {m} demonstrations (one per style row), got {}", self.demos.len())));
+            return Err(bad(
+                "demos",
+                format!(
+                    "expected {m} demonstrations (one per style row), got {}",
+                    self.demos.len()
+                ),
+            ));
         }
         for (k, demo) in self.demos.iter().enumerate() {
             if demo.y0.len() != d || demo.goal.len() != d {
-                return Err(bad(&format!("demos[{k}]"), format!("y0 and goal need {d} values")));
+                return Err(bad(
+                    &format!("demos[{k}]"),
+                    format!("y0 and goal need {d} values"),
+                ));
             }
             if demo.y0.iter().chain(&demo.goal).any(|v| !v.is_finite())
-                || !(demo.duration.is_finite() && demo.duration > 0.0 && demo.tau.is_finite() && demo.tau > 0.0)
+                || !(demo.duration.is_finite()
+                    && demo.duration > 0.0
+                    && demo.tau.is_finite()
+                    && demo.tau > 0.0)
             {
-                return Err(bad(&format!("demos[{k}]"), "y0, goal must be finite; duration and tau finite and > 0".into()));
+                return Err(bad(
+                    &format!("demos[{k}]"),
+                    "y0, goal must be finite; duration and tau finite and > 0".into(),
+                ));
             }
         }
-        if self.dof_scale.len() != d || self.dof_scale.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
-            return Err(bad("dof_scale", format!("expected {d} finite positive values")));
+        if self.dof_scale.len() != d || self.dof_scale.iter().any(|v| !(v.is_finite() && *v > 0.0))
+        {
+            return Err(bad(
+                "dof_scale",
+                format!("expected {d} finite positive values"),
+            ));
         }
         if self.nominal >= m {
-            return Err(bad("nominal", format!("index {} out of range (M = {m})", self.nominal)));
+            return Err(bad(
+                "nominal",
+                format!("index {} out of range (M = {m})", self.nominal),
+            ));
         }
         if self.samples < 2 {
             return Err(bad("samples", "need at least 2".into()));
@@ -246,8 +301,13 @@ impl Model {
     /// Parses and validates model JSON text; `path` labels errors.
     pub fn from_json(text: &str, path: &Path) -> Result<Model> {
         // Check the version first so an old/new file gets a version message, not a field error.
-        let value: serde_json::Value = serde_json::from_str(text)
-            .map_err(|e| Error::parse(path, Some(format!("line {}, column {}", e.line(), e.column())), e.to_string()))?;
+        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+            Error::parse(
+                path,
+                Some(format!("line {}, column {}", e.line(), e.column())),
+                e.to_string(),
+            )
+        })?;
         match value.get("format_version").and_then(|v| v.as_u64()) {
             Some(v) if v == FORMAT_VERSION as u64 => {}
             Some(v) => {
@@ -261,7 +321,8 @@ impl Model {
                 return Err(Error::parse(path, Some("field \"format_version\"".into()), "missing or not an integer; is this an sdmp model file?"))
             }
         }
-        let model: Model = serde_json::from_value(value).map_err(|e| Error::parse(path, None, e.to_string()))?;
+        let model: Model =
+            serde_json::from_value(value).map_err(|e| Error::parse(path, None, e.to_string()))?;
         model.validate(path)?;
         Ok(model)
     }
@@ -269,7 +330,8 @@ impl Model {
     /// Writes the model as pretty JSON.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
-        let text = serde_json::to_string_pretty(self).map_err(|e| Error::invalid("model", e.to_string()))?;
+        let text = serde_json::to_string_pretty(self)
+            .map_err(|e| Error::invalid("model", e.to_string()))?;
         std::fs::write(path, text).map_err(|e| Error::io(path, e))
     }
 }

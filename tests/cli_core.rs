@@ -19,7 +19,8 @@ fn write_demos(dir: &Path) -> Vec<Vec<[f64; 3]>> {
             let t = dur * i as f64 / 199.0;
             let u = t / dur;
             let x = a * (std::f64::consts::PI * u).sin().powi(2) + u;
-            let y = (0.3 + 0.05 * ((m * m) % 5) as f64) * (2.0 * std::f64::consts::PI * u).sin() - u;
+            let y =
+                (0.3 + 0.05 * ((m * m) % 5) as f64) * (2.0 * std::f64::consts::PI * u).sin() - u;
             text.push_str(&format!("{t},{x},{y}\n"));
             rows.push([t, x, y]);
         }

@@ -16,9 +16,16 @@ fn amplitude(m: usize) -> f64 {
 fn demos() -> Demonstrations {
     let demos = (1..=10)
         .map(|m| {
-            let t: Vec<f64> = (0..SAMPLES).map(|c| 2.0 * c as f64 / (SAMPLES - 1) as f64).collect();
+            let t: Vec<f64> = (0..SAMPLES)
+                .map(|c| 2.0 * c as f64 / (SAMPLES - 1) as f64)
+                .collect();
             let a = amplitude(m);
-            let y = t.iter().map(|t| a * (2.0 * std::f64::consts::PI * t - std::f64::consts::FRAC_PI_2).sin() + a).collect();
+            let y = t
+                .iter()
+                .map(|t| {
+                    a * (2.0 * std::f64::consts::PI * t - std::f64::consts::FRAC_PI_2).sin() + a
+                })
+                .collect();
             Demonstration::new(format!("demo_{m:02}"), 1, t, y).unwrap()
         })
         .collect();
@@ -28,17 +35,35 @@ fn demos() -> Demonstrations {
 fn model() -> Model {
     // tau = 0.13 s gives x(2 s) = exp(-0.2 * 2 / 0.13) = 0.046 < 0.05.
     let cfg = LearnConfig {
-        constants: DmpConstants { alpha_z: 1.5, beta_z: 1.5, alpha_x: 0.2, tau: 0.13 },
-        options: LearnOptions { tau_rule: TauRule::Fixed, ..Default::default() },
+        constants: DmpConstants {
+            alpha_z: 1.5,
+            beta_z: 1.5,
+            alpha_x: 0.2,
+            tau: 0.13,
+        },
+        options: LearnOptions {
+            tau_rule: TauRule::Fixed,
+            ..Default::default()
+        },
         ..Default::default()
     };
     let (model, report) = learn(&demos(), &cfg).unwrap();
-    assert_eq!(report.styles, 1, "the default energy rule must pick one style");
+    assert_eq!(
+        report.styles, 1,
+        "the default energy rule must pick one style"
+    );
     model
 }
 
 fn spec(model: &Model, s: f64, goal: f64, tau: f64, duration: f64) -> RolloutSpec {
-    RolloutSpec { style: StyleSchedule::Constant(vec![s]), y0: vec![0.0], goal: vec![goal], tau, dt: model.dt, duration }
+    RolloutSpec {
+        style: StyleSchedule::Constant(vec![s]),
+        y0: vec![0.0],
+        goal: vec![goal],
+        tau,
+        dt: model.dt,
+        duration,
+    }
 }
 
 #[test]
@@ -57,13 +82,23 @@ fn each_demo_is_reproduced_from_its_own_style() {
     for (k, demo) in demos.demos().iter().enumerate() {
         let traj = rollout(&model, &RolloutSpec::for_demo(&model, k).unwrap()).unwrap();
         assert_eq!(traj.len(), SAMPLES);
-        let se: f64 = (0..SAMPLES).map(|c| (traj.positions[c] - demo.positions()[c]).powi(2)).sum();
+        let se: f64 = (0..SAMPLES)
+            .map(|c| (traj.positions[c] - demo.positions()[c]).powi(2))
+            .sum();
         let rmse = (se / SAMPLES as f64).sqrt();
-        assert!(rmse < 0.01 * amplitude(k + 1), "demo {}: rmse {rmse}", k + 1);
+        assert!(
+            rmse < 0.01 * amplitude(k + 1),
+            "demo {}: rmse {rmse}",
+            k + 1
+        );
         // the bimodal shape: peaks of 2A near t = 0.5 s and 1.5 s, back near 0 at t = 1 s
         let y = |t: f64| traj.positions[(t / model.dt).round() as usize];
         let a = amplitude(k + 1);
-        assert!((y(0.5) - 2.0 * a).abs() < 0.03 * a && (y(1.5) - 2.0 * a).abs() < 0.03 * a && y(1.0).abs() < 0.03 * a);
+        assert!(
+            (y(0.5) - 2.0 * a).abs() < 0.03 * a
+                && (y(1.5) - 2.0 * a).abs() < 0.03 * a
+                && y(1.0).abs() < 0.03 * a
+        );
     }
 }
 
@@ -74,7 +109,11 @@ fn goal_is_reached() {
         let s = model.styles[k][0];
         let traj = rollout(&model, &spec(&model, s, 0.0, model.constants.tau, 8.0)).unwrap();
         let last = *traj.positions.last().unwrap();
-        assert!(last.abs() < 1e-3 * amplitude(k + 1), "demo {}: y(8 s) = {last}", k + 1);
+        assert!(
+            last.abs() < 1e-3 * amplitude(k + 1),
+            "demo {}: y(8 s) = {last}",
+            k + 1
+        );
     }
 }
 
@@ -88,12 +127,18 @@ fn other_goals_shift_the_attractor_independently_of_style() {
         let ag = rollout(&model, &spec(&model, s1, g, tau, 8.0)).unwrap();
         let b0 = rollout(&model, &spec(&model, s2, 0.0, tau, 8.0)).unwrap();
         let bg = rollout(&model, &spec(&model, s2, g, tau, 8.0)).unwrap();
-        assert!((ag.positions.last().unwrap() - g).abs() < 1e-3 * g.abs(), "goal {g} not reached");
+        assert!(
+            (ag.positions.last().unwrap() - g).abs() < 1e-3 * g.abs(),
+            "goal {g} not reached"
+        );
         // the goal's effect (a spring-damper step response) does not depend on the style
         for k in 0..ag.len() {
             let da = ag.positions[k] - a0.positions[k];
             let db = bg.positions[k] - b0.positions[k];
-            assert!((da - db).abs() < 1e-9 * (1.0 + da.abs()), "k={k}: {da} vs {db}");
+            assert!(
+                (da - db).abs() < 1e-9 * (1.0 + da.abs()),
+                "k={k}: {da} vs {db}"
+            );
         }
     }
 }
@@ -111,8 +156,14 @@ fn tau_scales_time() {
         let slow = rollout(&model, &sp).unwrap();
         assert_eq!(slow.len(), base.len());
         for k in 0..base.len() {
-            assert!((slow.positions[k] - base.positions[k]).abs() < 1e-9, "factor {factor}, k={k}");
-            assert!((slow.velocities[k] * factor - base.velocities[k]).abs() < 1e-7 * (1.0 + base.velocities[k].abs()));
+            assert!(
+                (slow.positions[k] - base.positions[k]).abs() < 1e-9,
+                "factor {factor}, k={k}"
+            );
+            assert!(
+                (slow.velocities[k] * factor - base.velocities[k]).abs()
+                    < 1e-7 * (1.0 + base.velocities[k].abs())
+            );
         }
     }
 }
@@ -125,20 +176,42 @@ fn amplitude_is_linear_in_style_between_and_beyond_the_demos() {
     // the demos' styles are affine in their amplitudes: s_m = c A_m (y0 = g = 0, no offset)
     let c = styles[0] / amplitude(1);
     for (m, s) in styles.iter().enumerate() {
-        assert!((s / amplitude(m + 1) - c).abs() < 1e-6 * c.abs(), "style of demo {} not proportional to its amplitude", m + 1);
+        assert!(
+            (s / amplitude(m + 1) - c).abs() < 1e-6 * c.abs(),
+            "style of demo {} not proportional to its amplitude",
+            m + 1
+        );
     }
     let peak = |s: f64| {
         let t = rollout(&model, &spec(&model, s, 0.0, tau, 2.0)).unwrap();
-        let (lo, hi) = t.positions.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+        let (lo, hi) = t
+            .positions
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(*v), b.max(*v))
+            });
         hi - lo
     };
     let per_unit = peak(styles[0]) / styles[0];
     // between demos, beyond the largest, below the smallest, and zero
-    for s in [0.5 * (styles[2] + styles[3]), 1.7 * styles[9], 0.3 * styles[0], 4.0 * styles[9]] {
+    for s in [
+        0.5 * (styles[2] + styles[3]),
+        1.7 * styles[9],
+        0.3 * styles[0],
+        4.0 * styles[9],
+    ] {
         let p = peak(s);
-        assert!((p / s - per_unit).abs() < 1e-9 * per_unit, "s = {s}: amplitude {p} vs {}", per_unit * s);
+        assert!(
+            (p / s - per_unit).abs() < 1e-9 * per_unit,
+            "s = {s}: amplitude {p} vs {}",
+            per_unit * s
+        );
         // and it is the amplitude the demos' relation predicts: 2 A with A = s / c
-        assert!((p - 2.0 * s / c).abs() < 0.02 * p, "s = {s}: {p} vs {}", 2.0 * s / c);
+        assert!(
+            (p - 2.0 * s / c).abs() < 0.02 * p,
+            "s = {s}: {p} vs {}",
+            2.0 * s / c
+        );
     }
     assert!(peak(0.0).abs() < 1e-12);
 }

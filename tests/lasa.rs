@@ -35,11 +35,16 @@ const SHAPES: [&str; 20] = [
 ];
 
 fn lasa_dir() -> Option<PathBuf> {
-    let dir = PathBuf::from(std::env::var("SDMP_LASA_DIR").unwrap_or_else(|_| "target/lasa".into()));
+    let dir =
+        PathBuf::from(std::env::var("SDMP_LASA_DIR").unwrap_or_else(|_| "target/lasa".into()));
     if SHAPES.iter().all(|s| dir.join(s).is_dir()) {
         Some(dir)
     } else if std::env::var("CI").is_ok_and(|v| v == "true") {
-        panic!("LASA data missing in {} (run bash ../shared/data/lasa/fetch.sh {})", dir.display(), dir.display());
+        panic!(
+            "LASA data missing in {} (run bash ../shared/data/lasa/fetch.sh {})",
+            dir.display(),
+            dir.display()
+        );
     } else {
         eprintln!("notice: LASA data not found in {}; skipping (bash ../shared/data/lasa/fetch.sh target/lasa)", dir.display());
         None
@@ -51,7 +56,13 @@ fn extent(demos: &Demonstrations) -> f64 {
     let d = demos.dofs();
     (0..d)
         .map(|k| {
-            let (lo, hi) = demos.demos().iter().flat_map(|dm| dm.positions().iter().skip(k).step_by(d)).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+            let (lo, hi) = demos
+                .demos()
+                .iter()
+                .flat_map(|dm| dm.positions().iter().skip(k).step_by(d))
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                    (a.min(*v), b.max(*v))
+                });
             hi - lo
         })
         .fold(0.0, f64::max)
@@ -59,7 +70,10 @@ fn extent(demos: &Demonstrations) -> f64 {
 
 /// Mean reconstruction RMSE relative to the extent, for J.
 fn relative_error(demos: &Demonstrations, j: usize) -> f64 {
-    let cfg = LearnConfig { styles: StyleCount::Fixed(j), ..Default::default() };
+    let cfg = LearnConfig {
+        styles: StyleCount::Fixed(j),
+        ..Default::default()
+    };
     let (_, report) = learn(demos, &cfg).unwrap();
     let mean = report.demos.iter().map(|d| d.rmse).sum::<f64>() / report.demos.len() as f64;
     mean / extent(demos)
@@ -72,8 +86,17 @@ fn lasa_reconstruction_falls_with_j_and_meets_the_bounds() {
     for shape in SHAPES {
         let demos = sdmp::io::demos::load(dir.join(shape)).unwrap();
         assert_eq!(demos.len(), 7, "{shape}");
-        let errs: Vec<f64> = [1, 3, 5, 7].iter().map(|j| relative_error(&demos, *j)).collect();
-        eprintln!("{shape:18} J=1 {:.4}%  J=3 {:.4}%  J=5 {:.4}%  J=7 {:.4}%", errs[0] * 100.0, errs[1] * 100.0, errs[2] * 100.0, errs[3] * 100.0);
+        let errs: Vec<f64> = [1, 3, 5, 7]
+            .iter()
+            .map(|j| relative_error(&demos, *j))
+            .collect();
+        eprintln!(
+            "{shape:18} J=1 {:.4}%  J=3 {:.4}%  J=5 {:.4}%  J=7 {:.4}%",
+            errs[0] * 100.0,
+            errs[1] * 100.0,
+            errs[2] * 100.0,
+            errs[3] * 100.0
+        );
         if errs[1] > 0.025 {
             failures.push(format!("{shape}: J=3 error {:.3}% > 2.5%", errs[1] * 100.0));
         }

@@ -3,7 +3,9 @@
 use std::sync::Mutex;
 
 use sdmp::dmp::{ForcingScale, StepCoeffs};
-use sdmp::learn::{learn, Demonstration, Demonstrations, KernelConfig, LearnConfig, LearnOptions, StyleCount};
+use sdmp::learn::{
+    learn, Demonstration, Demonstrations, KernelConfig, LearnConfig, LearnOptions, StyleCount,
+};
 use sdmp::model::Model;
 use sdmp::rollout::batch::{self, BatchObserver, FinalState, GoalSpec, LANES};
 use sdmp::rollout::{affine, rollout, rollout_f32, Keyframe, RolloutSpec, StyleSchedule};
@@ -20,7 +22,10 @@ fn model_with(dofs: usize, scale: ForcingScale) -> Model {
                 for d in 0..dofs {
                     let a = 0.5 + 0.2 * ((m + d) % 4) as f64;
                     let p = 0.3 * m as f64;
-                    y.push(a * (std::f64::consts::PI * (1.0 + d as f64) * u + p).sin() * (1.0 - u) + (1.0 + d as f64) * u);
+                    y.push(
+                        a * (std::f64::consts::PI * (1.0 + d as f64) * u + p).sin() * (1.0 - u)
+                            + (1.0 + d as f64) * u,
+                    );
                 }
             }
             Demonstration::new(format!("d{m}"), dofs, t, y).unwrap()
@@ -29,8 +34,14 @@ fn model_with(dofs: usize, scale: ForcingScale) -> Model {
     let demos = Demonstrations::new((1..=dofs).map(|d| format!("q{d}")).collect(), demos).unwrap();
     let cfg = LearnConfig {
         styles: StyleCount::Fixed(3),
-        kernels: KernelConfig { count: 30, ..Default::default() },
-        options: LearnOptions { forcing_scale: scale, ..Default::default() },
+        kernels: KernelConfig {
+            count: 30,
+            ..Default::default()
+        },
+        options: LearnOptions {
+            forcing_scale: scale,
+            ..Default::default()
+        },
         ..Default::default()
     };
     learn(&demos, &cfg).unwrap().0
@@ -74,36 +85,75 @@ impl BatchObserver for Record {
 }
 
 fn styles(n: usize, j: usize) -> Vec<f64> {
-    (0..n * j).map(|i| ((i * 37 % 101) as f64 / 101.0 - 0.5) * 1.5).collect()
+    (0..n * j)
+        .map(|i| ((i * 37 % 101) as f64 / 101.0 - 0.5) * 1.5)
+        .collect()
 }
 
 /// The batch equals the f32 twin bit for bit, for the compile-time (D <= 7) and the
 /// runtime (D = 9) block paths, both forcing scales, shared and per-rollout goals.
 #[test]
 fn batch_equals_twin_bitwise() {
-    for (dofs, scale) in [(2, ForcingScale::Unit), (3, ForcingScale::GoalOffset), (9, ForcingScale::Unit)] {
+    for (dofs, scale) in [
+        (2, ForcingScale::Unit),
+        (3, ForcingScale::GoalOffset),
+        (9, ForcingScale::Unit),
+    ] {
         let model = model_with(dofs, scale);
         let j = model.n_styles();
         let base = spec_for(&model, &model.styles[0]);
         let steps = base.steps();
         let table = model.phase_table(base.tau, base.dt, steps);
-        let c = StepCoeffs::new(model.constants.alpha_z, model.constants.beta_z, base.tau, base.dt).to_f32();
+        let c = StepCoeffs::new(
+            model.constants.alpha_z,
+            model.constants.beta_z,
+            base.tau,
+            base.dt,
+        )
+        .to_f32();
         let n = 37; // not a multiple of LANES
         let s = styles(n, j);
         let s32: Vec<f32> = s.iter().map(|v| *v as f32).collect();
-        let goals: Vec<f32> = (0..n * dofs).map(|i| base.goal[i % dofs] as f32 + 0.01 * (i % 5) as f32).collect();
+        let goals: Vec<f32> = (0..n * dofs)
+            .map(|i| base.goal[i % dofs] as f32 + 0.01 * (i % 5) as f32)
+            .collect();
         let y0: Vec<f32> = base.y0.iter().map(|v| *v as f32).collect();
-        let rec = Record { dofs, steps, out: Mutex::new(Vec::new()) };
-        let idx = batch::run(&table, &c, &s32, GoalSpec::PerRollout(&goals), &y0, scale, &rec).unwrap();
+        let rec = Record {
+            dofs,
+            steps,
+            out: Mutex::new(Vec::new()),
+        };
+        let idx = batch::run(
+            &table,
+            &c,
+            &s32,
+            GoalSpec::PerRollout(&goals),
+            &y0,
+            scale,
+            &rec,
+        )
+        .unwrap();
         let all = rec.out.into_inner().unwrap();
         for r in 0..n {
             let mut sp = spec_for(&model, &s[r * j..(r + 1) * j]);
-            sp.goal = goals[r * dofs..(r + 1) * dofs].iter().map(|v| *v as f64).collect();
+            sp.goal = goals[r * dofs..(r + 1) * dofs]
+                .iter()
+                .map(|v| *v as f64)
+                .collect();
             let twin = rollout_f32(&model, &sp).unwrap();
             assert_eq!(all[idx[r] as usize], twin, "D={dofs}, rollout {r}");
         }
         // FinalState keeps the twin's last sample
-        let fin = batch::run(&table, &c, &s32, GoalSpec::PerRollout(&goals), &y0, scale, &FinalState).unwrap();
+        let fin = batch::run(
+            &table,
+            &c,
+            &s32,
+            GoalSpec::PerRollout(&goals),
+            &y0,
+            scale,
+            &FinalState,
+        )
+        .unwrap();
         for r in 0..n {
             let last = &all[idx[r] as usize][steps * dofs..];
             assert_eq!(&fin[r].y[..dofs], last);
@@ -141,9 +191,21 @@ fn integrator_error_at_default_dt() {
             for d in 0..dofs {
                 let yc = coarse.dof(d);
                 let yf = fine.dof(d);
-                let (lo, hi) = yf.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
-                let err = yc.iter().enumerate().map(|(i, v)| (v - yf[i * 16]).abs()).fold(0.0, f64::max);
-                assert!(err <= 1e-3 * (hi - lo), "demo {k} dof {d}: err {err} range {}", hi - lo);
+                let (lo, hi) = yf
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                        (a.min(*v), b.max(*v))
+                    });
+                let err = yc
+                    .iter()
+                    .enumerate()
+                    .map(|(i, v)| (v - yf[i * 16]).abs())
+                    .fold(0.0, f64::max);
+                assert!(
+                    err <= 1e-3 * (hi - lo),
+                    "demo {k} dof {d}: err {err} range {}",
+                    hi - lo
+                );
             }
         }
     }
@@ -156,7 +218,11 @@ fn affine_form_matches_rollout() {
         let model = model_with(3, scale);
         let sp = spec_for(&model, &model.styles[1]);
         let aff = affine(&model, &sp.y0, &sp.goal, sp.tau, sp.dt, sp.steps()).unwrap();
-        for s in [model.styles[1].clone(), vec![0.3, -2.0, 1.1], vec![0.0, 0.0, 0.0]] {
+        for s in [
+            model.styles[1].clone(),
+            vec![0.3, -2.0, 1.1],
+            vec![0.0, 0.0, 0.0],
+        ] {
             let mut sp2 = sp.clone();
             sp2.style = StyleSchedule::Constant(s.clone());
             let r = rollout(&model, &sp2).unwrap();
@@ -190,8 +256,16 @@ fn velocities_and_accelerations_are_derivatives() {
             let i = k * 2 + d;
             let v = (r.positions[i + 2] - r.positions[i - 2]) / (2.0 * h);
             let a = (r.velocities[i + 2] - r.velocities[i - 2]) / (2.0 * h);
-            assert!((v - r.velocities[i]).abs() < 1e-3 * vmax, "k={k}: v {v} vs {}", r.velocities[i]);
-            assert!((a - r.accelerations[i]).abs() < 1e-2 * amax, "k={k}: a {a} vs {}", r.accelerations[i]);
+            assert!(
+                (v - r.velocities[i]).abs() < 1e-3 * vmax,
+                "k={k}: v {v} vs {}",
+                r.velocities[i]
+            );
+            assert!(
+                (a - r.accelerations[i]).abs() < 1e-2 * amax,
+                "k={k}: a {a} vs {}",
+                r.accelerations[i]
+            );
         }
     }
 }
@@ -206,14 +280,29 @@ fn style_schedule_blends_keyframes() {
     let base = spec_for(&model, &sa);
     let ra = rollout(&model, &base).unwrap();
     let mut same = base.clone();
-    same.style = StyleSchedule::Keyframes(vec![Keyframe { time: 0.0, style: sa.clone() }, Keyframe { time: 1.0, style: sa.clone() }]);
+    same.style = StyleSchedule::Keyframes(vec![
+        Keyframe {
+            time: 0.0,
+            style: sa.clone(),
+        },
+        Keyframe {
+            time: 1.0,
+            style: sa.clone(),
+        },
+    ]);
     assert_eq!(rollout(&model, &same).unwrap().positions, ra.positions);
 
     let t1 = 0.4 * base.duration;
     let mut sched = base.clone();
     sched.style = StyleSchedule::Keyframes(vec![
-        Keyframe { time: t1, style: sa.clone() },
-        Keyframe { time: t1 + 0.1 * base.duration, style: sb.clone() },
+        Keyframe {
+            time: t1,
+            style: sa.clone(),
+        },
+        Keyframe {
+            time: t1 + 0.1 * base.duration,
+            style: sb.clone(),
+        },
     ]);
     let rs = rollout(&model, &sched).unwrap();
     let k1 = (t1 / base.dt).floor() as usize;
@@ -231,14 +320,23 @@ fn style_schedule_blends_keyframes() {
     // so the two scheduled rollouts sum to the two constant ones.
     let mut swapped = sched.clone();
     swapped.style = StyleSchedule::Keyframes(vec![
-        Keyframe { time: t1, style: sb.clone() },
-        Keyframe { time: t1 + 0.1 * base.duration, style: sa.clone() },
+        Keyframe {
+            time: t1,
+            style: sb.clone(),
+        },
+        Keyframe {
+            time: t1 + 0.1 * base.duration,
+            style: sa.clone(),
+        },
     ]);
     let rw = rollout(&model, &swapped).unwrap();
     for i in 0..rs.positions.len() {
         let lhs = rs.positions[i] + rw.positions[i];
         let rhs = ra.positions[i] + rb.positions[i];
-        assert!((lhs - rhs).abs() < 1e-9 * (1.0 + rhs.abs()), "i={i}: {lhs} vs {rhs}");
+        assert!(
+            (lhs - rhs).abs() < 1e-9 * (1.0 + rhs.abs()),
+            "i={i}: {lhs} vs {rhs}"
+        );
     }
 }
 
@@ -249,15 +347,37 @@ fn run_taus_matches_separate_runs() {
     let j = model.n_styles();
     let n = 40;
     let s: Vec<f32> = styles(n, j).iter().map(|v| *v as f32).collect();
-    let taus: Vec<f64> = (0..n).map(|i| model.constants.tau * [1.0, 1.5, 0.7][i % 3]).collect();
+    let taus: Vec<f64> = (0..n)
+        .map(|i| model.constants.tau * [1.0, 1.5, 0.7][i % 3])
+        .collect();
     let (dt, steps) = (model.dt, model.samples - 1);
     let goal: Vec<f32> = model.demos[0].goal.iter().map(|v| *v as f32).collect();
     let y0: Vec<f32> = model.demos[0].y0.iter().map(|v| *v as f32).collect();
-    let grouped = batch::run_taus(&model, dt, steps, &taus, &s, GoalSpec::Shared(&goal), &y0, &FinalState).unwrap();
+    let grouped = batch::run_taus(
+        &model,
+        dt,
+        steps,
+        &taus,
+        &s,
+        GoalSpec::Shared(&goal),
+        &y0,
+        &FinalState,
+    )
+    .unwrap();
     for i in 0..n {
         let table = model.phase_table(taus[i], dt, steps);
-        let c = StepCoeffs::new(model.constants.alpha_z, model.constants.beta_z, taus[i], dt).to_f32();
-        let one = batch::run(&table, &c, &s[i * j..(i + 1) * j], GoalSpec::Shared(&goal), &y0, model.forcing_scale, &FinalState).unwrap();
+        let c =
+            StepCoeffs::new(model.constants.alpha_z, model.constants.beta_z, taus[i], dt).to_f32();
+        let one = batch::run(
+            &table,
+            &c,
+            &s[i * j..(i + 1) * j],
+            GoalSpec::Shared(&goal),
+            &y0,
+            model.forcing_scale,
+            &FinalState,
+        )
+        .unwrap();
         assert_eq!(one[0], grouped[i], "rollout {i}");
     }
 }
@@ -268,9 +388,36 @@ fn batch_and_spec_reject_bad_input() {
     let model = model_with(2, ForcingScale::Unit);
     let table = model.phase_table(1.0, 0.01, 10);
     let c = StepCoeffs::new(25.0, 6.25, 1.0, 0.01).to_f32();
-    assert!(batch::run(&table, &c, &[0.0; 5], GoalSpec::Shared(&[0.0, 0.0]), &[0.0, 0.0], ForcingScale::Unit, &FinalState).is_err());
-    assert!(batch::run(&table, &c, &[0.0; 6], GoalSpec::Shared(&[0.0]), &[0.0, 0.0], ForcingScale::Unit, &FinalState).is_err());
-    assert!(batch::run(&table, &c, &[0.0; 6], GoalSpec::PerRollout(&[0.0; 2]), &[0.0, 0.0], ForcingScale::Unit, &FinalState).is_err());
+    assert!(batch::run(
+        &table,
+        &c,
+        &[0.0; 5],
+        GoalSpec::Shared(&[0.0, 0.0]),
+        &[0.0, 0.0],
+        ForcingScale::Unit,
+        &FinalState
+    )
+    .is_err());
+    assert!(batch::run(
+        &table,
+        &c,
+        &[0.0; 6],
+        GoalSpec::Shared(&[0.0]),
+        &[0.0, 0.0],
+        ForcingScale::Unit,
+        &FinalState
+    )
+    .is_err());
+    assert!(batch::run(
+        &table,
+        &c,
+        &[0.0; 6],
+        GoalSpec::PerRollout(&[0.0; 2]),
+        &[0.0, 0.0],
+        ForcingScale::Unit,
+        &FinalState
+    )
+    .is_err());
     let mut sp = spec_for(&model, &model.styles[0]);
     sp.dt = f64::NAN;
     assert!(rollout(&model, &sp).is_err());

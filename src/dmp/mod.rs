@@ -62,16 +62,29 @@ pub struct DmpConstants {
 impl Default for DmpConstants {
     /// `alpha_z = 25`, `beta_z = alpha_z / 4` (critically damped), `alpha_x = 3`, `tau = 1`.
     fn default() -> Self {
-        DmpConstants { alpha_z: 25.0, beta_z: 6.25, alpha_x: 3.0, tau: 1.0 }
+        DmpConstants {
+            alpha_z: 25.0,
+            beta_z: 6.25,
+            alpha_x: 3.0,
+            tau: 1.0,
+        }
     }
 }
 
 impl DmpConstants {
     /// Checks that every constant is finite and positive.
     pub fn validate(&self) -> Result<()> {
-        for (name, v) in [("alpha_z", self.alpha_z), ("beta_z", self.beta_z), ("alpha_x", self.alpha_x), ("tau", self.tau)] {
+        for (name, v) in [
+            ("alpha_z", self.alpha_z),
+            ("beta_z", self.beta_z),
+            ("alpha_x", self.alpha_x),
+            ("tau", self.tau),
+        ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(Error::invalid(name, format!("must be finite and > 0, got {v}")));
+                return Err(Error::invalid(
+                    name,
+                    format!("must be finite and > 0, got {v}"),
+                ));
             }
         }
         Ok(())
@@ -117,22 +130,46 @@ impl Kernels {
     /// `count` kernels spaced evenly in time over `[0, duration]` for phase constant
     /// `alpha_x` and temporal scale `tau`; widths `h_i = width_factor * 4 ln 2 / gap_i^2`
     /// (`width_factor = 1` makes neighbours cross at half height).
-    pub fn new(count: usize, alpha_x: f64, tau: f64, duration: f64, width_factor: f64) -> Result<Kernels> {
+    pub fn new(
+        count: usize,
+        alpha_x: f64,
+        tau: f64,
+        duration: f64,
+        width_factor: f64,
+    ) -> Result<Kernels> {
         if count < 2 {
-            return Err(Error::invalid("kernels", format!("need at least 2 kernels, got {count}")));
+            return Err(Error::invalid(
+                "kernels",
+                format!("need at least 2 kernels, got {count}"),
+            ));
         }
-        if !(duration.is_finite() && duration > 0.0 && tau.is_finite() && tau > 0.0 && alpha_x > 0.0) {
-            return Err(Error::invalid("kernels", "duration, tau and alpha_x must be finite and > 0"));
+        if !(duration.is_finite()
+            && duration > 0.0
+            && tau.is_finite()
+            && tau > 0.0
+            && alpha_x > 0.0)
+        {
+            return Err(Error::invalid(
+                "kernels",
+                "duration, tau and alpha_x must be finite and > 0",
+            ));
         }
         if !(width_factor.is_finite() && width_factor > 0.0) {
-            return Err(Error::invalid("kernel width factor", format!("must be > 0, got {width_factor}")));
+            return Err(Error::invalid(
+                "kernel width factor",
+                format!("must be > 0, got {width_factor}"),
+            ));
         }
         let centers: Vec<f64> = (0..count)
             .map(|i| (-alpha_x * (i as f64 * duration / (count - 1) as f64) / tau).exp())
             .collect();
         let widths = (0..count)
             .map(|i| {
-                let gap = if i + 1 < count { centers[i] - centers[i + 1] } else { centers[i - 1] - centers[i] };
+                let gap = if i + 1 < count {
+                    centers[i] - centers[i + 1]
+                } else {
+                    centers[i - 1] - centers[i]
+                };
                 width_factor * 4.0 * std::f64::consts::LN_2 / (gap * gap)
             })
             .collect();
@@ -152,10 +189,19 @@ impl Kernels {
             return Err(Error::invalid("kernels", "no kernels"));
         }
         if self.centers.len() != self.widths.len() {
-            return Err(Error::Dimension { what: "kernel widths".into(), expected: self.centers.len(), got: self.widths.len() });
+            return Err(Error::Dimension {
+                what: "kernel widths".into(),
+                expected: self.centers.len(),
+                got: self.widths.len(),
+            });
         }
-        if self.centers.iter().any(|c| !c.is_finite()) || self.widths.iter().any(|h| !(h.is_finite() && *h > 0.0)) {
-            return Err(Error::invalid("kernels", "centres must be finite and widths finite and > 0"));
+        if self.centers.iter().any(|c| !c.is_finite())
+            || self.widths.iter().any(|h| !(h.is_finite() && *h > 0.0))
+        {
+            return Err(Error::invalid(
+                "kernels",
+                "centres must be finite and widths finite and > 0",
+            ));
         }
         Ok(())
     }
@@ -288,14 +334,28 @@ impl StepCoeffs {
 
     /// Validating constructor: errors on non-finite or non-positive inputs.
     pub fn checked(alpha_z: f64, beta_z: f64, tau: f64, dt: f64) -> Result<StepCoeffs> {
-        for (name, v) in [("alpha_z", alpha_z), ("beta_z", beta_z), ("tau", tau), ("dt", dt)] {
+        for (name, v) in [
+            ("alpha_z", alpha_z),
+            ("beta_z", beta_z),
+            ("tau", tau),
+            ("dt", dt),
+        ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(Error::invalid(name, format!("must be finite and > 0, got {v}")));
+                return Err(Error::invalid(
+                    name,
+                    format!("must be finite and > 0, got {v}"),
+                ));
             }
         }
         let c = StepCoeffs::new(alpha_z, beta_z, tau, dt);
-        if [c.p00, c.p01, c.p10, c.p11, c.a0, c.a1, c.b0, c.b1].iter().any(|v| !v.is_finite()) {
-            return Err(Error::Numerical { what: "step coefficients".into(), message: format!("non-finite for tau={tau}, dt={dt}") });
+        if [c.p00, c.p01, c.p10, c.p11, c.a0, c.a1, c.b0, c.b1]
+            .iter()
+            .any(|v| !v.is_finite())
+        {
+            return Err(Error::Numerical {
+                what: "step coefficients".into(),
+                message: format!("non-finite for tau={tau}, dt={dt}"),
+            });
         }
         Ok(c)
     }
@@ -331,7 +391,10 @@ fn matmul4(a: &[[f64; 4]; 4], b: &[[f64; 4]; 4]) -> [[f64; 4]; 4] {
 
 /// Matrix exponential of a 4x4 matrix (scaling and squaring, Taylor degree 24).
 fn expm4(m: &[[f64; 4]; 4]) -> [[f64; 4]; 4] {
-    let norm = m.iter().map(|r| r.iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max);
+    let norm = m
+        .iter()
+        .map(|r| r.iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max);
     let mut squarings = 0u32;
     let mut scale = 1.0;
     while norm * scale > 0.5 {
@@ -433,7 +496,11 @@ mod tests {
         k.features_dx(x, &mut d);
         for i in 0..12 {
             let fd = (a[i] - b[i]) / (2.0 * h);
-            assert!((fd - d[i]).abs() < 1e-5 * (1.0 + fd.abs()), "{i}: {fd} vs {}", d[i]);
+            assert!(
+                (fd - d[i]).abs() < 1e-5 * (1.0 + fd.abs()),
+                "{i}: {fd} vs {}",
+                d[i]
+            );
         }
     }
 }

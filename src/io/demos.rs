@@ -25,10 +25,17 @@ pub fn load(path: impl AsRef<Path>) -> Result<Demonstrations> {
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
     if meta.is_dir() {
         load_folder(path)
-    } else if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
+    } else if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+    {
         load_json(path)
     } else {
-        Err(Error::parse(path, None, "expected a folder of *.csv demonstrations or a .json file"))
+        Err(Error::parse(
+            path,
+            None,
+            "expected a folder of *.csv demonstrations or a .json file",
+        ))
     }
 }
 
@@ -41,7 +48,14 @@ pub fn load_folder(dir: &Path) -> Result<Demonstrations> {
         .collect();
     files.sort();
     if files.len() < 2 {
-        return Err(Error::parse(dir, None, format!("found {} *.csv file(s); at least 2 demonstrations are needed", files.len())));
+        return Err(Error::parse(
+            dir,
+            None,
+            format!(
+                "found {} *.csv file(s); at least 2 demonstrations are needed",
+                files.len()
+            ),
+        ));
     }
     let mut names: Option<(Vec<String>, PathBuf)> = None;
     let mut demos = Vec::with_capacity(files.len());
@@ -54,7 +68,12 @@ pub fn load_folder(dir: &Path) -> Result<Demonstrations> {
                     return Err(Error::parse(
                         file,
                         Some("line 1".into()),
-                        format!("DoF columns {:?} differ from {:?} in {}", dof_names, first, first_file.display()),
+                        format!(
+                            "DoF columns {:?} differ from {:?} in {}",
+                            dof_names,
+                            first,
+                            first_file.display()
+                        ),
                     ));
                 }
             }
@@ -67,14 +86,29 @@ pub fn load_folder(dir: &Path) -> Result<Demonstrations> {
 
 /// One CSV demonstration: its DoF names and the validated demonstration.
 pub fn load_csv(file: &Path) -> Result<(Vec<String>, Demonstration)> {
-    let mut reader = csv::ReaderBuilder::new().has_headers(false).flexible(true).trim(csv::Trim::All).from_path(file).map_err(|e| csv_err(file, e))?;
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_path(file)
+        .map_err(|e| csv_err(file, e))?;
     let mut records = reader.records();
     let first = match records.next() {
-        None => return Err(Error::parse(file, None, "empty file; expected a header `t,q1,...` and samples")),
+        None => {
+            return Err(Error::parse(
+                file,
+                None,
+                "empty file; expected a header `t,q1,...` and samples",
+            ))
+        }
         Some(r) => r.map_err(|e| csv_err(file, e))?,
     };
     if first.len() < 2 {
-        return Err(Error::parse(file, Some("line 1".into()), "expected at least 2 columns: t and one DoF"));
+        return Err(Error::parse(
+            file,
+            Some("line 1".into()),
+            "expected at least 2 columns: t and one DoF",
+        ));
     }
     let is_numeric = first.iter().all(|f| f.parse::<f64>().is_ok());
     let width = first.len();
@@ -83,15 +117,27 @@ pub fn load_csv(file: &Path) -> Result<(Vec<String>, Demonstration)> {
     } else {
         let t = first.get(0).unwrap_or("");
         if !(t.eq_ignore_ascii_case("t") || t.eq_ignore_ascii_case("time")) {
-            return Err(Error::parse(file, Some("line 1, column 1".into()), format!("first column must be the time `t`, found `{t}`")));
+            return Err(Error::parse(
+                file,
+                Some("line 1, column 1".into()),
+                format!("first column must be the time `t`, found `{t}`"),
+            ));
         }
         let names: Vec<String> = first.iter().skip(1).map(|s| s.to_string()).collect();
         for (i, n) in names.iter().enumerate() {
             if n.is_empty() {
-                return Err(Error::parse(file, Some(format!("line 1, column {}", i + 2)), "empty column name"));
+                return Err(Error::parse(
+                    file,
+                    Some(format!("line 1, column {}", i + 2)),
+                    "empty column name",
+                ));
             }
             if names[..i].contains(n) {
-                return Err(Error::parse(file, Some(format!("line 1, column {}", i + 2)), format!("duplicate column `{n}`")));
+                return Err(Error::parse(
+                    file,
+                    Some(format!("line 1, column {}", i + 2)),
+                    format!("duplicate column `{n}`"),
+                ));
             }
         }
         names
@@ -101,14 +147,26 @@ pub fn load_csv(file: &Path) -> Result<(Vec<String>, Demonstration)> {
     let mut positions = Vec::new();
     let mut push = |rec: &csv::StringRecord, line: u64| -> Result<()> {
         if rec.len() != width {
-            return Err(Error::parse(file, Some(format!("line {line}")), format!("expected {width} values, found {}", rec.len())));
+            return Err(Error::parse(
+                file,
+                Some(format!("line {line}")),
+                format!("expected {width} values, found {}", rec.len()),
+            ));
         }
         for (col, field) in rec.iter().enumerate() {
             let v: f64 = field.parse().map_err(|_| {
-                Error::parse(file, Some(format!("line {line}, column {}", col + 1)), format!("`{field}` is not a number"))
+                Error::parse(
+                    file,
+                    Some(format!("line {line}, column {}", col + 1)),
+                    format!("`{field}` is not a number"),
+                )
             })?;
             if !v.is_finite() {
-                return Err(Error::parse(file, Some(format!("line {line}, column {}", col + 1)), format!("`{field}` is not finite")));
+                return Err(Error::parse(
+                    file,
+                    Some(format!("line {line}, column {}", col + 1)),
+                    format!("`{field}` is not finite"),
+                ));
             }
             if col == 0 {
                 if let Some(prev) = times.last() {
@@ -138,8 +196,12 @@ pub fn load_csv(file: &Path) -> Result<(Vec<String>, Demonstration)> {
         }
         push(&rec, line)?;
     }
-    let name = file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    let demo = Demonstration::new(name, d, times, positions).map_err(|e| Error::parse(file, None, e.to_string()))?;
+    let name = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let demo = Demonstration::new(name, d, times, positions)
+        .map_err(|e| Error::parse(file, None, e.to_string()))?;
     Ok((dof_names, demo))
 }
 
@@ -171,10 +233,22 @@ struct JsonDemo {
 /// One JSON file holding every demonstration.
 pub fn load_json(file: &Path) -> Result<Demonstrations> {
     let text = std::fs::read_to_string(file).map_err(|e| Error::io(file, e))?;
-    let parsed: JsonDemos = serde_json::from_str(&text)
-        .map_err(|e| Error::parse(file, Some(format!("line {}, column {}", e.line(), e.column())), e.to_string()))?;
+    let parsed: JsonDemos = serde_json::from_str(&text).map_err(|e| {
+        Error::parse(
+            file,
+            Some(format!("line {}, column {}", e.line(), e.column())),
+            e.to_string(),
+        )
+    })?;
     if parsed.demos.len() < 2 {
-        return Err(Error::parse(file, Some("field \"demos\"".into()), format!("found {} demonstration(s); at least 2 are needed", parsed.demos.len())));
+        return Err(Error::parse(
+            file,
+            Some("field \"demos\"".into()),
+            format!(
+                "found {} demonstration(s); at least 2 are needed",
+                parsed.demos.len()
+            ),
+        ));
     }
     let d = match (&parsed.dof_names, parsed.demos[0].positions.first()) {
         (Some(n), _) => n.len(),
@@ -182,24 +256,40 @@ pub fn load_json(file: &Path) -> Result<Demonstrations> {
         (None, None) => 0,
     };
     if d == 0 {
-        return Err(Error::parse(file, Some("field \"dof_names\"".into()), "no DoFs"));
+        return Err(Error::parse(
+            file,
+            Some("field \"dof_names\"".into()),
+            "no DoFs",
+        ));
     }
-    let dof_names = parsed.dof_names.clone().unwrap_or_else(|| (1..=d).map(|i| format!("q{i}")).collect());
+    let dof_names = parsed
+        .dof_names
+        .clone()
+        .unwrap_or_else(|| (1..=d).map(|i| format!("q{i}")).collect());
     let mut demos = Vec::new();
     for (k, jd) in parsed.demos.into_iter().enumerate() {
         let field = format!("demos[{k}]");
         if jd.positions.len() != jd.t.len() {
-            return Err(Error::parse(file, Some(format!("field \"{field}.positions\"")), format!("{} rows but {} times", jd.positions.len(), jd.t.len())));
+            return Err(Error::parse(
+                file,
+                Some(format!("field \"{field}.positions\"")),
+                format!("{} rows but {} times", jd.positions.len(), jd.t.len()),
+            ));
         }
         let mut flat = Vec::with_capacity(jd.t.len() * d);
         for (c, row) in jd.positions.iter().enumerate() {
             if row.len() != d {
-                return Err(Error::parse(file, Some(format!("field \"{field}.positions[{c}]\"")), format!("expected {d} values, found {}", row.len())));
+                return Err(Error::parse(
+                    file,
+                    Some(format!("field \"{field}.positions[{c}]\"")),
+                    format!("expected {d} values, found {}", row.len()),
+                ));
             }
             flat.extend_from_slice(row);
         }
         let name = jd.name.unwrap_or_else(|| format!("demo_{}", k + 1));
-        let demo = Demonstration::new(name, d, jd.t, flat).map_err(|e| Error::parse(file, Some(format!("field \"{field}\"")), e.to_string()))?;
+        let demo = Demonstration::new(name, d, jd.t, flat)
+            .map_err(|e| Error::parse(file, Some(format!("field \"{field}\"")), e.to_string()))?;
         demos.push(demo);
     }
     Demonstrations::new(dof_names, demos).map_err(|e| Error::parse(file, None, e.to_string()))

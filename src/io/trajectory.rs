@@ -21,7 +21,11 @@ pub struct ExtraColumns {
 }
 
 /// Writes `traj` (and `extra`, if any) as CSV to `path`.
-pub fn write_csv(path: impl AsRef<Path>, traj: &Trajectory, extra: Option<&ExtraColumns>) -> Result<()> {
+pub fn write_csv(
+    path: impl AsRef<Path>,
+    traj: &Trajectory,
+    extra: Option<&ExtraColumns>,
+) -> Result<()> {
     let path = path.as_ref();
     let mut buf = Vec::new();
     write_to(&mut buf, traj, extra)?;
@@ -29,12 +33,20 @@ pub fn write_csv(path: impl AsRef<Path>, traj: &Trajectory, extra: Option<&Extra
 }
 
 /// Writes the CSV text to any writer.
-pub fn write_to(out: &mut impl Write, traj: &Trajectory, extra: Option<&ExtraColumns>) -> Result<()> {
+pub fn write_to(
+    out: &mut impl Write,
+    traj: &Trajectory,
+    extra: Option<&ExtraColumns>,
+) -> Result<()> {
     let d = traj.dofs();
     let n = traj.len();
     if let Some(x) = extra {
         if x.values.len() != x.names.len() * n {
-            return Err(Error::Dimension { what: "extra trajectory columns".into(), expected: x.names.len() * n, got: x.values.len() });
+            return Err(Error::Dimension {
+                what: "extra trajectory columns".into(),
+                expected: x.names.len() * n,
+                got: x.values.len(),
+            });
         }
     }
     let io = |e: std::io::Error| Error::io("<trajectory csv>", e);
@@ -47,7 +59,11 @@ pub fn write_to(out: &mut impl Write, traj: &Trajectory, extra: Option<&ExtraCol
     writeln!(out, "{}", header.join(",")).map_err(io)?;
     for k in 0..n {
         let mut line = format!("{}", traj.t[k]);
-        for v in traj.position(k).iter().chain(&traj.velocities[k * d..(k + 1) * d]) {
+        for v in traj
+            .position(k)
+            .iter()
+            .chain(&traj.velocities[k * d..(k + 1) * d])
+        {
             line.push(',');
             line.push_str(&v.to_string());
         }

@@ -17,30 +17,67 @@ pub struct Demonstration {
 impl Demonstration {
     /// Validates and builds a demonstration: at least [`MIN_SAMPLES`] samples, strictly
     /// increasing finite times, finite positions, `positions.len() = times.len() * dofs`.
-    pub fn new(name: impl Into<String>, dofs: usize, times: Vec<f64>, positions: Vec<f64>) -> Result<Demonstration> {
+    pub fn new(
+        name: impl Into<String>,
+        dofs: usize,
+        times: Vec<f64>,
+        positions: Vec<f64>,
+    ) -> Result<Demonstration> {
         let name = name.into();
         let what = format!("demonstration \"{name}\"");
         if dofs == 0 {
             return Err(Error::invalid(&what, "no DoF columns"));
         }
         if times.len() < MIN_SAMPLES {
-            return Err(Error::invalid(&what, format!("has {} samples; at least {MIN_SAMPLES} are needed", times.len())));
+            return Err(Error::invalid(
+                &what,
+                format!(
+                    "has {} samples; at least {MIN_SAMPLES} are needed",
+                    times.len()
+                ),
+            ));
         }
         if positions.len() != times.len() * dofs {
-            return Err(Error::Dimension { what: format!("{what} positions (samples x DoFs)"), expected: times.len() * dofs, got: positions.len() });
+            return Err(Error::Dimension {
+                what: format!("{what} positions (samples x DoFs)"),
+                expected: times.len() * dofs,
+                got: positions.len(),
+            });
         }
         for (c, t) in times.iter().enumerate() {
             if !t.is_finite() {
-                return Err(Error::invalid(&what, format!("time of sample {} is not finite", c + 1)));
+                return Err(Error::invalid(
+                    &what,
+                    format!("time of sample {} is not finite", c + 1),
+                ));
             }
             if c > 0 && *t <= times[c - 1] {
-                return Err(Error::invalid(&what, format!("times must increase strictly: sample {} has t = {t} after t = {}", c + 1, times[c - 1])));
+                return Err(Error::invalid(
+                    &what,
+                    format!(
+                        "times must increase strictly: sample {} has t = {t} after t = {}",
+                        c + 1,
+                        times[c - 1]
+                    ),
+                ));
             }
         }
         if let Some(i) = positions.iter().position(|v| !v.is_finite()) {
-            return Err(Error::invalid(&what, format!("value of DoF {} at sample {} is not finite", i % dofs + 1, i / dofs + 1)));
+            return Err(Error::invalid(
+                &what,
+                format!(
+                    "value of DoF {} at sample {} is not finite",
+                    i % dofs + 1,
+                    i / dofs + 1
+                ),
+            ));
         }
-        Ok(Demonstration { name, dofs, times, positions })
+        Ok(Demonstration {
+            name,
+            dofs,
+            times,
+            positions,
+        })
     }
 
     /// Name (file stem or JSON name).
@@ -93,7 +130,9 @@ impl Demonstration {
         (0..self.dofs)
             .map(|d| {
                 let v = self.positions.iter().skip(d).step_by(self.dofs);
-                let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(*x), hi.max(*x)));
+                let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                    (lo.min(*x), hi.max(*x))
+                });
                 hi - lo
             })
             .fold(0.0, f64::max)
@@ -123,14 +162,21 @@ impl Demonstrations {
     /// Validates: at least 2 demonstrations, each with `dof_names.len()` DoFs, names unique.
     pub fn new(dof_names: Vec<String>, demos: Vec<Demonstration>) -> Result<Demonstrations> {
         if demos.len() < 2 {
-            return Err(Error::invalid("demonstrations", format!("got {}; at least 2 are needed", demos.len())));
+            return Err(Error::invalid(
+                "demonstrations",
+                format!("got {}; at least 2 are needed", demos.len()),
+            ));
         }
         if dof_names.is_empty() {
             return Err(Error::invalid("demonstrations", "no DoF names"));
         }
         for demo in &demos {
             if demo.dofs() != dof_names.len() {
-                return Err(Error::Dimension { what: format!("DoFs of demonstration \"{}\"", demo.name()), expected: dof_names.len(), got: demo.dofs() });
+                return Err(Error::Dimension {
+                    what: format!("DoFs of demonstration \"{}\"", demo.name()),
+                    expected: dof_names.len(),
+                    got: demo.dofs(),
+                });
             }
         }
         Ok(Demonstrations { dof_names, demos })

@@ -93,7 +93,10 @@ pub struct KernelConfig {
 
 impl Default for KernelConfig {
     fn default() -> Self {
-        KernelConfig { count: 50, width_factor: 1.0 }
+        KernelConfig {
+            count: 50,
+            width_factor: 1.0,
+        }
     }
 }
 
@@ -206,29 +209,52 @@ pub struct LearnReport {
 
 impl LearnConfig {
     fn validate(&self, m: usize) -> Result<()> {
-        self.constants.validate().or_else(|e| match (self.options.tau_rule, &e) {
-            (TauRule::PhaseAtEnd(_), Error::Invalid { what, .. }) if what == "tau" => Ok(()),
-            _ => Err(e),
-        })?;
+        self.constants
+            .validate()
+            .or_else(|e| match (self.options.tau_rule, &e) {
+                (TauRule::PhaseAtEnd(_), Error::Invalid { what, .. }) if what == "tau" => Ok(()),
+                _ => Err(e),
+            })?;
         match self.styles {
             StyleCount::Fixed(j) if j == 0 || j > m => {
-                return Err(Error::invalid("--styles", format!("J = {j} must be between 1 and the number of demonstrations M = {m}")))
+                return Err(Error::invalid(
+                    "--styles",
+                    format!("J = {j} must be between 1 and the number of demonstrations M = {m}"),
+                ))
             }
-            StyleCount::Energy(e) if !(e > 0.0 && e <= 1.0) => return Err(Error::invalid("--energy", format!("E = {e} must be in (0, 1]"))),
+            StyleCount::Energy(e) if !(e > 0.0 && e <= 1.0) => {
+                return Err(Error::invalid(
+                    "--energy",
+                    format!("E = {e} must be in (0, 1]"),
+                ))
+            }
             _ => {}
         }
         if self.kernels.count < 2 {
-            return Err(Error::invalid("--kernels", format!("N = {} must be at least 2", self.kernels.count)));
+            return Err(Error::invalid(
+                "--kernels",
+                format!("N = {} must be at least 2", self.kernels.count),
+            ));
         }
         if let TauRule::PhaseAtEnd(x) = self.options.tau_rule {
             if !(x > 0.0 && x < 1.0) {
-                return Err(Error::invalid("tau rule", format!("phase at end {x} must be in (0, 1)")));
+                return Err(Error::invalid(
+                    "tau rule",
+                    format!("phase at end {x} must be in (0, 1)"),
+                ));
             }
         }
         let o = &self.options;
-        for (name, v) in [("ridge", o.ridge), ("gpr length", o.gpr_length), ("gpr noise", o.gpr_noise)] {
+        for (name, v) in [
+            ("ridge", o.ridge),
+            ("gpr length", o.gpr_length),
+            ("gpr noise", o.gpr_noise),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(Error::invalid(name, format!("must be finite and >= 0, got {v}")));
+                return Err(Error::invalid(
+                    name,
+                    format!("must be finite and >= 0, got {v}"),
+                ));
             }
         }
         if o.gpr_length <= 0.0 || o.gpr_noise <= 0.0 {
@@ -236,7 +262,10 @@ impl LearnConfig {
         }
         if let Nominal::Index(k) = o.nominal {
             if k >= m {
-                return Err(Error::invalid("nominal", format!("index {k} out of range (M = {m})")));
+                return Err(Error::invalid(
+                    "nominal",
+                    format!("index {k} out of range (M = {m})"),
+                ));
             }
         }
         Ok(())
@@ -250,7 +279,11 @@ fn align(demo: &Demonstration, cn: usize) -> Vec<f64> {
     let tm = demo.duration();
     let mut out = vec![0.0; cn * d];
     for c in 0..cn {
-        let t = if c + 1 == cn { demo.times()[demo.samples() - 1] } else { t0 + tm * c as f64 / (cn - 1) as f64 };
+        let t = if c + 1 == cn {
+            demo.times()[demo.samples() - 1]
+        } else {
+            t0 + tm * c as f64 / (cn - 1) as f64
+        };
         demo.interpolate(t, &mut out[c * d..(c + 1) * d]);
     }
     out
@@ -265,7 +298,10 @@ fn targets(y: &[f64], dn: usize, dt: f64, k: &DmpConstants, tau: f64) -> Vec<f64
     let ah = a * dt;
     let phi = (-ah).exp();
     let (g0, g1) = if ah < 1e-4 {
-        (dt * (1.0 - ah / 2.0 + ah * ah / 6.0), dt * (0.5 - ah / 6.0 + ah * ah / 24.0))
+        (
+            dt * (1.0 - ah / 2.0 + ah * ah / 6.0),
+            dt * (0.5 - ah / 6.0 + ah * ah / 24.0),
+        )
     } else {
         let g0 = (1.0 - phi) / a;
         let i1 = dt * (1.0 - phi) / a - (1.0 - phi * (1.0 + ah)) / (a * a);
@@ -304,7 +340,11 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
         Nominal::Index(k) => k,
         Nominal::MedianDuration => {
             let mut idx: Vec<usize> = (0..m).collect();
-            idx.sort_by(|a, b| demos.demos()[*a].duration().total_cmp(&demos.demos()[*b].duration()));
+            idx.sort_by(|a, b| {
+                demos.demos()[*a]
+                    .duration()
+                    .total_cmp(&demos.demos()[*b].duration())
+            });
             idx[(m - 1) / 2]
         }
     };
@@ -315,11 +355,22 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
         TauRule::Fixed => cfg.constants.tau,
         TauRule::PhaseAtEnd(xe) => cfg.constants.alpha_x * tn / (1.0 / xe).ln(),
     };
-    let constants = DmpConstants { tau, ..cfg.constants };
+    let constants = DmpConstants {
+        tau,
+        ..cfg.constants
+    };
     constants.validate()?;
     let dt = tn / (cn - 1) as f64;
-    let kernels = Kernels::new(cfg.kernels.count, constants.alpha_x, tau, tn, cfg.kernels.width_factor)?;
-    let x: Vec<f64> = (0..cn).map(|c| constants.phase(c as f64 * dt, tau)).collect();
+    let kernels = Kernels::new(
+        cfg.kernels.count,
+        constants.alpha_x,
+        tau,
+        tn,
+        cfg.kernels.width_factor,
+    )?;
+    let x: Vec<f64> = (0..cn)
+        .map(|c| constants.phase(c as f64 * dt, tau))
+        .collect();
 
     // (i) + (ii)
     let mut rows: Vec<Vec<f64>> = Vec::with_capacity(m);
@@ -344,7 +395,10 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
         DofScaling::None => vec![1.0; dn],
         DofScaling::Rms => (0..dn)
             .map(|d| {
-                let ss: f64 = rows.iter().map(|r| r[d * cn..(d + 1) * cn].iter().map(|v| v * v).sum::<f64>()).sum();
+                let ss: f64 = rows
+                    .iter()
+                    .map(|r| r[d * cn..(d + 1) * cn].iter().map(|v| v * v).sum::<f64>())
+                    .sum();
                 let rms = (ss / (m * cn) as f64).sqrt();
                 if rms > 0.0 && rms.is_finite() {
                     rms
@@ -358,11 +412,17 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
     // (iii) SVD of F^T (D*C x M, tall): F^T = A = Ua Sa Va^T, so U_F = Va, V_F = Ua.
     let cols = dn * cn;
     let ft = Mat::<f64>::from_fn(cols, m, |r, mm| rows[mm][r] / dof_scale[r / cn]);
-    let svd = ft.thin_svd().map_err(|e| Error::Numerical { what: "SVD of F_target".into(), message: format!("{e:?}") })?;
+    let svd = ft.thin_svd().map_err(|e| Error::Numerical {
+        what: "SVD of F_target".into(),
+        message: format!("{e:?}"),
+    })?;
     let sigma: Vec<f64> = (0..m.min(cols)).map(|i| svd.S()[i]).collect();
     let total: f64 = sigma.iter().map(|s| s * s).sum();
     if !(total.is_finite()) {
-        return Err(Error::Numerical { what: "SVD of F_target".into(), message: "non-finite singular values".into() });
+        return Err(Error::Numerical {
+            what: "SVD of F_target".into(),
+            message: "non-finite singular values".into(),
+        });
     }
     let jn = match cfg.styles {
         StyleCount::Fixed(j) => j.min(sigma.len()),
@@ -379,7 +439,11 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
             j
         }
     };
-    let energy = if total > 0.0 { sigma[..jn].iter().map(|s| s * s).sum::<f64>() / total } else { 1.0 };
+    let energy = if total > 0.0 {
+        sigma[..jn].iter().map(|s| s * s).sum::<f64>() / total
+    } else {
+        1.0
+    };
     let (ua, va) = (svd.U(), svd.V());
     let mut styles = vec![vec![0.0; jn]; m];
     // basis targets, C x (D*J) column (d*J + j)
@@ -415,7 +479,10 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
         }
     }
     if weights.iter().any(|v| !v.is_finite()) {
-        return Err(Error::Numerical { what: "kernel fit".into(), message: "non-finite weights".into() });
+        return Err(Error::Numerical {
+            what: "kernel fit".into(),
+            message: "non-finite weights".into(),
+        });
     }
 
     let demo_info: Vec<DemoInfo> = demos
@@ -448,7 +515,14 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
     };
 
     let reports = reconstruct(&model, demos)?;
-    let report = LearnReport { singular_values: sigma, styles: jn, energy, nominal, tau, demos: reports };
+    let report = LearnReport {
+        singular_values: sigma,
+        styles: jn,
+        energy,
+        nominal,
+        tau,
+        demos: reports,
+    };
     Ok((model, report))
 }
 
@@ -458,7 +532,9 @@ pub fn reconstruct(model: &Model, demos: &Demonstrations) -> Result<Vec<DemoRepo
     // x_k is the same for every demo (dt_m / tau_m = dt / tau): tabulate the basis once.
     let mut table = vec![0.0; cn * dn * jn];
     for c in 0..cn {
-        let x = model.constants.phase(c as f64 * model.dt, model.constants.tau);
+        let x = model
+            .constants
+            .phase(c as f64 * model.dt, model.constants.tau);
         model.basis_forcing(x, &mut table[c * dn * jn..(c + 1) * dn * jn]);
     }
     let mut out = Vec::with_capacity(demos.len());
@@ -466,9 +542,19 @@ pub fn reconstruct(model: &Model, demos: &Demonstrations) -> Result<Vec<DemoRepo
         let info = &model.demos[mm];
         let s = &model.styles[mm];
         let dtm = model.dt * info.duration / model.nominal_duration();
-        let c = StepCoeffs::checked(model.constants.alpha_z, model.constants.beta_z, info.tau, dtm)?;
+        let c = StepCoeffs::checked(
+            model.constants.alpha_z,
+            model.constants.beta_z,
+            info.tau,
+            dtm,
+        )?;
         let kd = model.forcing_factors(&info.y0, &info.goal);
-        let f_at = |k: usize, d: usize| -> f64 { kd[d] * (0..jn).map(|j| s[j] * table[(k * dn + d) * jn + j]).sum::<f64>() };
+        let f_at = |k: usize, d: usize| -> f64 {
+            kd[d]
+                * (0..jn)
+                    .map(|j| s[j] * table[(k * dn + d) * jn + j])
+                    .sum::<f64>()
+        };
         let mut y = vec![0.0; cn * dn];
         for d in 0..dn {
             let mut e = info.y0[d] - info.goal[d];
@@ -496,7 +582,12 @@ pub fn reconstruct(model: &Model, demos: &Demonstrations) -> Result<Vec<DemoRepo
             }
         }
         let rmse = (ss / demo.samples() as f64).sqrt();
-        out.push(DemoReport { name: demo.name().to_string(), style: s.clone(), rmse, range: demo.range() });
+        out.push(DemoReport {
+            name: demo.name().to_string(),
+            style: s.clone(),
+            rmse,
+            range: demo.range(),
+        });
     }
     Ok(out)
 }
@@ -506,7 +597,11 @@ pub fn reconstruct(model: &Model, demos: &Demonstrations) -> Result<Vec<DemoRepo
 pub fn infer_style(model: &Model, demo: &Demonstration) -> Result<Vec<f64>> {
     let (dn, jn, cn) = (model.dofs(), model.n_styles(), model.samples);
     if demo.dofs() != dn {
-        return Err(Error::Dimension { what: format!("DoFs of demonstration \"{}\"", demo.name()), expected: dn, got: demo.dofs() });
+        return Err(Error::Dimension {
+            what: format!("DoFs of demonstration \"{}\"", demo.name()),
+            expected: dn,
+            got: demo.dofs(),
+        });
     }
     let y = align(demo, cn);
     let mut f = targets(&y, dn, model.dt, &model.constants, model.constants.tau);
@@ -514,7 +609,13 @@ pub fn infer_style(model: &Model, demo: &Demonstration) -> Result<Vec<f64>> {
         for d in 0..dn {
             let k = demo.goal()[d] - demo.y0()[d];
             if k == 0.0 {
-                return Err(Error::invalid("demonstration", format!("g - y0 = 0 for DoF {} under the goal_offset forcing scale", d + 1)));
+                return Err(Error::invalid(
+                    "demonstration",
+                    format!(
+                        "g - y0 = 0 for DoF {} under the goal_offset forcing scale",
+                        d + 1
+                    ),
+                ));
             }
             f[d * cn..(d + 1) * cn].iter_mut().for_each(|v| *v /= k);
         }
@@ -523,7 +624,9 @@ pub fn infer_style(model: &Model, demo: &Demonstration) -> Result<Vec<f64>> {
     let mut b = Mat::<f64>::zeros(jn, 1);
     let mut row = vec![0.0; dn * jn];
     for c in 0..cn {
-        let x = model.constants.phase(c as f64 * model.dt, model.constants.tau);
+        let x = model
+            .constants
+            .phase(c as f64 * model.dt, model.constants.tau);
         model.basis_forcing(x, &mut row);
         for d in 0..dn {
             let w = 1.0 / (model.dof_scale[d] * model.dof_scale[d]);
@@ -540,13 +643,17 @@ pub fn infer_style(model: &Model, demo: &Demonstration) -> Result<Vec<f64>> {
     for j in 0..jn {
         a[(j, j)] += 1e-12 * trace / jn as f64;
     }
-    let llt = a
-        .llt(faer::Side::Lower)
-        .map_err(|e| Error::Numerical { what: "style inference".into(), message: format!("normal equations are singular ({e:?})") })?;
+    let llt = a.llt(faer::Side::Lower).map_err(|e| Error::Numerical {
+        what: "style inference".into(),
+        message: format!("normal equations are singular ({e:?})"),
+    })?;
     let s = faer::linalg::solvers::Solve::solve(&llt, &b);
     let style: Vec<f64> = (0..jn).map(|j| s[(j, 0)]).collect();
     if style.iter().any(|v| !v.is_finite()) {
-        return Err(Error::Numerical { what: "style inference".into(), message: "non-finite style".into() });
+        return Err(Error::Numerical {
+            what: "style inference".into(),
+            message: "non-finite style".into(),
+        });
     }
     Ok(style)
 }

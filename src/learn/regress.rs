@@ -51,9 +51,18 @@ pub(crate) fn lwr(kernels: &Kernels, x: &[f64], targets: &Mat<f64>) -> Mat<f64> 
     let n = kernels.len();
     let mut w = Mat::<f64>::zeros(n, targets.ncols());
     for i in 0..n {
-        let den: f64 = x.iter().enumerate().map(|(c, xc)| psi[(c, i)] * xc * xc).sum::<f64>() + 1e-300;
+        let den: f64 = x
+            .iter()
+            .enumerate()
+            .map(|(c, xc)| psi[(c, i)] * xc * xc)
+            .sum::<f64>()
+            + 1e-300;
         for r in 0..targets.ncols() {
-            let num: f64 = x.iter().enumerate().map(|(c, xc)| psi[(c, i)] * xc * targets[(c, r)]).sum();
+            let num: f64 = x
+                .iter()
+                .enumerate()
+                .map(|(c, xc)| psi[(c, i)] * xc * targets[(c, r)])
+                .sum();
             w[(i, r)] = num / den;
         }
     }
@@ -61,7 +70,12 @@ pub(crate) fn lwr(kernels: &Kernels, x: &[f64], targets: &Mat<f64>) -> Mat<f64> 
 }
 
 /// Regularised least squares for every column of `targets` (C x R); returns N x R.
-pub(crate) fn least_squares(kernels: &Kernels, x: &[f64], targets: &Mat<f64>, ridge: f64) -> Result<Mat<f64>> {
+pub(crate) fn least_squares(
+    kernels: &Kernels,
+    x: &[f64],
+    targets: &Mat<f64>,
+    ridge: f64,
+) -> Result<Mat<f64>> {
     let (phi, _) = features(kernels, x);
     let n = kernels.len();
     let mut a: Mat<f64> = phi.transpose() * &phi;
@@ -73,13 +87,23 @@ pub(crate) fn least_squares(kernels: &Kernels, x: &[f64], targets: &Mat<f64>, ri
     let rhs: Mat<f64> = phi.transpose() * targets;
     let llt = a.llt(Side::Lower).map_err(|e| Error::Numerical {
         what: "least-squares kernel fit".into(),
-        message: format!("Cholesky of Phi^T Phi + lambda I failed ({e:?}); raise the ridge or use fewer kernels"),
+        message: format!(
+            "Cholesky of Phi^T Phi + lambda I failed ({e:?}); raise the ridge or use fewer kernels"
+        ),
     })?;
     Ok(llt.solve(&rhs))
 }
 
 /// GPR smoothing of every column of `targets` at uniform inputs `u` (C), then the LS projection.
-pub(crate) fn gpr(kernels: &Kernels, x: &[f64], u: &[f64], targets: &Mat<f64>, length: f64, noise: f64, ridge: f64) -> Result<Mat<f64>> {
+pub(crate) fn gpr(
+    kernels: &Kernels,
+    x: &[f64],
+    u: &[f64],
+    targets: &Mat<f64>,
+    length: f64,
+    noise: f64,
+    ridge: f64,
+) -> Result<Mat<f64>> {
     let c = u.len();
     let mut k = Mat::<f64>::zeros(c, c);
     let inv = 1.0 / (2.0 * length * length);

@@ -115,7 +115,7 @@ fn check(table: &PhaseTable, styles: &[f32], goals: GoalSpec<'_>, y0: &[f32]) ->
             got: table.data.len(),
         });
     }
-    if styles.len() % jn != 0 {
+    if !styles.len().is_multiple_of(jn) {
         return Err(Error::invalid(
             "batch styles",
             format!("length {} is not a multiple of J = {jn}", styles.len()),

@@ -59,20 +59,36 @@ pub struct Args {
 /// Validates the flags into a learning configuration.
 pub fn config(a: &Args) -> Result<LearnConfig> {
     let styles = match a.styles {
-        Some(j) if j == 0 => return Err(Error::invalid("--styles", "J must be at least 1")),
+        Some(0) => return Err(Error::invalid("--styles", "J must be at least 1")),
         Some(j) => StyleCount::Fixed(j),
         None => StyleCount::Energy(a.energy),
     };
     let beta_z = a.beta_z.unwrap_or(a.alpha_z / 4.0);
-    let constants = DmpConstants { alpha_z: a.alpha_z, beta_z, alpha_x: a.alpha_x, tau: a.tau.unwrap_or(1.0) };
-    for (flag, v) in [("--alpha-z", a.alpha_z), ("--beta-z", beta_z), ("--alpha-x", a.alpha_x), ("--tau", constants.tau)] {
+    let constants = DmpConstants {
+        alpha_z: a.alpha_z,
+        beta_z,
+        alpha_x: a.alpha_x,
+        tau: a.tau.unwrap_or(1.0),
+    };
+    for (flag, v) in [
+        ("--alpha-z", a.alpha_z),
+        ("--beta-z", beta_z),
+        ("--alpha-x", a.alpha_x),
+        ("--tau", constants.tau),
+    ] {
         if !(v.is_finite() && v > 0.0) {
-            return Err(Error::invalid(flag, format!("must be finite and > 0, got {v}")));
+            return Err(Error::invalid(
+                flag,
+                format!("must be finite and > 0, got {v}"),
+            ));
         }
     }
     Ok(LearnConfig {
         styles,
-        kernels: KernelConfig { count: a.kernels, ..Default::default() },
+        kernels: KernelConfig {
+            count: a.kernels,
+            ..Default::default()
+        },
         regressor: match a.regressor {
             RegressorChoice::Lwr => Regressor::Lwr,
             RegressorChoice::Ls => Regressor::Ls,
@@ -80,8 +96,16 @@ pub fn config(a: &Args) -> Result<LearnConfig> {
         },
         constants,
         options: LearnOptions {
-            tau_rule: if a.tau.is_some() { TauRule::Fixed } else { TauRule::PhaseAtEnd(0.05) },
-            forcing_scale: if a.goal_scaling { ForcingScale::GoalOffset } else { ForcingScale::Unit },
+            tau_rule: if a.tau.is_some() {
+                TauRule::Fixed
+            } else {
+                TauRule::PhaseAtEnd(0.05)
+            },
+            forcing_scale: if a.goal_scaling {
+                ForcingScale::GoalOffset
+            } else {
+                ForcingScale::Unit
+            },
             ..Default::default()
         },
     })
@@ -94,19 +118,46 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let (model, report) = learn::learn(&demos, &cfg)?;
     model.save(&a.out)?;
     let total: f64 = report.singular_values.iter().map(|s| s * s).sum();
-    println!("{} demonstrations, {} DoFs ({}), nominal: {} (tau = {:.6} s)", demos.len(), demos.dofs(), demos.dof_names().join(","), model.demos[report.nominal].name, report.tau);
+    println!(
+        "{} demonstrations, {} DoFs ({}), nominal: {} (tau = {:.6} s)",
+        demos.len(),
+        demos.dofs(),
+        demos.dof_names().join(","),
+        model.demos[report.nominal].name,
+        report.tau
+    );
     println!("singular spectrum (sigma, cumulative energy):");
     let mut acc = 0.0;
     for (i, s) in report.singular_values.iter().enumerate() {
         acc += s * s;
         let mark = if i + 1 == report.styles { "  <- J" } else { "" };
-        println!("  {:>3}  {:>14.6e}  {:>9.6}{mark}", i + 1, s, if total > 0.0 { acc / total } else { 1.0 });
+        println!(
+            "  {:>3}  {:>14.6e}  {:>9.6}{mark}",
+            i + 1,
+            s,
+            if total > 0.0 { acc / total } else { 1.0 }
+        );
     }
-    println!("chosen J = {} (energy {:.6}), regressor {}, {} kernels", report.styles, report.energy, model.regressor, model.n_kernels());
+    println!(
+        "chosen J = {} (energy {:.6}), regressor {}, {} kernels",
+        report.styles,
+        report.energy,
+        model.regressor,
+        model.n_kernels()
+    );
     println!("reconstruction (rollout from each demo's own style, start, goal, tau):");
-    println!("  {:>3}  {:<24} {:>12} {:>10}", "k", "demo", "rmse", "% range");
+    println!(
+        "  {:>3}  {:<24} {:>12} {:>10}",
+        "k", "demo", "rmse", "% range"
+    );
     for (k, d) in report.demos.iter().enumerate() {
-        println!("  {:>3}  {:<24} {:>12.6e} {:>9.4}%", k + 1, d.name, d.rmse, 100.0 * d.rmse / d.range.max(f64::MIN_POSITIVE));
+        println!(
+            "  {:>3}  {:<24} {:>12.6e} {:>9.4}%",
+            k + 1,
+            d.name,
+            d.rmse,
+            100.0 * d.rmse / d.range.max(f64::MIN_POSITIVE)
+        );
     }
     println!("wrote {}", a.out.display());
     Ok(ExitCode::SUCCESS)

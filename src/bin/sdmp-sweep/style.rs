@@ -25,7 +25,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
         return Err(Error::parse(
             &a.demo,
             Some("line 1".into()),
-            format!("DoF columns {names:?} differ from the model's {:?}", model.dof_names),
+            format!(
+                "DoF columns {names:?} differ from the model's {:?}",
+                model.dof_names
+            ),
         ));
     }
     let s = sdmp::learn::infer_style(&model, &demo)?;
@@ -36,10 +39,23 @@ pub fn run(a: Args) -> Result<ExitCode> {
         .styles
         .iter()
         .enumerate()
-        .map(|(k, r)| (k, r.iter().zip(&s).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt()))
+        .map(|(k, r)| {
+            (
+                k,
+                r.iter()
+                    .zip(&s)
+                    .map(|(a, b)| (a - b).powi(2))
+                    .sum::<f64>()
+                    .sqrt(),
+            )
+        })
         .min_by(|a, b| a.1.total_cmp(&b.1))
     {
-        eprintln!("nearest demonstration: {} ({}), style distance {d:.6}", k + 1, model.demos[k].name);
+        eprintln!(
+            "nearest demonstration: {} ({}), style distance {d:.6}",
+            k + 1,
+            model.demos[k].name
+        );
     }
     Ok(ExitCode::SUCCESS)
 }
