@@ -309,3 +309,35 @@ fn obstacle_is_cleared_by_the_most_natural_clearing_style() {
         *m
     );
 }
+
+#[test]
+fn a_time_window_without_samples_is_reported_not_an_error() {
+    let model = model();
+    let arm = Arm::builtin();
+    let setup = sweep::default_setup(&model).unwrap();
+    let target = Target::Ball(Ball {
+        position: [0.4, -0.2, -0.3],
+        radius: 0.02,
+        window: Some((5.0, 6.0)),
+    });
+    let mut engine = CpuEngine::new();
+    let res = sweep::sweep(
+        &mut engine,
+        &model,
+        &arm,
+        &target,
+        &setup,
+        &cfg(1024),
+        &mut |_| {},
+    )
+    .unwrap();
+    assert!(!res.met && !res.reachable);
+    assert!(res
+        .unreachable_reason
+        .as_deref()
+        .unwrap()
+        .contains("window"));
+    assert_eq!(res.best.measures.miss_distance, Some(f64::INFINITY));
+    let json = sdmp::io::result::to_json(std::slice::from_ref(&res)).unwrap();
+    assert!(json.contains("\"miss_distance\": null"), "{json}");
+}

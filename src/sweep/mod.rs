@@ -764,7 +764,8 @@ pub fn sweep(
                     done: idx,
                     total: modes.len(),
                 });
-                if !m.cost.is_finite() {
+                // An empty time window (k0 > k1) scores no sample: nothing to polish.
+                if !m.cost.is_finite() || k0 > k1 {
                     continue;
                 }
                 let rep = polish_ball(
