@@ -109,3 +109,47 @@ fn lasa_reconstruction_falls_with_j_and_meets_the_bounds() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// The integrator on real data: at the default dt (each demo's own sample interval),
+/// positions stay within 1e-3 of the motion's range of a 16x finer f64 solution.
+#[test]
+fn lasa_integrator_error_at_default_dt() {
+    use sdmp::rollout::{rollout, RolloutSpec};
+    let Some(dir) = lasa_dir() else { return };
+    for shape in SHAPES {
+        let demos = sdmp::io::demos::load(dir.join(shape)).unwrap();
+        let (model, _) = learn(
+            &demos,
+            &LearnConfig {
+                styles: StyleCount::Fixed(7),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        for k in [0, 6] {
+            let sp = RolloutSpec::for_demo(&model, k).unwrap();
+            let coarse = rollout(&model, &sp).unwrap();
+            let mut fine = sp.clone();
+            fine.dt /= 16.0;
+            let fine = rollout(&model, &fine).unwrap();
+            for d in 0..2 {
+                let (yc, yf) = (coarse.dof(d), fine.dof(d));
+                let (lo, hi) = yf
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                        (a.min(*v), b.max(*v))
+                    });
+                let err = yc
+                    .iter()
+                    .enumerate()
+                    .map(|(i, v)| (v - yf[16 * i]).abs())
+                    .fold(0.0, f64::max);
+                assert!(
+                    err <= 1e-3 * (hi - lo),
+                    "{shape} demo {k} dof {d}: err {err}, range {}",
+                    hi - lo
+                );
+            }
+        }
+    }
+}

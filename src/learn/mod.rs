@@ -43,6 +43,9 @@ use crate::dmp::{DmpConstants, ForcingScale, Kernels, StepCoeffs};
 use crate::model::{DemoInfo, Model, FORMAT_VERSION};
 use crate::{Error, Result};
 
+/// Largest nominal sample count GPR accepts (it factors a C x C matrix).
+pub const MAX_GPR_SAMPLES: usize = 5000;
+
 /// The regressor of step (iv).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -466,6 +469,12 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
         Regressor::Lwr => regress::lwr(&kernels, &x, &basis),
         Regressor::Ls => regress::least_squares(&kernels, &x, &basis, opts.ridge)?,
         Regressor::Gpr => {
+            if cn > MAX_GPR_SAMPLES {
+                return Err(Error::invalid(
+                    "--regressor gpr",
+                    format!("the nominal demonstration has {cn} samples; GPR factors a C x C matrix and handles at most {MAX_GPR_SAMPLES} (use --regressor ls)"),
+                ));
+            }
             let u: Vec<f64> = (0..cn).map(|c| c as f64 * dt).collect();
             let length = opts.gpr_length * tn / (cfg.kernels.count - 1) as f64;
             regress::gpr(&kernels, &x, &u, &basis, length, opts.gpr_noise, opts.ridge)?

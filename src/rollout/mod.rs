@@ -219,10 +219,13 @@ impl RolloutSpec {
             }
         }
         let steps = self.duration / self.dt;
-        if steps > 1e8 {
+        // f64 trajectories keep positions, velocities and accelerations: cap the memory
+        if steps * d as f64 > 3e7 {
             return Err(Error::invalid(
                 "duration / dt",
-                format!("{steps:.0} steps is too many (max 1e8)"),
+                format!(
+                    "{steps:.0} steps x {d} DoFs is too many for one trajectory (max 3e7 values)"
+                ),
             ));
         }
         if self.steps() == 0 {
