@@ -276,7 +276,8 @@ pub struct StageReport {
     pub rollouts: usize,
     /// Wall time, s.
     pub seconds: f64,
-    /// The best cost after the stage.
+    /// The objective cost ([`objective::Goal::cost`]) of the best candidate after the
+    /// stage (for polish: of the reported best, from its reference measures).
     pub best_cost: f64,
 }
 
@@ -862,7 +863,19 @@ pub fn sweep(
         name: "polish".into(),
         rollouts: polish_rollouts,
         seconds: t.elapsed().as_secs_f64(),
-        best_cost: rank_key(target, &best.measures).1,
+        best_cost: goal.cost(
+            &Score {
+                measure: best.measures.measure() as f32,
+                time: 0.0,
+                limit_margin: best.measures.limit_margin as f32,
+                flags: if best.measures.diverged {
+                    crate::engine::score::FLAG_DIVERGED
+                } else {
+                    0
+                },
+            },
+            best.measures.naturalness,
+        ),
     });
     let rollouts = stages.iter().map(|s| s.rollouts).sum();
     Ok(SweepResult {
