@@ -63,6 +63,7 @@ pub struct ScoreState {
 #[derive(Debug, Clone)]
 pub struct ScoreObserver<'a> {
     chain: Option<&'a ChainF32>,
+    plan: Option<FkPlan>,
     objective: Objective,
     k_window: (u32, u32),
     steps: usize,
@@ -74,6 +75,7 @@ impl<'a> ScoreObserver<'a> {
     pub fn new(problem: &'a Problem) -> ScoreObserver<'a> {
         ScoreObserver {
             chain: problem.chain(),
+            plan: problem.chain().map(|c| FkPlan::new(&c.zchain)),
             objective: *problem.objective(),
             k_window: problem.k_window(),
             steps: problem.steps(),
@@ -162,38 +164,164 @@ fn sincos_w(x: W) -> (W, W) {
     (sin, cos)
 }
 
+/// How one fixed rotation `F.R` multiplies: URDF chains with axis-aligned joints give
+/// signed permutations, for which `R F.R` is a column shuffle with sign flips; skipping
+/// the exact zeros and ones changes no bit of the result (finite values; only the sign
+/// of an exact zero may differ).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum RotKind {
+    /// `F.R = I`.
+    Identity,
+    /// Column `c` of `F.R` is `sign[c] * e_{perm[c]}`.
+    Perm { perm: [usize; 3], sign: [f32; 3] },
+    /// General rotation.
+    Dense,
+}
+
+/// How one fixed translation `F.p` enters `p += R F.p`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum TransKind {
+    /// `F.p = 0`.
+    Zero,
+    /// Only component `a` is non-zero.
+    Axis(usize),
+    /// General.
+    Dense,
+}
+
+/// The chain with the structure of each fixed transform, found once per problem.
+#[derive(Debug, Clone)]
+pub struct FkPlan {
+    chain: ZChainF32,
+    rot: Vec<RotKind>,
+    trans: Vec<TransKind>,
+}
+
+impl FkPlan {
+    /// Classifies every `F_i` of `chain`.
+    pub fn new(chain: &ZChainF32) -> FkPlan {
+        let rot = chain
+            .fixed
+            .iter()
+            .map(|f| {
+                let mut perm = [0usize; 3];
+                let mut sign = [0.0f32; 3];
+                for c in 0..3 {
+                    let nz: Vec<usize> = (0..3).filter(|&k| f.rot[k][c] != 0.0).collect();
+                    if nz.len() != 1 || f.rot[nz[0]][c].abs() != 1.0 {
+                        return RotKind::Dense;
+                    }
+                    perm[c] = nz[0];
+                    sign[c] = f.rot[nz[0]][c];
+                }
+                if perm[0] == perm[1] || perm[1] == perm[2] || perm[0] == perm[2] {
+                    RotKind::Dense
+                } else if perm == [0, 1, 2] && sign == [1.0; 3] {
+                    RotKind::Identity
+                } else {
+                    RotKind::Perm { perm, sign }
+                }
+            })
+            .collect();
+        let trans = chain
+            .fixed
+            .iter()
+            .map(|f| {
+                let nz: Vec<usize> = (0..3).filter(|&k| f.trans[k] != 0.0).collect();
+                match nz.len() {
+                    0 => TransKind::Zero,
+                    1 => TransKind::Axis(nz[0]),
+                    _ => TransKind::Dense,
+                }
+            })
+            .collect();
+        FkPlan {
+            chain: chain.clone(),
+            rot,
+            trans,
+        }
+    }
+}
+
 #[inline(always)]
-fn fk_fixed<const N: usize>(chain: &ZChainF32, q: &[V], elbow: &mut [V; 3], tip: &mut [V; 3]) {
-    let f = &chain.fixed;
+fn pick(r: &[W; 3], k: usize) -> W {
+    match k {
+        0 => r[0],
+        1 => r[1],
+        _ => r[2],
+    }
+}
+
+/// `p + R t` with `t`'s structure (same sums as the dense form, zero terms skipped).
+/// `fk_lanes` sums `p + (R t)` for joint offsets and `((p + r0 t0) + r1 t1) + r2 t2`
+/// for the tip (`tip_order`); both agree whenever at most one term is non-zero.
+#[inline(always)]
+fn add_rt(p: &mut [W; 3], r: &[[W; 3]; 3], t: [f32; 3], kind: TransKind, tip_order: bool) {
+    match kind {
+        TransKind::Zero => {}
+        TransKind::Axis(a) => {
+            let ta = W::splat(t[a]);
+            for row in 0..3 {
+                p[row] += pick(&r[row], a) * ta;
+            }
+        }
+        TransKind::Dense => {
+            let t = t.map(W::splat);
+            for row in 0..3 {
+                if tip_order {
+                    p[row] = p[row] + r[row][0] * t[0] + r[row][1] * t[1] + r[row][2] * t[2];
+                } else {
+                    p[row] += r[row][0] * t[0] + r[row][1] * t[1] + r[row][2] * t[2];
+                }
+            }
+        }
+    }
+}
+
+#[inline(always)]
+fn fk_fixed<const N: usize>(plan: &FkPlan, q: &[V], elbow: &mut [V; 3], tip: &mut [V; 3]) {
+    let f = &plan.chain.fixed;
     let zero = W::splat(0.0);
     let mut r = [[zero; 3]; 3];
     let mut p = [zero; 3];
     let mut el = [zero; 3];
     for i in 0..N {
         let fi = &f[i];
-        let t = fi.trans.map(W::splat);
         if i == 0 {
             // R = I: p = F.p (what 1 * t0 + 0 * t1 + 0 * t2 gives for finite t)
-            p = t;
+            p = fi.trans.map(W::splat);
         } else {
-            for row in 0..3 {
-                p[row] += r[row][0] * t[0] + r[row][1] * t[1] + r[row][2] * t[2];
-            }
+            add_rt(&mut p, &r, fi.trans, plan.trans[i], false);
         }
-        if i == chain.elbow {
+        if i == plan.chain.elbow {
             el = p;
         }
         let (s, c) = sincos_w(W::from(q[i]));
         let mut m = [[zero; 3]; 3];
-        for row in 0..3 {
-            for col in 0..3 {
-                m[row][col] = if i == 0 {
-                    W::splat(fi.rot[row][col])
-                } else {
-                    r[row][0] * W::splat(fi.rot[0][col])
-                        + r[row][1] * W::splat(fi.rot[1][col])
-                        + r[row][2] * W::splat(fi.rot[2][col])
-                };
+        if i == 0 {
+            for row in 0..3 {
+                m[row] = fi.rot[row].map(W::splat);
+            }
+        } else {
+            match plan.rot[i] {
+                RotKind::Identity => m = r,
+                RotKind::Perm { perm, sign } => {
+                    for row in 0..3 {
+                        for col in 0..3 {
+                            let v = pick(&r[row], perm[col]);
+                            m[row][col] = if sign[col] < 0.0 { -v } else { v };
+                        }
+                    }
+                }
+                RotKind::Dense => {
+                    for row in 0..3 {
+                        for col in 0..3 {
+                            m[row][col] = r[row][0] * W::splat(fi.rot[0][col])
+                                + r[row][1] * W::splat(fi.rot[1][col])
+                                + r[row][2] * W::splat(fi.rot[2][col]);
+                        }
+                    }
+                }
             }
         }
         for row in 0..3 {
@@ -201,26 +329,26 @@ fn fk_fixed<const N: usize>(chain: &ZChainF32, q: &[V], elbow: &mut [V; 3], tip:
             r[row] = [c * a + s * b, c * b - s * a, m[row][2]];
         }
     }
-    let t = f[N].trans.map(W::splat);
+    add_rt(&mut p, &r, f[N].trans, plan.trans[N], true);
     for row in 0..3 {
-        tip[row] = (p[row] + r[row][0] * t[0] + r[row][1] * t[1] + r[row][2] * t[2]).to_array();
+        tip[row] = p[row].to_array();
         elbow[row] = el[row].to_array();
     }
 }
 
 /// Elbow and tip of a block of postures `q[d][lane]` (`q.len() == chain.dof()`).
 #[inline]
-pub fn fk_block(chain: &ZChainF32, q: &[V], elbow: &mut [V; 3], tip: &mut [V; 3]) {
-    match chain.dof() {
-        1 => fk_fixed::<1>(chain, q, elbow, tip),
-        2 => fk_fixed::<2>(chain, q, elbow, tip),
-        3 => fk_fixed::<3>(chain, q, elbow, tip),
-        4 => fk_fixed::<4>(chain, q, elbow, tip),
-        5 => fk_fixed::<5>(chain, q, elbow, tip),
-        6 => fk_fixed::<6>(chain, q, elbow, tip),
-        7 => fk_fixed::<7>(chain, q, elbow, tip),
-        8 => fk_fixed::<8>(chain, q, elbow, tip),
-        _ => fk_lanes(chain, q, elbow, tip),
+pub fn fk_block(plan: &FkPlan, q: &[V], elbow: &mut [V; 3], tip: &mut [V; 3]) {
+    match plan.chain.dof() {
+        1 => fk_fixed::<1>(plan, q, elbow, tip),
+        2 => fk_fixed::<2>(plan, q, elbow, tip),
+        3 => fk_fixed::<3>(plan, q, elbow, tip),
+        4 => fk_fixed::<4>(plan, q, elbow, tip),
+        5 => fk_fixed::<5>(plan, q, elbow, tip),
+        6 => fk_fixed::<6>(plan, q, elbow, tip),
+        7 => fk_fixed::<7>(plan, q, elbow, tip),
+        8 => fk_fixed::<8>(plan, q, elbow, tip),
+        _ => fk_lanes(&plan.chain, q, elbow, tip),
     }
 }
 
@@ -281,7 +409,9 @@ impl BatchObserver for ScoreObserver<'_> {
         if k == self.steps {
             st.y_final[..dn].copy_from_slice(y);
         }
-        let Some(chain) = self.chain else { return };
+        let (Some(chain), Some(plan)) = (self.chain, self.plan.as_ref()) else {
+            return;
+        };
         for (d, row) in y.iter().enumerate() {
             let q = W::from(*row);
             st.margin = st
@@ -298,7 +428,7 @@ impl BatchObserver for ScoreObserver<'_> {
                 }
                 let mut elbow = [[0.0f32; LANES]; 3];
                 let mut tip = [[0.0f32; LANES]; 3];
-                fk_block(&chain.zchain, y, &mut elbow, &mut tip);
+                fk_block(plan, y, &mut elbow, &mut tip);
                 let rx = W::from(tip[0]) - W::splat(b.center[0] as f32);
                 let ry = W::from(tip[1]) - W::splat(b.center[1] as f32);
                 let rz = W::from(tip[2]) - W::splat(b.center[2] as f32);
@@ -310,7 +440,7 @@ impl BatchObserver for ScoreObserver<'_> {
             Objective::Obstacle(o) => {
                 let mut elbow = [[0.0f32; LANES]; 3];
                 let mut tip = [[0.0f32; LANES]; 3];
-                fk_block(&chain.zchain, y, &mut elbow, &mut tip);
+                fk_block(plan, y, &mut elbow, &mut tip);
                 let e = elbow.map(W::from);
                 let t = tip.map(W::from);
                 let fp = [o.x.0 as f32, o.x.1 as f32, o.y.0 as f32, o.y.1 as f32];
@@ -594,41 +724,63 @@ mod tests {
 
     #[test]
     fn fast_fk_is_bitwise_fk_lanes() {
-        let chain = Arm::builtin().zchain_f32();
-        let n = chain.dof();
-        let mut worst = 0u32;
-        for b in 0..200 {
-            let q: Vec<V> = (0..n)
-                .map(|d| {
-                    std::array::from_fn(|l| {
-                        ((b * 16 + l) as f32 * 0.173 + d as f32 * 1.1).sin() * (3.0 + b as f32)
+        // the built-in arm (signed-permutation frames, one-axis offsets) and a chain with
+        // general rotations and offsets (the dense paths)
+        let builtin = Arm::builtin().zchain_f32();
+        let mut dense = builtin.clone();
+        for (i, f) in dense.fixed.iter_mut().enumerate() {
+            let (a, b) = (0.3 + 0.2 * i as f32, -0.7 + 0.1 * i as f32);
+            let (sa, ca, sb, cb) = (a.sin(), a.cos(), b.sin(), b.cos());
+            // Rz(a) Rx(b)
+            f.rot = [
+                [ca, -sa * cb, sa * sb],
+                [sa, ca * cb, -ca * sb],
+                [0.0, sb, cb],
+            ];
+            f.trans = [0.05 * i as f32, -0.02, 0.1 + 0.01 * i as f32];
+        }
+        assert_eq!(FkPlan::new(&dense).rot[1], RotKind::Dense);
+        assert!(matches!(
+            FkPlan::new(&builtin).rot[1],
+            RotKind::Perm { .. } | RotKind::Identity
+        ));
+        for chain in [builtin, dense] {
+            let plan = FkPlan::new(&chain);
+            let n = chain.dof();
+            let mut worst = 0u32;
+            for b in 0..200 {
+                let q: Vec<V> = (0..n)
+                    .map(|d| {
+                        std::array::from_fn(|l| {
+                            ((b * 16 + l) as f32 * 0.173 + d as f32 * 1.1).sin() * (3.0 + b as f32)
+                        })
                     })
-                })
-                .collect();
-            let (mut e1, mut t1, mut e2, mut t2) = (
-                [[0.0; LANES]; 3],
-                [[0.0; LANES]; 3],
-                [[0.0; LANES]; 3],
-                [[0.0; LANES]; 3],
-            );
-            fk_lanes(&chain, &q, &mut e1, &mut t1);
-            fk_block(&chain, &q, &mut e2, &mut t2);
-            for a in 0..3 {
-                for l in 0..LANES {
-                    assert_eq!(
-                        e1[a][l].to_bits(),
-                        e2[a][l].to_bits(),
-                        "elbow axis {a} lane {l} block {b}"
-                    );
-                    assert_eq!(
-                        t1[a][l].to_bits(),
-                        t2[a][l].to_bits(),
-                        "tip axis {a} lane {l} block {b}"
-                    );
-                    worst = worst.max(t1[a][l].to_bits() ^ t2[a][l].to_bits());
+                    .collect();
+                let (mut e1, mut t1, mut e2, mut t2) = (
+                    [[0.0; LANES]; 3],
+                    [[0.0; LANES]; 3],
+                    [[0.0; LANES]; 3],
+                    [[0.0; LANES]; 3],
+                );
+                fk_lanes(&chain, &q, &mut e1, &mut t1);
+                fk_block(&plan, &q, &mut e2, &mut t2);
+                for a in 0..3 {
+                    for l in 0..LANES {
+                        assert_eq!(
+                            e1[a][l].to_bits(),
+                            e2[a][l].to_bits(),
+                            "elbow axis {a} lane {l} block {b}"
+                        );
+                        assert_eq!(
+                            t1[a][l].to_bits(),
+                            t2[a][l].to_bits(),
+                            "tip axis {a} lane {l} block {b}"
+                        );
+                        worst = worst.max(t1[a][l].to_bits() ^ t2[a][l].to_bits());
+                    }
                 }
             }
+            assert_eq!(worst, 0);
         }
-        assert_eq!(worst, 0);
     }
 }
