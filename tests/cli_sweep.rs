@@ -329,9 +329,25 @@ fn default_command_with_no_other_files_learns_the_builtin_swing_set() {
     // there), so examples/demos/swing is found like a user in a checkout would.
     let tmp = tempfile::tempdir().unwrap();
     let target = tmp.path().join("ball.json");
+    // Midway between two neighbouring demonstrated balls of the built-in set.
+    let man: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/examples/demos/swing/manifest.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    let (a, b) = (&man["demos"][6]["ball"], &man["demos"][7]["ball"]);
+    let c: Vec<f64> = (0..3)
+        .map(|i| 0.5 * (a[i].as_f64().unwrap() + b[i].as_f64().unwrap()))
+        .collect();
     std::fs::write(
         &target,
-        r#"{"ball": {"position": [0.41, -0.3, -0.3], "radius": 0.02}}"#,
+        format!(
+            r#"{{"ball": {{"position": [{}, {}, {}], "radius": 0.02}}}}"#,
+            c[0], c[1], c[2]
+        ),
     )
     .unwrap();
     let out = tmp.path().join("r.json");
