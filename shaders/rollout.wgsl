@@ -19,6 +19,14 @@ override J: u32 = 1u;          // style dimension
 override NJ: u32 = 0u;         // joints of the arm (0: no arm; else == D)
 override ELBOW: u32 = 0u;      // index e of the elbow joint (elbow point = origin after F_e)
 override OBJECTIVE: u32 = 0u;  // 0 joint, 1 ball, 2 obstacle
+// Structure of the fixed transforms (host: engine::cpu::chain_codes), so that the driver
+// folds exact zeros and ones away once the joint loop is unrolled:
+// rotation code of frame i (6 bits; ROT_A: frames 0..4, ROT_B: frames 5..8):
+//   0 dense, else 1 + 8 * perm + signs: column c of F.R is sign_c * e_{PERMS[perm][c]};
+// translation code of frame i (3 bits in TRANS): 0 dense, 1 zero, 2 + a: only axis a.
+override ROT_A: u32 = 0u;
+override ROT_B: u32 = 0u;
+override TRANS: u32 = 0u;
 
 struct Params {
     n: u32,          // rollouts in this dispatch
@@ -73,6 +81,39 @@ struct Points {
     tip: vec3<f32>,
 }
 
+const PERMS = array<vec3<u32>, 6>(
+    vec3<u32>(0u, 1u, 2u), vec3<u32>(0u, 2u, 1u), vec3<u32>(1u, 0u, 2u),
+    vec3<u32>(1u, 2u, 0u), vec3<u32>(2u, 0u, 1u), vec3<u32>(2u, 1u, 0u));
+
+fn rot_code(i: u32) -> u32 {
+    return select((ROT_B >> (6u * (i - 5u))) & 63u, (ROT_A >> (6u * i)) & 63u, i < 5u);
+}
+
+// One row r of R times F.R (rows a, b, c of F.R in .xyz).
+fn row_mul(r: vec3<f32>, a: vec4<f32>, b: vec4<f32>, c: vec4<f32>, code: u32) -> vec3<f32> {
+    if (code == 0u) {
+        return r.x * a.xyz + r.y * b.xyz + r.z * c.xyz;
+    }
+    let k = PERMS[(code - 1u) / 8u];
+    let sg = (code - 1u) % 8u;
+    return vec3<f32>(
+        r[k.x] * select(1.0, -1.0, (sg & 1u) != 0u),
+        r[k.y] * select(1.0, -1.0, (sg & 2u) != 0u),
+        r[k.z] * select(1.0, -1.0, (sg & 4u) != 0u));
+}
+
+// R F.p for R's rows r0, r1, r2.
+fn rot_trans(r0: vec3<f32>, r1: vec3<f32>, r2: vec3<f32>, t: vec3<f32>, code: u32) -> vec3<f32> {
+    if (code == 0u) {
+        return vec3<f32>(dot(r0, t), dot(r1, t), dot(r2, t));
+    }
+    if (code == 1u) {
+        return vec3<f32>(0.0);
+    }
+    let ax = code - 2u;
+    return vec3<f32>(r0[ax] * t[ax], r1[ax] * t[ax], r2[ax] * t[ax]);
+}
+
 // T_tip(q) = F_0 Rz(q_0) F_1 Rz(q_1) ... F_{n-1} Rz(q_{n-1}) F_tip, walked as
 // p <- p + R_prev F.p, R <- (R F.R) Rz(q), the elbow point is p right after F_ELBOW.
 fn fk(q: ptr<function, array<f32, MAX_D>>) -> Points {
@@ -98,13 +139,14 @@ fn fk(q: ptr<function, array<f32, MAX_D>>) -> Points {
         b = P.chain[3u * i + 1u];
         c = P.chain[3u * i + 2u];
         let fp = vec3<f32>(a.w, b.w, c.w);
-        p = p + vec3<f32>(dot(r0, fp), dot(r1, fp), dot(r2, fp));
+        p = p + rot_trans(r0, r1, r2, fp, (TRANS >> (3u * i)) & 7u);
         if (i == ELBOW) {
             out.elbow = p;
         }
-        m0 = r0.x * a.xyz + r0.y * b.xyz + r0.z * c.xyz;
-        m1 = r1.x * a.xyz + r1.y * b.xyz + r1.z * c.xyz;
-        m2 = r2.x * a.xyz + r2.y * b.xyz + r2.z * c.xyz;
+        let rc = rot_code(i);
+        m0 = row_mul(r0, a, b, c, rc);
+        m1 = row_mul(r1, a, b, c, rc);
+        m2 = row_mul(r2, a, b, c, rc);
         cq = cos((*q)[i]);
         sq = sin((*q)[i]);
         r0 = vec3<f32>(cq * m0.x + sq * m0.y, cq * m0.y - sq * m0.x, m0.z);
@@ -115,7 +157,7 @@ fn fk(q: ptr<function, array<f32, MAX_D>>) -> Points {
     b = P.chain[3u * NJ + 1u];
     c = P.chain[3u * NJ + 2u];
     let tp = vec3<f32>(a.w, b.w, c.w);
-    out.tip = p + vec3<f32>(dot(r0, tp), dot(r1, tp), dot(r2, tp));
+    out.tip = p + rot_trans(r0, r1, r2, tp, (TRANS >> (3u * NJ)) & 7u);
     return out;
 }
 

@@ -317,3 +317,44 @@ fn trajectories_match_the_f32_twin() {
     // reproduces the joint objective's measure through the same arithmetic
     assert!(g.trajectories(&p, &batch, &[64]).is_err());
 }
+
+/// An arm whose fixed frames have general rotations and offsets (the shader's and the
+/// CPU FK's dense paths; the built-in arm only has signed-permutation frames).
+fn dense_arm() -> Arm {
+    let base = Arm::builtin();
+    let mut z = base.zchain().clone();
+    for (i, f) in z.fixed.iter_mut().enumerate() {
+        let (a, b) = (0.3 + 0.2 * i as f64, -0.7 + 0.1 * i as f64);
+        let (sa, ca, sb, cb) = (a.sin(), a.cos(), b.sin(), b.cos());
+        f.rot = [
+            [ca, -sa * cb, sa * sb],
+            [sa, ca * cb, -ca * sb],
+            [0.0, sb, cb],
+        ];
+        f.trans = [0.05 * i as f64, -0.02, -0.1 - 0.01 * i as f64];
+    }
+    Arm::from_zchain(z, base.limits().to_vec()).unwrap()
+}
+
+#[test]
+fn dense_chain_matches_cpu() {
+    let Some(mut g) = gpu(GpuConfig::default()) else {
+        return;
+    };
+    let mut c = CpuEngine::new();
+    let arm = dense_arm();
+    for kind in [WorkloadKind::Ball, WorkloadKind::Obstacle] {
+        let p = workload::problem(&workload::synthetic_model(), &arm, kind, 300).unwrap();
+        let styles = workload::styles(512, 4, 2.0);
+        let sg = g.score(&p, &Batch::new(&styles)).unwrap();
+        let sc = c.score(&p, &Batch::new(&styles)).unwrap();
+        assert_scores_close(
+            &sg,
+            &sc,
+            1e-5,
+            p.dt() as f32,
+            &format!("dense {}", kind.name()),
+        );
+        assert!(sg.iter().filter(|s| s.measure.is_finite()).count() > 10);
+    }
+}

@@ -189,6 +189,52 @@ enum TransKind {
     Dense,
 }
 
+const PERMS: [[usize; 3]; 6] = [
+    [0, 1, 2],
+    [0, 2, 1],
+    [1, 0, 2],
+    [1, 2, 0],
+    [2, 0, 1],
+    [2, 1, 0],
+];
+
+/// The structure codes of `chain` for the shader's override constants
+/// `(ROT_A, ROT_B, TRANS)` (see `shaders/rollout.wgsl`): the same classification as
+/// [`FkPlan`], 6 bits of rotation code and 3 bits of translation code per frame.
+pub fn chain_codes(chain: &ZChainF32) -> (u32, u32, u32) {
+    let plan = FkPlan::new(chain);
+    let (mut rot_a, mut rot_b, mut trans) = (0u32, 0u32, 0u32);
+    for (i, (r, t)) in plan.rot.iter().zip(&plan.trans).enumerate().take(9) {
+        let rc = match r {
+            RotKind::Dense => 0,
+            RotKind::Identity => 1,
+            RotKind::Perm { perm, sign } => {
+                let pi = PERMS
+                    .iter()
+                    .position(|p| p == perm)
+                    .expect("a permutation of 0..3") as u32;
+                let sg = (0..3)
+                    .filter(|&c| sign[c] < 0.0)
+                    .map(|c| 1u32 << c)
+                    .sum::<u32>();
+                1 + 8 * pi + sg
+            }
+        };
+        if i < 5 {
+            rot_a |= rc << (6 * i);
+        } else {
+            rot_b |= rc << (6 * (i - 5));
+        }
+        let tc = match t {
+            TransKind::Dense => 0,
+            TransKind::Zero => 1,
+            TransKind::Axis(a) => 2 + *a as u32,
+        };
+        trans |= tc << (3 * i);
+    }
+    (rot_a, rot_b, trans)
+}
+
 /// The chain with the structure of each fixed transform, found once per problem.
 #[derive(Debug, Clone)]
 pub struct FkPlan {
@@ -740,6 +786,18 @@ mod tests {
             f.trans = [0.05 * i as f32, -0.02, 0.1 + 0.01 * i as f32];
         }
         assert_eq!(FkPlan::new(&dense).rot[1], RotKind::Dense);
+        // the shader codes: every frame of the built-in arm has a non-dense rotation code
+        let (ra, rb, tr) = chain_codes(&builtin);
+        for i in 0..=builtin.dof() {
+            let rc = if i < 5 {
+                (ra >> (6 * i)) & 63
+            } else {
+                (rb >> (6 * (i - 5))) & 63
+            };
+            assert_ne!(rc, 0, "frame {i}");
+            assert_ne!((tr >> (3 * i)) & 7, 0, "frame {i}");
+        }
+        assert_eq!(chain_codes(&dense), (0, 0, 0));
         assert!(matches!(
             FkPlan::new(&builtin).rot[1],
             RotKind::Perm { .. } | RotKind::Identity

@@ -32,6 +32,8 @@ pub struct PipelineKey {
     pub elbow: u32,
     /// Objective code (0 joint, 1 ball, 2 obstacle).
     pub objective: u32,
+    /// Structure codes of the chain `(ROT_A, ROT_B, TRANS)` ([`crate::engine::cpu::chain_codes`]).
+    pub codes: (u32, u32, u32),
 }
 
 impl PipelineKey {
@@ -41,12 +43,16 @@ impl PipelineKey {
             .chain()
             .map(|c| (c.joints() as u32, c.elbow() as u32))
             .unwrap_or((0, 0));
+        let codes = problem
+            .chain()
+            .map_or((0, 0, 0), |c| crate::engine::cpu::chain_codes(&c.zchain));
         PipelineKey {
             d: problem.dofs() as u32,
             j: problem.n_styles() as u32,
             nj,
             elbow,
             objective: problem.objective().code(),
+            codes,
         }
     }
 }
@@ -218,6 +224,9 @@ pub fn pipeline(
         ("NJ", key.nj as f64),
         ("ELBOW", key.elbow as f64),
         ("OBJECTIVE", key.objective as f64),
+        ("ROT_A", key.codes.0 as f64),
+        ("ROT_B", key.codes.1 as f64),
+        ("TRANS", key.codes.2 as f64),
     ];
     let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some("rollout"),
