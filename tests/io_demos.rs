@@ -166,3 +166,22 @@ fn bad_json_inputs_are_errors_naming_the_field() {
     fs::write(&file, "{\"demos\": [").unwrap();
     assert!(load(&file).unwrap_err().to_string().contains("line 1"));
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+    /// Arbitrary bytes in a demo file (CSV or JSON) give Ok or an error, never a panic.
+    #[test]
+    fn arbitrary_files_never_panic(bytes in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..400), numeric in proptest::collection::vec(-1e3f64..1e3, 0..60)) {
+        let dir = tempfile::tempdir().unwrap();
+        fs::write(dir.path().join("a.csv"), &bytes).unwrap();
+        let mut text = String::from("t,q\n");
+        for (i, v) in numeric.iter().enumerate() {
+            text.push_str(&format!("{},{v}\n", if i % 7 == 3 { *v } else { i as f64 }));
+        }
+        fs::write(dir.path().join("b.csv"), text).unwrap();
+        let _ = load(dir.path());
+        let file = dir.path().join("d.json");
+        fs::write(&file, &bytes).unwrap();
+        let _ = load(&file);
+    }
+}
