@@ -18,27 +18,38 @@
 //! and writes one 16-byte [`Score`]. Full trajectories come back only through
 //! [`GpuEngine::trajectories`] (`record = 1`, chosen rollouts only).
 //!
-//! # Cost per step (the `ball` workload: D = J = 4, 4-joint arm)
+//! # Cost per step (the `ball` workload: D = J = 4, the built-in 4-joint arm)
 //!
-//! Counting an FMA as 2 flops, per rollout and step:
+//! Per rollout and step, in FP32 instructions (an FMA counts once, 2 flops):
 //!
-//! | part | operations |
-//! |---|---|
-//! | forcing term, D (J mul-add + 1 mul) | 4 x 5 = 20 FMA/mul |
-//! | FOH step, D (8 mul-add + 1 add) | 4 x 9 = 36 |
-//! | limits, D (2 sub + 2 min) | 16 |
-//! | divergence check | D abs-add + 2 int ops = 6 |
-//! | FK: joint 0 (12 FMA), joints 1..3 (p: 9, R F.R: 27, Rz: 12 each), tip 9 | 12 + 144 + 9 = 165 |
-//! | sin + cos | 8 transcendental (SFU) |
-//! | ball: 3 sub + 3 FMA + compare/select | 8 |
-//! | loads | D x J = 16 phase floats (same address in all lanes: broadcast / L1) |
+//! | part | general chain | built-in arm (structure folded) |
+//! |---|---|---|
+//! | forcing term, D x (J mul-add + 1 mul) | 20 | 20 |
+//! | FOH step, D x (4 mul-add) + `y = g + e` | 20 | 20 |
+//! | limits, D x (2 sub + 2 min) | 16 | 16 |
+//! | divergence check (D abs-add, bit test) | 6 | 6 |
+//! | FK `p += R F.p` (joints 1..n-1, tip) | 4 x 9 = 36 | 2 x 3 = 6 (one-axis or zero offsets) |
+//! | FK `R F.R` (joints 1..n-1) | 3 x 27 = 81 | 0 (signed permutations: register moves, negations fold) |
+//! | FK `R Rz(q)` (joints 0..n-1) | 4 x 12 = 48 | 12 + 3 x 12 = 48 |
+//! | sin + cos | 8 SFU | 8 SFU |
+//! | ball: 3 sub + 3 mul-add, compare, 2 select | 9 | 9 |
+//! | **total** | **~236 + 8 SFU** | **~125 + 8 SFU** |
 //!
-//! i.e. ~250 FP32 instructions (~450 flops) + 8 SFU ops per step. An H100 SXM
-//! (132 SMs x 128 FP32 lanes x 1.98 GHz = 3.3e13 FP32 instr/s) gives an upper bound
-//! of ~1.3e11 rollout-steps/s for this kernel, so the 1e11 target needs >= 75 %
-//! issue efficiency (the kernel is compute-bound: 16 bytes written per rollout).
-//! `obstacle` adds the Liang-Barsky clip (4 divisions, ~30 ops) to the same FK.
-//! `joint` is the first two rows only (~56 FP32 instructions per step).
+//! plus 16 phase-table loads (the same address in every lane: broadcast from L1).
+//! The chain's structure (which rotations are signed permutations, which offsets lie
+//! on one axis) is passed as override constants (`ROT_A`, `ROT_B`, `TRANS`), so once
+//! the driver unrolls the joint loop the exact zeros and ones fold away; the general
+//! path is the same code with code 0.
+//!
+//! An H100 SXM issues 132 SMs x 128 FP32 lanes x 1.98 GHz = 3.3e13 FP32
+//! instructions/s (SFU: 132 x 16 x 1.98 GHz = 4.2e12/s, i.e. 5e11 steps/s for 8, not
+//! binding), so this kernel's issue bound is ~2.6e11 rollout-steps/s on the built-in
+//! arm (~1.4e11 for a general chain): the 1e11 target needs ~40 % (general: ~75 %)
+//! issue efficiency. The kernel is compute-bound: 16 bytes are written per rollout and
+//! per 1000 steps. `obstacle` adds the Liang-Barsky clip (4 divisions, ~30
+//! instructions); `joint` without an arm is the first two rows (~40 per step).
+//! Not measured on such a GPU here: no GPU was available to this session (lavapipe
+//! only, where the numbers say nothing about a real GPU).
 //!
 //! # Batches, chunks and tau
 //!
