@@ -25,8 +25,8 @@
 //!   region at `u_v = 0.55`: a 5 x 3 jittered grid of offsets on the design plane
 //!   `x = 0.42`, `y in [-0.51, -0.17]`, `z in [-0.35, 0.03]` goes through the first-order
 //!   IK; the elbow swivel bends the balls actually passed off that plane, so the
-//!   manifest's `hitting_region` is their bounding box (about x 0.30..0.43,
-//!   y -0.49..-0.11, z -0.44..0.20).
+//!   manifest's `hitting_region` is their bounding box (about x 0.35..0.42,
+//!   y -0.49..-0.19, z -0.31..-0.02).
 //! * **reach**: 15 reaches from one start posture to one goal posture over a box with a
 //!   fixed footprint and 15 heights spread evenly over `[-0.50, -0.20]`; the via point
 //!   (u = 0.5) is one lift above each box top over the footprint centre, the smallest lift
@@ -163,12 +163,13 @@ fn vec_json(v: &[f64]) -> String {
 /// First-order IK around a centre posture: `q_v(delta) = q_c + (J^+ + n w^T) delta`, where
 /// `J^+` is the pseudo-inverse of the position Jacobian at `q_c` restricted to the varied
 /// directions, `n` the unit null-space direction of `J` (the elbow's swivel about the
-/// shoulder-wrist line; sign: elbow flexion grows along it), and `w` the demonstrator's
+/// shoulder-tip line; the elbow angle itself stays; sign: its largest component is
+/// positive), and `w` the demonstrator's
 /// habit of swivelling the elbow with the target (radians of swivel per metre).
 /// Being affine in `delta`, it keeps the demonstration set exactly low-rank, as the
 /// paper's styles presume; the via point actually passed is `fk(q_v)` (what the
-/// manifest records); the swivel is only a first-order null motion, so that point drifts
-/// from `centre + delta` by up to ~0.2 m at the region's corners.
+/// manifest records); the map is first order (and the swivel a first-order null motion),
+/// so that point drifts from `centre + delta` by a few centimetres at the region's corners.
 struct ViaMap {
     qc: Vec<f64>,
     /// columns: one per varied direction
@@ -191,11 +192,20 @@ impl ViaMap {
             * jjt
                 .try_inverse()
                 .ok_or("singular Jacobian at the centre posture")?;
-        // null-space direction: (I - J^+ J) applied to the elbow axis, normalised
+        // Null-space direction: the largest column of the projector I - J^+ J (rank 1 for
+        // a 4-DoF arm), normalised, its largest component made positive.
         let proj = nalgebra::DMatrix::<f64>::identity(4, 4) - &pinv * &j;
-        let mut n: Vec<f64> = (0..4).map(|i| proj[(i, 3)]).collect();
+        let best = (0..4)
+            .max_by(|&a, &b| proj[(a, a)].total_cmp(&proj[(b, b)]))
+            .unwrap();
+        let mut n: Vec<f64> = (0..4).map(|i| proj[(i, best)]).collect();
         let norm = n.iter().map(|v| v * v).sum::<f64>().sqrt();
-        n.iter_mut().for_each(|v| *v /= norm);
+        let big = n
+            .iter()
+            .copied()
+            .max_by(|a, b| a.abs().total_cmp(&b.abs()))
+            .unwrap();
+        n.iter_mut().for_each(|v| *v *= big.signum() / norm);
         let a: Vec<Vec<f64>> = dirs
             .iter()
             .map(|d| {
@@ -331,7 +341,7 @@ const FOOT_MAX: [f64; 2] = [0.41, -0.10];
 const HEIGHTS: [f64; 2] = [-0.50, -0.20];
 const REACH_MARGIN: f64 = 0.02;
 /// Elbow swivel per metre of obstacle height (rad/m).
-const REACH_SWIVEL: f64 = -2.5;
+const REACH_SWIVEL: f64 = -1.0;
 
 fn clearance_of(arm: &Arm, o: &Obstacle, rows: &[(f64, Vec<f64>)]) -> f64 {
     let times: Vec<f64> = rows.iter().map(|r| r.0).collect();

@@ -18,7 +18,7 @@ fn examples_parse() {
     assert_eq!(
         b,
         vec![Target::Ball(Ball {
-            position: [0.4137, -0.285, -0.4362],
+            position: [0.3647, -0.4216, -0.2916],
             radius: 0.01,
             window: None
         })]
