@@ -116,6 +116,7 @@ fn lasa_reconstruction_falls_with_j_and_meets_the_bounds() {
 fn lasa_integrator_error_at_default_dt() {
     use sdmp::rollout::{rollout, RolloutSpec};
     let Some(dir) = lasa_dir() else { return };
+    let mut worst = 0.0f64;
     for shape in SHAPES {
         let demos = sdmp::io::demos::load(dir.join(shape)).unwrap();
         let (model, _) = learn(
@@ -149,7 +150,9 @@ fn lasa_integrator_error_at_default_dt() {
                     "{shape} demo {k} dof {d}: err {err}, range {}",
                     hi - lo
                 );
+                worst = worst.max(err / (hi - lo));
             }
         }
     }
+    eprintln!("worst integrator error at default dt: {worst:.3e} of the range");
 }
