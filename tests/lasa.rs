@@ -86,25 +86,19 @@ fn lasa_reconstruction_falls_with_j_and_meets_the_bounds() {
     for shape in SHAPES {
         let demos = sdmp::io::demos::load(dir.join(shape)).unwrap();
         assert_eq!(demos.len(), 7, "{shape}");
-        let errs: Vec<f64> = [1, 3, 5, 7]
-            .iter()
-            .map(|j| relative_error(&demos, *j))
-            .collect();
-        eprintln!(
-            "{shape:18} J=1 {:.4}%  J=3 {:.4}%  J=5 {:.4}%  J=7 {:.4}%",
-            errs[0] * 100.0,
-            errs[1] * 100.0,
-            errs[2] * 100.0,
-            errs[3] * 100.0
-        );
-        if errs[1] > 0.025 {
-            failures.push(format!("{shape}: J=3 error {:.3}% > 2.5%", errs[1] * 100.0));
+        let errs: Vec<f64> = (1..=7).map(|j| relative_error(&demos, j)).collect();
+        let pct: Vec<String> = errs.iter().map(|e| format!("{:.4}%", e * 100.0)).collect();
+        eprintln!("{shape:18} J=1..7: {}", pct.join(" "));
+        if errs[2] > 0.025 {
+            failures.push(format!("{shape}: J=3 error {:.3}% > 2.5%", errs[2] * 100.0));
         }
-        if errs[3] > 0.003 {
-            failures.push(format!("{shape}: J=7 error {:.3}% > 0.3%", errs[3] * 100.0));
+        if errs[6] > 0.003 {
+            failures.push(format!("{shape}: J=7 error {:.3}% > 0.3%", errs[6] * 100.0));
         }
-        if !(errs[0] > errs[1] && errs[1] > errs[2] && errs[2] > errs[3]) {
-            failures.push(format!("{shape}: error does not fall with J: {errs:?}"));
+        if errs.windows(2).any(|w| w[1] >= w[0]) {
+            failures.push(format!(
+                "{shape}: error does not fall with every added style: {errs:?}"
+            ));
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
