@@ -57,8 +57,8 @@ fn cfg() -> SweepConfig {
 ///
 /// (The manifest's `hitting_region` is the demo balls' bounding box. The balls of the
 /// built-in set lie on a curved sheet inside it, and the box's corners are far from any
-/// demonstration: sampled over the whole box, 49 of 60 balls were hit within 1 mm at
-/// 8192 cover samples, while 60 of 60 between the demos were.)
+/// demonstration: sampled over the whole box (>= 2 cm from the demo balls), 54 of 60 balls
+/// were hit within 1 mm with the default 65 536 cover samples; between the demos, 60 of 60.)
 #[test]
 fn balls_in_the_hitting_region_are_hit_within_a_millimetre() {
     let man = manifest("swing");
