@@ -1,7 +1,8 @@
 //! Benchmark and validation workloads: a model, the built-in arm and a target per
 //! objective, sized by the caller.
 //!
-//! * `joint`: workload W1 (integration only, final goal error);
+//! * `joint`: workload W1 (integration only, final goal error; no arm, so the limit
+//!   margin is `+inf`);
 //! * `ball`: W1 + FK of the built-in 4-joint arm and the ball miss distance every step;
 //! * `obstacle`: W1 + FK + forearm clearance over a box every step.
 //!
@@ -138,7 +139,8 @@ pub fn problem(model: &Model, arm: &Arm, kind: WorkloadKind, steps: usize) -> Re
             })
         }
     };
-    let arm = if arm.dof() == model.dofs() {
+    // `joint` is W1 (integration only): no arm, so no per-step limit margin either
+    let arm = if arm.dof() == model.dofs() && kind != WorkloadKind::Joint {
         Some(arm)
     } else {
         None
