@@ -222,14 +222,13 @@ fn jacobian_matches_finite_differences() {
                 }
                 // angular part: (R(q+h) - R(q-h))/(2h) R^T = [w]x
                 let r0 = arm.joint_frames(&q)[n].rot;
-                let mut dr = [[0.0; 3]; 3];
-                for a in 0..3 {
-                    for b in 0..3 {
-                        dr[a][b] = (0..3)
+                let dr: [[f64; 3]; 3] = std::array::from_fn(|a| {
+                    std::array::from_fn(|b| {
+                        (0..3)
                             .map(|c| (fp[n].rot[a][c] - fm[n].rot[a][c]) / (2.0 * h) * r0[b][c])
-                            .sum::<f64>();
-                    }
-                }
+                            .sum::<f64>()
+                    })
+                });
                 let w = [dr[2][1], dr[0][2], dr[1][0]];
                 for i in 0..3 {
                     assert!(
