@@ -28,7 +28,12 @@ fn reference(p: &Problem, style: &[f32], tau: f64) -> (f64, f64, f64) {
     };
     let tr = rollout(&model, &spec).unwrap();
     let qs: Vec<&[f64]> = tr.positions.chunks(p.dofs()).collect();
-    let margin = task::limit_margin(arm.limits(), &qs);
+    // no arm in the problem (the `joint` workload, W1): no limits, margin +inf
+    let margin = if p.chain().is_some() {
+        task::limit_margin(arm.limits(), &qs)
+    } else {
+        f64::INFINITY
+    };
     let poses: Vec<_> = qs.iter().map(|q| arm.fk(q)).collect();
     let elbows: Vec<[f64; 3]> = poses.iter().map(|p| p.elbow).collect();
     let tips: Vec<[f64; 3]> = poses.iter().map(|p| p.tip).collect();
@@ -98,7 +103,7 @@ fn cpu_scores_match_the_f64_reference_over_1000_steps() {
                 s.measure
             );
             assert!(
-                (s.limit_margin as f64 - margin).abs() <= 1e-4,
+                s.limit_margin as f64 == margin || (s.limit_margin as f64 - margin).abs() <= 1e-4,
                 "{}: rollout {i} margin",
                 kind.name()
             );
