@@ -74,6 +74,9 @@ fn bump(u: f64, uv: f64) -> f64 {
     (u / uv).powf(a) * ((1.0 - u) / (1.0 - uv)).powf(c)
 }
 
+/// Samples `(t, q)` of one demonstration.
+type Rows = Vec<(f64, Vec<f64>)>;
+
 /// One planned demonstration.
 struct Plan {
     qs: Vec<f64>,
@@ -383,7 +386,7 @@ fn make_reach(arm: &Arm, dir: &Path, rng: &mut XorShift) -> Result<(), String> {
             &[REACH_SWIVEL],
         )
         .map_err(|e| format!("reach centre: {e}"))?;
-        let plans: Vec<(Vec<(f64, Vec<f64>)>, f64)> = (0..15)
+        let plans: Vec<(Rows, f64)> = (0..15)
             .map(|m| {
                 let plan = Plan {
                     qs: REACH_START.to_vec(),
