@@ -240,3 +240,62 @@ fn eval_cli_prints_every_measure() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--style"));
 }
+
+#[test]
+fn obstacle_clearance_matches_dense_sampling_of_the_forearm() {
+    // Independent check of the clipped-segment rule: sample 20001 points along random
+    // forearm segments, keep those over the footprint, take the lowest z above the top.
+    use sdmp::task::obstacle::sample_clearance;
+    let o = Obstacle {
+        height: -0.2,
+        floor: -1.45,
+        footprint_min: [0.2, -0.3],
+        footprint_max: [0.45, -0.05],
+        margin: 0.02,
+    };
+    let mut s = 0x2545_f491_4f6c_dd1du64;
+    let mut rnd = |lo: f64, hi: f64| {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        lo + (hi - lo) * ((s >> 11) as f64 / (1u64 << 53) as f64)
+    };
+    let (mut over, mut beside) = (0, 0);
+    for _ in 0..500 {
+        let e = [rnd(0.0, 0.6), rnd(-0.5, 0.2), rnd(-0.6, 0.2)];
+        let t = [rnd(0.0, 0.6), rnd(-0.5, 0.2), rnd(-0.6, 0.2)];
+        let mut brute: Option<f64> = None;
+        for k in 0..=20000 {
+            let u = k as f64 / 20000.0;
+            let p = [
+                e[0] + u * (t[0] - e[0]),
+                e[1] + u * (t[1] - e[1]),
+                e[2] + u * (t[2] - e[2]),
+            ];
+            if p[0] >= o.footprint_min[0]
+                && p[0] <= o.footprint_max[0]
+                && p[1] >= o.footprint_min[1]
+                && p[1] <= o.footprint_max[1]
+            {
+                brute = Some(brute.map_or(p[2] - o.height, |b: f64| b.min(p[2] - o.height)));
+            }
+        }
+        match (sample_clearance(&o, e, t), brute) {
+            (Some(c), Some(b)) => {
+                over += 1;
+                // the sampled minimum is at most one sample step (|dz| / 20000) above the exact one
+                assert!(
+                    c <= b + 1e-12 && b - c <= (t[2] - e[2]).abs() / 20000.0 + 1e-12,
+                    "{e:?} {t:?}: {c} vs {b}"
+                );
+            }
+            (None, None) => beside += 1,
+            // a segment grazing a corner may be caught by one rule only within a sample step
+            (Some(_), None) | (None, Some(_)) => {}
+        }
+    }
+    assert!(
+        over > 100 && beside > 100,
+        "both cases exercised: {over} over, {beside} beside"
+    );
+}
