@@ -268,6 +268,10 @@ fn refused_descriptions_say_why() {
             "zero",
         ),
         (
+            r#"<joint name="nolimit" type="revolute"><parent link="b"/><child link="c"/><axis xyz="0 1 0"/></joint>"#,
+            "nolimit",
+        ),
+        (
             r#"<joint name="inv" type="revolute"><parent link="b"/><child link="c"/><axis xyz="0 1 0"/><limit lower="1" upper="-1" effort="1" velocity="1"/></joint>"#,
             "inv",
         ),

@@ -7,7 +7,7 @@
 //! * `revolute` joints keep their `<limit lower upper>`; `continuous` joints get
 //!   `(-inf, inf)`.
 //! * `prismatic`, `floating`, `planar`, `spherical` joints, `mimic` joints, zero axes and
-//!   revolute joints with `lower > upper` are refused with [`Error::Robot`] naming the joint.
+//!   revolute joints with `lower >= upper` (or no `<limit>`) are refused with [`Error::Robot`] naming the joint.
 //! * Without an explicit base, the tree's root link is the base; without an explicit tip,
 //!   the unique leaf link is the tip (several leaves, i.e. a branching tree, is an error
 //!   listing them).
@@ -237,6 +237,15 @@ fn extract(
                     (f64::NEG_INFINITY, f64::INFINITY)
                 } else {
                     let (lo, hi) = (j.limit.lower, j.limit.upper);
+                    if lo == hi {
+                        return Err(robot_err(
+                            path,
+                            format!(
+                                "revolute joint `{}` has no range (missing <limit lower upper>, or lower == upper = {lo}); use type=\"continuous\" for an unlimited joint",
+                                j.name
+                            ),
+                        ));
+                    }
                     if lo.is_nan() || hi.is_nan() || lo > hi {
                         return Err(robot_err(path, format!("joint `{}`: limit lower {lo} > upper {hi}", j.name)));
                     }
