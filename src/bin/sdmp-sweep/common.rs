@@ -23,7 +23,12 @@ pub fn parse_list(what: &str, text: &str) -> Result<Vec<f64>> {
         .map(|item| {
             let item = item.trim();
             let v: f64 = item.parse().map_err(|_| {
-                Error::invalid(what, format!("`{item}` is not a number (expected a comma-separated list like 0.1,-0.2)"))
+                Error::invalid(
+                    what,
+                    format!(
+                        "`{item}` is not a number (expected a comma-separated list like 0.1,-0.2)"
+                    ),
+                )
             })?;
             if v.is_finite() {
                 Ok(v)
