@@ -271,6 +271,23 @@ impl GpuEngine {
             })
     }
 
+    /// Drops chunks left in flight by a call that failed half-way (their scores belong
+    /// to that call's output, which no longer exists).
+    fn discard_pending(&mut self) {
+        for slot in &mut self.slots {
+            if let Some(p) = slot.pending.take() {
+                let _ = self.ctx.device.poll(wgpu::PollType::Wait {
+                    submission_index: Some(p.submission),
+                    timeout: None,
+                });
+                if slot.state.load(Ordering::Acquire) == 2 {
+                    slot.readback.unmap();
+                }
+                slot.state.store(0, Ordering::Release);
+            }
+        }
+    }
+
     /// Waits for slot `si`'s chunk and writes its scores into `out`.
     fn finish(&mut self, si: usize, out: &mut [Score]) -> Result<()> {
         let Some(p) = self.slots[si].pending.take() else {
@@ -441,6 +458,7 @@ impl GpuEngine {
         batch: &Batch<'_>,
         which: &[usize],
     ) -> Result<Vec<Vec<f32>>> {
+        self.discard_pending();
         let n = problem.check_batch(batch)?;
         if let Some(&bad) = which.iter().find(|&&w| w >= n) {
             return Err(Error::invalid(
@@ -559,6 +577,7 @@ impl Engine for GpuEngine {
             setup: sec(std::mem::take(&mut self.setup_pending)),
             ..Default::default()
         };
+        self.discard_pending();
         let n = problem.check_batch(batch)?;
         let mut out = vec![bytemuck::Zeroable::zeroed(); n];
         if n == 0 {
