@@ -25,9 +25,8 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::engine::Score;
-use crate::task::Target;
-use crate::{Error, Result};
-use nalgebra::{DMatrix, DVector};
+use crate::task::{Naturalness, Target};
+use crate::Result;
 
 /// Weight of a joint-limit violation, cost units (metres) per radian.
 pub const W_LIMIT: f64 = 10.0;
@@ -102,108 +101,62 @@ impl Goal {
     }
 }
 
-/// Whitening of style space by the demonstrations' style distribution, the same
-/// statistics as [`crate::task::Naturalness`]: mean `mu`, covariance
-/// `Sigma + lambda I` (denominator `M - 1`, `lambda = 1e-6 trace(Sigma)/J + 1e-12`),
-/// factored `L L^T`. Then `u = L^-1 (s - mu)`, the naturalness is `|u|`, and
-/// `s = mu + L u` maps back.
+/// Whitening of style space by the demonstrations' style distribution: a thin wrapper
+/// around [`crate::task::Naturalness`], which holds the statistics (mean `mu`, covariance
+/// `Sigma + lambda I` with denominator `M - 1` and `lambda = 1e-6 trace(Sigma)/J + 1e-12`,
+/// factored `L L^T`). Then `u = L^-1 (s - mu)`, the naturalness is `|u|`, and
+/// `s = mu + L u` maps back. Adds the in-place, engine-facing (f32) forms the sweep uses.
 #[derive(Debug, Clone)]
 pub struct Whitener {
-    mean: Vec<f64>,
-    /// Lower Cholesky factor, row-major J x J.
-    l: Vec<f64>,
+    nat: Naturalness,
+}
+
+impl From<Naturalness> for Whitener {
+    fn from(nat: Naturalness) -> Whitener {
+        Whitener { nat }
+    }
 }
 
 impl Whitener {
-    /// From the demonstrations' styles (rows of S).
+    /// From the demonstrations' styles (rows of S); the errors of
+    /// [`Naturalness::from_styles`].
     pub fn from_styles<S: AsRef<[f64]>>(styles: &[S]) -> Result<Whitener> {
-        let m = styles.len();
-        if m == 0 {
-            return Err(Error::invalid(
-                "styles",
-                "need at least one demonstration style",
-            ));
-        }
-        let j = styles[0].as_ref().len();
-        let mut mean = DVector::zeros(j);
-        for s in styles {
-            let s = s.as_ref();
-            if s.len() != j {
-                return Err(Error::Dimension {
-                    what: "demonstration style".into(),
-                    expected: j,
-                    got: s.len(),
-                });
-            }
-            mean += DVector::from_column_slice(s);
-        }
-        mean /= m as f64;
-        let mut cov = DMatrix::zeros(j, j);
-        for s in styles {
-            let d = DVector::from_column_slice(s.as_ref()) - &mean;
-            cov += &d * d.transpose();
-        }
-        cov /= (m.max(2) - 1) as f64;
-        let lambda = 1e-6 * cov.trace() / j as f64 + 1e-12;
-        for i in 0..j {
-            cov[(i, i)] += lambda;
-        }
-        let ch = cov.cholesky().ok_or_else(|| Error::Numerical {
-            what: "style whitening".into(),
-            message: "style covariance is not positive definite".into(),
-        })?;
-        let lm = ch.l();
-        let mut l = vec![0.0; j * j];
-        for r in 0..j {
-            for c in 0..=r {
-                l[r * j + c] = lm[(r, c)];
-            }
-        }
-        Ok(Whitener {
-            mean: mean.as_slice().to_vec(),
-            l,
-        })
+        Naturalness::from_styles(styles).map(Whitener::from)
+    }
+
+    /// The wrapped statistics.
+    pub fn as_naturalness(&self) -> &Naturalness {
+        &self.nat
     }
 
     /// Style dimension J.
     pub fn dim(&self) -> usize {
-        self.mean.len()
+        self.nat.dim()
     }
 
     /// The demonstrations' mean style (the most natural style, `u = 0`).
     pub fn mean(&self) -> &[f64] {
-        &self.mean
+        self.nat.mean()
     }
 
-    /// `u = L^-1 (s - mu)` (forward substitution), written into `u`.
+    /// `u = L^-1 (s - mu)` (forward substitution), written into `u`. Reads the first J
+    /// entries of `s` and writes the first J of `u`; panics if either is shorter.
     pub fn whiten(&self, s: &[f64], u: &mut [f64]) {
         let j = self.dim();
-        for r in 0..j {
-            let mut acc = s[r] - self.mean[r];
-            for c in 0..r {
-                acc -= self.l[r * j + c] * u[c];
-            }
-            u[r] = acc / self.l[r * j + r];
-        }
+        self.nat.whiten_into(&s[..j], &mut u[..j]);
     }
 
-    /// `s = mu + L u`, written into `s`.
+    /// `s = mu + L u`, written into `s`. Reads the first J entries of `u` and writes the
+    /// first J of `s`; panics if either is shorter.
     pub fn color(&self, u: &[f64], s: &mut [f64]) {
         let j = self.dim();
-        for r in 0..j {
-            let mut acc = self.mean[r];
-            for c in 0..=r {
-                acc += self.l[r * j + c] * u[c];
-            }
-            s[r] = acc;
-        }
+        self.nat.unwhiten_into(&u[..j], &mut s[..j]);
     }
 
     /// Naturalness `|L^-1 (s - mu)|` of a style (f32 input, as the engines see it).
     /// No allocation for `J <= 16`.
     pub fn naturalness_f32(&self, s: &[f32]) -> f64 {
         let mut s64 = [0.0f64; 16];
-        let mut u = [0.0f64; 16];
         let j = self.dim();
         if j > 16 {
             let s: Vec<f64> = s.iter().map(|&x| x as f64).collect();
@@ -212,22 +165,18 @@ impl Whitener {
         for (a, b) in s64.iter_mut().zip(s) {
             *a = *b as f64;
         }
-        self.whiten(&s64[..j], &mut u[..j]);
-        u[..j].iter().map(|x| x * x).sum::<f64>().sqrt()
+        self.naturalness(&s64[..j])
     }
 
-    /// Naturalness of an f64 style.
+    /// Naturalness of an f64 style (its first J entries), [`Naturalness::distance`].
     pub fn naturalness(&self, s: &[f64]) -> f64 {
-        let mut u = vec![0.0; self.dim()];
-        self.whiten(s, &mut u);
-        u.iter().map(|x| x * x).sum::<f64>().sqrt()
+        self.nat.distance(&s[..self.dim()])
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::task::Naturalness;
 
     fn score(measure: f32, limit_margin: f32, flags: u32) -> Score {
         Score {
@@ -264,6 +213,9 @@ mod tests {
             }
         }
         assert!(w.naturalness(w.mean()) < 1e-12);
+        assert_eq!(w.as_naturalness().mean(), n.mean());
+        assert!(Whitener::from_styles::<Vec<f64>>(&[]).is_err());
+        assert!(Whitener::from_styles(&[vec![1.0], vec![1.0, 2.0]]).is_err());
     }
 
     #[test]

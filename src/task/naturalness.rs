@@ -1,27 +1,38 @@
 //! Naturalness of a style: the Mahalanobis distance of `s` to the demonstrations' styles,
 //!
 //! ```text
-//! d(s) = sqrt((s - mu)^T (Sigma + lambda I)^-1 (s - mu))
+//! d(s) = sqrt((s - mu)^T (Sigma + lambda I)^-1 (s - mu)) = |L^-1 (s - mu)|
 //! ```
 //!
 //! with `mu` the mean of the rows of S (one per demonstration), `Sigma` their sample
-//! covariance (denominator `M - 1`, or 1 for a single demonstration) and the ridge
+//! covariance (denominator `M - 1`, or 1 for a single demonstration), the ridge
 //! `lambda = 1e-6 * trace(Sigma) / J + 1e-12`, which keeps the inverse defined when the
-//! demonstrations do not span style space. A demonstration's own style is typically at
-//! distance ~1-2; `d` grows as the style leaves the demonstrated region.
+//! demonstrations do not span style space, and `L` the lower Cholesky factor of
+//! `Sigma + lambda I = L L^T`. A demonstration's own style is typically at distance ~1-2;
+//! `d` grows as the style leaves the demonstrated region.
+//!
+//! The same statistics whiten style space: `u = L^-1 (s - mu)` ([`Naturalness::whiten`])
+//! has identity covariance over the demonstrations, `d(s) = |u|`, and `s = mu + L u`
+//! ([`Naturalness::unwhiten`]) maps back. This is the one implementation of these
+//! statistics in the crate; the sweep's `Whitener` wraps it.
 
 use crate::{Error, Result};
 use nalgebra::{DMatrix, DVector};
 
-/// Mean and regularised inverse covariance of the demonstrations' styles.
+/// Mean and lower Cholesky factor of the regularised covariance of the demonstrations'
+/// styles.
 #[derive(Clone, Debug)]
 pub struct Naturalness {
     mean: DVector<f64>,
-    inv_cov: DMatrix<f64>,
+    /// Lower Cholesky factor `L` of `Sigma + lambda I` (zero above the diagonal).
+    l: DMatrix<f64>,
 }
 
 impl Naturalness {
     /// From the demonstrations' styles (each of length J, at least one).
+    ///
+    /// Errors on no styles, zero-length styles, styles of differing lengths, non-finite
+    /// components, or (numerically) a covariance that is not positive definite.
     pub fn from_styles<S: AsRef<[f64]>>(styles: &[S]) -> Result<Naturalness> {
         let m = styles.len();
         if m == 0 {
@@ -65,14 +76,14 @@ impl Naturalness {
         for i in 0..j {
             cov[(i, i)] += lambda;
         }
-        let inv_cov = cov
+        let l = cov
             .cholesky()
-            .map(|c| c.inverse())
+            .map(|c| c.unpack())
             .ok_or_else(|| Error::Numerical {
                 what: "naturalness".into(),
                 message: "style covariance is not positive definite".into(),
             })?;
-        Ok(Naturalness { mean, inv_cov })
+        Ok(Naturalness { mean, l })
     }
 
     /// Style dimension J.
@@ -80,16 +91,80 @@ impl Naturalness {
         self.mean.len()
     }
 
-    /// The demonstrations' mean style.
+    /// The demonstrations' mean style `mu` (the most natural style, `u = 0`).
     pub fn mean(&self) -> &[f64] {
         self.mean.as_slice()
     }
 
-    /// Mahalanobis distance of `s` (length J; panics otherwise).
+    /// The lower Cholesky factor `L` of `Sigma + lambda I` (J x J, zero above the
+    /// diagonal).
+    pub fn cholesky_l(&self) -> &DMatrix<f64> {
+        &self.l
+    }
+
+    /// Mahalanobis distance `|L^-1 (s - mu)|` of `s` (length J; panics otherwise).
+    /// No allocation for `J <= 16`.
     pub fn distance(&self, s: &[f64]) -> f64 {
         assert_eq!(s.len(), self.dim(), "naturalness: style length");
-        let d = DVector::from_column_slice(s) - &self.mean;
-        (d.transpose() * &self.inv_cov * &d)[(0, 0)].max(0.0).sqrt()
+        let j = self.dim();
+        let mut buf = [0.0f64; 16];
+        let mut heap = Vec::new();
+        let u = if j <= 16 {
+            &mut buf[..j]
+        } else {
+            heap.resize(j, 0.0);
+            &mut heap[..]
+        };
+        self.whiten_into(s, u);
+        u.iter().map(|x| x * x).sum::<f64>().sqrt()
+    }
+
+    /// Whitened coordinates `u = L^-1 (s - mu)` of a style `s` (length J; panics
+    /// otherwise), so that `distance(s) = |u|`.
+    pub fn whiten(&self, s: &[f64]) -> Vec<f64> {
+        let mut u = vec![0.0; self.dim()];
+        self.whiten_into(s, &mut u);
+        u
+    }
+
+    /// The style `s = mu + L u` of whitened coordinates `u` (length J; panics
+    /// otherwise); the inverse of [`Naturalness::whiten`].
+    pub fn unwhiten(&self, u: &[f64]) -> Vec<f64> {
+        let mut s = vec![0.0; self.dim()];
+        self.unwhiten_into(u, &mut s);
+        s
+    }
+
+    /// [`Naturalness::whiten`] into `u` (forward substitution, no allocation). Both
+    /// slices have length J; panics otherwise.
+    #[allow(clippy::needless_range_loop)]
+    pub fn whiten_into(&self, s: &[f64], u: &mut [f64]) {
+        let j = self.dim();
+        assert_eq!(s.len(), j, "naturalness: style length");
+        assert_eq!(u.len(), j, "naturalness: whitened length");
+        for r in 0..j {
+            let mut acc = s[r] - self.mean[r];
+            for c in 0..r {
+                acc -= self.l[(r, c)] * u[c];
+            }
+            u[r] = acc / self.l[(r, r)];
+        }
+    }
+
+    /// [`Naturalness::unwhiten`] into `s` (no allocation). Both slices have length J;
+    /// panics otherwise.
+    #[allow(clippy::needless_range_loop)]
+    pub fn unwhiten_into(&self, u: &[f64], s: &mut [f64]) {
+        let j = self.dim();
+        assert_eq!(u.len(), j, "naturalness: whitened length");
+        assert_eq!(s.len(), j, "naturalness: style length");
+        for r in 0..j {
+            let mut acc = self.mean[r];
+            for c in 0..=r {
+                acc += self.l[(r, c)] * u[c];
+            }
+            s[r] = acc;
+        }
     }
 }
 
@@ -116,5 +191,56 @@ mod tests {
         assert!(n.distance(&[0.0, 0.0]) < 1e-12);
         assert!(Naturalness::from_styles::<Vec<f64>>(&[]).is_err());
         assert!(Naturalness::from_styles(&[vec![1.0], vec![1.0, 2.0]]).is_err());
+    }
+
+    #[test]
+    fn whitening_round_trips_and_matches_the_quadratic_form() {
+        let styles = vec![
+            vec![0.3, -1.0, 2.0],
+            vec![0.5, -0.2, 1.0],
+            vec![-0.1, 0.4, 1.5],
+            vec![0.2, 0.1, 0.2],
+            vec![0.9, -0.7, 1.1],
+        ];
+        let n = Naturalness::from_styles(&styles).unwrap();
+        let l = n.cholesky_l();
+        assert_eq!((l.nrows(), l.ncols()), (3, 3));
+        assert_eq!((l[(0, 1)], l[(0, 2)], l[(1, 2)]), (0.0, 0.0, 0.0));
+        let inv = (l * l.transpose()).try_inverse().unwrap();
+        let mu = DVector::from_column_slice(n.mean());
+        for s in [[0.0, 0.0, 0.0], [1.0, -2.0, 3.0], [0.3, -1.0, 2.0]] {
+            let d = DVector::from_column_slice(&s) - &mu;
+            let q = (d.transpose() * &inv * &d)[(0, 0)].sqrt();
+            let u = n.whiten(&s);
+            let norm = u.iter().map(|x| x * x).sum::<f64>().sqrt();
+            assert!((n.distance(&s) - q).abs() < 1e-9 * (1.0 + q), "{q}");
+            assert!((norm - n.distance(&s)).abs() < 1e-12 * (1.0 + q));
+            let back = n.unwhiten(&u);
+            for i in 0..3 {
+                assert!((back[i] - s[i]).abs() < 1e-12);
+            }
+        }
+        assert!(n.distance(n.mean()) < 1e-12);
+        assert_eq!(n.unwhiten(&[0.0; 3]), n.mean().to_vec());
+        // Whitened demonstrations have (nearly) identity sample covariance.
+        let us: Vec<Vec<f64>> = styles.iter().map(|s| n.whiten(s)).collect();
+        for a in 0..3 {
+            for b in 0..3 {
+                let c: f64 = us.iter().map(|u| u[a] * u[b]).sum::<f64>() / 4.0;
+                let want = if a == b { 1.0 } else { 0.0 };
+                assert!((c - want).abs() < 1e-5, "{a} {b} {c}");
+            }
+        }
+    }
+
+    #[test]
+    fn single_demonstration_and_invalid_styles() {
+        // One demonstration: Sigma = 0, only the ridge 1e-12 remains.
+        let n = Naturalness::from_styles(&[vec![1.0, 2.0]]).unwrap();
+        assert!(n.distance(&[1.0, 2.0]) < 1e-12);
+        assert!((n.distance(&[1.001, 2.0]) - 1e3).abs() < 1.0);
+        assert!(Naturalness::from_styles(&[vec![1.0, f64::NAN]]).is_err());
+        assert!(Naturalness::from_styles(&[vec![1.0], vec![f64::INFINITY]]).is_err());
+        assert!(Naturalness::from_styles::<Vec<f64>>(&[vec![]]).is_err());
     }
 }
