@@ -6,17 +6,22 @@
 //! distance; obstacle: clearance), its time and whether it is met, then the motion's
 //! joint-limit margin and the style's naturalness (Mahalanobis distance to the
 //! demonstrations' styles). Exit code 0 when every target is met, 2 when one is not.
+//!
+//! It also scores the style on the engine chosen by `--backend` (f32, the arithmetic of
+//! `sweep`) and prints that engine's score per target next to the f64 measures, with the
+//! backend and adapter. The exit code is decided by the f64 measures only.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use sdmp::arm::Arm;
+use sdmp::engine::{self, BackendInfo, Batch, Problem, RolloutSetup, Score};
 use sdmp::model::Model;
 use sdmp::rollout::{rollout, RolloutSpec, StyleSchedule};
 use sdmp::task::{self, Naturalness, Target};
 use sdmp::{Error, Result};
 
-use crate::common::parse_list;
+use crate::common::{parse_list, BackendChoice};
 
 /// Flags of `sdmp-sweep eval`.
 #[derive(clap::Args, Debug)]
@@ -59,9 +64,58 @@ pub struct Args {
     /// Tip link of the chain in the URDF (default: its only leaf link).
     #[arg(long, value_name = "LINK", requires = "arm")]
     pub tip: Option<String>,
+    /// Engine that also scores the style (f32, as `sweep` does); its score is printed
+    /// next to the f64 reference measures, which alone decide the exit code.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+fn engine_choice(choice: BackendChoice) -> engine::BackendChoice {
+    match choice {
+        BackendChoice::Auto => engine::BackendChoice::Auto,
+        BackendChoice::Gpu => engine::BackendChoice::Gpu,
+        BackendChoice::Cpu => engine::BackendChoice::Cpu,
+    }
+}
+
+/// Scores `style` on the engine of `choice`, one [`Score`] per target.
+fn engine_scores(
+    choice: BackendChoice,
+    model: &Model,
+    arm: &Arm,
+    sp: &RolloutSpec,
+    style: &[f64],
+    targets: &[Target],
+) -> Result<(BackendInfo, Vec<Score>)> {
+    let (mut eng, note) = engine::select_backend(engine_choice(choice))?;
+    if let Some(n) = note {
+        eprintln!("{n}");
+    }
+    let setup = RolloutSetup {
+        y0: sp.y0.clone(),
+        goal: sp.goal.clone(),
+        tau: sp.tau,
+        dt: sp.dt,
+        steps: sp.steps(),
+    };
+    let styles: Vec<f32> = style.iter().map(|&v| v as f32).collect();
+    let mut scores = Vec::with_capacity(targets.len());
+    for t in targets {
+        let problem = Problem::new(
+            model,
+            Some(arm),
+            sdmp::sweep::engine_objective(t),
+            setup.clone(),
+        )?;
+        let s = eng.score(&problem, &Batch::new(&styles))?;
+        scores.push(*s.first().ok_or_else(|| {
+            Error::invalid("--backend", "the engine returned no score for the rollout")
+        })?);
+    }
+    Ok((eng.info(), scores))
 }
 
 /// The measures of one target.
@@ -120,6 +174,11 @@ fn fmt_num(v: f64) -> String {
     }
 }
 
+/// A JSON string literal.
+fn json_str(s: &str) -> String {
+    serde_json::Value::String(s.to_string()).to_string()
+}
+
 /// Runs `sdmp-sweep eval`.
 pub fn run(a: Args) -> Result<ExitCode> {
     let targets = sdmp::io::target::load(&a.target)?;
@@ -153,6 +212,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         StyleSchedule::Keyframes(k) => k[0].style.clone(),
     };
     let traj = rollout(&model, &sp)?;
+    let (info, scores) = engine_scores(a.backend, &model, &arm, &sp, &style, &targets)?;
     let n = traj.len();
     let mut elbow = Vec::with_capacity(n);
     let mut tip = Vec::with_capacity(n);
@@ -192,13 +252,31 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 )
             })
             .collect();
+        let engine_items: Vec<String> = reports
+            .iter()
+            .zip(&scores)
+            .map(|(r, s)| {
+                format!(
+                    "{{\"kind\": \"{}\", \"measure\": {}, \"time\": {}, \"limit_margin\": {}, \"diverged\": {}}}",
+                    r.target.kind(),
+                    fmt_num(s.measure as f64),
+                    fmt_num(s.time as f64),
+                    fmt_num(s.limit_margin as f64),
+                    s.diverged()
+                )
+            })
+            .collect();
         println!(
-            "{{\"style\": [{}], \"duration\": {}, \"samples\": {n}, \"targets\": [{}], \"limit_margin\": {}, \"naturalness\": {}, \"all_met\": {all_met}}}",
+            "{{\"style\": [{}], \"duration\": {}, \"samples\": {n}, \"targets\": [{}], \"limit_margin\": {}, \"naturalness\": {}, \"all_met\": {all_met}, \"backend\": {}, \"adapter\": {}, \"device_type\": {}, \"engine_score\": [{}]}}",
             style.iter().map(|v| format!("{v}")).collect::<Vec<_>>().join(", "),
             sp.duration,
             items.join(", "),
             fmt_num(margin),
-            fmt_num(naturalness)
+            fmt_num(naturalness),
+            json_str(&info.backend),
+            json_str(&info.adapter),
+            json_str(&info.device_type),
+            engine_items.join(", ")
         );
     } else {
         println!(
@@ -240,6 +318,24 @@ pub fn run(a: Args) -> Result<ExitCode> {
         println!(
             "naturalness (Mahalanobis distance to the demonstrations' styles) {naturalness:.3}"
         );
+        println!(
+            "engine {} ({}, {}), f32:",
+            info.backend, info.adapter, info.device_type
+        );
+        for (r, s) in reports.iter().zip(&scores) {
+            let name = match &r.target {
+                Target::Ball(_) => "miss",
+                Target::Obstacle(_) => "clearance",
+            };
+            println!(
+                "  {} {name} {:.4} m at t = {:.3} s, limit margin {:.4} rad{}",
+                r.target.kind(),
+                s.measure,
+                s.time,
+                s.limit_margin,
+                if s.diverged() { ", DIVERGED" } else { "" }
+            );
+        }
     }
     Ok(if all_met {
         ExitCode::SUCCESS

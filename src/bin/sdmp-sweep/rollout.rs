@@ -1,14 +1,20 @@
 //! `sdmp-sweep rollout`: one style (or one demonstration's setup) -> trajectory CSV.
+//!
+//! By default (`--backend cpu`) the trajectory is the f64 reference rollout. With
+//! `--backend gpu` (or `auto` finding an adapter) the positions are the GPU engine's f32
+//! trajectory (the shader's arithmetic); velocities are then central finite differences
+//! of those positions (one-sided at the ends). Style keyframes are f64-only.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use sdmp::engine::{self, BackendInfo, Batch, Engine, Objective, Problem, RolloutSetup};
 use sdmp::io::trajectory::{write_csv, ExtraColumns};
 use sdmp::model::Model;
-use sdmp::rollout::{rollout, Keyframe, RolloutSpec, StyleSchedule};
+use sdmp::rollout::{rollout, Keyframe, RolloutSpec, StyleSchedule, Trajectory};
 use sdmp::{Error, Result};
 
-use crate::common::parse_list;
+use crate::common::{parse_list, BackendChoice};
 
 /// Flags of `sdmp-sweep rollout`.
 #[derive(clap::Args, Debug)]
@@ -47,6 +53,86 @@ pub struct Args {
     /// Where to write the trajectory CSV (t, positions, velocities[, tip and elbow]).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
+    /// Who integrates: `cpu` (default) is the f64 reference path. `gpu` takes the
+    /// positions from the GPU engine's f32 trajectory (the shader's arithmetic), with
+    /// velocities as central finite differences of those f32 positions (one-sided at the
+    /// ends); `auto` does that when a GPU adapter exists, else falls back to f64. The
+    /// backend and adapter are printed on stderr. `--keyframe` needs `cpu`.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Cpu)]
+    pub backend: BackendChoice,
+}
+
+/// The f32 trajectory of the GPU engine for `sp` (constant style only), with finite
+/// difference velocities and accelerations.
+fn engine_trajectory(eng: &mut dyn Engine, model: &Model, sp: &RolloutSpec) -> Result<Trajectory> {
+    let style = match &sp.style {
+        StyleSchedule::Constant(s) => s,
+        StyleSchedule::Keyframes(_) => {
+            return Err(Error::invalid(
+                "--keyframe",
+                "style keyframes are rolled out by the f64 path only; use --backend cpu",
+            ))
+        }
+    };
+    let steps = sp.steps();
+    let problem = Problem::new(
+        model,
+        None,
+        Objective::Joint,
+        RolloutSetup {
+            y0: sp.y0.clone(),
+            goal: sp.goal.clone(),
+            tau: sp.tau,
+            dt: sp.dt,
+            steps,
+        },
+    )?;
+    let styles: Vec<f32> = style.iter().map(|&v| v as f32).collect();
+    let y = eng
+        .trajectories(&problem, &Batch::new(&styles), &[0])?
+        .into_iter()
+        .next()
+        .ok_or_else(|| Error::invalid("--backend", "the engine returned no trajectory"))?;
+    let d = model.dofs();
+    let n = steps + 1;
+    if y.len() != n * d {
+        return Err(Error::Dimension {
+            what: "engine trajectory".into(),
+            expected: n * d,
+            got: y.len(),
+        });
+    }
+    let positions: Vec<f64> = y.iter().map(|&v| v as f64).collect();
+    let velocities = finite_diff(&positions, n, d, sp.dt);
+    let accelerations = finite_diff(&velocities, n, d, sp.dt);
+    Ok(Trajectory {
+        dof_names: model.dof_names.clone(),
+        t: (0..n).map(|k| k as f64 * sp.dt).collect(),
+        positions,
+        velocities,
+        accelerations,
+    })
+}
+
+/// Central differences of `x[k][d]` (n samples, step dt), one-sided at the ends.
+fn finite_diff(x: &[f64], n: usize, d: usize, dt: f64) -> Vec<f64> {
+    let mut v = vec![0.0; n * d];
+    if n < 2 {
+        return v;
+    }
+    for k in 0..n {
+        let (a, b, h) = if k == 0 {
+            (0, 1, dt)
+        } else if k == n - 1 {
+            (n - 2, n - 1, dt)
+        } else {
+            (k - 1, k + 1, 2.0 * dt)
+        };
+        for j in 0..d {
+            v[k * d + j] = (x[b * d + j] - x[a * d + j]) / h;
+        }
+    }
+    v
 }
 
 fn parse_keyframe(text: &str) -> Result<Keyframe> {
@@ -151,11 +237,43 @@ pub fn spec(a: &Args, model: &Model) -> Result<RolloutSpec> {
     Ok(sp)
 }
 
+fn produced_by(info: &BackendInfo) -> String {
+    format!(
+        "trajectory from the {} engine, f32 ({}, {}); velocities by finite differences",
+        info.backend, info.adapter, info.device_type
+    )
+}
+
 /// Runs `sdmp-sweep rollout`.
 pub fn run(a: Args) -> Result<ExitCode> {
     let model = Model::load(&a.model)?;
     let sp = spec(&a, &model)?;
-    let traj = rollout(&model, &sp)?;
+    let traj = match a.backend {
+        BackendChoice::Cpu => rollout(&model, &sp)?,
+        choice => {
+            if !a.keyframe.is_empty() {
+                return Err(Error::invalid(
+                    "--keyframe",
+                    "style keyframes are rolled out by the f64 path only; use --backend cpu (the default)",
+                ));
+            }
+            let (mut eng, note) = engine::select_backend(match choice {
+                BackendChoice::Gpu => engine::BackendChoice::Gpu,
+                _ => engine::BackendChoice::Auto,
+            })?;
+            if let Some(n) = note {
+                eprintln!("{n}");
+            }
+            let info = eng.info();
+            if info.backend == "gpu" {
+                eprintln!("{}", produced_by(&info));
+                engine_trajectory(eng.as_mut(), &model, &sp)?
+            } else {
+                eprintln!("trajectory from the f64 reference path (no GPU adapter)");
+                rollout(&model, &sp)?
+            }
+        }
+    };
     let extra = match &a.arm {
         None => None,
         Some(urdf) => {
