@@ -6,36 +6,18 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use sdmp::dmp::StepCoeffs;
-use sdmp::learn::{
-    learn, Demonstration, Demonstrations, KernelConfig, LearnConfig, Regressor, StyleCount,
-};
+use sdmp::learn::{learn, KernelConfig, LearnConfig, Regressor, StyleCount};
 use sdmp::model::Model;
 use sdmp::rollout::batch::{self, FinalState, GoalSpec};
+
+mod common;
 
 const N: usize = 65_536;
 const STEPS: usize = 1000;
 
-/// 15 synthetic 4-DoF demos (different amplitudes, phases and durations).
+/// The W1 model: J = 3, 30 kernels, learned (LS) from the 15 synthetic 4-DoF demos.
 fn w1_model() -> Model {
-    let demos = (0..15)
-        .map(|m| {
-            let dur = 1.0 + 0.05 * m as f64;
-            let t: Vec<f64> = (0..1000).map(|c| dur * c as f64 / 999.0).collect();
-            let mut y = Vec::with_capacity(4000);
-            for &tt in &t {
-                let u = tt / dur;
-                for d in 0..4 {
-                    let a = 0.3 + 0.05 * ((m * (d + 1)) % 7) as f64;
-                    y.push(
-                        a * (std::f64::consts::PI * u * (1.0 + d as f64)).sin() * (1.0 - u)
-                            + 0.2 * d as f64 * u,
-                    );
-                }
-            }
-            Demonstration::new(format!("d{m}"), 4, t, y).unwrap()
-        })
-        .collect();
-    let demos = Demonstrations::new((1..=4).map(|d| format!("q{d}")).collect(), demos).unwrap();
+    let demos = common::synthetic_demos();
     let cfg = LearnConfig {
         styles: StyleCount::Fixed(3),
         kernels: KernelConfig {

@@ -2,29 +2,9 @@
 //! GPU engine's f32 positions vs the f64 reference, and keyframes being f64-only.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_sdmp-sweep"))
-}
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn gpu_present() -> bool {
-    match sdmp::engine::gpu::GpuEngine::new() {
-        Ok(_) => true,
-        Err(e) => {
-            assert!(
-                std::env::var("CI").map_or(true, |v| v != "true"),
-                "CI=true but no GPU adapter: {e}"
-            );
-            eprintln!("notice: no GPU adapter ({e}); GPU test skipped");
-            false
-        }
-    }
-}
+mod common;
+use common::{bin, gpu_present, root};
 
 /// Learns the swing demonstrations into `dir/m.json`.
 fn learn(dir: &Path) -> PathBuf {

@@ -1,11 +1,9 @@
 //! The `learn`, `rollout` and `style` subcommands end to end through the binary.
 
 use std::path::Path;
-use std::process::Command;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_sdmp-sweep"))
-}
+mod common;
+use common::bin;
 
 /// Six 2-DoF demos of different amplitude and duration, as CSV files in `dir`.
 fn write_demos(dir: &Path) -> Vec<Vec<[f64; 3]>> {
@@ -296,10 +294,6 @@ fn bad_flags_and_files_fail_with_clear_messages() {
 fn rollout_with_arm_adds_tip_and_elbow_columns() {
     let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/arm4.urdf");
     let swing = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/demos/swing");
-    if !urdf.exists() || !swing.exists() {
-        eprintln!("notice: examples/arm4.urdf or examples/demos/swing missing; skipping");
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let model = dir.path().join("m.json");
     let out = bin()

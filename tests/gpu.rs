@@ -19,18 +19,8 @@ use sdmp::engine::workload::{self, WorkloadKind};
 use sdmp::engine::{Batch, Engine, Objective, Problem, Score};
 use sdmp::rollout::{rollout, RolloutSpec, StyleSchedule};
 
-fn gpu(config: GpuConfig) -> Option<GpuEngine> {
-    match GpuEngine::with_config(config) {
-        Ok(g) => Some(g),
-        Err(e) => {
-            if std::env::var("CI").is_ok_and(|v| v == "true") {
-                panic!("CI=true but no usable GPU adapter: {e}");
-            }
-            eprintln!("notice: skipping GPU test, no adapter: {e}");
-            None
-        }
-    }
-}
+mod common;
+use common::gpu_engine as gpu;
 
 fn problem(kind: WorkloadKind, steps: usize) -> Problem {
     workload::problem(&workload::synthetic_model(), &Arm::builtin(), kind, steps).unwrap()

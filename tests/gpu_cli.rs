@@ -2,27 +2,10 @@
 //! a clear error for `--backend gpu` when no adapter matches, and `all` falling back to
 //! the CPU with a notice. `select_backend` picks what it says.
 
-use std::process::Command;
-
 use sdmp::engine::{select_backend, BackendChoice};
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_sdmp-sweep"))
-}
-
-fn gpu_present() -> bool {
-    match sdmp::engine::gpu::GpuEngine::new() {
-        Ok(_) => true,
-        Err(e) => {
-            assert!(
-                std::env::var("CI").map_or(true, |v| v != "true"),
-                "CI=true but no GPU adapter: {e}"
-            );
-            eprintln!("notice: no GPU adapter ({e}); GPU parts skipped");
-            false
-        }
-    }
-}
+mod common;
+use common::{bin, gpu_present};
 
 #[test]
 fn bench_validate_writes_json_with_every_backend_and_workload() {

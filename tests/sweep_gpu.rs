@@ -10,7 +10,9 @@
 
 use sdmp::arm::Arm;
 use sdmp::engine::cpu::CpuEngine;
-use sdmp::engine::gpu::GpuEngine;
+use sdmp::engine::gpu::GpuConfig;
+
+mod common;
 use sdmp::learn::{learn, Demonstration, Demonstrations, LearnConfig, StyleCount};
 use sdmp::sweep::{self, rng::Rng, SweepConfig};
 use sdmp::task::{Ball, Target};
@@ -53,15 +55,8 @@ fn demos() -> Demonstrations {
 
 #[test]
 fn gpu_and_cpu_sweeps_agree_on_the_best_style() {
-    let mut gpu = match GpuEngine::new() {
-        Ok(g) => g,
-        Err(e) => {
-            if std::env::var("CI").is_ok_and(|v| v == "true") {
-                panic!("CI=true but no GPU adapter: {e}");
-            }
-            eprintln!("notice: no GPU adapter ({e}); skipping the GPU sweep comparison");
-            return;
-        }
+    let Some(mut gpu) = common::gpu_engine(GpuConfig::default()) else {
+        return;
     };
     let model = learn(
         &demos(),
