@@ -1,0 +1,93 @@
+//! The best styles that `sdmp-sweep --backend cpu` finds on the three example targets,
+//! pinned to 1e-9 with the values measured before the v0.2 restructuring (issue 8), with
+//! their exit codes. A refactor that changes any search arithmetic fails here; a change
+//! that alters outputs on purpose regenerates these values and says so in its commit.
+
+mod common;
+
+use serde_json::Value;
+
+/// Runs the default sweep on `target` (CPU backend) and returns (exit code, best styles).
+fn best_styles(target: &str) -> (i32, Vec<Vec<f64>>) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("result.json");
+    let status = common::bin()
+        .current_dir(common::root())
+        .args(["--target", target, "--backend", "cpu", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let text = std::fs::read_to_string(&out).unwrap_or_else(|e| {
+        panic!(
+            "{target}: no result ({e}); stderr: {}",
+            String::from_utf8_lossy(&status.stderr)
+        )
+    });
+    let json: Value = serde_json::from_str(&text).unwrap();
+    let results = match json {
+        Value::Array(a) => a,
+        one => vec![one],
+    };
+    let styles = results
+        .iter()
+        .map(|r| {
+            r["best"]["style"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect()
+        })
+        .collect();
+    (status.status.code().unwrap(), styles)
+}
+
+fn check(target: &str, code: i32, expected: &[&[f64]]) {
+    let (got_code, got) = best_styles(target);
+    assert_eq!(got_code, code, "{target}: exit code");
+    assert_eq!(got.len(), expected.len(), "{target}: number of results");
+    for (k, (g, e)) in got.iter().zip(expected).enumerate() {
+        assert_eq!(g.len(), e.len(), "{target} result {k}: style length");
+        for (j, (a, b)) in g.iter().zip(e.iter()).enumerate() {
+            assert!(
+                (a - b).abs() <= 1e-9,
+                "{target} result {k} s_{j}: got {a:.15}, pinned {b:.15}"
+            );
+        }
+    }
+}
+
+#[test]
+fn ball_best_style_is_pinned() {
+    check("examples/ball.json", BALL_CODE, BALL);
+}
+
+#[test]
+fn obstacle_best_style_is_pinned() {
+    check("examples/obstacle.json", OBSTACLE_CODE, OBSTACLE);
+}
+
+#[test]
+fn many_targets_best_styles_are_pinned() {
+    check("examples/targets.json", TARGETS_CODE, TARGETS);
+}
+
+// Measured with `sdmp-sweep --target examples/<name>.json --backend cpu` at commit adaea04
+// (v0.1, before the restructuring).
+const BALL_CODE: i32 = 0;
+const BALL: &[&[f64]] = &[&[
+    0.25481919997675817,
+    0.26013959587140556,
+    0.26877567276824393,
+]];
+const OBSTACLE_CODE: i32 = 0;
+const OBSTACLE: &[&[f64]] = &[&[0.2581142783164978, 0.006609192118048668]];
+const TARGETS_CODE: i32 = 0;
+const TARGETS: &[&[f64]] = &[
+    &[
+        0.25715944170951843,
+        0.13081711530685425,
+        -0.13364717364311218,
+    ],
+    &[0.2581142783164978, 0.006609192118048668],
+];
