@@ -447,6 +447,474 @@ fn make_reach(arm: &Arm, dir: &Path, rng: &mut XorShift) -> Result<(), String> {
     std::fs::write(dir.join("manifest.json"), manifest).map_err(|e| e.to_string())
 }
 
+// ---------------------------------------------------------------- strikes
+
+/// Seed of the strikes set (its own stream, so swing/ and reach/ stay byte-identical).
+const STRIKE_SEED: u64 = 0x5d3e_2026_0009;
+/// Sample interval of the strikes (500 Hz).
+const STRIKE_DT: f64 = 0.002;
+/// Strikes per recording session.
+const SESSION_SIZES: [usize; 4] = [9, 8, 9, 8];
+/// Each session's start (ready) posture, as a joint offset from the backswing posture of
+/// the region centre (rad), and a task offset of the racket from that backswing (m): the
+/// sessions differ mostly in elbow swivel and wrist posture.
+const SESSION_START_OFFSETS: [([f64; 7], [f64; 3]); 4] = [
+    ([0.04, 0.0, -0.05, 0.0, 0.06, -0.04, 0.05], [-0.02, -0.01, -0.03]),
+    ([-0.08, 0.0, 0.12, 0.0, -0.10, 0.08, -0.12], [-0.03, 0.0, -0.04]),
+    ([0.10, 0.0, -0.22, 0.0, 0.25, 0.12, 0.20], [-0.01, -0.02, -0.05]),
+    ([-0.12, 0.0, 0.25, 0.0, -0.30, -0.15, -0.28], [-0.04, 0.01, -0.02]),
+];
+/// Ball-region centre of each session (the ball machine was moved a little), m.
+const SESSION_BALL_SHIFT: [[f64; 3]; 4] = [
+    [0.0, 0.0, 0.0],
+    [0.02, 0.03, -0.02],
+    [-0.02, -0.04, 0.03],
+    [0.01, 0.02, 0.02],
+];
+/// Centre of the design hitting region, m (world frame of examples/arm7.urdf).
+const STRIKE_BALL_CENTRE: [f64; 3] = [0.72, -0.22, 1.02];
+/// Half-widths of the design hitting region, m.
+const STRIKE_BALL_HALF: [f64; 3] = [0.06, 0.12, 0.09];
+/// Guessed hitting posture at the region centre (seed of the IK).
+const STRIKE_HIT_GUESS: [f64; 7] = [-0.30, 0.55, 0.20, 1.35, 0.10, 0.45, 0.30];
+/// The demonstrator's wrist cocking at the backswing, rad per metre of backswing.
+const BACK_COCK: [f64; 7] = [0.0, 0.0, 0.0, 0.0, -0.6, -0.5, -0.8];
+/// Swing direction in task space (back-right-low to front-left-high), normalised in use.
+const SWING_DIR: [f64; 3] = [0.70, 0.60, 0.38];
+/// Follow-through length relative to a mirrored swing (1: the second half of a minimum-jerk profile).
+const FOLLOW: f64 = 0.8;
+/// Velocity limits of examples/arm7.urdf, rad/s (the strikes stay under 80 % of them).
+const ARM7_VELOCITY: [f64; 7] = [4.0, 4.0, 5.0, 5.0, 8.0, 8.0, 10.0];
+/// Encoder resolution per joint, rad (4096 counts per motor turn over the WAM's gear ratios).
+const ENCODER_RES: [f64; 7] = [
+    3.65e-5, 5.43e-5, 5.43e-5, 8.52e-5, 1.58e-4, 1.58e-4, 1.03e-4,
+];
+
+/// Quintic Hermite segment with zero end accelerations: position at `s` in [0, 1] of a
+/// segment of phase length `h` from `(p0, v0)` to `(p1, v1)` (velocities per unit phase).
+fn hermite5(p0: f64, v0: f64, p1: f64, v1: f64, h: f64, s: f64) -> f64 {
+    let (s2, s3) = (s * s, s * s * s);
+    let (s4, s5) = (s3 * s, s3 * s2);
+    let h0 = 1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5;
+    let h1 = s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5;
+    let h4 = -4.0 * s3 + 7.0 * s4 - 3.0 * s5;
+    let h5 = 10.0 * s3 - 15.0 * s4 + 6.0 * s5;
+    p0 * h0 + h * v0 * h1 + h * v1 * h4 + p1 * h5
+}
+
+/// Position IK nearest a preferred posture: the Gauss-Newton iteration of
+/// `min |q - r|^2 s.t. tip(q) = target`, `q <- q + J^+ e + (I - J^+ J)(r - q)`; smooth in
+/// `target` and `r`, so strikes built from it vary smoothly with their latent factors.
+fn ik_near(arm: &Arm, target: [f64; 3], r: &[f64]) -> Result<Vec<f64>, String> {
+    let n = arm.dof();
+    let mut q = r.to_vec();
+    for _ in 0..200 {
+        let tip = arm.fk(&q).tip;
+        let e = nalgebra::Vector3::new(target[0] - tip[0], target[1] - tip[1], target[2] - tip[2]);
+        let j = arm.position_jacobian(&q);
+        let inv = (&j * j.transpose())
+            .try_inverse()
+            .ok_or("singular Jacobian")?;
+        let pinv = j.transpose() * inv;
+        let proj = nalgebra::DMatrix::<f64>::identity(n, n) - &pinv * &j;
+        let pull = nalgebra::DVector::from_iterator(n, (0..n).map(|i| r[i] - q[i]));
+        let dq = &pinv * e + proj * pull;
+        let m = dq.amax();
+        let scale = if m > 0.3 { 0.3 / m } else { 1.0 };
+        for i in 0..n {
+            q[i] += scale * dq[i];
+        }
+        if e.norm() < 1e-11 && m < 1e-10 {
+            return Ok(q);
+        }
+    }
+    let tip = arm.fk(&q).tip;
+    let err = (0..3).map(|a| (tip[a] - target[a]).powi(2)).sum::<f64>().sqrt();
+    if err < 1e-8 {
+        Ok(q)
+    } else {
+        Err(format!("IK to {target:?} left {err:.2e} m"))
+    }
+}
+
+/// First-order map of task displacements to joint displacements at `q` (`J^+`, n x 3).
+fn pinv_at(arm: &Arm, q: &[f64]) -> Result<nalgebra::DMatrix<f64>, String> {
+    let j = arm.position_jacobian(q);
+    let inv = (&j * j.transpose())
+        .try_inverse()
+        .ok_or("singular Jacobian")?;
+    Ok(nalgebra::DMatrix::from_fn(q.len(), 3, |r, c| {
+        (j.transpose() * inv)[(r, c)]
+    }))
+}
+
+fn affine_posture(q0: &[f64], pinv: &nalgebra::DMatrix<f64>, delta: [f64; 3]) -> Vec<f64> {
+    (0..q0.len())
+        .map(|i| q0[i] + (0..3).map(|a| pinv[(i, a)] * delta[a]).sum::<f64>())
+        .collect()
+}
+
+/// One planned strike: a stretched minimum-jerk profile through three via postures.
+struct Strike {
+    qs: Vec<f64>,
+    qb: Vec<f64>,
+    qh: Vec<f64>,
+    qe: Vec<f64>,
+    /// dq/du at the hit
+    vh: Vec<f64>,
+    ub: f64,
+    uh: f64,
+    duration: f64,
+    /// noise[d][m] amplitude of smooth mode m+1 of joint d
+    noise: Vec<[f64; 3]>,
+}
+
+impl Strike {
+    /// Posture at phase `u` in [0, 1].
+    fn at(&self, u: f64) -> Vec<f64> {
+        let u = u.clamp(0.0, 1.0);
+        (0..self.qs.len())
+            .map(|d| {
+                let base = if u <= self.ub {
+                    hermite5(self.qs[d], 0.0, self.qb[d], 0.0, self.ub, u / self.ub)
+                } else if u <= self.uh {
+                    let h = self.uh - self.ub;
+                    hermite5(self.qb[d], 0.0, self.qh[d], self.vh[d], h, (u - self.ub) / h)
+                } else {
+                    let h = 1.0 - self.uh;
+                    hermite5(self.qh[d], self.vh[d], self.qe[d], 0.0, h, (u - self.uh) / h)
+                };
+                let shape = 16.0 * u * u * (1.0 - u) * (1.0 - u);
+                let n: f64 = (0..3)
+                    .map(|m| self.noise[d][m] * ((m + 1) as f64 * std::f64::consts::PI * u).sin())
+                    .sum();
+                base + n * shape
+            })
+            .collect()
+    }
+
+    /// Tip speed (m/s) at phase u, by a central difference.
+    fn tip_speed(&self, arm: &Arm, u: f64) -> f64 {
+        let h = 1e-5;
+        let a = arm.fk(&self.at(u - h)).tip;
+        let b = arm.fk(&self.at(u + h)).tip;
+        let d = (0..3).map(|k| (b[k] - a[k]).powi(2)).sum::<f64>().sqrt();
+        d / (2.0 * h * self.duration)
+    }
+
+    /// Phase of the peak tip speed (dense scan, then golden-section refinement).
+    fn peak_speed_phase(&self, arm: &Arm) -> f64 {
+        let n = 2000;
+        let mut best = (0.0, 0.0);
+        for k in 1..n {
+            let u = k as f64 / n as f64;
+            let v = self.tip_speed(arm, u);
+            if v > best.1 {
+                best = (u, v);
+            }
+        }
+        let (mut a, mut b) = (best.0 - 1.0 / n as f64, best.0 + 1.0 / n as f64);
+        let g = (5f64.sqrt() - 1.0) / 2.0;
+        for _ in 0..60 {
+            let (c, d) = (b - g * (b - a), a + g * (b - a));
+            if self.tip_speed(arm, c) > self.tip_speed(arm, d) {
+                b = d;
+            } else {
+                a = c;
+            }
+        }
+        (a + b) / 2.0
+    }
+
+    /// Peak joint speed over the motion divided by the velocity limit, worst joint.
+    fn velocity_ratio(&self) -> f64 {
+        let n = 1000;
+        let mut worst: f64 = 0.0;
+        let mut prev = self.at(0.0);
+        for k in 1..=n {
+            let q = self.at(k as f64 / n as f64);
+            for d in 0..q.len() {
+                let v = (q[d] - prev[d]).abs() * n as f64 / self.duration;
+                worst = worst.max(v / ARM7_VELOCITY[d]);
+            }
+            prev = q;
+        }
+        worst
+    }
+}
+
+/// Encoder reading of a posture: small white noise, then quantised to the resolution.
+fn encoder(q: &[f64], rng: &mut XorShift) -> Vec<f64> {
+    q.iter()
+        .zip(ENCODER_RES)
+        .map(|(v, res)| {
+            // approximately normal: sum of 4 uniforms, sd 0.5 res
+            let w: f64 = (0..4).map(|_| rng.uniform() - 0.5).sum::<f64>() * res * 0.5 * 3f64.sqrt();
+            ((v + w) / res).round() * res
+        })
+        .collect()
+}
+
+fn write_csv6(path: &Path, names: &[String], rows: &[(f64, Vec<f64>)]) -> std::io::Result<()> {
+    let mut s = String::from("t");
+    for n in names {
+        s.push(',');
+        s.push_str(n);
+    }
+    s.push('\n');
+    for (t, q) in rows {
+        write!(s, "{t:.6}").unwrap();
+        for v in q {
+            write!(s, ",{v:.6}").unwrap();
+        }
+        s.push('\n');
+    }
+    std::fs::write(path, s)
+}
+
+/// Which irregular sample interval strike `m` (0-based) carries.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Irregular {
+    None,
+    /// One sample lost (a 4 ms interval).
+    Dropped,
+    /// Two consecutive samples lost (a 6 ms interval).
+    DroppedTwo,
+    /// One sample stamped (and read) 0.7 ms late.
+    Jittered,
+}
+
+fn irregular_of(m: usize) -> Irregular {
+    match m {
+        2 | 12 | 25 => Irregular::Dropped,
+        17 => Irregular::DroppedTwo,
+        6 | 21 | 31 => Irregular::Jittered,
+        _ => Irregular::None,
+    }
+}
+
+/// Writes the strikes set; returns nothing but the files.
+fn make_strikes(arm: &Arm, dir: &Path) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let mut rng = XorShift(STRIKE_SEED);
+    let names: Vec<String> = arm.joint_names().to_vec();
+    let n = arm.dof();
+    let norm = SWING_DIR.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let sdir = SWING_DIR.map(|v| v / norm);
+    // Nominal hitting and backswing postures and their first-order task maps: the
+    // demonstrator's preferred postures for a ball b (the IK then makes them exact).
+    let b0 = STRIKE_BALL_CENTRE;
+    let qh0 = ik_near(arm, b0, &STRIKE_HIT_GUESS).map_err(|e| format!("strikes hit centre: {e}"))?;
+    let ph = pinv_at(arm, &qh0)?;
+    // The backswing of the region centre, and the sessions' start postures around it.
+    let back_of = |qh: &[f64], ball: [f64; 3], p_back: [f64; 3], extra: &[f64]| {
+        let p = pinv_at(arm, qh)?;
+        let d_back = (0..3).map(|a| (p_back[a] - ball[a]).powi(2)).sum::<f64>().sqrt();
+        let mut rb = affine_posture(qh, &p, [p_back[0] - ball[0], p_back[1] - ball[1], p_back[2] - ball[2]]);
+        for d in 0..n {
+            rb[d] += BACK_COCK[d] * d_back + extra[d];
+        }
+        ik_near(arm, p_back, &rb)
+    };
+    let d0 = 0.18;
+    let pb0 = [b0[0] - d0 * sdir[0], b0[1] - d0 * sdir[1], b0[2] - d0 * sdir[2]];
+    let qb0 = back_of(&qh0, b0, pb0, &[0.0; 7]).map_err(|e| format!("strikes backswing centre: {e}"))?;
+    let mut starts: Vec<Vec<f64>> = Vec::new();
+    for (k, (dq, dp)) in SESSION_START_OFFSETS.iter().enumerate() {
+        let r: Vec<f64> = (0..n).map(|d| qb0[d] + dq[d]).collect();
+        let tip = [pb0[0] + dp[0], pb0[1] + dp[1], pb0[2] + dp[2]];
+        let q = ik_near(arm, tip, &r).map_err(|e| format!("session {} start: {e}", k + 1))?;
+        starts.push(q.iter().map(|v| r4(*v)).collect());
+    }
+    let qs_mean: Vec<f64> = (0..n)
+        .map(|d| {
+            starts
+                .iter()
+                .zip(SESSION_SIZES)
+                .map(|(q, k)| q[d] * k as f64)
+                .sum::<f64>()
+                / SESSION_SIZES.iter().sum::<usize>() as f64
+        })
+        .collect();
+
+    let mut entries = Vec::new();
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    let mut m = 0usize;
+    for (session, &size) in SESSION_SIZES.iter().enumerate() {
+        let qs = starts[session].clone();
+        for k in 0..size {
+            // latent factors: ball (stratified over the session's region) and tempo
+            let cell = |i: usize, cells: usize, rng: &mut XorShift| {
+                -1.0 + 2.0 * (i as f64 + rng.range(0.1, 0.9)) / cells as f64
+            };
+            let ball_design = [
+                b0[0] + SESSION_BALL_SHIFT[session][0] + STRIKE_BALL_HALF[0] * rng.range(-1.0, 1.0),
+                b0[1] + SESSION_BALL_SHIFT[session][1] + STRIKE_BALL_HALF[1] * cell(k % 3, 3, &mut rng),
+                b0[2] + SESSION_BALL_SHIFT[session][2] + STRIKE_BALL_HALF[2] * rng.range(-1.0, 1.0),
+            ];
+            let tempo = (k as f64 + rng.range(0.0, 1.0)) / size as f64;
+            let duration = r4(0.36 + 0.58 * tempo + rng.range(-0.01, 0.01));
+            // backswing: longer for slower strikes, higher for higher balls
+            let dz = ball_design[2] - b0[2];
+            let d_back = 0.16 + 0.12 * tempo;
+            let p_back = [
+                ball_design[0] - d_back * sdir[0],
+                ball_design[1] - d_back * sdir[1],
+                ball_design[2] - d_back * sdir[2] - 0.25 * dz,
+            ];
+            let delta_h = [
+                ball_design[0] - b0[0],
+                ball_design[1] - b0[1],
+                ball_design[2] - b0[2],
+            ];
+            // preferred hitting posture: first-order map plus habits (wrist roll with height,
+            // base yaw with lateral position), then exact IK
+            let mut rh = affine_posture(&qh0, &ph, delta_h);
+            rh[6] += 1.5 * dz;
+            rh[0] += 0.4 * delta_h[1];
+            let jitter = |rng: &mut XorShift, s: f64| -> Vec<f64> {
+                (0..n).map(|_| rng.range(-s, s)).collect()
+            };
+            let jh = jitter(&mut rng, 0.012);
+            let jb = jitter(&mut rng, 0.015);
+            let je = jitter(&mut rng, 0.015);
+            for d in 0..n {
+                rh[d] += jh[d];
+            }
+            let qh = ik_near(arm, ball_design, &rh).map_err(|e| format!("strike {}: {e}", m + 1))?;
+            let extra: Vec<f64> = (0..n).map(|d| 0.2 * (qs[d] - qs_mean[d]) + jb[d]).collect();
+            let qb = back_of(&qh, ball_design, p_back, &extra).map_err(|e| format!("strike {}: {e}", m + 1))?;
+            // the backswing phase: long enough that the approach stays under 60 % of
+            // every velocity limit
+            let need = (0..n)
+                .map(|d| 1.875 * (qb[d] - qs[d]).abs() / (0.6 * ARM7_VELOCITY[d] * duration))
+                .fold(0.0, f64::max);
+            // ... and slow enough that its racket speed stays under 75 % of the hit's
+            let span = 0.30 - 0.03 * tempo;
+            let tip_b = arm.fk(&qb).tip;
+            let tip_s = arm.fk(&qs).tip;
+            let approach = (0..3).map(|a| (tip_b[a] - tip_s[a]).powi(2)).sum::<f64>().sqrt();
+            let need_tip = approach * span / (0.75 * d_back);
+            let ub = (0.30 - 0.04 * tempo).max(need).max(need_tip).min(0.45);
+            let uh = ub + span;
+            let vh: Vec<f64> = (0..n).map(|d| 1.875 * (qh[d] - qb[d]) / (uh - ub)).collect();
+            // the follow-through brakes a little harder than the swing accelerated
+            let qe: Vec<f64> = (0..n)
+                .map(|d| qh[d] + FOLLOW * vh[d] * (1.0 - uh) / 1.875 + je[d])
+                .collect();
+            let strike = Strike {
+                qs: qs.clone(),
+                qb,
+                qh,
+                qe,
+                vh,
+                ub,
+                uh,
+                duration,
+                noise: random_noise(&mut rng, n),
+            };
+            // samples: 500 Hz from t = 0; a few irregular intervals
+            let count = (duration / STRIKE_DT).round() as usize;
+            let irregular = irregular_of(m);
+            let mid = count / 2 + (rng.uniform() * 20.0) as usize;
+            let mut rows = Vec::with_capacity(count + 1);
+            for c in 0..=count {
+                let mut t = c as f64 * STRIKE_DT;
+                match irregular {
+                    Irregular::Dropped if c == mid => continue,
+                    Irregular::DroppedTwo if c == mid || c == mid + 1 => continue,
+                    Irregular::Jittered if c == mid => t += 0.0007,
+                    _ => {}
+                }
+                let t = (t * 1e6).round() / 1e6;
+                let q = strike.at(t / (count as f64 * STRIKE_DT));
+                rows.push((t, encoder(&q, &mut rng)));
+            }
+            let motion_t = count as f64 * STRIKE_DT;
+            let strike = Strike {
+                duration: motion_t,
+                ..strike
+            };
+            let u_hit = strike.peak_speed_phase(arm);
+            let ball = arm.fk(&strike.at(u_hit)).tip;
+            let peak = strike.tip_speed(arm, u_hit);
+            let margin = (0..=400)
+                .map(|i| arm.limit_margin(&strike.at(i as f64 / 400.0)))
+                .fold(f64::INFINITY, f64::min);
+            if margin < 0.1 && std::env::var_os("STRIKES_DEBUG").is_none() {
+                return Err(format!("strike {}: joint-limit margin {margin:.3} rad", m + 1));
+            }
+            let vr = strike.velocity_ratio();
+            if (u_hit - strike.uh).abs() > 0.08 && std::env::var_os("STRIKES_DEBUG").is_none() {
+                return Err(format!(
+                    "strike {}: peak racket speed at phase {u_hit:.3}, not near the hit ({:.3})",
+                    m + 1,
+                    strike.uh
+                ));
+            }
+            if std::env::var_os("STRIKES_DEBUG").is_some() {
+                eprintln!("strike {:2} s{} T {:.3} tempo {:.2} peak {:.2} m/s vr {:.2} margin {:.2} ball {:?} uhit {:.3} uh {:.3} ub {:.3} qb {:?} qh {:?} qe {:?}", m + 1, session + 1, duration, tempo, peak, vr, margin, ball.map(r4), u_hit, strike.uh, strike.ub, strike.qb.iter().map(|v| r4(*v)).collect::<Vec<_>>(), strike.qh.iter().map(|v| r4(*v)).collect::<Vec<_>>(), strike.qe.iter().map(|v| r4(*v)).collect::<Vec<_>>());
+            } else if vr > 0.8 {
+                return Err(format!("strike {}: joint speed {:.0} % of the limit", m + 1, vr * 100.0));
+            }
+            for a in 0..3 {
+                lo[a] = lo[a].min(ball[a]);
+                hi[a] = hi[a].max(ball[a]);
+            }
+            let file = format!("strike{:02}.csv", m + 1);
+            write_csv6(&dir.join(&file), &names, &rows).map_err(|e| e.to_string())?;
+            let goal = &rows.last().expect("samples").1;
+            let irregular_note = match irregular {
+                Irregular::None => String::new(),
+                Irregular::Dropped => format!(", \"irregular\": \"sample {mid} dropped (4 ms interval)\""),
+                Irregular::DroppedTwo => format!(", \"irregular\": \"samples {mid}-{} dropped (6 ms interval)\"", mid + 1),
+                Irregular::Jittered => format!(", \"irregular\": \"sample {mid} stamped 0.7 ms late\""),
+            };
+            entries.push(format!(
+                "    {{\"file\": \"{file}\", \"session\": {}, \"ball\": {}, \"hit_time\": {}, \"peak_tip_speed\": {}, \"duration\": {}, \"samples\": {}, \"start\": {}, \"goal\": {}, \"tempo\": {}, \"limit_margin\": {}, \"velocity_ratio\": {}{irregular_note}}}",
+                session + 1,
+                vec_json(&ball),
+                r4(u_hit * motion_t),
+                r4(peak),
+                r4(motion_t),
+                rows.len(),
+                vec_json(&rows[0].1),
+                vec_json(goal),
+                r4(tempo),
+                r4(margin),
+                r4(vr),
+            ));
+            m += 1;
+        }
+    }
+    let sessions: Vec<String> = starts
+        .iter()
+        .zip(SESSION_SIZES)
+        .enumerate()
+        .map(|(k, (q, size))| {
+            let off = q.iter().zip(&qs_mean).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+            format!(
+                "    {{\"session\": {}, \"strikes\": {size}, \"start_posture\": {}, \"distance_from_pooled_start\": {}}}",
+                k + 1,
+                vec_json(q),
+                r4(off)
+            )
+        })
+        .collect();
+    let manifest = format!(
+        "{{\n  \"task\": \"strikes\",\n  \"arm\": \"examples/arm7.urdf\",\n  \"description\": \"table-tennis strikes of a WAM-like 7-DoF arm, four recording sessions with different start postures; each starts at rest, backswings, swings forward through the ball (ball = racket position at peak racket speed, at hit_time) and follows through to rest\",\n  \"seed\": {STRIKE_SEED},\n  \"rate_hz\": 500,\n  \"encoder_resolution\": {},\n  \"hitting_region\": {{\"min\": {}, \"max\": {}}},\n  \"design_region\": {{\"centre\": {}, \"half_width\": {}, \"note\": \"per-session centres shifted by up to 4 cm; latent factors: ball (3-D) and tempo (duration, backswing length, timing)\"}},\n  \"sessions\": [\n{}\n  ],\n  \"demos\": [\n{}\n  ]\n}}\n",
+        format!("[{}]", ENCODER_RES.iter().map(|v| format!("{v:e}")).collect::<Vec<_>>().join(", ")),
+        vec_json(&lo),
+        vec_json(&hi),
+        vec_json(&STRIKE_BALL_CENTRE),
+        vec_json(&STRIKE_BALL_HALF),
+        sessions.join(",\n"),
+        entries.join(",\n")
+    );
+    std::fs::write(dir.join("manifest.json"), manifest).map_err(|e| e.to_string())
+}
+
 // ---------------------------------------------------------------- check
 
 fn check(arm: &Arm, dir: &Path, targets: &[Target]) -> Result<(), String> {
@@ -495,7 +963,19 @@ fn main() -> Result<(), String> {
     let mut rng = XorShift(SEED);
     make_swing(&arm, &out.join("swing"), &mut rng)?;
     make_reach(&arm, &out.join("reach"), &mut rng)?;
-    println!("wrote {}/swing and {}/reach", out.display(), out.display());
+    let arm7 = Arm::from_urdf_file(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/examples/arm7.urdf"),
+        None,
+        None,
+    )
+    .map_err(|e| e.to_string())?;
+    make_strikes(&arm7, &out.join("strikes"))?;
+    println!(
+        "wrote {}/swing, {}/reach and {}/strikes",
+        out.display(),
+        out.display(),
+        out.display()
+    );
     if check_after {
         let swing_targets = read_targets(&out.join("swing/manifest.json"));
         let reach_targets = read_targets(&out.join("reach/manifest.json"));
