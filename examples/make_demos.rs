@@ -1,5 +1,7 @@
 //! The virtual demonstrator: writes the two built-in demonstration sets of the built-in
-//! arm (`examples/arm4.urdf`) into `examples/demos/swing/` and `examples/demos/reach/`.
+//! arm (`examples/arm4.urdf`) into `examples/demos/swing/` and `examples/demos/reach/`,
+//! and a third set shaped like recorded strikes of a 7-DoF WAM (`examples/arm7.urdf`)
+//! into `examples/demos/strikes/`.
 //!
 //! ```text
 //! cargo run --release --example make_demos [-- OUT_DIR] [--check]
@@ -32,6 +34,23 @@
 //!   (u = 0.5) is one lift above each box top over the footprint centre, the smallest lift
 //!   with which every demonstration's forearm clears its box by twice the manifest's
 //!   margin plus 1 cm.
+//!
+//! * **strikes**: 34 table-tennis strikes in four recording sessions (9, 8, 9, 8) with
+//!   different start postures, 500 Hz from `t = 0`, durations 0.36-0.94 s, named joint
+//!   columns `wam_j1..wam_j7`. Latent factors: the ball (3-D, stratified over a region that
+//!   shifts a little per session) and the tempo (duration, backswing length, timing). Each
+//!   strike is, per joint, a stretched minimum-jerk profile through three via postures:
+//!   rest at the session start -> rest at the backswing (phase `u_b`) -> the hit (phase
+//!   `u_h`, velocity `1.875 (q_h - q_b) / (u_h - u_b)`, zero acceleration) -> rest at the
+//!   follow-through `q_e = q_h + 0.8 v_h (1 - u_h) / 1.875` (quintic Hermite segments, C2).
+//!   `q_h` and `q_b` come from position IK nearest a preferred posture that is affine in
+//!   the latents (`min |q - r|^2` s.t. `tip(q) = p`, smooth in `p` and `r`), plus small
+//!   per-strike jitter (<= 15 mrad) and smooth noise modes. The recorded values are
+//!   encoder readings (white noise of half a count, quantised to the WAM's resolution,
+//!   6 decimals); seven files carry one irregular interval (a dropped sample, two dropped
+//!   samples, or a sample stamped 0.7 ms late). The manifest's `ball` of a strike is the
+//!   racket position at its peak racket speed (`hit_time`); `hitting_region` bounds them.
+//!   `STRIKES_DEBUG=1` prints each strike's plan instead of enforcing the checks.
 //!
 //! `--check` learns an SDMP from each written set with the learner's defaults and prints
 //! the singular values, the chosen J, and each demo's own-style rollout measure.
@@ -459,10 +478,22 @@ const SESSION_SIZES: [usize; 4] = [9, 8, 9, 8];
 /// the region centre (rad), and a task offset of the racket from that backswing (m): the
 /// sessions differ mostly in elbow swivel and wrist posture.
 const SESSION_START_OFFSETS: [([f64; 7], [f64; 3]); 4] = [
-    ([0.04, 0.0, -0.05, 0.0, 0.06, -0.04, 0.05], [-0.02, -0.01, -0.03]),
-    ([-0.08, 0.0, 0.12, 0.0, -0.10, 0.08, -0.12], [-0.03, 0.0, -0.04]),
-    ([0.10, 0.0, -0.22, 0.0, 0.25, 0.12, 0.20], [-0.01, -0.02, -0.05]),
-    ([-0.12, 0.0, 0.25, 0.0, -0.30, -0.15, -0.28], [-0.04, 0.01, -0.02]),
+    (
+        [0.04, 0.0, -0.05, 0.0, 0.06, -0.04, 0.05],
+        [-0.02, -0.01, -0.03],
+    ),
+    (
+        [-0.08, 0.0, 0.12, 0.0, -0.10, 0.08, -0.12],
+        [-0.03, 0.0, -0.04],
+    ),
+    (
+        [0.10, 0.0, -0.22, 0.0, 0.25, 0.12, 0.20],
+        [-0.01, -0.02, -0.05],
+    ),
+    (
+        [-0.12, 0.0, 0.25, 0.0, -0.30, -0.15, -0.28],
+        [-0.04, 0.01, -0.02],
+    ),
 ];
 /// Ball-region centre of each session (the ball machine was moved a little), m.
 const SESSION_BALL_SHIFT: [[f64; 3]; 4] = [
@@ -529,7 +560,10 @@ fn ik_near(arm: &Arm, target: [f64; 3], r: &[f64]) -> Result<Vec<f64>, String> {
         }
     }
     let tip = arm.fk(&q).tip;
-    let err = (0..3).map(|a| (tip[a] - target[a]).powi(2)).sum::<f64>().sqrt();
+    let err = (0..3)
+        .map(|a| (tip[a] - target[a]).powi(2))
+        .sum::<f64>()
+        .sqrt();
     if err < 1e-8 {
         Ok(q)
     } else {
@@ -579,10 +613,24 @@ impl Strike {
                     hermite5(self.qs[d], 0.0, self.qb[d], 0.0, self.ub, u / self.ub)
                 } else if u <= self.uh {
                     let h = self.uh - self.ub;
-                    hermite5(self.qb[d], 0.0, self.qh[d], self.vh[d], h, (u - self.ub) / h)
+                    hermite5(
+                        self.qb[d],
+                        0.0,
+                        self.qh[d],
+                        self.vh[d],
+                        h,
+                        (u - self.ub) / h,
+                    )
                 } else {
                     let h = 1.0 - self.uh;
-                    hermite5(self.qh[d], self.vh[d], self.qe[d], 0.0, h, (u - self.uh) / h)
+                    hermite5(
+                        self.qh[d],
+                        self.vh[d],
+                        self.qe[d],
+                        0.0,
+                        h,
+                        (u - self.uh) / h,
+                    )
                 };
                 let shape = 16.0 * u * u * (1.0 - u) * (1.0 - u);
                 let n: f64 = (0..3)
@@ -704,21 +752,38 @@ fn make_strikes(arm: &Arm, dir: &Path) -> Result<(), String> {
     // Nominal hitting and backswing postures and their first-order task maps: the
     // demonstrator's preferred postures for a ball b (the IK then makes them exact).
     let b0 = STRIKE_BALL_CENTRE;
-    let qh0 = ik_near(arm, b0, &STRIKE_HIT_GUESS).map_err(|e| format!("strikes hit centre: {e}"))?;
+    let qh0 =
+        ik_near(arm, b0, &STRIKE_HIT_GUESS).map_err(|e| format!("strikes hit centre: {e}"))?;
     let ph = pinv_at(arm, &qh0)?;
     // The backswing of the region centre, and the sessions' start postures around it.
     let back_of = |qh: &[f64], ball: [f64; 3], p_back: [f64; 3], extra: &[f64]| {
         let p = pinv_at(arm, qh)?;
-        let d_back = (0..3).map(|a| (p_back[a] - ball[a]).powi(2)).sum::<f64>().sqrt();
-        let mut rb = affine_posture(qh, &p, [p_back[0] - ball[0], p_back[1] - ball[1], p_back[2] - ball[2]]);
+        let d_back = (0..3)
+            .map(|a| (p_back[a] - ball[a]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let mut rb = affine_posture(
+            qh,
+            &p,
+            [
+                p_back[0] - ball[0],
+                p_back[1] - ball[1],
+                p_back[2] - ball[2],
+            ],
+        );
         for d in 0..n {
             rb[d] += BACK_COCK[d] * d_back + extra[d];
         }
         ik_near(arm, p_back, &rb)
     };
     let d0 = 0.18;
-    let pb0 = [b0[0] - d0 * sdir[0], b0[1] - d0 * sdir[1], b0[2] - d0 * sdir[2]];
-    let qb0 = back_of(&qh0, b0, pb0, &[0.0; 7]).map_err(|e| format!("strikes backswing centre: {e}"))?;
+    let pb0 = [
+        b0[0] - d0 * sdir[0],
+        b0[1] - d0 * sdir[1],
+        b0[2] - d0 * sdir[2],
+    ];
+    let qb0 =
+        back_of(&qh0, b0, pb0, &[0.0; 7]).map_err(|e| format!("strikes backswing centre: {e}"))?;
     let mut starts: Vec<Vec<f64>> = Vec::new();
     for (k, (dq, dp)) in SESSION_START_OFFSETS.iter().enumerate() {
         let r: Vec<f64> = (0..n).map(|d| qb0[d] + dq[d]).collect();
@@ -750,7 +815,9 @@ fn make_strikes(arm: &Arm, dir: &Path) -> Result<(), String> {
             };
             let ball_design = [
                 b0[0] + SESSION_BALL_SHIFT[session][0] + STRIKE_BALL_HALF[0] * rng.range(-1.0, 1.0),
-                b0[1] + SESSION_BALL_SHIFT[session][1] + STRIKE_BALL_HALF[1] * cell(k % 3, 3, &mut rng),
+                b0[1]
+                    + SESSION_BALL_SHIFT[session][1]
+                    + STRIKE_BALL_HALF[1] * cell(k % 3, 3, &mut rng),
                 b0[2] + SESSION_BALL_SHIFT[session][2] + STRIKE_BALL_HALF[2] * rng.range(-1.0, 1.0),
             ];
             let tempo = (k as f64 + rng.range(0.0, 1.0)) / size as f64;
@@ -782,9 +849,11 @@ fn make_strikes(arm: &Arm, dir: &Path) -> Result<(), String> {
             for d in 0..n {
                 rh[d] += jh[d];
             }
-            let qh = ik_near(arm, ball_design, &rh).map_err(|e| format!("strike {}: {e}", m + 1))?;
+            let qh =
+                ik_near(arm, ball_design, &rh).map_err(|e| format!("strike {}: {e}", m + 1))?;
             let extra: Vec<f64> = (0..n).map(|d| 0.2 * (qs[d] - qs_mean[d]) + jb[d]).collect();
-            let qb = back_of(&qh, ball_design, p_back, &extra).map_err(|e| format!("strike {}: {e}", m + 1))?;
+            let qb = back_of(&qh, ball_design, p_back, &extra)
+                .map_err(|e| format!("strike {}: {e}", m + 1))?;
             // the backswing phase: long enough that the approach stays under 60 % of
             // every velocity limit
             let need = (0..n)
@@ -794,11 +863,16 @@ fn make_strikes(arm: &Arm, dir: &Path) -> Result<(), String> {
             let span = 0.30 - 0.03 * tempo;
             let tip_b = arm.fk(&qb).tip;
             let tip_s = arm.fk(&qs).tip;
-            let approach = (0..3).map(|a| (tip_b[a] - tip_s[a]).powi(2)).sum::<f64>().sqrt();
+            let approach = (0..3)
+                .map(|a| (tip_b[a] - tip_s[a]).powi(2))
+                .sum::<f64>()
+                .sqrt();
             let need_tip = approach * span / (0.75 * d_back);
             let ub = (0.30 - 0.04 * tempo).max(need).max(need_tip).min(0.45);
             let uh = ub + span;
-            let vh: Vec<f64> = (0..n).map(|d| 1.875 * (qh[d] - qb[d]) / (uh - ub)).collect();
+            let vh: Vec<f64> = (0..n)
+                .map(|d| 1.875 * (qh[d] - qb[d]) / (uh - ub))
+                .collect();
             // the follow-through brakes a little harder than the swing accelerated
             let qe: Vec<f64> = (0..n)
                 .map(|d| qh[d] + FOLLOW * vh[d] * (1.0 - uh) / 1.875 + je[d])
@@ -843,7 +917,10 @@ fn make_strikes(arm: &Arm, dir: &Path) -> Result<(), String> {
                 .map(|i| arm.limit_margin(&strike.at(i as f64 / 400.0)))
                 .fold(f64::INFINITY, f64::min);
             if margin < 0.1 && std::env::var_os("STRIKES_DEBUG").is_none() {
-                return Err(format!("strike {}: joint-limit margin {margin:.3} rad", m + 1));
+                return Err(format!(
+                    "strike {}: joint-limit margin {margin:.3} rad",
+                    m + 1
+                ));
             }
             let vr = strike.velocity_ratio();
             if (u_hit - strike.uh).abs() > 0.08 && std::env::var_os("STRIKES_DEBUG").is_none() {
@@ -856,7 +933,11 @@ fn make_strikes(arm: &Arm, dir: &Path) -> Result<(), String> {
             if std::env::var_os("STRIKES_DEBUG").is_some() {
                 eprintln!("strike {:2} s{} T {:.3} tempo {:.2} peak {:.2} m/s vr {:.2} margin {:.2} ball {:?} uhit {:.3} uh {:.3} ub {:.3} qb {:?} qh {:?} qe {:?}", m + 1, session + 1, duration, tempo, peak, vr, margin, ball.map(r4), u_hit, strike.uh, strike.ub, strike.qb.iter().map(|v| r4(*v)).collect::<Vec<_>>(), strike.qh.iter().map(|v| r4(*v)).collect::<Vec<_>>(), strike.qe.iter().map(|v| r4(*v)).collect::<Vec<_>>());
             } else if vr > 0.8 {
-                return Err(format!("strike {}: joint speed {:.0} % of the limit", m + 1, vr * 100.0));
+                return Err(format!(
+                    "strike {}: joint speed {:.0} % of the limit",
+                    m + 1,
+                    vr * 100.0
+                ));
             }
             for a in 0..3 {
                 lo[a] = lo[a].min(ball[a]);
@@ -867,9 +948,16 @@ fn make_strikes(arm: &Arm, dir: &Path) -> Result<(), String> {
             let goal = &rows.last().expect("samples").1;
             let irregular_note = match irregular {
                 Irregular::None => String::new(),
-                Irregular::Dropped => format!(", \"irregular\": \"sample {mid} dropped (4 ms interval)\""),
-                Irregular::DroppedTwo => format!(", \"irregular\": \"samples {mid}-{} dropped (6 ms interval)\"", mid + 1),
-                Irregular::Jittered => format!(", \"irregular\": \"sample {mid} stamped 0.7 ms late\""),
+                Irregular::Dropped => {
+                    format!(", \"irregular\": \"sample {mid} dropped (4 ms interval)\"")
+                }
+                Irregular::DroppedTwo => format!(
+                    ", \"irregular\": \"samples {mid}-{} dropped (6 ms interval)\"",
+                    mid + 1
+                ),
+                Irregular::Jittered => {
+                    format!(", \"irregular\": \"sample {mid} stamped 0.7 ms late\"")
+                }
             };
             entries.push(format!(
                 "    {{\"file\": \"{file}\", \"session\": {}, \"ball\": {}, \"hit_time\": {}, \"peak_tip_speed\": {}, \"duration\": {}, \"samples\": {}, \"start\": {}, \"goal\": {}, \"tempo\": {}, \"limit_margin\": {}, \"velocity_ratio\": {}{irregular_note}}}",
@@ -902,9 +990,17 @@ fn make_strikes(arm: &Arm, dir: &Path) -> Result<(), String> {
             )
         })
         .collect();
+    let encoder_json = format!(
+        "[{}]",
+        ENCODER_RES
+            .iter()
+            .map(|v| format!("{v:e}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
     let manifest = format!(
         "{{\n  \"task\": \"strikes\",\n  \"arm\": \"examples/arm7.urdf\",\n  \"description\": \"table-tennis strikes of a WAM-like 7-DoF arm, four recording sessions with different start postures; each starts at rest, backswings, swings forward through the ball (ball = racket position at peak racket speed, at hit_time) and follows through to rest\",\n  \"seed\": {STRIKE_SEED},\n  \"rate_hz\": 500,\n  \"encoder_resolution\": {},\n  \"hitting_region\": {{\"min\": {}, \"max\": {}}},\n  \"design_region\": {{\"centre\": {}, \"half_width\": {}, \"note\": \"per-session centres shifted by up to 4 cm; latent factors: ball (3-D) and tempo (duration, backswing length, timing)\"}},\n  \"sessions\": [\n{}\n  ],\n  \"demos\": [\n{}\n  ]\n}}\n",
-        format!("[{}]", ENCODER_RES.iter().map(|v| format!("{v:e}")).collect::<Vec<_>>().join(", ")),
+        encoder_json,
         vec_json(&lo),
         vec_json(&hi),
         vec_json(&STRIKE_BALL_CENTRE),
