@@ -21,7 +21,8 @@
 //! | [`model`] | the learned [`model::Model`] and its JSON format |
 //! | [`rollout`] | the CPU reference path: f64 rollouts, the f32 twin of the shader, batches |
 //! | [`arm`] | serial revolute chains: FK, Jacobian, limits, URDF loading |
-//! | [`task`] | targets (ball, obstacle) and their measures, naturalness |
+//! | [`task`] | targets (ball, obstacle) and their measures, the style statistics (naturalness) |
+//! | [`measure`] | the f64 reference motion of a style and all its measures, in one place |
 //! | [`engine`] | scoring batches of styles: the CPU backend and the GPU (WGSL) backend |
 //! | [`sweep`] | style-space search: cover, refine, polish |
 //! | [`io`] | parsing and validation at the edge, CSV/JSON writers, plots |
@@ -32,6 +33,7 @@ pub mod engine;
 pub mod error;
 pub mod io;
 pub mod learn;
+pub mod measure;
 pub mod model;
 pub mod rollout;
 pub mod sweep;

@@ -80,7 +80,7 @@ fn reachable_ball(f: &Fixture) -> [f64; 3] {
     let mean: Vec<f64> = (0..j)
         .map(|i| model.styles.iter().map(|s| s[i]).sum::<f64>() / model.styles.len() as f64)
         .collect();
-    let m = sdmp::sweep::motion(&model, &Arm::builtin(), &setup, &mean).unwrap();
+    let m = sdmp::measure::motion(&model, &Arm::builtin(), &setup, &mean).unwrap();
     m.tip[m.tip.len() / 2]
 }
 
@@ -194,7 +194,7 @@ fn hit_writes_result_csv_and_plots_and_is_confirmed_on_the_reference() {
         .iter()
         .map(|v| v.as_f64().unwrap())
         .collect();
-    let m = sdmp::sweep::motion(&model, &Arm::builtin(), &setup, &style).unwrap();
+    let m = sdmp::measure::motion(&model, &Arm::builtin(), &setup, &style).unwrap();
     let o = Target::Ball(Ball {
         position: c,
         radius: 0.02,

@@ -30,7 +30,7 @@ fn reference(p: &Problem, style: &[f32], tau: f64) -> (f64, f64, f64) {
     let qs: Vec<&[f64]> = tr.positions.chunks(p.dofs()).collect();
     // no arm in the problem (the `joint` workload, W1): no limits, margin +inf
     let margin = if p.chain().is_some() {
-        task::limit_margin(arm.limits(), &qs)
+        sdmp::measure::limit_margin(arm.limits(), &qs)
     } else {
         f64::INFINITY
     };
@@ -49,7 +49,7 @@ fn reference(p: &Problem, style: &[f32], tau: f64) -> (f64, f64, f64) {
         }
         Objective::Ball(b) => {
             let ball = task::Ball {
-                position: b.center,
+                position: b.position,
                 radius: b.radius,
                 window: b.window,
             };
@@ -219,7 +219,7 @@ fn bad_batches_are_clear_errors() {
     // a ball target without an arm
     let setup = p.setup().clone();
     let ball = Objective::Ball(sdmp::engine::BallSpec {
-        center: [0.0; 3],
+        position: [0.0; 3],
         radius: 0.1,
         window: None,
     });

@@ -133,9 +133,9 @@ fn ball_distance_f64(p: &Problem, style: &[f32]) -> (f64, f64) {
     let mut best = (f64::INFINITY, 0.0);
     for k in 0..=setup.steps {
         let tip = arm.fk(&tr.positions[k * d..(k + 1) * d]).tip;
-        let r = ((tip[0] - b.center[0]).powi(2)
-            + (tip[1] - b.center[1]).powi(2)
-            + (tip[2] - b.center[2]).powi(2))
+        let r = ((tip[0] - b.position[0]).powi(2)
+            + (tip[1] - b.position[1]).powi(2)
+            + (tip[2] - b.position[2]).powi(2))
         .sqrt();
         if r < best.0 {
             best = (r, tr.t[k]);

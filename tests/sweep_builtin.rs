@@ -12,6 +12,7 @@ use sdmp::arm::Arm;
 use sdmp::engine::cpu::CpuEngine;
 use sdmp::learn::{learn, LearnConfig};
 use sdmp::model::Model;
+use sdmp::measure;
 use sdmp::sweep::{self, rng::Rng, SweepConfig};
 use sdmp::task::{Ball, Naturalness, Obstacle, Target};
 
@@ -118,7 +119,7 @@ fn balls_in_the_hitting_region_are_hit_within_a_millimetre() {
             hits += 1;
             // A reported hit is confirmed by rolling the style out again on the f64 path.
             let again =
-                sweep::reference_measures(&model, &arm, &target, &setup, &nat, &res.best.style);
+                measure::reference_measures(&model, &arm, &target, &setup, &nat, &res.best.style);
             assert!(again.met && again.miss_distance.unwrap() <= 1e-3);
         } else {
             eprintln!("ball {p:?}: miss {miss:.4} m, met {}", res.met);
@@ -179,7 +180,7 @@ fn obstacle_heights_between_the_demos_are_cleared() {
         if res.met {
             cleared += 1;
             let again =
-                sweep::reference_measures(&model, &arm, &target, &setup, &nat, &res.best.style);
+                measure::reference_measures(&model, &arm, &target, &setup, &nat, &res.best.style);
             assert!(again.met && again.clearance.unwrap() >= margin, "{again:?}");
             // The most natural clearing style: nothing in the top list that clears is more natural.
             assert!(res
@@ -289,7 +290,7 @@ fn unreachable_targets_are_reported_quickly_with_true_measures() {
     assert!(miss >= d - r && miss < d, "miss {miss}, bound {}", d - r);
     let nat = Naturalness::from_styles(&swing.styles).unwrap();
     assert_eq!(
-        sweep::reference_measures(&swing, &arm, &far, &setup, &nat, &res.best.style),
+        measure::reference_measures(&swing, &arm, &far, &setup, &nat, &res.best.style),
         res.best.measures
     );
 }

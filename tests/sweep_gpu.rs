@@ -14,6 +14,7 @@ use sdmp::engine::gpu::GpuConfig;
 
 mod common;
 use sdmp::learn::{learn, Demonstration, Demonstrations, LearnConfig, StyleCount};
+use sdmp::measure;
 use sdmp::sweep::{self, rng::Rng, SweepConfig};
 use sdmp::task::{Ball, Target};
 
@@ -72,7 +73,7 @@ fn gpu_and_cpu_sweeps_agree_on_the_best_style() {
     let mean: Vec<f64> = (0..3)
         .map(|j| model.styles.iter().map(|s| s[j]).sum::<f64>() / model.styles.len() as f64)
         .collect();
-    let m = sweep::motion(&model, &arm, &setup, &mean).unwrap();
+    let m = measure::motion(&model, &arm, &setup, &mean).unwrap();
     let target = Target::Ball(Ball {
         position: m.tip[m.tip.len() * 2 / 5],
         radius: 0.02,

@@ -9,6 +9,7 @@ use sdmp::arm::Arm;
 use sdmp::engine::cpu::CpuEngine;
 use sdmp::learn::{learn, Demonstration, Demonstrations, LearnConfig, StyleCount};
 use sdmp::model::Model;
+use sdmp::measure;
 use sdmp::sweep::{self, rng::Rng, SweepConfig};
 use sdmp::task::{Ball, Naturalness, Target};
 
@@ -84,7 +85,7 @@ fn balls_between_demos_are_hit_within_a_millimetre_and_confirmed_on_the_referenc
         let style: Vec<f64> = (0..3)
             .map(|j| (0..3).map(|k| w[k] / ws * model.styles[idx[k]][j]).sum())
             .collect();
-        let m = sweep::motion(&model, &arm, &setup, &style).unwrap();
+        let m = measure::motion(&model, &arm, &setup, &style).unwrap();
         let k = m.tip.len() * (3 + trial % 4) / 8;
         let target = Target::Ball(Ball {
             position: m.tip[k],
@@ -120,7 +121,7 @@ fn balls_between_demos_are_hit_within_a_millimetre_and_confirmed_on_the_referenc
             hits += 1;
         }
         // The reported measures are those of the f64 reference path.
-        let again = sweep::reference_measures(&model, &arm, &target, &setup, &nat, &res.best.style);
+        let again = measure::reference_measures(&model, &arm, &target, &setup, &nat, &res.best.style);
         assert_eq!(again, res.best.measures);
         assert!(!res.top.is_empty() && res.top[0] == res.best);
     }
@@ -222,7 +223,7 @@ fn reported_engine_rollouts_are_the_scored_ones() {
     let mean: Vec<f64> = (0..3)
         .map(|j| model.styles.iter().map(|s| s[j]).sum::<f64>() / 12.0)
         .collect();
-    let m = sweep::motion(&model, &arm, &setup, &mean).unwrap();
+    let m = measure::motion(&model, &arm, &setup, &mean).unwrap();
     let target = Target::Ball(Ball {
         position: m.tip[m.tip.len() / 3],
         radius: 0.01,
@@ -276,7 +277,7 @@ fn obstacle_is_cleared_by_the_most_natural_clearing_style() {
     // The most natural style of all (the demos' mean) does not clear: the answer must
     // lie on the boundary of the clearing set.
     let mean = nat.mean().to_vec();
-    let at_mean = sweep::reference_measures(&model, &arm, &target, &setup, &nat, &mean);
+    let at_mean = measure::reference_measures(&model, &arm, &target, &setup, &nat, &mean);
     assert!(!at_mean.met, "{at_mean:?}");
     let mut engine = CpuEngine::new();
     let res = sweep::sweep(
@@ -305,7 +306,7 @@ fn obstacle_is_cleared_by_the_most_natural_clearing_style() {
         }
     }
     assert_eq!(
-        sweep::reference_measures(&model, &arm, &target, &setup, &nat, &res.best.style),
+        measure::reference_measures(&model, &arm, &target, &setup, &nat, &res.best.style),
         *m
     );
 }

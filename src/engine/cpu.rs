@@ -475,9 +475,9 @@ impl BatchObserver for ScoreObserver<'_> {
                 let mut elbow = [[0.0f32; LANES]; 3];
                 let mut tip = [[0.0f32; LANES]; 3];
                 fk_block(plan, y, &mut elbow, &mut tip);
-                let rx = W::from(tip[0]) - W::splat(b.center[0] as f32);
-                let ry = W::from(tip[1]) - W::splat(b.center[1] as f32);
-                let rz = W::from(tip[2]) - W::splat(b.center[2] as f32);
+                let rx = W::from(tip[0]) - W::splat(b.position[0] as f32);
+                let ry = W::from(tip[1]) - W::splat(b.position[1] as f32);
+                let rz = W::from(tip[2]) - W::splat(b.position[2] as f32);
                 let d2 = rx * rx + ry * ry + rz * rz;
                 let better = d2.simd_lt(st.best);
                 st.best = better.bitselect(d2, st.best);

@@ -27,6 +27,7 @@ use crate::arm::{Arm, ZChainF32};
 use crate::dmp::{ForcingScale, StepCoeffs};
 use crate::model::Model;
 use crate::{Error, Result};
+use crate::task::Target;
 
 /// Sentinel for "unlimited" joint limits and "nothing found yet" (finite, so that
 /// finite-math shader compilers cannot fold it away). Results `>= 1e38` are reported as `+inf`.
@@ -47,11 +48,11 @@ pub struct RolloutSetup {
     pub steps: usize,
 }
 
-/// A ball via-point in task space (the tip must pass within `radius` of `center`).
+/// A ball via-point in task space (the tip must pass within `radius` of `position`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BallSpec {
     /// Centre, m, in the arm's base frame.
-    pub center: [f64; 3],
+    pub position: [f64; 3],
     /// Hit radius, m.
     pub radius: f64,
     /// Optional time window `[t0, t1]`, s: only samples with `t0 <= t_k <= t1` count.
@@ -98,6 +99,26 @@ impl Objective {
             Objective::Joint => "joint",
             Objective::Ball(_) => "ball",
             Objective::Obstacle(_) => "obstacle",
+        }
+    }
+}
+
+impl From<&Target> for Objective {
+    /// The engine's flat form of a user-facing target (the obstacle's floor is not
+    /// scored, so it is dropped).
+    fn from(target: &Target) -> Objective {
+        match target {
+            Target::Ball(b) => Objective::Ball(BallSpec {
+                position: b.position,
+                radius: b.radius,
+                window: b.window,
+            }),
+            Target::Obstacle(o) => Objective::Obstacle(ObstacleSpec {
+                x: (o.footprint_min[0], o.footprint_max[0]),
+                y: (o.footprint_min[1], o.footprint_max[1]),
+                top: o.height,
+                margin: o.margin,
+            }),
         }
     }
 }
@@ -329,7 +350,7 @@ impl Problem {
                 if chain.is_none() {
                     return Err(Error::invalid("target", "a ball target needs an arm"));
                 }
-                finite_all("ball center", &b.center)?;
+                finite_all("ball position", &b.position)?;
                 if !(b.radius.is_finite() && b.radius >= 0.0) {
                     return Err(Error::invalid(
                         "ball radius",

@@ -21,7 +21,9 @@ use crate::learn::Regressor;
 use crate::model::{DemoInfo, Model, FORMAT_VERSION};
 use crate::Result;
 
-use super::problem::{BallSpec, Objective, ObstacleSpec, Problem, RolloutSetup};
+use super::problem::{Objective, Problem, RolloutSetup};
+use crate::task::obstacle::DEFAULT_FLOOR;
+use crate::task::{Ball, Obstacle, Target};
 
 /// Start posture of the workloads (inside the built-in arm's limits).
 pub const Y0: [f64; 4] = [0.0, 0.3, 0.0, 0.5];
@@ -102,43 +104,54 @@ pub fn synthetic_model() -> Model {
     }
 }
 
-/// The workload problem for `model` (its nominal demo's start and goal when it has
-/// `arm.dof()` DoFs and they are given, else [`Y0`]/[`GOAL`]), `steps` steps over the
-/// nominal duration, on `arm`.
-pub fn problem(model: &Model, arm: &Arm, kind: WorkloadKind, steps: usize) -> Result<Problem> {
-    let (y0, goal) = match model.demos.get(model.nominal) {
+/// Start and goal of the workloads for `model`: its nominal demo's when it has them,
+/// else [`Y0`]/[`GOAL`].
+fn endpoints(model: &Model) -> (Vec<f64>, Vec<f64>) {
+    match model.demos.get(model.nominal) {
         Some(d) if d.y0.len() == model.dofs() => (d.y0.clone(), d.goal.clone()),
         _ => (Y0.to_vec(), GOAL.to_vec()),
-    };
+    }
+}
+
+/// The task target of a workload (`None` for `joint`), placed around `tip(q_mid)` as the
+/// module docs say; the obstacle stands on [`DEFAULT_FLOOR`].
+pub fn target(model: &Model, arm: &Arm, kind: WorkloadKind) -> Option<Target> {
+    let (y0, goal) = endpoints(model);
+    let mid: Vec<f64> = y0.iter().zip(&goal).map(|(a, b)| 0.5 * (a + b)).collect();
+    match kind {
+        WorkloadKind::Joint => None,
+        WorkloadKind::Ball => Some(Target::Ball(Ball {
+            position: arm.fk(&mid).tip,
+            radius: 0.05,
+            window: None,
+        })),
+        WorkloadKind::Obstacle => {
+            let tip = arm.fk(&mid).tip;
+            Some(Target::Obstacle(Obstacle {
+                height: tip[2] - 0.15,
+                floor: DEFAULT_FLOOR,
+                footprint_min: [tip[0] - 0.1, tip[1] - 0.1],
+                footprint_max: [tip[0] + 0.1, tip[1] + 0.1],
+                margin: 0.05,
+            }))
+        }
+    }
+}
+
+/// The workload problem for `model` (its nominal demo's start and goal when it has
+/// `arm.dof()` DoFs and they are given, else [`Y0`]/[`GOAL`]), `steps` steps over the
+/// nominal duration, on `arm`, scored against [`target`] (`joint`: the final goal error).
+pub fn problem(model: &Model, arm: &Arm, kind: WorkloadKind, steps: usize) -> Result<Problem> {
+    let (y0, goal) = endpoints(model);
     let duration = model.demos.get(model.nominal).map_or(1.0, |d| d.duration);
     let setup = RolloutSetup {
-        y0: y0.clone(),
-        goal: goal.clone(),
+        y0,
+        goal,
         tau: model.constants.tau,
         dt: duration / steps as f64,
         steps,
     };
-    let mid: Vec<f64> = y0.iter().zip(&goal).map(|(a, b)| 0.5 * (a + b)).collect();
-    let objective = match kind {
-        WorkloadKind::Joint => Objective::Joint,
-        WorkloadKind::Ball => {
-            let tip = arm.fk(&mid).tip;
-            Objective::Ball(BallSpec {
-                center: tip,
-                radius: 0.05,
-                window: None,
-            })
-        }
-        WorkloadKind::Obstacle => {
-            let tip = arm.fk(&mid).tip;
-            Objective::Obstacle(ObstacleSpec {
-                x: (tip[0] - 0.1, tip[0] + 0.1),
-                y: (tip[1] - 0.1, tip[1] + 0.1),
-                top: tip[2] - 0.15,
-                margin: 0.05,
-            })
-        }
-    };
+    let objective = target(model, arm, kind).map_or(Objective::Joint, |t| Objective::from(&t));
     // `joint` is W1 (integration only): no arm, so no per-step limit margin either
     let arm = if arm.dof() == model.dofs() && kind != WorkloadKind::Joint {
         Some(arm)

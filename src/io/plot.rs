@@ -14,7 +14,7 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::sweep::Motion;
+use crate::measure::Motion;
 use crate::task::Target;
 use crate::{Error, Result};
 

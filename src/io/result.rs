@@ -18,7 +18,8 @@ use std::io::Write;
 use std::path::Path;
 
 use crate::io::trajectory::ExtraColumns;
-use crate::sweep::{Motion, SweepResult};
+use crate::measure::Motion;
+use crate::sweep::SweepResult;
 use crate::{Error, Result};
 
 /// The JSON text of one or more results (object for one, array for several).

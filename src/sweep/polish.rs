@@ -1,33 +1,47 @@
-//! Polish: Gauss-Newton on the style for the ball, and the most natural clearing style
-//! for the obstacle. Both are generic (closures), so they are tested on analytic problems.
+//! Stage 3, polish: every mode is driven to the target on the f64 side, then all
+//! candidates are measured on the reference path and ranked ([`super::rank`]).
 //!
-//! **Gauss-Newton (Levenberg-Marquardt damped).** For a residual `r(x) in R^m` with
-//! Jacobian `J(x)` the step solves
+//! * **Ball: Gauss-Newton (Levenberg-Marquardt damped)** on the style, [`polish_ball`].
+//!   For a residual `r(x) in R^m` with Jacobian `J(x)` the step solves
 //!
-//! ```text
-//! (J^T J + lambda I) dx = -J^T r
-//! ```
+//!   ```text
+//!   (J^T J + lambda I) dx = -J^T r
+//!   ```
 //!
-//! (Cholesky, `nalgebra`). A step is accepted when `|r(x + dx)|^2 < |r(x)|^2`; then
-//! `lambda <- lambda / 3`, else `lambda <- 4 lambda` and the step is retried. With
-//! `lambda -> 0` this is plain Gauss-Newton; for `m < n` (more style dimensions than
-//! residuals) the damped step tends to the minimum-norm step, so the style moves as little
-//! as possible. For the ball, `x = s` and `r = tip(q_k*(s)) - c` at the sample `k*` of
-//! closest approach: `q_k(s) = base_k + gain_k s` is exactly affine in `s` at fixed goal and
-//! tau, so `J = J_pos(q_k*) gain_k*` is exact.
-//!
-//! **Most natural feasible point.** In whitened style coordinates `u = L^-1 (s - mu)`
-//! the naturalness is `|u|`. Starting from a feasible `u`, each iteration scores one batch:
-//! `L` points on the segment from `u` to the origin (the most natural style) and `P` random
-//! points in a ball of radius `r` around `u`; the feasible point of smallest norm replaces
-//! `u`; when none improves, `r <- r / 2`. It stops after `iterations` or when `r` is below
-//! `tolerance`. On a convex feasible set this converges to the nearest feasible point.
+//!   (Cholesky, `nalgebra`; [`gauss_newton`], generic over a closure, so it is tested on
+//!   analytic problems). A step is accepted when `|r(x + dx)|^2 < |r(x)|^2`; then
+//!   `lambda <- lambda / 3`, else `lambda <- 4 lambda` and the step is retried. With
+//!   `lambda -> 0` this is plain Gauss-Newton; for `m < n` (more style dimensions than
+//!   residuals) the damped step tends to the minimum-norm step, so the style moves as
+//!   little as possible. For the ball, `r = tip(q_k*(s)) - c` at the sample `k*` of
+//!   closest approach: `q_k(s) = base_k + gain_k s` is exactly affine in `s` at fixed goal
+//!   and tau ([`crate::rollout::affine`]), so `J = J_pos(q_k*) gain_k*` is exact. It drives
+//!   the miss to <= 1 mm wherever a hit exists.
+//! * **Obstacle: the most natural clearing style** from every clearing mode
+//!   ([`super::natural`], in whitened style space), scored on the engine; a style counts
+//!   as clearing when it meets the target with `clearance >= margin + SAFETY`.
 
 // Index loops over small fixed dimensions (DoFs, style components) read like the
 // equations they implement.
 #![allow(clippy::needless_range_loop)]
 
-use crate::sweep::rng::Rng;
+use std::time::Instant;
+
+use super::cem::Candidate;
+use super::natural;
+use super::objective;
+use super::rank;
+use super::region::Region;
+use super::report::{StageReport, StyleReport};
+use super::rng::Rng;
+use super::scorer::{Progress, Scorer};
+use super::SweepConfig;
+use crate::arm::Arm;
+use crate::engine::{RolloutSetup, Score};
+use crate::measure::Motion;
+use crate::model::Model;
+use crate::rollout;
+use crate::task::{Naturalness, Target};
 use crate::{Error, Result};
 use nalgebra::{DMatrix, DVector};
 
@@ -150,115 +164,258 @@ fn check(r: &[f64], jac: &[f64], n: usize) -> Result<()> {
     Ok(())
 }
 
-/// Settings of the most-natural-feasible search.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct NaturalOptions {
-    /// Most iterations (one batch each).
-    pub iterations: usize,
-    /// Points on the segment towards the origin per batch (`L`).
-    pub line_points: usize,
-    /// Random points around the current one per batch (`P`).
-    pub random_points: usize,
-    /// Initial radius `r` of the random points (whitened units).
-    pub initial_radius: f64,
-    /// Stop when `r` falls below this.
-    pub tolerance: f64,
+/// The polish stage's outcome: the ranked distinct candidates and the best's motion.
+pub struct Polished {
+    /// Up to K distinct styles with their reference measures, best first.
+    pub top: Vec<StyleReport>,
+    /// The best style's reference motion (`None`: its rollout failed).
+    pub best_motion: Option<Motion>,
+    /// The stage's report.
+    pub report: StageReport,
 }
 
-impl Default for NaturalOptions {
-    fn default() -> Self {
-        NaturalOptions {
-            iterations: 30,
-            line_points: 32,
-            random_points: 96,
-            initial_radius: 0.5,
-            tolerance: 1e-3,
-        }
-    }
+/// Everything the polish stage reads besides the scorer.
+pub struct PolishInput<'a> {
+    /// The learned model.
+    pub model: &'a Model,
+    /// The arm.
+    pub arm: &'a Arm,
+    /// The target.
+    pub target: &'a Target,
+    /// The rollout setup.
+    pub setup: &'a RolloutSetup,
+    /// The search region (for the distinct top-K).
+    pub region: &'a Region,
+    /// The settings.
+    pub cfg: &'a SweepConfig,
 }
 
-/// What the most-natural-feasible search reached.
-#[derive(Debug, Clone, PartialEq)]
-pub struct NaturalReport {
-    /// The most natural feasible point found (whitened coordinates).
-    pub u: Vec<f64>,
-    /// Its norm (the naturalness).
-    pub norm: f64,
-    /// Points scored.
-    pub evaluations: usize,
-}
-
-/// From a feasible `u0`, finds a feasible point of small norm. `feasible` scores a
-/// row-major batch of points (each `u0.len()` long) and says which are feasible.
-pub fn most_natural_feasible<F>(
-    u0: &[f64],
-    opts: &NaturalOptions,
+/// Polishes every mode (see the module docs), then measures the modes and the polished
+/// styles on the f64 reference path and ranks them. `from_refine` tags each mode's stage;
+/// `rng` continues from the refine stage.
+pub fn polish(
+    run: &mut Scorer<'_>,
+    input: &PolishInput<'_>,
+    modes: &[Candidate],
+    from_refine: &[bool],
     rng: &mut Rng,
-    mut feasible: F,
-) -> Result<NaturalReport>
-where
-    F: FnMut(&[f64]) -> Result<Vec<bool>>,
-{
-    let n = u0.len();
-    let norm = |u: &[f64]| u.iter().map(|v| v * v).sum::<f64>().sqrt();
-    let mut u = u0.to_vec();
-    let mut best = norm(&u);
-    let mut radius = opts.initial_radius.max(opts.tolerance);
-    let mut evaluations = 0;
-    let total = opts.line_points + opts.random_points;
-    let mut batch = vec![0.0; total * n];
-    for _ in 0..opts.iterations {
-        if radius < opts.tolerance || best == 0.0 {
-            break;
-        }
-        for i in 0..opts.line_points {
-            let t = i as f64 / opts.line_points as f64; // 0 (origin) .. just below 1
-            for j in 0..n {
-                batch[i * n + j] = t * u[j];
+    progress: &mut dyn FnMut(Progress<'_>),
+) -> Result<Polished> {
+    let t = Instant::now();
+    let (model, arm, target, setup, cfg) =
+        (input.model, input.arm, input.target, input.setup, input.cfg);
+    let j = run.n_styles();
+    let mut pool: Vec<(Vec<f64>, &'static str)> = modes
+        .iter()
+        .zip(from_refine)
+        .map(|(m, &r)| (m.style.clone(), if r { "refine" } else { "cover" }))
+        .collect();
+    let mut rollouts = 0;
+    match target {
+        Target::Ball(b) => {
+            let aff = rollout::affine(
+                model,
+                &setup.y0,
+                &setup.goal,
+                setup.tau,
+                setup.dt,
+                setup.steps,
+            )?;
+            let (k0, k1) = run.problem.k_window();
+            for (idx, m) in modes.iter().enumerate() {
+                progress(Progress {
+                    stage: "polish",
+                    done: idx,
+                    total: modes.len(),
+                });
+                // An empty time window (k0 > k1) scores no sample: nothing to polish.
+                if !m.cost.is_finite() || k0 > k1 {
+                    continue;
+                }
+                let rep = polish_ball(
+                    &aff,
+                    arm,
+                    b.position,
+                    (k0 as usize, k1 as usize),
+                    &m.style,
+                    &run.stats,
+                    &cfg.gauss_newton,
+                )?;
+                rollouts += rep.evaluations;
+                if rep.x.iter().all(|v| v.is_finite()) {
+                    pool.push((rep.x, "polish"));
+                }
             }
         }
-        for i in opts.line_points..total {
-            // Uniform direction, radius uniform in the ball's volume.
-            let mut z: Vec<f64> = (0..n).map(|_| rng.normal()).collect();
-            let zn = norm(&z).max(1e-300);
-            let rr = radius * rng.uniform().powf(1.0 / n as f64);
-            for v in z.iter_mut() {
-                *v *= rr / zn;
+        Target::Obstacle(o) => {
+            for (idx, m) in modes.iter().enumerate() {
+                if m.cost >= objective::FAIL {
+                    continue;
+                }
+                let mut u0 = vec![0.0; j];
+                run.stats.whiten_into(&m.style, &mut u0);
+                let total =
+                    cfg.natural.iterations * (cfg.natural.line_points + cfg.natural.random_points);
+                let mut done = 0;
+                let stats = run.stats.clone();
+                let rep = natural::most_natural_feasible(&u0, &cfg.natural, rng, |us| {
+                    let mut batch = vec![0f32; us.len()];
+                    let mut s = vec![0.0; j];
+                    for (row, out) in us.chunks_exact(j).zip(batch.chunks_exact_mut(j)) {
+                        stats.unwhiten_into(row, &mut s);
+                        for k in 0..j {
+                            out[k] = s[k] as f32;
+                        }
+                    }
+                    let sc = run.score(
+                        &batch,
+                        "polish",
+                        idx * total + done,
+                        modes.len() * total,
+                        progress,
+                    )?;
+                    done += sc.len();
+                    Ok(sc
+                        .iter()
+                        .map(|x| {
+                            objective::met(target, x)
+                                && x.measure as f64 >= o.margin + objective::SAFETY
+                        })
+                        .collect())
+                })?;
+                rollouts += rep.evaluations;
+                let mut s = vec![0.0; j];
+                stats.unwhiten_into(&rep.u, &mut s);
+                // The engine saw f32 styles: keep exactly what was scored.
+                pool.push((s.iter().map(|&v| v as f32 as f64).collect(), "polish"));
             }
-            for j in 0..n {
-                batch[i * n + j] = u[j] + z[j];
-            }
-        }
-        let ok = feasible(&batch)?;
-        if ok.len() != total {
-            return Err(Error::Dimension {
-                what: "feasibility batch".into(),
-                expected: total,
-                got: ok.len(),
-            });
-        }
-        evaluations += total;
-        let mut improved = false;
-        for (i, &f) in ok.iter().enumerate() {
-            let p = &batch[i * n..(i + 1) * n];
-            let pn = norm(p);
-            if f && pn < best {
-                best = pn;
-                u = p.to_vec();
-                improved = true;
-            }
-        }
-        if !improved {
-            radius *= 0.5;
-        } else {
-            radius = radius.min(best.max(opts.tolerance));
         }
     }
-    Ok(NaturalReport {
-        u,
-        norm: best,
-        evaluations,
+    progress(Progress {
+        stage: "polish",
+        done: 1,
+        total: 1,
+    });
+    let ranked = rank::rank(model, arm, target, setup, &run.stats, pool);
+    let (top, best_motion) = rank::distinct_top(ranked, input.region, cfg);
+    let best = &top[0].measures;
+    let best_cost = objective::cost(
+        target,
+        &Score {
+            measure: best.measure() as f32,
+            time: 0.0,
+            limit_margin: best.limit_margin as f32,
+            flags: if best.diverged {
+                crate::engine::score::FLAG_DIVERGED
+            } else {
+                0
+            },
+        },
+        best.naturalness,
+    );
+    Ok(Polished {
+        top,
+        best_motion,
+        report: StageReport {
+            name: "polish".into(),
+            rollouts,
+            seconds: t.elapsed().as_secs_f64(),
+            best_cost,
+        },
     })
+}
+
+/// Gauss-Newton on the style for a ball at `c`: residual `tip(q_k*(s)) - c` at the
+/// sample `k*` in the window `[k0, k1]` closest to `c`, Jacobian `J_pos(q_k*) gain_k*`.
+///
+/// The unknowns are the whitened coordinates `u` of `s = mu + L u` ([`Naturalness`]), so the
+/// damped (minimum-norm) steps of an underdetermined problem (J > 3) move towards the
+/// most natural styles first. The report's `x` is the style `s`.
+pub fn polish_ball(
+    aff: &rollout::AffineRollout,
+    arm: &Arm,
+    c: [f64; 3],
+    window: (usize, usize),
+    start: &[f64],
+    stats: &Naturalness,
+    opts: &GaussNewtonOptions,
+) -> Result<GaussNewtonReport> {
+    let (dn, jn) = (aff.dofs, aff.styles);
+    let (k0, k1) = (window.0, window.1.min(aff.steps));
+    if k0 > k1 {
+        return Err(Error::invalid("ball window", "holds no sample"));
+    }
+    if start.len() != jn || stats.dim() != jn {
+        return Err(Error::Dimension {
+            what: "polish start style".into(),
+            expected: jn,
+            got: start.len(),
+        });
+    }
+    // Columns of L: ds/du_i.
+    let mut lcol = vec![0.0; jn * jn];
+    {
+        let mut e = vec![0.0; jn];
+        let mut col = vec![0.0; jn];
+        for i in 0..jn {
+            e.iter_mut().for_each(|v| *v = 0.0);
+            e[i] = 1.0;
+            stats.unwhiten_into(&e, &mut col);
+            for r in 0..jn {
+                lcol[r * jn + i] = col[r] - stats.mean()[r];
+            }
+        }
+    }
+    let mut u0 = vec![0.0; jn];
+    stats.whiten_into(start, &mut u0);
+    let mut q = vec![0.0; dn];
+    let mut s = vec![0.0; jn];
+    let mut js = vec![0.0; 3 * jn];
+    let mut rep = gauss_newton(&u0, opts, |u, r, jac| {
+        stats.unwhiten_into(u, &mut s);
+        let mut best = (f64::INFINITY, k0, [0.0; 3]);
+        for k in k0..=k1 {
+            for d in 0..dn {
+                let g = &aff.gain[(k * dn + d) * jn..(k * dn + d + 1) * jn];
+                q[d] = aff.base[k * dn + d] + g.iter().zip(&s).map(|(a, b)| a * b).sum::<f64>();
+            }
+            let p = arm.fk(&q).tip;
+            let d2 = (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2);
+            if d2 < best.0 {
+                best = (d2, k, p);
+            }
+        }
+        let (_, k, p) = best;
+        for d in 0..dn {
+            let g = &aff.gain[(k * dn + d) * jn..(k * dn + d + 1) * jn];
+            q[d] = aff.base[k * dn + d] + g.iter().zip(&s).map(|(a, b)| a * b).sum::<f64>();
+        }
+        let jp = arm.position_jacobian(&q);
+        r.clear();
+        r.extend_from_slice(&[p[0] - c[0], p[1] - c[1], p[2] - c[2]]);
+        // d tip / d s = J_pos gain_k, then d / d u = (d tip / d s) L.
+        for i in 0..3 {
+            for jj in 0..jn {
+                let mut acc = 0.0;
+                for d in 0..dn {
+                    acc += jp[(i, d)] * aff.gain[(k * dn + d) * jn + jj];
+                }
+                js[i * jn + jj] = acc;
+            }
+        }
+        jac.clear();
+        jac.resize(3 * jn, 0.0);
+        for i in 0..3 {
+            for jj in 0..jn {
+                jac[i * jn + jj] = (0..jn).map(|m| js[i * jn + m] * lcol[m * jn + jj]).sum();
+            }
+        }
+        Ok(())
+    })?;
+    let mut out = vec![0.0; jn];
+    stats.unwhiten_into(&rep.x, &mut out);
+    rep.x = out;
+    Ok(rep)
 }
 
 #[cfg(test)]
@@ -342,56 +499,5 @@ mod tests {
             Ok(())
         });
         assert!(e.is_err());
-    }
-
-    #[test]
-    fn most_natural_feasible_finds_the_nearest_point_of_a_half_plane() {
-        // Feasible: u . n >= 1.5 with n = (0.6, 0.8): the nearest point is 1.5 n.
-        let nrm = [0.6, 0.8];
-        let mut rng = Rng::new(3);
-        let rep = most_natural_feasible(
-            &[3.0, 2.0],
-            &NaturalOptions {
-                iterations: 80,
-                ..Default::default()
-            },
-            &mut rng,
-            |b| {
-                Ok(b.chunks_exact(2)
-                    .map(|u| u[0] * nrm[0] + u[1] * nrm[1] >= 1.5)
-                    .collect())
-            },
-        )
-        .unwrap();
-        assert!((rep.norm - 1.5).abs() < 5e-3, "{rep:?}");
-        assert!(
-            (rep.u[0] - 0.9).abs() < 0.05 && (rep.u[1] - 1.2).abs() < 0.05,
-            "{rep:?}"
-        );
-        assert!(rep.u[0] * nrm[0] + rep.u[1] * nrm[1] >= 1.5);
-    }
-
-    #[test]
-    fn most_natural_feasible_on_a_non_convex_set() {
-        // Feasible: |u| >= 1 and u_y >= 0.5 (the outside of the unit disk, upper part):
-        // every point of the unit circle with u_y >= 0.5 is a nearest one, norm 1.
-        let mut rng = Rng::new(8);
-        let rep = most_natural_feasible(
-            &[4.0, 3.0],
-            &NaturalOptions {
-                iterations: 80,
-                ..Default::default()
-            },
-            &mut rng,
-            |b| {
-                Ok(b.chunks_exact(2)
-                    .map(|u| u[0] * u[0] + u[1] * u[1] >= 1.0 && u[1] >= 0.5)
-                    .collect())
-            },
-        )
-        .unwrap();
-        assert!((rep.norm - 1.0).abs() < 0.01, "{rep:?}");
-        assert!(rep.u[1] >= 0.5);
-        assert!(rep.evaluations > 0);
     }
 }

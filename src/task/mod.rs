@@ -10,8 +10,14 @@
 //! * [`obstacle::Obstacle`]: clearance = the lowest height above the box top of the
 //!   forearm segment elbow->tip (tip included), counting only the part of the segment over
 //!   the footprint; `+inf` when nothing ever passes over it; cleared when `>= margin`.
-//! * Joint-limit margin `min_{k,d} min(q_d - lo_d, hi_d - q_d)` ([`limit_margin`]).
-//! * [`Naturalness`]: Mahalanobis distance of a style to the demonstrations' styles.
+//! * [`Naturalness`]: the demonstrations' style statistics: the Mahalanobis distance of a
+//!   style to them, and the whitening of style space the sweep searches in.
+//!
+//! The motion-level measures that combine these (and the joint-limit margin) are in
+//! [`crate::measure`]. A [`Target`] serialises to the target-file format that
+//! [`crate::io::target`] reads (`{"ball": {"position": .., "radius": .., "window": ..}}`
+//! or `{"obstacle": {"height": .., "floor": .., "footprint": {"min": .., "max": ..},
+//! "margin": ..}}`).
 
 pub mod ball;
 pub mod naturalness;
@@ -78,11 +84,46 @@ impl Target {
     }
 }
 
-/// Joint-limit margin of a motion: `min_{k,d} min(q_kd - lo_d, hi_d - q_kd)`
-/// (`+inf` when no joint has a finite limit or the motion is empty).
-pub fn limit_margin<Q: AsRef<[f64]>>(limits: &[(f64, f64)], postures: &[Q]) -> f64 {
-    postures
-        .iter()
-        .map(|q| crate::arm::limit_margin(limits, q.as_ref()))
-        .fold(f64::INFINITY, f64::min)
+impl serde::Serialize for Target {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        /// The target-file shape (see the module docs).
+        #[derive(serde::Serialize)]
+        #[serde(rename_all = "lowercase")]
+        enum File<'a> {
+            Ball {
+                position: &'a [f64; 3],
+                radius: f64,
+                #[serde(skip_serializing_if = "Option::is_none")]
+                window: Option<(f64, f64)>,
+            },
+            Obstacle {
+                height: f64,
+                floor: f64,
+                footprint: Footprint<'a>,
+                margin: f64,
+            },
+        }
+        #[derive(serde::Serialize)]
+        struct Footprint<'a> {
+            min: &'a [f64; 2],
+            max: &'a [f64; 2],
+        }
+        let file = match self {
+            Target::Ball(b) => File::Ball {
+                position: &b.position,
+                radius: b.radius,
+                window: b.window,
+            },
+            Target::Obstacle(o) => File::Obstacle {
+                height: o.height,
+                floor: o.floor,
+                footprint: Footprint {
+                    min: &o.footprint_min,
+                    max: &o.footprint_max,
+                },
+                margin: o.margin,
+            },
+        };
+        serde::Serialize::serialize(&file, s)
+    }
 }

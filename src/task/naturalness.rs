@@ -13,8 +13,8 @@
 //!
 //! The same statistics whiten style space: `u = L^-1 (s - mu)` ([`Naturalness::whiten`])
 //! has identity covariance over the demonstrations, `d(s) = |u|`, and `s = mu + L u`
-//! ([`Naturalness::unwhiten`]) maps back. This is the one implementation of these
-//! statistics in the crate; the sweep's `Whitener` wraps it.
+//! ([`Naturalness::unwhiten`]) maps back; the sweep searches in these coordinates. This is
+//! the one type for these statistics in the crate.
 
 use crate::{Error, Result};
 use nalgebra::{DMatrix, DVector};
@@ -117,6 +117,21 @@ impl Naturalness {
         };
         self.whiten_into(s, u);
         u.iter().map(|x| x * x).sum::<f64>().sqrt()
+    }
+
+    /// [`Naturalness::distance`] of an f32 style (as the engines see it), computed in f64.
+    /// No allocation for `J <= 16`.
+    pub fn distance_f32(&self, s: &[f32]) -> f64 {
+        let j = self.dim();
+        if j > 16 {
+            let s: Vec<f64> = s.iter().map(|&x| x as f64).collect();
+            return self.distance(&s);
+        }
+        let mut s64 = [0.0f64; 16];
+        for (a, b) in s64.iter_mut().zip(s) {
+            *a = *b as f64;
+        }
+        self.distance(&s64[..j])
     }
 
     /// Whitened coordinates `u = L^-1 (s - mu)` of a style `s` (length J; panics

@@ -8,7 +8,7 @@
 //! the time split (setup, upload, dispatch, readback) and the adapter.
 //!
 //! `--validate` also scores the batch with the CPU f32 backend and the first 64 rollouts
-//! with the f64 reference (`rollout::rollout` + `Arm::fk` + `task` measures) and prints
+//! with the f64 reference ([`sdmp::measure`], against the workload's target) and prints
 //! the largest differences; it exits with status 1 when GPU vs CPU f32 exceeds 1e-5
 //! relative (+1e-6 absolute) or any backend vs f64 exceeds 1e-4 (m or rad).
 //!
@@ -25,10 +25,10 @@ use sdmp::engine::cpu::CpuEngine;
 use sdmp::engine::gpu::chunk::ChunkConfig;
 use sdmp::engine::gpu::{GpuConfig, GpuEngine};
 use sdmp::engine::workload::{self, WorkloadKind};
-use sdmp::engine::{Batch, Engine, Objective, PhaseTiming, Problem, Score};
+use sdmp::engine::{Batch, Engine, PhaseTiming, Problem, Score};
+use sdmp::measure;
 use sdmp::model::Model;
-use sdmp::rollout::{rollout, RolloutSpec, StyleSchedule};
-use sdmp::task;
+use sdmp::task::{Naturalness, Target};
 use sdmp::{Error, Result};
 
 /// Which backends to benchmark.
@@ -156,56 +156,21 @@ fn style_amplitude(model: &Model) -> f32 {
     }
 }
 
-/// f64 reference measure of one style: (measure, limit margin).
-fn reference(model: &Model, arm: &Arm, p: &Problem, style: &[f32]) -> Result<(f64, f64)> {
-    let s = p.setup();
-    let spec = RolloutSpec {
-        style: StyleSchedule::Constant(style.iter().map(|&v| v as f64).collect()),
-        y0: s.y0.clone(),
-        goal: s.goal.clone(),
-        tau: s.tau,
-        dt: s.dt,
-        duration: s.dt * s.steps as f64,
-    };
-    let tr = rollout(model, &spec)?;
-    let d = p.dofs();
-    let qs: Vec<&[f64]> = tr.positions.chunks(d).collect();
-    let margin = qs
-        .iter()
-        .map(|q| sdmp::arm::limit_margin(arm.limits(), q))
-        .fold(f64::INFINITY, f64::min);
-    let measure = match p.objective() {
-        Objective::Joint => {
-            let last = qs[qs.len() - 1];
-            last.iter()
-                .zip(&s.goal)
-                .map(|(y, g)| (y - g).abs())
-                .fold(0.0, f64::max)
-        }
-        Objective::Ball(b) => {
-            let tips: Vec<[f64; 3]> = qs.iter().map(|q| arm.fk(q).tip).collect();
-            let ball = task::Ball {
-                position: b.center,
-                radius: b.radius,
-                window: b.window,
-            };
-            task::ball::miss(&ball, &tr.t, &tips).distance
-        }
-        Objective::Obstacle(o) => {
-            let poses: Vec<_> = qs.iter().map(|q| arm.fk(q)).collect();
-            let elbows: Vec<[f64; 3]> = poses.iter().map(|p| p.elbow).collect();
-            let tips: Vec<[f64; 3]> = poses.iter().map(|p| p.tip).collect();
-            let ob = task::Obstacle {
-                height: o.top,
-                floor: o.top - 1.0,
-                footprint_min: [o.x.0, o.y.0],
-                footprint_max: [o.x.1, o.y.1],
-                margin: o.margin,
-            };
-            task::obstacle::clearance(&ob, &tr.t, &elbows, &tips).clearance
-        }
-    };
-    Ok((measure, margin))
+/// f64 reference measure of one style ([`sdmp::measure`]): the task measure against the
+/// workload's target, or the final goal error for `joint`.
+fn reference(
+    model: &Model,
+    arm: &Arm,
+    p: &Problem,
+    target: Option<&Target>,
+    stats: &Naturalness,
+    style: &[f32],
+) -> Result<f64> {
+    let style: Vec<f64> = style.iter().map(|&v| v as f64).collect();
+    Ok(match target {
+        None => measure::goal_error(&measure::trajectory(model, p.setup(), &style)?, &p.setup().goal),
+        Some(t) => measure::reference_measures(model, arm, t, p.setup(), stats, &style).measure(),
+    })
 }
 
 fn best_index(scores: &[Score]) -> Option<usize> {
@@ -217,7 +182,7 @@ fn best_index(scores: &[Score]) -> Option<usize> {
         .map(|(i, _)| i)
 }
 
-fn compare(scores: &[Score], cpu: &[Score], refs: &[(f64, f64)]) -> Validation {
+fn compare(scores: &[Score], cpu: &[Score], refs: &[f64]) -> Validation {
     let mut v = Validation {
         same_best_style: best_index(scores) == best_index(cpu),
         f64_rollouts: refs.len(),
@@ -243,10 +208,10 @@ fn compare(scores: &[Score], cpu: &[Score], refs: &[(f64, f64)]) -> Validation {
         }
     }
     for (a, r) in scores.iter().zip(refs) {
-        if a.diverged() || (a.measure.is_infinite() && r.0.is_infinite()) {
+        if a.diverged() || (a.measure.is_infinite() && r.is_infinite()) {
             continue;
         }
-        v.vs_f64_max_abs = v.vs_f64_max_abs.max((a.measure as f64 - r.0).abs());
+        v.vs_f64_max_abs = v.vs_f64_max_abs.max((a.measure as f64 - r).abs());
     }
     v
 }
@@ -335,13 +300,17 @@ pub fn run(args: Args) -> Result<ExitCode> {
         let (cpu_ref, refs) = if args.validate {
             let cpu = CpuEngine::new().score(&p, &batch)?;
             let m = args.rollouts.min(64);
-            let refs: Vec<(f64, f64)> = (0..m)
+            let target = workload::target(&model, &arm, kind);
+            let stats = Naturalness::from_styles(&model.styles)?;
+            let refs: Vec<f64> = (0..m)
                 .into_par_iter()
                 .map(|i| {
                     reference(
                         &model,
                         &arm,
                         &p,
+                        target.as_ref(),
+                        &stats,
                         &styles[i * p.n_styles()..(i + 1) * p.n_styles()],
                     )
                 })

@@ -14,6 +14,16 @@ pub enum BackendChoice {
     Cpu,
 }
 
+impl From<BackendChoice> for sdmp::engine::BackendChoice {
+    fn from(c: BackendChoice) -> Self {
+        match c {
+            BackendChoice::Auto => sdmp::engine::BackendChoice::Auto,
+            BackendChoice::Gpu => sdmp::engine::BackendChoice::Gpu,
+            BackendChoice::Cpu => sdmp::engine::BackendChoice::Cpu,
+        }
+    }
+}
+
 /// Parses a comma-separated list of finite numbers such as `0.1,-0.2,0.3`.
 ///
 /// `what` names the flag in the error message.

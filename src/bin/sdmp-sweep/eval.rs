@@ -10,15 +10,19 @@
 //! It also scores the style on the engine chosen by `--backend` (f32, the arithmetic of
 //! `sweep`) and prints that engine's score per target next to the f64 measures, with the
 //! backend and adapter. The exit code is decided by the f64 measures only.
+//!
+//! Every f64 measure comes from [`sdmp::measure`]; `--json` prints one object serialised
+//! with serde, a non-finite number (no sample counted, never over the footprint) as `null`.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use sdmp::arm::Arm;
-use sdmp::engine::{self, BackendInfo, Batch, Problem, RolloutSetup, Score};
+use sdmp::engine::{self, BackendInfo, Batch, Objective, Problem, RolloutSetup, Score};
+use sdmp::measure::{self, ser_finite, Measures};
 use sdmp::model::Model;
-use sdmp::rollout::{rollout, RolloutSpec, StyleSchedule};
-use sdmp::task::{self, Naturalness, Target};
+use sdmp::rollout::{RolloutSpec, StyleSchedule};
+use sdmp::task::{Naturalness, Target};
 use sdmp::{Error, Result};
 
 use crate::common::{parse_list, BackendChoice};
@@ -73,43 +77,23 @@ pub struct Args {
     pub json: bool,
 }
 
-fn engine_choice(choice: BackendChoice) -> engine::BackendChoice {
-    match choice {
-        BackendChoice::Auto => engine::BackendChoice::Auto,
-        BackendChoice::Gpu => engine::BackendChoice::Gpu,
-        BackendChoice::Cpu => engine::BackendChoice::Cpu,
-    }
-}
-
 /// Scores `style` on the engine of `choice`, one [`Score`] per target.
 fn engine_scores(
     choice: BackendChoice,
     model: &Model,
     arm: &Arm,
-    sp: &RolloutSpec,
+    setup: &RolloutSetup,
     style: &[f64],
     targets: &[Target],
 ) -> Result<(BackendInfo, Vec<Score>)> {
-    let (mut eng, note) = engine::select_backend(engine_choice(choice))?;
+    let (mut eng, note) = engine::select_backend(choice.into())?;
     if let Some(n) = note {
         eprintln!("{n}");
     }
-    let setup = RolloutSetup {
-        y0: sp.y0.clone(),
-        goal: sp.goal.clone(),
-        tau: sp.tau,
-        dt: sp.dt,
-        steps: sp.steps(),
-    };
     let styles: Vec<f32> = style.iter().map(|&v| v as f32).collect();
     let mut scores = Vec::with_capacity(targets.len());
     for t in targets {
-        let problem = Problem::new(
-            model,
-            Some(arm),
-            sdmp::sweep::engine_objective(t),
-            setup.clone(),
-        )?;
+        let problem = Problem::new(model, Some(arm), Objective::from(t), setup.clone())?;
         let s = eng.score(&problem, &Batch::new(&styles))?;
         scores.push(*s.first().ok_or_else(|| {
             Error::invalid("--backend", "the engine returned no score for the rollout")
@@ -118,10 +102,60 @@ fn engine_scores(
     Ok((eng.info(), scores))
 }
 
-/// The measures of one target.
-struct TargetReport {
-    target: Target,
-    outcome: task::Outcome,
+/// `eval --json`: one object, non-finite numbers as `null` (as in the result JSON).
+#[derive(serde::Serialize)]
+struct EvalJson<'a> {
+    style: &'a [f64],
+    duration: f64,
+    samples: usize,
+    targets: Vec<TargetJson>,
+    #[serde(serialize_with = "ser_finite")]
+    limit_margin: f64,
+    #[serde(serialize_with = "ser_finite")]
+    naturalness: f64,
+    all_met: bool,
+    backend: &'a str,
+    adapter: &'a str,
+    device_type: &'a str,
+    engine_score: Vec<EngineJson>,
+}
+
+/// The f64 measure of one target.
+#[derive(serde::Serialize)]
+struct TargetJson {
+    kind: &'static str,
+    /// `miss` or `clearance`.
+    measure: &'static str,
+    #[serde(serialize_with = "ser_finite")]
+    value: f64,
+    #[serde(serialize_with = "ser_finite")]
+    time: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    radius: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    margin: Option<f64>,
+    /// Hit or cleared (the joint limits are reported separately).
+    met: bool,
+}
+
+/// The engine's f32 score of one target.
+#[derive(serde::Serialize)]
+struct EngineJson {
+    kind: &'static str,
+    #[serde(serialize_with = "ser_finite")]
+    measure: f64,
+    #[serde(serialize_with = "ser_finite")]
+    time: f64,
+    #[serde(serialize_with = "ser_finite")]
+    limit_margin: f64,
+    diverged: bool,
+}
+
+fn measure_name(t: &Target) -> &'static str {
+    match t {
+        Target::Ball(_) => "miss",
+        Target::Obstacle(_) => "clearance",
+    }
 }
 
 fn spec(a: &Args, model: &Model) -> Result<RolloutSpec> {
@@ -162,23 +196,6 @@ fn spec(a: &Args, model: &Model) -> Result<RolloutSpec> {
     Ok(sp)
 }
 
-fn fmt_num(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v}")
-    } else if v.is_nan() {
-        "null".into()
-    } else if v > 0.0 {
-        "\"inf\"".into()
-    } else {
-        "\"-inf\"".into()
-    }
-}
-
-/// A JSON string literal.
-fn json_str(s: &str) -> String {
-    serde_json::Value::String(s.to_string()).to_string()
-}
-
 /// Runs `sdmp-sweep eval`.
 pub fn run(a: Args) -> Result<ExitCode> {
     let targets = sdmp::io::target::load(&a.target)?;
@@ -211,73 +228,71 @@ pub fn run(a: Args) -> Result<ExitCode> {
         StyleSchedule::Constant(s) => s.clone(),
         StyleSchedule::Keyframes(k) => k[0].style.clone(),
     };
-    let traj = rollout(&model, &sp)?;
-    let (info, scores) = engine_scores(a.backend, &model, &arm, &sp, &style, &targets)?;
-    let n = traj.len();
-    let mut elbow = Vec::with_capacity(n);
-    let mut tip = Vec::with_capacity(n);
-    let mut postures = Vec::with_capacity(n);
-    for k in 0..n {
-        let q = traj.position(k);
-        let p = arm.fk(q);
-        elbow.push(p.elbow);
-        tip.push(p.tip);
-        postures.push(q.to_vec());
-    }
-    let reports: Vec<TargetReport> = targets
+    let setup = RolloutSetup {
+        y0: sp.y0.clone(),
+        goal: sp.goal.clone(),
+        tau: sp.tau,
+        dt: sp.dt,
+        steps: sp.steps(),
+    };
+    let motion = measure::motion(&model, &arm, &setup, &style)?;
+    let (info, scores) = engine_scores(a.backend, &model, &arm, &setup, &style, &targets)?;
+    let n = motion.trajectory.len();
+    let naturalness = Naturalness::from_styles(&model.styles)?.distance(&style);
+    let reports: Vec<(Target, Measures)> = targets
         .into_iter()
-        .map(|t| TargetReport {
-            outcome: t.evaluate(&traj.t, &elbow, &tip),
-            target: t,
+        .map(|t| {
+            let m = Measures::of_motion(Some(&motion), &arm, &t, naturalness);
+            (t, m)
         })
         .collect();
-    let margin = task::limit_margin(arm.limits(), &postures);
-    let naturalness = Naturalness::from_styles(&model.styles)?.distance(&style);
-    let all_met = reports.iter().all(|r| r.outcome.met);
+    let margin = motion.limit_margin(&arm);
+    let all_met = reports.iter().all(|(_, m)| m.task_met());
 
     if a.json {
-        let items: Vec<String> = reports
-            .iter()
-            .map(|r| {
-                let (name, threshold) = match &r.target {
-                    Target::Ball(b) => ("miss", format!("\"radius\": {}", b.radius)),
-                    Target::Obstacle(o) => ("clearance", format!("\"margin\": {}", o.margin)),
-                };
-                format!(
-                    "{{\"kind\": \"{}\", \"measure\": \"{name}\", \"value\": {}, \"time\": {}, {threshold}, \"met\": {}}}",
-                    r.target.kind(),
-                    fmt_num(r.outcome.measure),
-                    fmt_num(r.outcome.time),
-                    r.outcome.met
-                )
-            })
-            .collect();
-        let engine_items: Vec<String> = reports
-            .iter()
-            .zip(&scores)
-            .map(|(r, s)| {
-                format!(
-                    "{{\"kind\": \"{}\", \"measure\": {}, \"time\": {}, \"limit_margin\": {}, \"diverged\": {}}}",
-                    r.target.kind(),
-                    fmt_num(s.measure as f64),
-                    fmt_num(s.time as f64),
-                    fmt_num(s.limit_margin as f64),
-                    s.diverged()
-                )
-            })
-            .collect();
-        println!(
-            "{{\"style\": [{}], \"duration\": {}, \"samples\": {n}, \"targets\": [{}], \"limit_margin\": {}, \"naturalness\": {}, \"all_met\": {all_met}, \"backend\": {}, \"adapter\": {}, \"device_type\": {}, \"engine_score\": [{}]}}",
-            style.iter().map(|v| format!("{v}")).collect::<Vec<_>>().join(", "),
-            sp.duration,
-            items.join(", "),
-            fmt_num(margin),
-            fmt_num(naturalness),
-            json_str(&info.backend),
-            json_str(&info.adapter),
-            json_str(&info.device_type),
-            engine_items.join(", ")
-        );
+        let doc = EvalJson {
+            style: &style,
+            duration: sp.duration,
+            samples: n,
+            targets: reports
+                .iter()
+                .map(|(t, m)| TargetJson {
+                    kind: t.kind(),
+                    measure: measure_name(t),
+                    value: m.measure(),
+                    time: m.measure_time().unwrap_or(f64::NAN),
+                    radius: match t {
+                        Target::Ball(b) => Some(b.radius),
+                        Target::Obstacle(_) => None,
+                    },
+                    margin: match t {
+                        Target::Obstacle(o) => Some(o.margin),
+                        Target::Ball(_) => None,
+                    },
+                    met: m.task_met(),
+                })
+                .collect(),
+            limit_margin: margin,
+            naturalness,
+            all_met,
+            backend: &info.backend,
+            adapter: &info.adapter,
+            device_type: &info.device_type,
+            engine_score: reports
+                .iter()
+                .zip(&scores)
+                .map(|((t, _), s)| EngineJson {
+                    kind: t.kind(),
+                    measure: s.measure as f64,
+                    time: s.time as f64,
+                    limit_margin: s.limit_margin as f64,
+                    diverged: s.diverged(),
+                })
+                .collect(),
+        };
+        let text = serde_json::to_string_pretty(&doc)
+            .map_err(|e| Error::invalid("eval", format!("could not serialise: {e}")))?;
+        println!("{text}");
     } else {
         println!(
             "style [{}], {} samples over {:.3} s, arm `{}`",
@@ -290,15 +305,20 @@ pub fn run(a: Args) -> Result<ExitCode> {
             sp.duration,
             arm.name()
         );
-        for r in &reports {
-            match &r.target {
+        for (t, m) in &reports {
+            let (value, time, met) = (
+                m.measure(),
+                m.measure_time().unwrap_or(f64::NAN),
+                m.task_met(),
+            );
+            match t {
                 Target::Ball(b) => println!(
                     "ball {:?} r = {} m: miss {:.4} m at t = {:.3} s -> {}",
                     b.position,
                     b.radius,
-                    r.outcome.measure,
-                    r.outcome.time,
-                    if r.outcome.met { "hit" } else { "missed" }
+                    value,
+                    time,
+                    if met { "hit" } else { "missed" }
                 ),
                 Target::Obstacle(o) => println!(
                     "obstacle top z = {} m over [{}, {}] x [{}, {}], margin {} m: clearance {:.4} m at t = {:.3} s -> {}",
@@ -308,9 +328,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
                     o.footprint_min[1],
                     o.footprint_max[1],
                     o.margin,
-                    r.outcome.measure,
-                    r.outcome.time,
-                    if r.outcome.met { "cleared" } else { "not cleared" }
+                    value,
+                    time,
+                    if met { "cleared" } else { "not cleared" }
                 ),
             }
         }
@@ -322,14 +342,11 @@ pub fn run(a: Args) -> Result<ExitCode> {
             "engine {} ({}, {}), f32:",
             info.backend, info.adapter, info.device_type
         );
-        for (r, s) in reports.iter().zip(&scores) {
-            let name = match &r.target {
-                Target::Ball(_) => "miss",
-                Target::Obstacle(_) => "clearance",
-            };
+        for ((t, _), s) in reports.iter().zip(&scores) {
             println!(
-                "  {} {name} {:.4} m at t = {:.3} s, limit margin {:.4} rad{}",
-                r.target.kind(),
+                "  {} {} {:.4} m at t = {:.3} s, limit margin {:.4} rad{}",
+                t.kind(),
+                measure_name(t),
                 s.measure,
                 s.time,
                 s.limit_margin,

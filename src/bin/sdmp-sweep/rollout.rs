@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use sdmp::engine::{self, BackendInfo, Batch, Engine, Objective, Problem, RolloutSetup};
-use sdmp::io::trajectory::{write_csv, ExtraColumns};
+use sdmp::io::trajectory::write_csv;
 use sdmp::model::Model;
 use sdmp::rollout::{rollout, Keyframe, RolloutSpec, StyleSchedule, Trajectory};
 use sdmp::{Error, Result};
@@ -257,10 +257,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
                     "style keyframes are rolled out by the f64 path only; use --backend cpu (the default)",
                 ));
             }
-            let (mut eng, note) = engine::select_backend(match choice {
-                BackendChoice::Gpu => engine::BackendChoice::Gpu,
-                _ => engine::BackendChoice::Auto,
-            })?;
+            let (mut eng, note) = engine::select_backend(choice.into())?;
             if let Some(n) = note {
                 eprintln!("{n}");
             }
@@ -288,17 +285,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
                     ),
                 ));
             }
-            let mut values = Vec::with_capacity(traj.len() * 6);
-            for k in 0..traj.len() {
-                let pose = arm.fk(traj.position(k));
-                values.extend_from_slice(&pose.tip);
-                values.extend_from_slice(&pose.elbow);
-            }
-            let names = ["tip_x", "tip_y", "tip_z", "elbow_x", "elbow_y", "elbow_z"]
-                .iter()
-                .map(|s| s.to_string())
-                .collect();
-            Some(ExtraColumns { names, values })
+            let motion = sdmp::measure::Motion::of_trajectory(&arm, traj.clone());
+            Some(sdmp::io::result::arm_columns(&motion))
         }
     };
     write_csv(&a.out, &traj, extra.as_ref())?;

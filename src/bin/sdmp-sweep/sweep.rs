@@ -21,7 +21,8 @@ use sdmp::engine::{self, Engine};
 use sdmp::io;
 use sdmp::learn::{self, LearnConfig};
 use sdmp::model::Model;
-use sdmp::sweep::{self, Motion, SweepConfig, SweepResult};
+use sdmp::measure::{self, Motion};
+use sdmp::sweep::{self, SweepConfig, SweepResult};
 use sdmp::task::Target;
 use sdmp::{Error, Result};
 
@@ -104,14 +105,6 @@ fn learn_from(path: &Path) -> Result<Model> {
     Ok(learn::learn(&demos, &LearnConfig::default())?.0)
 }
 
-fn backend(choice: BackendChoice) -> engine::BackendChoice {
-    match choice {
-        BackendChoice::Auto => engine::BackendChoice::Auto,
-        BackendChoice::Gpu => engine::BackendChoice::Gpu,
-        BackendChoice::Cpu => engine::BackendChoice::Cpu,
-    }
-}
-
 /// Runs `sdmp-sweep sweep`.
 pub fn run(args: Args) -> Result<ExitCode> {
     let t_start = Instant::now();
@@ -168,7 +161,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     };
     let mut builtin: HashMap<&'static str, Source> = HashMap::new();
     let (mut eng, note): (Box<dyn Engine>, Option<String>) =
-        engine::select_backend(backend(args.backend))?;
+        engine::select_backend(args.backend.into())?;
     let show = !args.quiet && std::io::stderr().is_terminal();
     if let (Some(n), false) = (&note, args.quiet) {
         eprintln!("{n}");
@@ -238,28 +231,25 @@ pub fn run(args: Args) -> Result<ExitCode> {
         bar.finish_and_clear();
         res.model = src.label.clone();
         res.arm = arm_label.clone();
-        let best = sweep::motion(&src.model, &arm, &setup, &res.best.style).ok();
-        if let (Some(p), Some(m)) = (&args.trajectory, &best) {
+        // The sweep measured the best style on the f64 path: reuse that motion.
+        let best = res.best_motion.as_ref();
+        if let (Some(p), Some(m)) = (&args.trajectory, best) {
             io::trajectory::write_csv(
                 io::result::numbered(p, ti, n_targets),
                 &m.trajectory,
                 Some(&io::result::arm_columns(m)),
             )?;
         }
-        if let (Some(p), Some(m)) = (&args.plot, &best) {
+        if let (Some(p), Some(m)) = (&args.plot, best) {
             if src.demo_motions.is_none() {
                 let motions = (0..src.model.demos.len())
                     .filter_map(|k| {
-                        sweep::motion(&src.model, &arm, &setup, &src.model.styles[k]).ok()
+                        measure::motion(&src.model, &arm, &setup, &src.model.styles[k]).ok()
                     })
                     .collect();
                 src.demo_motions = Some(motions);
             }
-            let measure_time = res
-                .best
-                .measures
-                .miss_time
-                .or(res.best.measures.clearance_time);
+            let measure_time = res.best.measures.measure_time();
             let input = io::plot::PlotInput {
                 target,
                 best: m,

@@ -144,9 +144,9 @@ impl Params {
             crate::engine::Objective::Joint => {}
             crate::engine::Objective::Ball(b) => {
                 p.t0 = [
-                    b.center[0] as f32,
-                    b.center[1] as f32,
-                    b.center[2] as f32,
+                    b.position[0] as f32,
+                    b.position[1] as f32,
+                    b.position[2] as f32,
                     b.radius as f32,
                 ];
             }

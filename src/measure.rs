@@ -1,0 +1,261 @@
+//! The reference measures of one style: the f64 motion and everything measured on it.
+//!
+//! This is the one place where a style's measures are computed; the sweep (its reported
+//! candidates), `sdmp-sweep eval`, `sdmp-sweep bench --validate` and the plot all come
+//! here. For a style `s` and a [`RolloutSetup`] (start `y0`, goal `g`, `tau`, `dt`,
+//! `steps`):
+//!
+//! ```text
+//! q_k          = rollout::rollout(model, s)       k = 0..=steps, t_k = k dt     (f64 reference)
+//! elbow_k, tip_k = Arm::fk(q_k)
+//! measure      = Target::evaluate(t, elbow, tip)   ball: min_k |tip_k - c|; obstacle: clearance
+//! limit margin = min_{k,d} min(q_kd - lo_d, hi_d - q_kd)                        (rad, < 0: violated)
+//! naturalness  = |L^-1 (s - mu)|                   (crate::task::Naturalness)
+//! goal error   = max_d |q_{steps,d} - g_d|          (the engines' `joint` objective)
+//! ```
+//!
+//! A style is **feasible** when its rollout stays finite and the limit margin is `>= 0`;
+//! it **meets** the target when it is feasible and hits (`miss <= radius`) or clears
+//! (`clearance >= margin`). A rollout that fails (non-finite state) gives a diverged
+//! [`Measures`] with limit margin `-inf` and NaN task measures; in JSON every non-finite
+//! number is written as `null`.
+
+use crate::arm::Arm;
+use crate::engine::RolloutSetup;
+use crate::model::Model;
+use crate::rollout::{self, RolloutSpec, StyleSchedule, Trajectory};
+use crate::task::{Naturalness, Target};
+use crate::Result;
+
+/// The f64 reference motion of one style: joint angles, elbow and tip.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Motion {
+    /// The trajectory (positions, velocities, accelerations).
+    pub trajectory: Trajectory,
+    /// Elbow point per sample, m (base frame).
+    pub elbow: Vec<[f64; 3]>,
+    /// Tip point per sample, m (base frame).
+    pub tip: Vec<[f64; 3]>,
+}
+
+impl Motion {
+    /// The elbow and tip paths of `trajectory` on `arm` (one FK per sample; the arm has
+    /// as many joints as the trajectory DoFs, else [`Arm::fk`] panics).
+    pub fn of_trajectory(arm: &Arm, trajectory: Trajectory) -> Motion {
+        let n = trajectory.len();
+        let (mut elbow, mut tip) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        for k in 0..n {
+            let p = arm.fk(trajectory.position(k));
+            elbow.push(p.elbow);
+            tip.push(p.tip);
+        }
+        Motion {
+            trajectory,
+            elbow,
+            tip,
+        }
+    }
+
+    /// The motion's joint-limit margin on `arm` ([`limit_margin`]).
+    pub fn limit_margin(&self, arm: &Arm) -> f64 {
+        let postures: Vec<&[f64]> = (0..self.trajectory.len())
+            .map(|k| self.trajectory.position(k))
+            .collect();
+        limit_margin(arm.limits(), &postures)
+    }
+}
+
+/// The f64 reference rollout of a constant `style` under `setup` (no arm).
+pub fn trajectory(model: &Model, setup: &RolloutSetup, style: &[f64]) -> Result<Trajectory> {
+    let spec = RolloutSpec {
+        style: StyleSchedule::Constant(style.to_vec()),
+        y0: setup.y0.clone(),
+        goal: setup.goal.clone(),
+        tau: setup.tau,
+        dt: setup.dt,
+        duration: setup.steps as f64 * setup.dt,
+    };
+    rollout::rollout(model, &spec)
+}
+
+/// Rolls `style` out on the f64 reference path and computes the elbow and tip.
+pub fn motion(model: &Model, arm: &Arm, setup: &RolloutSetup, style: &[f64]) -> Result<Motion> {
+    Ok(Motion::of_trajectory(
+        arm,
+        trajectory(model, setup, style)?,
+    ))
+}
+
+/// Joint-limit margin of a motion: `min_{k,d} min(q_kd - lo_d, hi_d - q_kd)`
+/// (`+inf` when no joint has a finite limit or the motion is empty).
+pub fn limit_margin<Q: AsRef<[f64]>>(limits: &[(f64, f64)], postures: &[Q]) -> f64 {
+    postures
+        .iter()
+        .map(|q| crate::arm::limit_margin(limits, q.as_ref()))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Final goal error `max_d |q_{steps,d} - g_d|` of a trajectory (0 when it is empty).
+pub fn goal_error(trajectory: &Trajectory, goal: &[f64]) -> f64 {
+    if trajectory.is_empty() {
+        return 0.0;
+    }
+    trajectory
+        .position(trajectory.len() - 1)
+        .iter()
+        .zip(goal)
+        .map(|(y, g)| (y - g).abs())
+        .fold(0.0, f64::max)
+}
+
+/// Every measure of one style, from the f64 reference path. Non-finite values (a
+/// clearance when nothing passes over the footprint, a limit margin of an arm with only
+/// continuous joints) are written as `null` in JSON.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Measures {
+    /// Feasible and the task met.
+    pub met: bool,
+    /// Ball: miss distance <= radius.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hit: Option<bool>,
+    /// Ball: smallest tip-to-centre distance, m.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser_opt_finite"
+    )]
+    pub miss_distance: Option<f64>,
+    /// Ball: time of the closest approach, s.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser_opt_finite"
+    )]
+    pub miss_time: Option<f64>,
+    /// Obstacle: clearance >= margin.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cleared: Option<bool>,
+    /// Obstacle: lowest height above the box top while over the footprint, m (`null`:
+    /// never over it).
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser_opt_finite"
+    )]
+    pub clearance: Option<f64>,
+    /// Obstacle: time of that lowest point, s.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser_opt_finite"
+    )]
+    pub clearance_time: Option<f64>,
+    /// Smallest distance to a joint limit over the motion, rad (negative: violated).
+    #[serde(serialize_with = "ser_finite")]
+    pub limit_margin: f64,
+    /// `limit_margin >= 0` and not diverged.
+    pub feasible: bool,
+    /// Mahalanobis distance of the style to the demonstrations' styles.
+    #[serde(serialize_with = "ser_finite")]
+    pub naturalness: f64,
+    /// The rollout produced a non-finite state.
+    pub diverged: bool,
+}
+
+/// Serialises a non-finite `f64` as `null` (JSON has no inf or NaN).
+pub fn ser_finite<S: serde::Serializer>(v: &f64, s: S) -> std::result::Result<S::Ok, S::Error> {
+    if v.is_finite() {
+        s.serialize_f64(*v)
+    } else {
+        s.serialize_none()
+    }
+}
+
+/// [`ser_finite`] for an optional value (`None` is `null` too).
+pub fn ser_opt_finite<S: serde::Serializer>(
+    v: &Option<f64>,
+    s: S,
+) -> std::result::Result<S::Ok, S::Error> {
+    match v {
+        Some(x) if x.is_finite() => s.serialize_f64(*x),
+        _ => s.serialize_none(),
+    }
+}
+
+impl Measures {
+    /// The task measure (miss distance or clearance).
+    pub fn measure(&self) -> f64 {
+        self.miss_distance.or(self.clearance).unwrap_or(f64::NAN)
+    }
+
+    /// The time of the task measure (closest approach or lowest point), if any.
+    pub fn measure_time(&self) -> Option<f64> {
+        self.miss_time.or(self.clearance_time)
+    }
+
+    /// Whether the task part is met (hit or cleared), feasibility aside.
+    pub fn task_met(&self) -> bool {
+        self.hit.or(self.cleared).unwrap_or(false)
+    }
+
+    /// The measures of `motion` (`None`: its rollout failed) against `target`, for a style
+    /// of naturalness `naturalness`.
+    pub fn of_motion(
+        motion: Option<&Motion>,
+        arm: &Arm,
+        target: &Target,
+        naturalness: f64,
+    ) -> Measures {
+        let (outcome, limit_margin, diverged) = match motion {
+            Some(m) => (
+                Some(target.evaluate(&m.trajectory.t, &m.elbow, &m.tip)),
+                m.limit_margin(arm),
+                false,
+            ),
+            None => (None, f64::NEG_INFINITY, true),
+        };
+        let feasible = !diverged && limit_margin >= 0.0;
+        let (measure, time, task_met) = match outcome {
+            Some(o) => (o.measure, o.time, o.met),
+            None => (f64::NAN, f64::NAN, false),
+        };
+        let met = feasible && task_met;
+        let ball = matches!(target, Target::Ball(_));
+        Measures {
+            met,
+            hit: ball.then_some(task_met),
+            miss_distance: ball.then_some(measure),
+            miss_time: ball.then_some(time),
+            cleared: (!ball).then_some(task_met),
+            clearance: (!ball).then_some(measure),
+            clearance_time: (!ball).then_some(time),
+            limit_margin,
+            feasible,
+            naturalness,
+            diverged,
+        }
+    }
+}
+
+/// The measures of `style` and its motion (`None` when the rollout failed), on the f64
+/// reference path.
+pub fn reference(
+    model: &Model,
+    arm: &Arm,
+    target: &Target,
+    setup: &RolloutSetup,
+    stats: &Naturalness,
+    style: &[f64],
+) -> (Measures, Option<Motion>) {
+    let motion = motion(model, arm, setup, style).ok();
+    let m = Measures::of_motion(motion.as_ref(), arm, target, stats.distance(style));
+    (m, motion)
+}
+
+/// Every measure of `style` on the f64 reference path ([`reference`] without the motion).
+pub fn reference_measures(
+    model: &Model,
+    arm: &Arm,
+    target: &Target,
+    setup: &RolloutSetup,
+    stats: &Naturalness,
+    style: &[f64],
+) -> Measures {
+    reference(model, arm, target, setup, stats, style).0
+}

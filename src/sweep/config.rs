@@ -1,0 +1,119 @@
+//! The sweep's settings: [`SweepConfig`] (sample counts, seed, the refine and polish
+//! options) and [`default_setup`], the rollout setup every style shares.
+//!
+//! Defaults: `N = 65536` cover samples, 4 refine rounds, `K = 5` distinct candidates,
+//! seed 1, the demos' style box grown by [`region::DEFAULT_GROWTH`] spans per side, and
+//! engine calls of 16384 styles. When the target is out of reach
+//! ([`super::reach`]) the cover is cut to [`UNREACHABLE_SAMPLES`] and refine is skipped.
+
+// Index loops over small fixed dimensions (DoFs) read like the equations they implement.
+#![allow(clippy::needless_range_loop)]
+
+use super::cem::CemOptions;
+use super::natural::NaturalOptions;
+use super::polish::GaussNewtonOptions;
+use super::region;
+use crate::engine::RolloutSetup;
+use crate::model::Model;
+use crate::{Error, Result};
+
+/// Cover samples used when the target is known to be out of reach.
+pub const UNREACHABLE_SAMPLES: usize = 4096;
+
+/// Default number of cover samples.
+pub const DEFAULT_SAMPLES: usize = 65_536;
+
+/// Every setting of a sweep.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SweepConfig {
+    /// Cover samples `N`.
+    pub samples: usize,
+    /// Refine rounds.
+    pub rounds: usize,
+    /// Distinct candidates kept and reported (`K`).
+    pub top: usize,
+    /// Seed of the Sobol scrambling and the refine draws.
+    pub seed: u64,
+    /// Growth factor of the demos' style box.
+    pub growth: f64,
+    /// Styles per engine call (progress granularity; engines chunk further themselves).
+    pub chunk: usize,
+    /// Refine settings (`rounds` is taken from [`SweepConfig::rounds`]).
+    pub cem: CemOptions,
+    /// Ball polish settings.
+    pub gauss_newton: GaussNewtonOptions,
+    /// Obstacle polish settings.
+    pub natural: NaturalOptions,
+}
+
+impl Default for SweepConfig {
+    fn default() -> Self {
+        SweepConfig {
+            samples: DEFAULT_SAMPLES,
+            rounds: 4,
+            top: 5,
+            seed: 1,
+            growth: region::DEFAULT_GROWTH,
+            chunk: 16_384,
+            cem: CemOptions::default(),
+            gauss_newton: GaussNewtonOptions::default(),
+            natural: NaturalOptions::default(),
+        }
+    }
+}
+
+impl SweepConfig {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<()> {
+        if self.samples == 0 || self.samples > u32::MAX as usize {
+            return Err(Error::invalid(
+                "--samples",
+                format!("must be in 1..=2^32-1, got {}", self.samples),
+            ));
+        }
+        if self.top == 0 {
+            return Err(Error::invalid("--top", "must be at least 1"));
+        }
+        if self.chunk == 0 {
+            return Err(Error::invalid("chunk", "must be at least 1"));
+        }
+        if !(self.growth.is_finite() && self.growth >= 0.0) {
+            return Err(Error::invalid(
+                "growth",
+                format!("must be finite and >= 0, got {}", self.growth),
+            ));
+        }
+        self.cem.validate()
+    }
+}
+
+/// Where the rollouts start and end, and their timing: the same for every style.
+///
+/// Start and goal are the means of the demonstrations' starts and goals, tau the model's,
+/// dt the model's sample interval and the number of steps `round(duration / dt)` (at
+/// least 1) of the nominal demonstration.
+pub fn default_setup(model: &Model) -> Result<RolloutSetup> {
+    let m = model.demos.len();
+    if m == 0 {
+        return Err(Error::invalid("model", "has no demonstrations"));
+    }
+    let d = model.dofs();
+    let mut y0 = vec![0.0; d];
+    let mut goal = vec![0.0; d];
+    for demo in &model.demos {
+        for i in 0..d {
+            y0[i] += demo.y0[i] / m as f64;
+            goal[i] += demo.goal[i] / m as f64;
+        }
+    }
+    let nominal = model.demo_setup(model.nominal)?;
+    let dt = model.dt;
+    let steps = (nominal.duration / dt).round().max(1.0) as usize;
+    Ok(RolloutSetup {
+        y0,
+        goal,
+        tau: model.constants.tau,
+        dt,
+        steps,
+    })
+}

@@ -1,0 +1,179 @@
+//! Most natural feasible point: the obstacle polish's search, generic over a feasibility
+//! oracle (a closure), so it is tested on analytic sets.
+//!
+//! In whitened style coordinates `u = L^-1 (s - mu)` ([`crate::task::Naturalness`]) the
+//! naturalness is `|u|`. Starting from a feasible `u`, each iteration scores one batch:
+//! `L` points on the segment from `u` to the origin (the most natural style) and `P` random
+//! points in a ball of radius `r` around `u`; the feasible point of smallest norm replaces
+//! `u`; when none improves, `r <- r / 2`. It stops after `iterations` or when `r` is below
+//! `tolerance`. On a convex feasible set this converges to the nearest feasible point.
+
+use crate::sweep::rng::Rng;
+use crate::{Error, Result};
+
+/// Settings of the most-natural-feasible search.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct NaturalOptions {
+    /// Most iterations (one batch each).
+    pub iterations: usize,
+    /// Points on the segment towards the origin per batch (`L`).
+    pub line_points: usize,
+    /// Random points around the current one per batch (`P`).
+    pub random_points: usize,
+    /// Initial radius `r` of the random points (whitened units).
+    pub initial_radius: f64,
+    /// Stop when `r` falls below this.
+    pub tolerance: f64,
+}
+
+impl Default for NaturalOptions {
+    fn default() -> Self {
+        NaturalOptions {
+            iterations: 30,
+            line_points: 32,
+            random_points: 96,
+            initial_radius: 0.5,
+            tolerance: 1e-3,
+        }
+    }
+}
+
+/// What the most-natural-feasible search reached.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NaturalReport {
+    /// The most natural feasible point found (whitened coordinates).
+    pub u: Vec<f64>,
+    /// Its norm (the naturalness).
+    pub norm: f64,
+    /// Points scored.
+    pub evaluations: usize,
+}
+
+/// From a feasible `u0`, finds a feasible point of small norm. `feasible` scores a
+/// row-major batch of points (each `u0.len()` long) and says which are feasible.
+pub fn most_natural_feasible<F>(
+    u0: &[f64],
+    opts: &NaturalOptions,
+    rng: &mut Rng,
+    mut feasible: F,
+) -> Result<NaturalReport>
+where
+    F: FnMut(&[f64]) -> Result<Vec<bool>>,
+{
+    let n = u0.len();
+    let norm = |u: &[f64]| u.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let mut u = u0.to_vec();
+    let mut best = norm(&u);
+    let mut radius = opts.initial_radius.max(opts.tolerance);
+    let mut evaluations = 0;
+    let total = opts.line_points + opts.random_points;
+    let mut batch = vec![0.0; total * n];
+    for _ in 0..opts.iterations {
+        if radius < opts.tolerance || best == 0.0 {
+            break;
+        }
+        for i in 0..opts.line_points {
+            let t = i as f64 / opts.line_points as f64; // 0 (origin) .. just below 1
+            for j in 0..n {
+                batch[i * n + j] = t * u[j];
+            }
+        }
+        for i in opts.line_points..total {
+            // Uniform direction, radius uniform in the ball's volume.
+            let mut z: Vec<f64> = (0..n).map(|_| rng.normal()).collect();
+            let zn = norm(&z).max(1e-300);
+            let rr = radius * rng.uniform().powf(1.0 / n as f64);
+            for v in z.iter_mut() {
+                *v *= rr / zn;
+            }
+            for j in 0..n {
+                batch[i * n + j] = u[j] + z[j];
+            }
+        }
+        let ok = feasible(&batch)?;
+        if ok.len() != total {
+            return Err(Error::Dimension {
+                what: "feasibility batch".into(),
+                expected: total,
+                got: ok.len(),
+            });
+        }
+        evaluations += total;
+        let mut improved = false;
+        for (i, &f) in ok.iter().enumerate() {
+            let p = &batch[i * n..(i + 1) * n];
+            let pn = norm(p);
+            if f && pn < best {
+                best = pn;
+                u = p.to_vec();
+                improved = true;
+            }
+        }
+        if !improved {
+            radius *= 0.5;
+        } else {
+            radius = radius.min(best.max(opts.tolerance));
+        }
+    }
+    Ok(NaturalReport {
+        u,
+        norm: best,
+        evaluations,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn most_natural_feasible_finds_the_nearest_point_of_a_half_plane() {
+        // Feasible: u . n >= 1.5 with n = (0.6, 0.8): the nearest point is 1.5 n.
+        let nrm = [0.6, 0.8];
+        let mut rng = Rng::new(3);
+        let rep = most_natural_feasible(
+            &[3.0, 2.0],
+            &NaturalOptions {
+                iterations: 80,
+                ..Default::default()
+            },
+            &mut rng,
+            |b| {
+                Ok(b.chunks_exact(2)
+                    .map(|u| u[0] * nrm[0] + u[1] * nrm[1] >= 1.5)
+                    .collect())
+            },
+        )
+        .unwrap();
+        assert!((rep.norm - 1.5).abs() < 5e-3, "{rep:?}");
+        assert!(
+            (rep.u[0] - 0.9).abs() < 0.05 && (rep.u[1] - 1.2).abs() < 0.05,
+            "{rep:?}"
+        );
+        assert!(rep.u[0] * nrm[0] + rep.u[1] * nrm[1] >= 1.5);
+    }
+
+    #[test]
+    fn most_natural_feasible_on_a_non_convex_set() {
+        // Feasible: |u| >= 1 and u_y >= 0.5 (the outside of the unit disk, upper part):
+        // every point of the unit circle with u_y >= 0.5 is a nearest one, norm 1.
+        let mut rng = Rng::new(8);
+        let rep = most_natural_feasible(
+            &[4.0, 3.0],
+            &NaturalOptions {
+                iterations: 80,
+                ..Default::default()
+            },
+            &mut rng,
+            |b| {
+                Ok(b.chunks_exact(2)
+                    .map(|u| u[0] * u[0] + u[1] * u[1] >= 1.0 && u[1] >= 0.5)
+                    .collect())
+            },
+        )
+        .unwrap();
+        assert!((rep.norm - 1.0).abs() < 0.01, "{rep:?}");
+        assert!(rep.u[1] >= 0.5);
+        assert!(rep.evaluations > 0);
+    }
+}

@@ -1,0 +1,117 @@
+//! Ranking the polished candidates on their f64 reference measures
+//! ([`crate::measure::reference`]) and keeping the `K` best distinct ones.
+//!
+//! Key `(class, value)`, smaller first:
+//!
+//! ```text
+//! ball:     class 0  feasible hit with miss <= EXACT_HIT   value: naturalness
+//!           class 1  feasible hit                          value: miss
+//!           class 2  the rest                              value: miss + W_LIMIT max(0, -m_q)
+//! obstacle: class 0  feasible and cleared                  value: naturalness
+//!           class 1  the rest                              value: max(0, margin - c) + W_LIMIT max(0, -m_q)
+//! ```
+//!
+//! (`m_q` the limit margin; a NaN margin counts as an infinite violation.) The sort is
+//! stable; then [`distinct_top`] ([`super::cem::select_distinct`] in that order) keeps up
+//! to `K` styles pairwise [`super::cem::CemOptions::min_distance`] apart.
+
+use super::cem;
+use super::objective;
+use super::region::Region;
+use super::report::StyleReport;
+use super::SweepConfig;
+use crate::arm::Arm;
+use crate::engine::RolloutSetup;
+use crate::measure::{self, Measures, Motion};
+use crate::model::Model;
+use crate::task::{Naturalness, Target};
+
+/// A polished ball hit is "exact" when the miss is at most this (metres).
+pub const EXACT_HIT: f64 = 1e-3;
+
+/// One measured candidate: its report and its reference motion (`None`: the rollout
+/// failed).
+pub type Measured = (StyleReport, Option<Motion>);
+
+/// Measures every `(style, stage)` of `pool` on the reference path and sorts them by
+/// [`rank_key`], best first (stable).
+pub fn rank(
+    model: &Model,
+    arm: &Arm,
+    target: &Target,
+    setup: &RolloutSetup,
+    stats: &Naturalness,
+    pool: Vec<(Vec<f64>, &'static str)>,
+) -> Vec<Measured> {
+    let mut measured: Vec<Measured> = pool
+        .into_iter()
+        .map(|(style, stage)| {
+            let (measures, motion) = measure::reference(model, arm, target, setup, stats, &style);
+            let report = StyleReport {
+                style,
+                measures,
+                stage: stage.to_string(),
+            };
+            (report, motion)
+        })
+        .collect();
+    measured.sort_by(|a, b| {
+        rank_key(target, &a.0.measures)
+            .partial_cmp(&rank_key(target, &b.0.measures))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    measured
+}
+
+/// Up to `cfg.top` distinct candidates of a ranked list, in rank order, and the first
+/// one's motion.
+pub fn distinct_top(
+    ranked: Vec<Measured>,
+    region: &Region,
+    cfg: &SweepConfig,
+) -> (Vec<StyleReport>, Option<Motion>) {
+    let flat: Vec<f64> = ranked
+        .iter()
+        .flat_map(|r| r.0.style.iter().copied())
+        .collect();
+    let order: Vec<f64> = (0..ranked.len()).map(|i| i as f64).collect();
+    let keep = cem::select_distinct(&flat, &order, region, cfg.top, cfg.cem.min_distance);
+    let best_motion = keep.first().and_then(|&i| ranked[i].1.clone());
+    let top = keep.into_iter().map(|i| ranked[i].0.clone()).collect();
+    (top, best_motion)
+}
+
+/// The ranking key of reference measures against `target` (see the module docs).
+pub fn rank_key(target: &Target, m: &Measures) -> (u8, f64) {
+    let viol = if m.limit_margin.is_nan() {
+        f64::INFINITY
+    } else {
+        (-m.limit_margin).max(0.0)
+    };
+    let fix = |v: f64| if v.is_nan() { f64::INFINITY } else { v };
+    match target {
+        Target::Ball(_) => {
+            let miss = fix(m.miss_distance.unwrap_or(f64::INFINITY));
+            if m.met && miss <= EXACT_HIT {
+                (0, m.naturalness)
+            } else if m.met {
+                (1, miss)
+            } else {
+                (2, miss + objective::W_LIMIT * viol)
+            }
+        }
+        Target::Obstacle(o) => {
+            if m.met {
+                (0, m.naturalness)
+            } else {
+                let c = fix(m.clearance.unwrap_or(f64::NEG_INFINITY));
+                let short = if c == f64::INFINITY {
+                    0.0
+                } else {
+                    (o.margin - c).max(0.0)
+                };
+                (1, short + objective::W_LIMIT * viol)
+            }
+        }
+    }
+}

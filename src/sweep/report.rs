@@ -1,0 +1,110 @@
+//! What a sweep reports: [`SweepResult`] and its parts, the types that
+//! [`crate::io::result`] writes as the result JSON (`format_version` [`FORMAT_VERSION`]).
+//!
+//! Every measure in a report comes from the f64 reference path ([`crate::measure`]),
+//! never from the f32 engine. Non-finite numbers are written as `null`.
+
+use super::region::Region;
+use crate::engine::{BackendInfo, RolloutSetup};
+use crate::measure::{Measures, Motion};
+use crate::task::Target;
+
+/// Result file format version.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// A style and its measures.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct StyleReport {
+    /// The style, length J.
+    pub style: Vec<f64>,
+    /// Its measures (f64 reference).
+    pub measures: Measures,
+    /// Which stage produced it: `cover`, `refine` or `polish`.
+    pub stage: String,
+}
+
+/// One stage's work.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct StageReport {
+    /// `cover`, `refine` or `polish`.
+    pub name: String,
+    /// Rollouts evaluated (engine rollouts, or f64 affine rollouts for the ball polish).
+    pub rollouts: usize,
+    /// Wall time, s.
+    pub seconds: f64,
+    /// The objective cost ([`super::objective::cost`]) of the best candidate after the
+    /// stage (for polish: of the reported best, from its reference measures).
+    pub best_cost: f64,
+}
+
+/// The rollout setup as searched.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SetupReport {
+    /// Start posture, rad.
+    pub y0: Vec<f64>,
+    /// Goal posture, rad.
+    pub goal: Vec<f64>,
+    /// Temporal scale, s.
+    pub tau: f64,
+    /// Step, s.
+    pub dt: f64,
+    /// Steps (`steps + 1` samples).
+    pub steps: usize,
+}
+
+impl From<&RolloutSetup> for SetupReport {
+    fn from(s: &RolloutSetup) -> SetupReport {
+        SetupReport {
+            y0: s.y0.clone(),
+            goal: s.goal.clone(),
+            tau: s.tau,
+            dt: s.dt,
+            steps: s.steps,
+        }
+    }
+}
+
+/// Everything a sweep found.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SweepResult {
+    /// [`FORMAT_VERSION`].
+    pub format_version: u32,
+    /// The target (written in the target-file format).
+    pub target: Target,
+    /// Whether the best style meets the target.
+    pub met: bool,
+    /// Whether the workspace check allowed the target to be met.
+    pub reachable: bool,
+    /// Why the target was judged out of reach (or `null`).
+    pub unreachable_reason: Option<String>,
+    /// The best style.
+    pub best: StyleReport,
+    /// The best style's f64 reference motion, as measured (`None` when its rollout
+    /// failed); not written to JSON.
+    #[serde(skip)]
+    pub best_motion: Option<Motion>,
+    /// Up to K distinct styles, best first (the best included).
+    pub top: Vec<StyleReport>,
+    /// Cover, refine, polish.
+    pub stages: Vec<StageReport>,
+    /// All rollouts evaluated.
+    pub rollouts: usize,
+    /// Wall time of the search, s.
+    pub seconds: f64,
+    /// The engine.
+    pub backend: BackendInfo,
+    /// Seed.
+    pub seed: u64,
+    /// Cover samples requested.
+    pub samples: usize,
+    /// Refine rounds requested.
+    pub rounds: usize,
+    /// The search region.
+    pub region: Region,
+    /// Start, goal and timing of every rollout.
+    pub setup: SetupReport,
+    /// The model used (set by the caller: a path, or the built-in set it was learned from).
+    pub model: String,
+    /// The arm used (set by the caller).
+    pub arm: String,
+}
