@@ -291,3 +291,28 @@ fn last_key(text: &str) -> Option<String> {
     let start = head.rfind('"')?;
     Some(head[start + 1..].to_string())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_serialised_target_parses_back_to_itself() {
+        let text = r#"[{"ball": {"position": [0.45, -0.3, -0.05], "radius": 0.02, "window": [0.2, 0.9]}},
+            {"ball": {"position": [0.1, 0.2, 0.3], "radius": 0.01}},
+            {"obstacle": {"height": -0.1, "floor": -1.2, "footprint": {"min": [0.25, -0.15], "max": [0.4, 0.05]}, "margin": 0.02}}]"#;
+        let targets = parse_str(text, "t.json").unwrap();
+        let back = serde_json::to_string(&targets).unwrap();
+        assert_eq!(parse_str(&back, "back.json").unwrap(), targets);
+        let objective = crate::engine::Objective::from(&targets[2]);
+        assert_eq!(
+            objective,
+            crate::engine::Objective::Obstacle(crate::engine::ObstacleSpec {
+                x: (0.25, 0.4),
+                y: (-0.15, 0.05),
+                top: -0.1,
+                margin: 0.02,
+            })
+        );
+    }
+}

@@ -249,6 +249,16 @@ mod tests {
     }
 
     #[test]
+    fn f32_distance_matches_f64() {
+        let styles = vec![vec![0.3, -1.0], vec![0.5, -0.2], vec![-0.1, 0.4]];
+        let n = Naturalness::from_styles(&styles).unwrap();
+        for s in [[0.25f32, -0.5], [1.0, 2.0]] {
+            let s64: Vec<f64> = s.iter().map(|&x| x as f64).collect();
+            assert_eq!(n.distance_f32(&s), n.distance(&s64));
+        }
+    }
+
+    #[test]
     fn single_demonstration_and_invalid_styles() {
         // One demonstration: Sigma = 0, only the ridge 1e-12 remains.
         let n = Naturalness::from_styles(&[vec![1.0, 2.0]]).unwrap();
