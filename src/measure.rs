@@ -80,10 +80,7 @@ pub fn trajectory(model: &Model, setup: &RolloutSetup, style: &[f64]) -> Result<
 
 /// Rolls `style` out on the f64 reference path and computes the elbow and tip.
 pub fn motion(model: &Model, arm: &Arm, setup: &RolloutSetup, style: &[f64]) -> Result<Motion> {
-    Ok(Motion::of_trajectory(
-        arm,
-        trajectory(model, setup, style)?,
-    ))
+    Ok(Motion::of_trajectory(arm, trajectory(model, setup, style)?))
 }
 
 /// Joint-limit margin of a motion: `min_{k,d} min(q_kd - lo_d, hi_d - q_kd)`

@@ -11,8 +11,8 @@
 use sdmp::arm::Arm;
 use sdmp::engine::cpu::CpuEngine;
 use sdmp::learn::{learn, LearnConfig};
-use sdmp::model::Model;
 use sdmp::measure;
+use sdmp::model::Model;
 use sdmp::sweep::{self, rng::Rng, SweepConfig};
 use sdmp::task::{Ball, Naturalness, Obstacle, Target};
 

@@ -8,8 +8,8 @@
 use sdmp::arm::Arm;
 use sdmp::engine::cpu::CpuEngine;
 use sdmp::learn::{learn, Demonstration, Demonstrations, LearnConfig, StyleCount};
-use sdmp::model::Model;
 use sdmp::measure;
+use sdmp::model::Model;
 use sdmp::sweep::{self, rng::Rng, SweepConfig};
 use sdmp::task::{Ball, Naturalness, Target};
 
@@ -121,7 +121,8 @@ fn balls_between_demos_are_hit_within_a_millimetre_and_confirmed_on_the_referenc
             hits += 1;
         }
         // The reported measures are those of the f64 reference path.
-        let again = measure::reference_measures(&model, &arm, &target, &setup, &nat, &res.best.style);
+        let again =
+            measure::reference_measures(&model, &arm, &target, &setup, &nat, &res.best.style);
         assert_eq!(again, res.best.measures);
         assert!(!res.top.is_empty() && res.top[0] == res.best);
     }

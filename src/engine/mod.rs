@@ -10,13 +10,13 @@
 
 pub mod cpu;
 pub mod gpu;
+pub mod objective;
 pub mod problem;
 pub mod score;
 pub mod workload;
 
-pub use problem::{
-    BallSpec, Batch, ChainF32, Objective, ObstacleSpec, Problem, RolloutSetup, TauTables,
-};
+pub use objective::{BallSpec, Objective, ObstacleSpec};
+pub use problem::{Batch, ChainF32, Problem, RolloutSetup, TauTables};
 pub use score::Score;
 
 use crate::Result;

@@ -11,8 +11,7 @@
 //!   `[e, z]_{k+1} = Phi [e, z]_k + (G0 - G1) f_k + G1 f_{k+1}`;
 //! * the chain `F_0 .. F_{n-1}, F_tip` and the limits `lo_d, hi_d` (unlimited joints get
 //!   `-BIG/+BIG`, `BIG = 3e38`, so every backend reports `+inf` for them);
-//! * the target: ball centre, radius and the sample window `k_lo..=k_hi`, or the
-//!   obstacle footprint, top height and margin.
+//! * the target ([`Objective`]) and, for a ball, the sample window `k_lo..=k_hi`.
 //!
 //! Both tables depend on `tau`. A [`Batch`] may carry a `tau` per rollout; engines then
 //! **group the rollouts by tau** (bitwise-equal f32 values) and retabulate once per
@@ -27,7 +26,8 @@ use crate::arm::{Arm, ZChainF32};
 use crate::dmp::{ForcingScale, StepCoeffs};
 use crate::model::Model;
 use crate::{Error, Result};
-use crate::task::Target;
+
+use super::objective::Objective;
 
 /// Sentinel for "unlimited" joint limits and "nothing found yet" (finite, so that
 /// finite-math shader compilers cannot fold it away). Results `>= 1e38` are reported as `+inf`.
@@ -46,81 +46,6 @@ pub struct RolloutSetup {
     pub dt: f64,
     /// Number of steps; samples are `t_k = k dt`, `k = 0..=steps`.
     pub steps: usize,
-}
-
-/// A ball via-point in task space (the tip must pass within `radius` of `position`).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BallSpec {
-    /// Centre, m, in the arm's base frame.
-    pub position: [f64; 3],
-    /// Hit radius, m.
-    pub radius: f64,
-    /// Optional time window `[t0, t1]`, s: only samples with `t0 <= t_k <= t1` count.
-    pub window: Option<(f64, f64)>,
-}
-
-/// A box obstacle: footprint `[x_lo, x_hi] x [y_lo, y_hi]`, top at height `top`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ObstacleSpec {
-    /// Footprint extent in x, m (`x.0 < x.1`).
-    pub x: (f64, f64),
-    /// Footprint extent in y, m (`y.0 < y.1`).
-    pub y: (f64, f64),
-    /// Height of the top face, m.
-    pub top: f64,
-    /// Required clearance, m.
-    pub margin: f64,
-}
-
-/// What a rollout is scored against (ARCHITECTURE.md, "Scores").
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Objective {
-    /// Final goal error in joint space, `max_d |y_d(T) - g_d|` (no arm needed).
-    Joint,
-    /// Miss distance of the tip to a ball.
-    Ball(BallSpec),
-    /// Clearance of the forearm and tip over a box.
-    Obstacle(ObstacleSpec),
-}
-
-impl Objective {
-    /// Shader code of the objective: 0 joint, 1 ball, 2 obstacle.
-    pub fn code(&self) -> u32 {
-        match self {
-            Objective::Joint => 0,
-            Objective::Ball(_) => 1,
-            Objective::Obstacle(_) => 2,
-        }
-    }
-
-    /// Short name: `joint`, `ball` or `obstacle`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Objective::Joint => "joint",
-            Objective::Ball(_) => "ball",
-            Objective::Obstacle(_) => "obstacle",
-        }
-    }
-}
-
-impl From<&Target> for Objective {
-    /// The engine's flat form of a user-facing target (the obstacle's floor is not
-    /// scored, so it is dropped).
-    fn from(target: &Target) -> Objective {
-        match target {
-            Target::Ball(b) => Objective::Ball(BallSpec {
-                position: b.position,
-                radius: b.radius,
-                window: b.window,
-            }),
-            Target::Obstacle(o) => Objective::Obstacle(ObstacleSpec {
-                x: (o.footprint_min[0], o.footprint_max[0]),
-                y: (o.footprint_min[1], o.footprint_max[1]),
-                top: o.height,
-                margin: o.margin,
-            }),
-        }
-    }
 }
 
 /// The arm as the engines see it: the f32 z-form chain (`F_0 .. F_{n-1}, F_tip`, elbow

@@ -21,7 +21,8 @@ use crate::learn::Regressor;
 use crate::model::{DemoInfo, Model, FORMAT_VERSION};
 use crate::Result;
 
-use super::problem::{Objective, Problem, RolloutSetup};
+use super::objective::Objective;
+use super::problem::{Problem, RolloutSetup};
 use crate::task::obstacle::DEFAULT_FLOOR;
 use crate::task::{Ball, Obstacle, Target};
 

@@ -7,8 +7,12 @@
 //! points in a ball of radius `r` around `u`; the feasible point of smallest norm replaces
 //! `u`; when none improves, `r <- r / 2`. It stops after `iterations` or when `r` is below
 //! `tolerance`. On a convex feasible set this converges to the nearest feasible point.
+//! [`polish_obstacle`] runs it from every clearing mode of the sweep.
 
-use crate::sweep::rng::Rng;
+use super::cem::Candidate;
+use super::objective;
+use super::rng::Rng;
+use super::scorer::{Progress, Scorer};
 use crate::{Error, Result};
 
 /// Settings of the most-natural-feasible search.
@@ -120,6 +124,64 @@ where
         norm: best,
         evaluations,
     })
+}
+
+/// The obstacle polish: from every clearing mode (cost below [`objective::FAIL`]), the
+/// most natural style that still meets the target with `clearance >= margin + SAFETY`,
+/// searched in whitened coordinates and scored on the engine. Returns the polished styles
+/// (rounded to f32, exactly as scored) and the rollouts used.
+pub fn polish_obstacle(
+    run: &mut Scorer<'_>,
+    margin: f64,
+    modes: &[Candidate],
+    opts: &NaturalOptions,
+    rng: &mut Rng,
+    progress: &mut dyn FnMut(Progress<'_>),
+) -> Result<(Vec<Vec<f64>>, usize)> {
+    let j = run.n_styles();
+    let target = run.target;
+    let mut styles = Vec::new();
+    let mut rollouts = 0;
+    for (idx, m) in modes.iter().enumerate() {
+        if m.cost >= objective::FAIL {
+            continue;
+        }
+        let mut u0 = vec![0.0; j];
+        run.stats.whiten_into(&m.style, &mut u0);
+        let total = opts.iterations * (opts.line_points + opts.random_points);
+        let mut done = 0;
+        let stats = run.stats.clone();
+        let rep = most_natural_feasible(&u0, opts, rng, |us| {
+            let mut batch = vec![0f32; us.len()];
+            let mut s = vec![0.0; j];
+            for (row, out) in us.chunks_exact(j).zip(batch.chunks_exact_mut(j)) {
+                stats.unwhiten_into(row, &mut s);
+                for (o, v) in out.iter_mut().zip(&s) {
+                    *o = *v as f32;
+                }
+            }
+            let sc = run.score(
+                &batch,
+                "polish",
+                idx * total + done,
+                modes.len() * total,
+                progress,
+            )?;
+            done += sc.len();
+            Ok(sc
+                .iter()
+                .map(|x| {
+                    objective::met(target, x) && x.measure as f64 >= margin + objective::SAFETY
+                })
+                .collect())
+        })?;
+        rollouts += rep.evaluations;
+        let mut s = vec![0.0; j];
+        stats.unwhiten_into(&rep.u, &mut s);
+        // The engine saw f32 styles: keep exactly what was scored.
+        styles.push(s.iter().map(|&v| v as f32 as f64).collect());
+    }
+    Ok((styles, rollouts))
 }
 
 #[cfg(test)]

@@ -204,7 +204,6 @@ pub fn polish(
     let t = Instant::now();
     let (model, arm, target, setup, cfg) =
         (input.model, input.arm, input.target, input.setup, input.cfg);
-    let j = run.n_styles();
     let mut pool: Vec<(Vec<f64>, &'static str)> = modes
         .iter()
         .zip(from_refine)
@@ -248,47 +247,10 @@ pub fn polish(
             }
         }
         Target::Obstacle(o) => {
-            for (idx, m) in modes.iter().enumerate() {
-                if m.cost >= objective::FAIL {
-                    continue;
-                }
-                let mut u0 = vec![0.0; j];
-                run.stats.whiten_into(&m.style, &mut u0);
-                let total =
-                    cfg.natural.iterations * (cfg.natural.line_points + cfg.natural.random_points);
-                let mut done = 0;
-                let stats = run.stats.clone();
-                let rep = natural::most_natural_feasible(&u0, &cfg.natural, rng, |us| {
-                    let mut batch = vec![0f32; us.len()];
-                    let mut s = vec![0.0; j];
-                    for (row, out) in us.chunks_exact(j).zip(batch.chunks_exact_mut(j)) {
-                        stats.unwhiten_into(row, &mut s);
-                        for k in 0..j {
-                            out[k] = s[k] as f32;
-                        }
-                    }
-                    let sc = run.score(
-                        &batch,
-                        "polish",
-                        idx * total + done,
-                        modes.len() * total,
-                        progress,
-                    )?;
-                    done += sc.len();
-                    Ok(sc
-                        .iter()
-                        .map(|x| {
-                            objective::met(target, x)
-                                && x.measure as f64 >= o.margin + objective::SAFETY
-                        })
-                        .collect())
-                })?;
-                rollouts += rep.evaluations;
-                let mut s = vec![0.0; j];
-                stats.unwhiten_into(&rep.u, &mut s);
-                // The engine saw f32 styles: keep exactly what was scored.
-                pool.push((s.iter().map(|&v| v as f32 as f64).collect(), "polish"));
-            }
+            let (styles, evaluations) =
+                natural::polish_obstacle(run, o.margin, modes, &cfg.natural, rng, progress)?;
+            rollouts += evaluations;
+            pool.extend(styles.into_iter().map(|s| (s, "polish")));
         }
     }
     progress(Progress {

@@ -168,7 +168,10 @@ fn reference(
 ) -> Result<f64> {
     let style: Vec<f64> = style.iter().map(|&v| v as f64).collect();
     Ok(match target {
-        None => measure::goal_error(&measure::trajectory(model, p.setup(), &style)?, &p.setup().goal),
+        None => measure::goal_error(
+            &measure::trajectory(model, p.setup(), &style)?,
+            &p.setup().goal,
+        ),
         Some(t) => measure::reference_measures(model, arm, t, p.setup(), stats, &style).measure(),
     })
 }

@@ -1,0 +1,87 @@
+//! What a rollout is scored against, in the engines' flat form: [`Objective`] (`joint`,
+//! a ball via-point [`BallSpec`], or a box [`ObstacleSpec`]), made from the user-facing
+//! [`crate::task::Target`] by `From<&Target>`. The measures themselves are defined in
+//! ARCHITECTURE.md, "Scores":
+//!
+//! ```text
+//! joint:    measure = max_d |y_d(T) - g_d|
+//! ball:     measure = min_k |tip_k - position|            (over the time window, if any)
+//! obstacle: measure = min_k lowest height above `top` of the forearm over the footprint
+//! ```
+
+use crate::task::Target;
+
+/// A ball via-point in task space (the tip must pass within `radius` of `position`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BallSpec {
+    /// Centre, m, in the arm's base frame.
+    pub position: [f64; 3],
+    /// Hit radius, m.
+    pub radius: f64,
+    /// Optional time window `[t0, t1]`, s: only samples with `t0 <= t_k <= t1` count.
+    pub window: Option<(f64, f64)>,
+}
+
+/// A box obstacle: footprint `[x_lo, x_hi] x [y_lo, y_hi]`, top at height `top`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObstacleSpec {
+    /// Footprint extent in x, m (`x.0 < x.1`).
+    pub x: (f64, f64),
+    /// Footprint extent in y, m (`y.0 < y.1`).
+    pub y: (f64, f64),
+    /// Height of the top face, m.
+    pub top: f64,
+    /// Required clearance, m.
+    pub margin: f64,
+}
+
+/// What a rollout is scored against (ARCHITECTURE.md, "Scores").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Objective {
+    /// Final goal error in joint space, `max_d |y_d(T) - g_d|` (no arm needed).
+    Joint,
+    /// Miss distance of the tip to a ball.
+    Ball(BallSpec),
+    /// Clearance of the forearm and tip over a box.
+    Obstacle(ObstacleSpec),
+}
+
+impl Objective {
+    /// Shader code of the objective: 0 joint, 1 ball, 2 obstacle.
+    pub fn code(&self) -> u32 {
+        match self {
+            Objective::Joint => 0,
+            Objective::Ball(_) => 1,
+            Objective::Obstacle(_) => 2,
+        }
+    }
+
+    /// Short name: `joint`, `ball` or `obstacle`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Objective::Joint => "joint",
+            Objective::Ball(_) => "ball",
+            Objective::Obstacle(_) => "obstacle",
+        }
+    }
+}
+
+impl From<&Target> for Objective {
+    /// The engine's flat form of a user-facing target (the obstacle's floor is not
+    /// scored, so it is dropped).
+    fn from(target: &Target) -> Objective {
+        match target {
+            Target::Ball(b) => Objective::Ball(BallSpec {
+                position: b.position,
+                radius: b.radius,
+                window: b.window,
+            }),
+            Target::Obstacle(o) => Objective::Obstacle(ObstacleSpec {
+                x: (o.footprint_min[0], o.footprint_max[0]),
+                y: (o.footprint_min[1], o.footprint_max[1]),
+                top: o.height,
+                margin: o.margin,
+            }),
+        }
+    }
+}
