@@ -245,7 +245,7 @@ pub fn reference(
     (m, motion)
 }
 
-/// Every measure of `style` on the f64 reference path ([`reference`] without the motion).
+/// Every measure of `style` on the f64 reference path ([`reference()`] without the motion).
 pub fn reference_measures(
     model: &Model,
     arm: &Arm,
