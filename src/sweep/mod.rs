@@ -106,7 +106,10 @@ pub fn sweep(
         target,
         setup,
         region: &region,
-        cfg,
+        gauss_newton: &cfg.gauss_newton,
+        natural: &cfg.natural,
+        top: cfg.top,
+        min_distance: cfg.cem.min_distance,
     };
     let polished = polish::polish(
         &mut run,

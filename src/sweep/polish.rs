@@ -28,14 +28,13 @@
 use std::time::Instant;
 
 use super::cem::Candidate;
-use super::natural;
+use super::natural::{self, NaturalOptions};
 use super::objective;
 use super::rank;
 use super::region::Region;
 use super::report::{StageReport, StyleReport};
 use super::rng::Rng;
 use super::scorer::{Progress, Scorer};
-use super::SweepConfig;
 use crate::arm::Arm;
 use crate::engine::{RolloutSetup, Score};
 use crate::measure::Motion;
@@ -186,8 +185,14 @@ pub struct PolishInput<'a> {
     pub setup: &'a RolloutSetup,
     /// The search region (for the distinct top-K).
     pub region: &'a Region,
-    /// The settings.
-    pub cfg: &'a SweepConfig,
+    /// Ball polish settings.
+    pub gauss_newton: &'a GaussNewtonOptions,
+    /// Obstacle polish settings.
+    pub natural: &'a NaturalOptions,
+    /// Distinct candidates reported (`K`).
+    pub top: usize,
+    /// Their smallest pairwise distance in normalised region coordinates.
+    pub min_distance: f64,
 }
 
 /// Polishes every mode (see the module docs), then measures the modes and the polished
@@ -202,8 +207,7 @@ pub fn polish(
     progress: &mut dyn FnMut(Progress<'_>),
 ) -> Result<Polished> {
     let t = Instant::now();
-    let (model, arm, target, setup, cfg) =
-        (input.model, input.arm, input.target, input.setup, input.cfg);
+    let (model, arm, target, setup) = (input.model, input.arm, input.target, input.setup);
     let mut pool: Vec<(Vec<f64>, &'static str)> = modes
         .iter()
         .zip(from_refine)
@@ -238,7 +242,7 @@ pub fn polish(
                     (k0 as usize, k1 as usize),
                     &m.style,
                     &run.stats,
-                    &cfg.gauss_newton,
+                    input.gauss_newton,
                 )?;
                 rollouts += rep.evaluations;
                 if rep.x.iter().all(|v| v.is_finite()) {
@@ -248,7 +252,7 @@ pub fn polish(
         }
         Target::Obstacle(o) => {
             let (styles, evaluations) =
-                natural::polish_obstacle(run, o.margin, modes, &cfg.natural, rng, progress)?;
+                natural::polish_obstacle(run, o.margin, modes, input.natural, rng, progress)?;
             rollouts += evaluations;
             pool.extend(styles.into_iter().map(|s| (s, "polish")));
         }
@@ -259,7 +263,8 @@ pub fn polish(
         total: 1,
     });
     let ranked = rank::rank(model, arm, target, setup, &run.stats, pool);
-    let (top, best_motion) = rank::distinct_top(ranked, input.region, cfg);
+    let (top, best_motion) =
+        rank::distinct_top(ranked, input.region, input.top, input.min_distance);
     let best = &top[0].measures;
     let best_cost = objective::cost(
         target,

@@ -19,7 +19,6 @@ use super::cem;
 use super::objective;
 use super::region::Region;
 use super::report::StyleReport;
-use super::SweepConfig;
 use crate::arm::Arm;
 use crate::engine::RolloutSetup;
 use crate::measure::{self, Measures, Motion};
@@ -63,19 +62,20 @@ pub fn rank(
     measured
 }
 
-/// Up to `cfg.top` distinct candidates of a ranked list, in rank order, and the first
-/// one's motion.
+/// Up to `top` candidates of a ranked list pairwise at least `min_distance` apart (in
+/// `region`'s normalised coordinates), in rank order, and the first one's motion.
 pub fn distinct_top(
     ranked: Vec<Measured>,
     region: &Region,
-    cfg: &SweepConfig,
+    top: usize,
+    min_distance: f64,
 ) -> (Vec<StyleReport>, Option<Motion>) {
     let flat: Vec<f64> = ranked
         .iter()
         .flat_map(|r| r.0.style.iter().copied())
         .collect();
     let order: Vec<f64> = (0..ranked.len()).map(|i| i as f64).collect();
-    let keep = cem::select_distinct(&flat, &order, region, cfg.top, cfg.cem.min_distance);
+    let keep = cem::select_distinct(&flat, &order, region, top, min_distance);
     let best_motion = keep.first().and_then(|&i| ranked[i].1.clone());
     let top = keep.into_iter().map(|i| ranked[i].0.clone()).collect();
     (top, best_motion)
