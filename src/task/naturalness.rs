@@ -13,8 +13,8 @@
 //!
 //! The same statistics whiten style space: `u = L^-1 (s - mu)` ([`Naturalness::whiten`])
 //! has identity covariance over the demonstrations, `d(s) = |u|`, and `s = mu + L u`
-//! ([`Naturalness::unwhiten`]) maps back. This is the one implementation of these
-//! statistics in the crate; the sweep's `Whitener` wraps it.
+//! ([`Naturalness::unwhiten`]) maps back; the sweep searches in these coordinates. This is
+//! the one type for these statistics in the crate.
 
 use crate::{Error, Result};
 use nalgebra::{DMatrix, DVector};
@@ -117,6 +117,21 @@ impl Naturalness {
         };
         self.whiten_into(s, u);
         u.iter().map(|x| x * x).sum::<f64>().sqrt()
+    }
+
+    /// [`Naturalness::distance`] of an f32 style (as the engines see it), computed in f64.
+    /// No allocation for `J <= 16`.
+    pub fn distance_f32(&self, s: &[f32]) -> f64 {
+        let j = self.dim();
+        if j > 16 {
+            let s: Vec<f64> = s.iter().map(|&x| x as f64).collect();
+            return self.distance(&s);
+        }
+        let mut s64 = [0.0f64; 16];
+        for (a, b) in s64.iter_mut().zip(s) {
+            *a = *b as f64;
+        }
+        self.distance(&s64[..j])
     }
 
     /// Whitened coordinates `u = L^-1 (s - mu)` of a style `s` (length J; panics
@@ -230,6 +245,16 @@ mod tests {
                 let want = if a == b { 1.0 } else { 0.0 };
                 assert!((c - want).abs() < 1e-5, "{a} {b} {c}");
             }
+        }
+    }
+
+    #[test]
+    fn f32_distance_matches_f64() {
+        let styles = vec![vec![0.3, -1.0], vec![0.5, -0.2], vec![-0.1, 0.4]];
+        let n = Naturalness::from_styles(&styles).unwrap();
+        for s in [[0.25f32, -0.5], [1.0, 2.0]] {
+            let s64: Vec<f64> = s.iter().map(|&x| x as f64).collect();
+            assert_eq!(n.distance_f32(&s), n.distance(&s64));
         }
     }
 
