@@ -15,12 +15,34 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::dmp::{DmpConstants, ForcingScale, Kernels};
-use crate::learn::Regressor;
-use crate::rollout::PhaseTable;
 use crate::{Error, Result};
 
 /// The model file format this build reads and writes.
 pub const FORMAT_VERSION: u32 = 1;
+
+/// The regressor of learning step (iv) that produced a model's weights (see
+/// [`crate::learn::regress`]); stored in the model file as `"lwr"`, `"ls"` or `"gpr"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Regressor {
+    /// Locally weighted regression.
+    Lwr,
+    /// Regularised least squares on the normalised kernel features.
+    Ls,
+    /// Gaussian-process regression projected on the kernel form (default; the paper's choice).
+    #[default]
+    Gpr,
+}
+
+impl std::fmt::Display for Regressor {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Regressor::Lwr => "lwr",
+            Regressor::Ls => "ls",
+            Regressor::Gpr => "gpr",
+        })
+    }
+}
 
 /// What the model remembers of one demonstration.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -110,13 +132,6 @@ impl Model {
         self.demos[self.nominal].duration
     }
 
-    /// Weights of basis j of DoF d (length N).
-    pub fn weights_of(&self, d: usize, j: usize) -> &[f64] {
-        let n = self.n_kernels();
-        let start = (d * self.n_styles() + j) * n;
-        &self.weights[start..start + n]
-    }
-
     /// `out[d*J + j] = x sum_i psi_i(x) w_dji / sum_i psi_i(x)` (eq 9 without s and k_d).
     pub fn basis_forcing(&self, x: f64, out: &mut [f64]) {
         let n = self.n_kernels();
@@ -139,12 +154,6 @@ impl Model {
         let mut feat = vec![0.0; n];
         self.kernels.features_dx(x, &mut feat);
         self.basis_from_features(&feat, out);
-    }
-
-    /// The phase table `B[k][d][j]` (f64 computed, stored f32) for `k = 0..=steps`,
-    /// `x_k = exp(-alpha_x k dt / tau)`.
-    pub fn phase_table(&self, tau: f64, dt: f64, steps: usize) -> PhaseTable {
-        PhaseTable::from_model(self, tau, dt, steps)
     }
 
     /// Start, goal, style, tau and duration of demonstration `k` (0-based).

@@ -216,7 +216,7 @@ impl Problem {
         let tabulator: Tabulator = Arc::new(move |tau: f64| {
             let coeffs =
                 StepCoeffs::checked(m.constants.alpha_z, m.constants.beta_z, tau, dt)?.to_f32();
-            let table = m.phase_table(tau, dt, steps);
+            let table = crate::rollout::PhaseTable::from_model(&m, tau, dt, steps);
             Ok(TauTables {
                 tau,
                 phase: table.data,

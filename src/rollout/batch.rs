@@ -276,7 +276,7 @@ pub fn run_taus<O: BatchObserver>(
                 .take_while(|i| taus[**i] == tau)
                 .count();
         let idx = &order[start..end];
-        let table = model.phase_table(tau, dt, steps);
+        let table = PhaseTable::from_model(model, tau, dt, steps);
         let coeffs =
             StepCoeffs::checked(model.constants.alpha_z, model.constants.beta_z, tau, dt)?.to_f32();
         let s: Vec<f32> = idx

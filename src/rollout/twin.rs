@@ -81,7 +81,7 @@ pub fn rollout_f32(model: &Model, spec: &RolloutSpec) -> Result<Vec<f32>> {
         }
     };
     let steps = spec.steps();
-    let table = model.phase_table(spec.tau, spec.dt, steps);
+    let table = PhaseTable::from_model(model, spec.tau, spec.dt, steps);
     let c = StepCoeffs::checked(
         model.constants.alpha_z,
         model.constants.beta_z,

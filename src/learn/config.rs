@@ -1,0 +1,194 @@
+//! The learning configuration: every choice of steps (i)-(iv) the paper leaves open, with
+//! its default, and one check of all of them ([`LearnConfig`]).
+//!
+//! * J: [`StyleCount::Fixed`] or the smallest J with `sum_{j<J} sigma_j^2 >= E sum sigma^2`
+//!   ([`StyleCount::Energy`], default E = 0.99).
+//! * Kernels: N (default 50) with width factor (default 1), spread over the nominal duration.
+//! * tau: [`TauRule::PhaseAtEnd`]`(x_e)` gives `tau = alpha_x T_n / ln(1 / x_e)` (default
+//!   `x_e = 0.05`, the paper's rule); [`TauRule::Fixed`] keeps `constants.tau`.
+//! * The nominal demonstration: median duration (default) or an index.
+//! * DoF scaling before the SVD, the forcing scale `k_d` of eq (9), the LS ridge and the
+//!   GPR length and noise.
+
+use crate::dmp::{DmpConstants, ForcingScale};
+use crate::model::Regressor;
+use crate::{Error, Result};
+
+/// Largest nominal sample count GPR accepts (it factors a C x C matrix).
+pub const MAX_GPR_SAMPLES: usize = 5000;
+
+/// How many styles J to keep.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StyleCount {
+    /// Exactly J (1 <= J <= M).
+    Fixed(usize),
+    /// The smallest J whose singular values hold this fraction (0, 1] of the energy `sum sigma^2`.
+    Energy(f64),
+}
+
+impl Default for StyleCount {
+    /// `Energy(0.99)`.
+    fn default() -> Self {
+        StyleCount::Energy(0.99)
+    }
+}
+
+/// The kernels to learn on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KernelConfig {
+    /// N (>= 2). Default 50.
+    pub count: usize,
+    /// Width factor (1: neighbours cross at half height). Default 1.
+    pub width_factor: f64,
+}
+
+impl Default for KernelConfig {
+    fn default() -> Self {
+        KernelConfig {
+            count: 50,
+            width_factor: 1.0,
+        }
+    }
+}
+
+/// How the nominal tau is set.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TauRule {
+    /// Use `constants.tau`.
+    Fixed,
+    /// Choose tau so that the phase at the end of the nominal demo is this value (0 < x < 1).
+    PhaseAtEnd(f64),
+}
+
+/// Which demonstration is the nominal one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Nominal {
+    /// The demonstration of median duration (lower median for even M). Default.
+    MedianDuration,
+    /// This demonstration (0-based).
+    Index(usize),
+}
+
+/// Per-DoF scaling of the targets before the SVD.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DofScaling {
+    /// None (the paper). Default.
+    #[default]
+    None,
+    /// Divide each DoF's targets by their RMS over all demos.
+    Rms,
+}
+
+/// Knobs the paper leaves open (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LearnOptions {
+    /// How tau is chosen. Default `PhaseAtEnd(0.05)`.
+    pub tau_rule: TauRule,
+    /// The nominal demonstration. Default median duration.
+    pub nominal: Nominal,
+    /// DoF scaling before the SVD. Default none.
+    pub dof_scaling: DofScaling,
+    /// `k_d` of eq (9). Default unit (the paper).
+    pub forcing_scale: ForcingScale,
+    /// Relative ridge of the LS fit (also used by GPR's projection). Default 1e-9.
+    pub ridge: f64,
+    /// GPR length scale in units of the kernel spacing in time. Default 0.5.
+    pub gpr_length: f64,
+    /// GPR noise variance relative to the unit signal variance. Default 1e-4.
+    pub gpr_noise: f64,
+}
+
+impl Default for LearnOptions {
+    fn default() -> Self {
+        LearnOptions {
+            tau_rule: TauRule::PhaseAtEnd(0.05),
+            nominal: Nominal::MedianDuration,
+            dof_scaling: DofScaling::None,
+            forcing_scale: ForcingScale::Unit,
+            ridge: 1e-9,
+            gpr_length: 0.5,
+            gpr_noise: 1e-4,
+        }
+    }
+}
+
+/// Everything `learn` needs besides the demonstrations.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LearnConfig {
+    /// How many styles.
+    pub styles: StyleCount,
+    /// The kernels.
+    pub kernels: KernelConfig,
+    /// The regressor.
+    pub regressor: Regressor,
+    /// DMP constants (`tau` used only with [`TauRule::Fixed`]).
+    pub constants: DmpConstants,
+    /// The open choices.
+    pub options: LearnOptions,
+}
+
+impl LearnConfig {
+    /// Checks the configuration for `m` demonstrations (every bound the module docs name).
+    pub(super) fn validate(&self, m: usize) -> Result<()> {
+        self.constants
+            .validate()
+            .or_else(|e| match (self.options.tau_rule, &e) {
+                (TauRule::PhaseAtEnd(_), Error::Invalid { what, .. }) if what == "tau" => Ok(()),
+                _ => Err(e),
+            })?;
+        match self.styles {
+            StyleCount::Fixed(j) if j == 0 || j > m => {
+                return Err(Error::invalid(
+                    "--styles",
+                    format!("J = {j} must be between 1 and the number of demonstrations M = {m}"),
+                ))
+            }
+            StyleCount::Energy(e) if !(e > 0.0 && e <= 1.0) => {
+                return Err(Error::invalid(
+                    "--energy",
+                    format!("E = {e} must be in (0, 1]"),
+                ))
+            }
+            _ => {}
+        }
+        if self.kernels.count < 2 {
+            return Err(Error::invalid(
+                "--kernels",
+                format!("N = {} must be at least 2", self.kernels.count),
+            ));
+        }
+        if let TauRule::PhaseAtEnd(x) = self.options.tau_rule {
+            if !(x > 0.0 && x < 1.0) {
+                return Err(Error::invalid(
+                    "tau rule",
+                    format!("phase at end {x} must be in (0, 1)"),
+                ));
+            }
+        }
+        let o = &self.options;
+        for (name, v) in [
+            ("ridge", o.ridge),
+            ("gpr length", o.gpr_length),
+            ("gpr noise", o.gpr_noise),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::invalid(
+                    name,
+                    format!("must be finite and >= 0, got {v}"),
+                ));
+            }
+        }
+        if o.gpr_length <= 0.0 || o.gpr_noise <= 0.0 {
+            return Err(Error::invalid("gpr", "length and noise must be > 0"));
+        }
+        if let Nominal::Index(k) = o.nominal {
+            if k >= m {
+                return Err(Error::invalid(
+                    "nominal",
+                    format!("index {k} out of range (M = {m})"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
