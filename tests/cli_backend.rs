@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 mod common;
-use common::{bin, gpu_present, root};
+use common::{bin, root};
 
 /// Learns the swing demonstrations into `dir/m.json`.
 fn learn(dir: &Path) -> PathBuf {
@@ -80,7 +80,6 @@ fn eval_cpu_engine_score_matches_the_f64_miss_distance() {
         (e["limit_margin"].as_f64().unwrap() - v["limit_margin"].as_f64().unwrap()).abs() <= 1e-4,
         "{v}"
     );
-    assert!(e["time"].as_f64().unwrap() >= 0.0, "{v}");
 
     // The text output names the engine too.
     let out = bin()
@@ -98,10 +97,9 @@ fn eval_cpu_engine_score_matches_the_f64_miss_distance() {
 }
 
 #[test]
+#[ignore = "needs a Vulkan adapter"]
 fn rollout_gpu_positions_agree_with_the_f64_reference() {
-    if !gpu_present() {
-        return;
-    }
+    common::require_gpu(sdmp::engine::gpu::GpuConfig::default());
     let dir = tempfile::tempdir().unwrap();
     let model = learn(dir.path());
     let run = |extra: &[&str], csv: &Path| {

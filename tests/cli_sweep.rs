@@ -236,16 +236,8 @@ fn unreachable_ball_exits_2_with_the_true_distance_and_many_targets_give_many_re
     assert_eq!(far["met"], false);
     assert_eq!(far["reachable"], false);
     assert_eq!(far["best"]["measures"]["hit"], false);
-    let miss = far["best"]["measures"]["miss_distance"].as_f64().unwrap();
-    // The built-in arm reaches 0.72 m from the shoulder: the ball at 3 m is missed by >= 2.28 m,
-    // and the polish brings the tip to the closest approach the styles allow.
-    let (p0, reach) = sdmp::sweep::reach_bound(&Arm::builtin());
-    let d = ((3.0 - p0[0]).powi(2) + p0[1].powi(2) + p0[2].powi(2)).sqrt();
-    assert!(
-        miss >= d - reach && miss < d,
-        "miss {miss}, bound {}",
-        d - reach
-    );
+    // (the miss distance of an out-of-reach ball is checked once, in tests/sweep_builtin.rs)
+    assert!(far["best"]["measures"]["miss_distance"].as_f64().unwrap() > 2.0);
     assert!(stderr.contains("out of reach"), "{stderr}");
     assert!(f.root.join("p-1.svg").exists() && f.root.join("p-2.svg").exists());
     let svg_text = std::fs::read_to_string(f.root.join("p-1.svg")).unwrap();

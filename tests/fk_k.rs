@@ -289,7 +289,11 @@ fn refused_descriptions_say_why() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("no chain"), "{err}");
-    assert!(Arm::from_urdf_str(tree, None, Some("c")).is_ok());
+    // With no base given, the chain runs from the root to the named tip: a -j1-> c.
+    let arm = Arm::from_urdf_str(tree, None, Some("c")).unwrap();
+    assert_eq!(arm.tip_link(), "c");
+    assert_eq!(arm.joint_names(), ["j1".to_string()]);
+    assert_eq!(arm.limits(), [(-1.0, 1.0)]);
     let err = Arm::from_urdf_str(tree, None, Some("nope"))
         .unwrap_err()
         .to_string();

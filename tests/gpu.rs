@@ -8,8 +8,9 @@
 //! * the same best style, the same divergent styles flagged;
 //! * chunked (tiny forced chunks) and unchunked runs bitwise equal.
 //!
-//! With `CI=true` a missing adapter fails the test; otherwise it prints a notice and
-//! returns.
+//! Every test here is `#[ignore = "needs a Vulkan adapter"]`: plain `cargo test` lists
+//! them as ignored; `cargo test --release -- --include-ignored` runs them, and then a
+//! missing adapter fails them.
 
 use sdmp::arm::Arm;
 use sdmp::engine::cpu::CpuEngine;
@@ -20,7 +21,7 @@ use sdmp::engine::{Batch, Engine, Objective, Problem, Score};
 use sdmp::rollout::{rollout, RolloutSpec, StyleSchedule};
 
 mod common;
-use common::gpu_engine as gpu;
+use common::require_gpu as gpu;
 
 fn problem(kind: WorkloadKind, steps: usize) -> Problem {
     workload::problem(&workload::synthetic_model(), &Arm::builtin(), kind, steps).unwrap()
@@ -83,10 +84,9 @@ fn best(scores: &[Score]) -> usize {
 }
 
 #[test]
+#[ignore = "needs a Vulkan adapter"]
 fn gpu_matches_cpu_f32_on_every_objective() {
-    let Some(mut g) = gpu(GpuConfig::default()) else {
-        return;
-    };
+    let mut g = gpu(GpuConfig::default());
     let mut c = CpuEngine::new();
     for kind in [
         WorkloadKind::Joint,
@@ -145,10 +145,9 @@ fn ball_distance_f64(p: &Problem, style: &[f32]) -> (f64, f64) {
 }
 
 #[test]
+#[ignore = "needs a Vulkan adapter"]
 fn gpu_matches_f64_reference_over_1000_steps() {
-    let Some(mut g) = gpu(GpuConfig::default()) else {
-        return;
-    };
+    let mut g = gpu(GpuConfig::default());
     let p = problem(WorkloadKind::Ball, 1000);
     let styles = workload::styles(48, p.n_styles(), 2.0);
     let sg = g.score(&p, &Batch::new(&styles)).unwrap();
@@ -171,10 +170,9 @@ fn gpu_matches_f64_reference_over_1000_steps() {
 }
 
 #[test]
+#[ignore = "needs a Vulkan adapter"]
 fn divergent_styles_are_flagged_by_both_backends() {
-    let Some(mut g) = gpu(GpuConfig::default()) else {
-        return;
-    };
+    let mut g = gpu(GpuConfig::default());
     let mut c = CpuEngine::new();
     for kind in [WorkloadKind::Joint, WorkloadKind::Ball] {
         let p = problem(kind, 300);
@@ -205,10 +203,9 @@ fn divergent_styles_are_flagged_by_both_backends() {
 }
 
 #[test]
+#[ignore = "needs a Vulkan adapter"]
 fn chunked_and_unchunked_agree_exactly() {
-    let Some(mut whole) = gpu(GpuConfig::default()) else {
-        return;
-    };
+    let mut whole = gpu(GpuConfig::default());
     let mut tiny = GpuEngine::with_config(GpuConfig {
         chunk: ChunkConfig {
             max_chunk_rollouts: Some(100),
@@ -245,10 +242,9 @@ fn chunked_and_unchunked_agree_exactly() {
 }
 
 #[test]
+#[ignore = "needs a Vulkan adapter"]
 fn per_rollout_goals_and_taus_match_cpu() {
-    let Some(mut g) = gpu(GpuConfig::default()) else {
-        return;
-    };
+    let mut g = gpu(GpuConfig::default());
     let mut c = CpuEngine::new();
     let p = problem(WorkloadKind::Ball, 400);
     let n = 300;
@@ -278,10 +274,9 @@ fn per_rollout_goals_and_taus_match_cpu() {
 }
 
 #[test]
+#[ignore = "needs a Vulkan adapter"]
 fn trajectories_match_the_f32_twin() {
-    let Some(mut g) = gpu(GpuConfig::default()) else {
-        return;
-    };
+    let mut g = gpu(GpuConfig::default());
     let mut c = CpuEngine::new();
     let p = problem(WorkloadKind::Ball, 250);
     let styles = workload::styles(64, 4, 2.0);
@@ -327,10 +322,9 @@ fn dense_arm() -> Arm {
 }
 
 #[test]
+#[ignore = "needs a Vulkan adapter"]
 fn dense_chain_matches_cpu() {
-    let Some(mut g) = gpu(GpuConfig::default()) else {
-        return;
-    };
+    let mut g = gpu(GpuConfig::default());
     let mut c = CpuEngine::new();
     let arm = dense_arm();
     for kind in [WorkloadKind::Ball, WorkloadKind::Obstacle] {

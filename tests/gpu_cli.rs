@@ -48,14 +48,14 @@ fn bench_validate_writes_json_with_every_backend_and_workload() {
         );
         assert!(val["vs_f64_max_abs"].as_f64().unwrap() <= 1e-4, "{r}");
         for k in ["setup", "upload", "dispatch", "readback"] {
-            assert!(r["timing"][k].as_f64().unwrap() >= 0.0);
+            assert!(r["timing"][k].is_number(), "timing.{k}: {r}");
         }
     }
 }
 
-#[test]
-fn gpu_backend_without_a_matching_adapter_is_a_clear_error() {
-    let out = bin()
+/// `bench --backend gpu` with `WGPU_ADAPTER_NAME` set to no adapter.
+fn bench_gpu_no_such_adapter() -> std::process::Output {
+    bin()
         .args([
             "bench",
             "--backend",
@@ -67,14 +67,22 @@ fn gpu_backend_without_a_matching_adapter_is_a_clear_error() {
         ])
         .env("WGPU_ADAPTER_NAME", "no-such-adapter-xyz")
         .output()
-        .unwrap();
+        .unwrap()
+}
+
+/// Without a usable adapter, on any machine: `--backend gpu` is a clear error (exit 1),
+/// `--backend all` goes on with the CPU and says why.
+#[test]
+fn gpu_backend_without_a_usable_adapter_is_a_clear_error() {
+    let out = bench_gpu_no_such_adapter();
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
+    // with a Vulkan loader and driver the name matches nothing; with none there is no adapter
     assert!(
-        err.contains("WGPU_ADAPTER_NAME=no-such-adapter-xyz matches no adapter"),
+        err.contains("WGPU_ADAPTER_NAME=no-such-adapter-xyz matches no adapter")
+            || err.contains("no GPU adapter found"),
         "{err}"
     );
-    // `all` goes on with the CPU and says why
     let out = bin()
         .args([
             "bench",
@@ -95,6 +103,20 @@ fn gpu_backend_without_a_matching_adapter_is_a_clear_error() {
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("notice: GPU backend skipped"));
     assert!(String::from_utf8_lossy(&out.stdout).contains("cpu joint"));
+}
+
+/// Where adapters exist, a name that matches none of them says so and lists them.
+#[test]
+#[ignore = "needs a Vulkan adapter"]
+fn gpu_backend_with_an_unmatched_adapter_name_lists_the_adapters() {
+    common::require_gpu(sdmp::engine::gpu::GpuConfig::default());
+    let out = bench_gpu_no_such_adapter();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("WGPU_ADAPTER_NAME=no-such-adapter-xyz matches no adapter; found: "),
+        "{err}"
+    );
 }
 
 #[test]

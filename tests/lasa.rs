@@ -4,10 +4,14 @@
 //! error falls as J grows.
 //!
 //! Data: `bash ../shared/data/lasa/fetch.sh target/lasa`; the folder is `SDMP_LASA_DIR`
-//! (default `target/lasa`). Missing data fails under `CI=true`, else the test prints a
-//! notice and returns.
+//! (default `target/lasa`). Both tests are `#[ignore = "needs the LASA data
+//! (SDMP_LASA_DIR)"]`: plain `cargo test` lists them as ignored;
+//! `cargo test --release -- --include-ignored` (as CI runs) runs them, and then missing
+//! data fails them.
 
 use std::path::PathBuf;
+
+mod common;
 
 use sdmp::learn::{learn, Demonstrations, LearnConfig, StyleCount};
 
@@ -34,21 +38,18 @@ const SHAPES: [&str; 20] = [
     "Saeghe",
 ];
 
-fn lasa_dir() -> Option<PathBuf> {
+/// The data folder; a test that asks for it (an ignored test, run on request) fails
+/// without it.
+fn lasa_dir() -> PathBuf {
     let dir =
         PathBuf::from(std::env::var("SDMP_LASA_DIR").unwrap_or_else(|_| "target/lasa".into()));
-    if SHAPES.iter().all(|s| dir.join(s).is_dir()) {
-        Some(dir)
-    } else if std::env::var("CI").is_ok_and(|v| v == "true") {
-        panic!(
-            "LASA data missing in {} (run bash ../shared/data/lasa/fetch.sh {})",
-            dir.display(),
-            dir.display()
-        );
-    } else {
-        eprintln!("notice: LASA data not found in {}; skipping (bash ../shared/data/lasa/fetch.sh target/lasa)", dir.display());
-        None
-    }
+    assert!(
+        SHAPES.iter().all(|s| dir.join(s).is_dir()),
+        "LASA data missing in {} (run bash ../shared/data/lasa/fetch.sh {})",
+        dir.display(),
+        dir.display()
+    );
+    dir
 }
 
 /// The largest per-coordinate range over all demos of a shape.
@@ -80,8 +81,9 @@ fn relative_error(demos: &Demonstrations, j: usize) -> f64 {
 }
 
 #[test]
+#[ignore = "needs the LASA data (SDMP_LASA_DIR)"]
 fn lasa_reconstruction_falls_with_j_and_meets_the_bounds() {
-    let Some(dir) = lasa_dir() else { return };
+    let dir = lasa_dir();
     let mut failures = Vec::new();
     for shape in SHAPES {
         let demos = sdmp::io::demos::load(dir.join(shape)).unwrap();
@@ -105,11 +107,12 @@ fn lasa_reconstruction_falls_with_j_and_meets_the_bounds() {
 }
 
 /// The integrator on real data: at the default dt (each demo's own sample interval),
-/// positions stay within 1e-3 of the motion's range of a 16x finer f64 solution.
+/// positions stay within 1e-3 of the motion's range of a 16x finer f64 solution (the check
+/// of `tests/rollout.rs`, on the first and last demo of every shape).
 #[test]
+#[ignore = "needs the LASA data (SDMP_LASA_DIR)"]
 fn lasa_integrator_error_at_default_dt() {
-    use sdmp::rollout::{rollout, RolloutSpec};
-    let Some(dir) = lasa_dir() else { return };
+    let dir = lasa_dir();
     let mut worst = 0.0f64;
     for shape in SHAPES {
         let demos = sdmp::io::demos::load(dir.join(shape)).unwrap();
@@ -122,30 +125,9 @@ fn lasa_integrator_error_at_default_dt() {
         )
         .unwrap();
         for k in [0, 6] {
-            let sp = RolloutSpec::for_demo(&model, k).unwrap();
-            let coarse = rollout(&model, &sp).unwrap();
-            let mut fine = sp.clone();
-            fine.dt /= 16.0;
-            let fine = rollout(&model, &fine).unwrap();
-            for d in 0..2 {
-                let (yc, yf) = (coarse.dof(d), fine.dof(d));
-                let (lo, hi) = yf
-                    .iter()
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                        (a.min(*v), b.max(*v))
-                    });
-                let err = yc
-                    .iter()
-                    .enumerate()
-                    .map(|(i, v)| (v - yf[16 * i]).abs())
-                    .fold(0.0, f64::max);
-                assert!(
-                    err <= 1e-3 * (hi - lo),
-                    "{shape} demo {k} dof {d}: err {err}, range {}",
-                    hi - lo
-                );
-                worst = worst.max(err / (hi - lo));
-            }
+            worst = worst.max(common::assert_integrator_error_at_default_dt(
+                &model, k, shape,
+            ));
         }
     }
     eprintln!("worst integrator error at default dt: {worst:.3e} of the range");

@@ -2,13 +2,17 @@
 
 use std::sync::Mutex;
 
+mod common;
+
 use sdmp::dmp::{ForcingScale, StepCoeffs};
 use sdmp::learn::{
     learn, Demonstration, Demonstrations, KernelConfig, LearnConfig, LearnOptions, StyleCount,
 };
 use sdmp::model::Model;
 use sdmp::rollout::batch::{self, BatchObserver, FinalState, GoalSpec, LANES};
-use sdmp::rollout::{affine, rollout, rollout_f32, Keyframe, RolloutSpec, StyleSchedule};
+use sdmp::rollout::{
+    affine, rollout, rollout_f32, Keyframe, PhaseTable, RolloutSpec, StyleSchedule,
+};
 
 /// Synthetic demos: D DoFs, 6 demos of different amplitude, phase and duration.
 fn model_with(dofs: usize, scale: ForcingScale) -> Model {
@@ -103,7 +107,7 @@ fn batch_equals_twin_bitwise() {
         let j = model.n_styles();
         let base = spec_for(&model, &model.styles[0]);
         let steps = base.steps();
-        let table = model.phase_table(base.tau, base.dt, steps);
+        let table = PhaseTable::from_model(&model, base.tau, base.dt, steps);
         let c = StepCoeffs::new(
             model.constants.alpha_z,
             model.constants.beta_z,
@@ -177,36 +181,14 @@ fn twin_tracks_f64_reference() {
 }
 
 /// Named integrator (exact FOH) error: at the default dt (the nominal sample interval),
-/// positions stay within 1e-3 of the motion's range of a 16x finer f64 solution.
+/// positions stay within 1e-3 of the motion's range of a 16x finer f64 solution (the same
+/// check runs on the LASA data in `tests/lasa.rs`).
 #[test]
 fn integrator_error_at_default_dt() {
     for dofs in [1, 3] {
         let model = model_with(dofs, ForcingScale::Unit);
         for k in 0..model.demos.len() {
-            let sp = RolloutSpec::for_demo(&model, k).unwrap();
-            let coarse = rollout(&model, &sp).unwrap();
-            let mut fine_spec = sp.clone();
-            fine_spec.dt = sp.dt / 16.0;
-            let fine = rollout(&model, &fine_spec).unwrap();
-            for d in 0..dofs {
-                let yc = coarse.dof(d);
-                let yf = fine.dof(d);
-                let (lo, hi) = yf
-                    .iter()
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                        (a.min(*v), b.max(*v))
-                    });
-                let err = yc
-                    .iter()
-                    .enumerate()
-                    .map(|(i, v)| (v - yf[i * 16]).abs())
-                    .fold(0.0, f64::max);
-                assert!(
-                    err <= 1e-3 * (hi - lo),
-                    "demo {k} dof {d}: err {err} range {}",
-                    hi - lo
-                );
-            }
+            common::assert_integrator_error_at_default_dt(&model, k, &format!("{dofs} DoFs"));
         }
     }
 }
@@ -365,7 +347,7 @@ fn run_taus_matches_separate_runs() {
     )
     .unwrap();
     for i in 0..n {
-        let table = model.phase_table(taus[i], dt, steps);
+        let table = PhaseTable::from_model(&model, taus[i], dt, steps);
         let c =
             StepCoeffs::new(model.constants.alpha_z, model.constants.beta_z, taus[i], dt).to_f32();
         let one = batch::run(
@@ -386,7 +368,7 @@ fn run_taus_matches_separate_runs() {
 #[test]
 fn batch_and_spec_reject_bad_input() {
     let model = model_with(2, ForcingScale::Unit);
-    let table = model.phase_table(1.0, 0.01, 10);
+    let table = PhaseTable::from_model(&model, 1.0, 0.01, 10);
     let c = StepCoeffs::new(25.0, 6.25, 1.0, 0.01).to_f32();
     assert!(batch::run(
         &table,

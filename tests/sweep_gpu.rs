@@ -1,6 +1,6 @@
 //! The sweep on the GPU engine (lavapipe in CI) and on the CPU engine gives the same best
-//! style. Fails when `CI=true` and no adapter exists; elsewhere a missing adapter prints a
-//! notice and returns.
+//! style. `#[ignore = "needs a Vulkan adapter"]`: run with `-- --include-ignored` (as CI
+//! does), and then a missing adapter fails it.
 //!
 //! The two engines agree on every score to ~1e-5 relative (engine validation), so the
 //! cover ranks the same candidates first, the refine draws (same seed) see the same elite
@@ -54,10 +54,9 @@ fn demos() -> Demonstrations {
 }
 
 #[test]
+#[ignore = "needs a Vulkan adapter"]
 fn gpu_and_cpu_sweeps_agree_on_the_best_style() {
-    let Some(mut gpu) = common::gpu_engine(GpuConfig::default()) else {
-        return;
-    };
+    let mut gpu = common::require_gpu(GpuConfig::default());
     let model = learn(
         &demos(),
         &LearnConfig {

@@ -2,8 +2,7 @@
 //! 12 smooth joint motions of the built-in arm between one start and one goal posture,
 //! each bent by three bump shapes with different amplitudes. Balls placed on the tip
 //! path of a style *between* the demonstrations must be hit within 1 mm, the reported
-//! measures must agree with the f64 reference, and an out-of-reach ball is reported with
-//! its true miss distance.
+//! measures must agree with the f64 reference, and the same seed gives the same result.
 
 use sdmp::arm::Arm;
 use sdmp::engine::cpu::CpuEngine;
@@ -128,7 +127,7 @@ fn balls_between_demos_are_hit_within_a_millimetre_and_confirmed_on_the_referenc
 }
 
 #[test]
-fn same_seed_same_result_and_unreachable_ball_reports_true_distance() {
+fn same_seed_same_result() {
     let model = model();
     let arm = Arm::builtin();
     let setup = sweep::default_setup(&model).unwrap();
@@ -159,25 +158,9 @@ fn same_seed_same_result_and_unreachable_ball_reports_true_distance() {
     )
     .unwrap();
     assert_eq!(a.best, b.best);
-    assert!(!a.met && !a.reachable);
-    assert!(a.unreachable_reason.is_some());
-    assert_eq!(
-        a.stages[1].rollouts, 0,
-        "no refine for an unreachable target"
-    );
-    // True distance: the reference miss of the best style, at least the workspace bound.
-    let (p0, r) = sweep::reach_bound(&arm);
-    let d = ((2.0 - p0[0]).powi(2) + (0.3 - p0[1]).powi(2) + (-0.2 - p0[2]).powi(2)).sqrt();
-    let miss = a.best.measures.miss_distance.unwrap();
-    assert!(
-        miss >= d - r - 1e-9,
-        "miss {miss} below the bound {}",
-        d - r
-    );
-    assert!(
-        miss < d,
-        "the polish should bring the tip towards the ball: {miss} vs {d}"
-    );
+    assert_eq!(a.top, b.top);
+    // (What the sweep reports for an out-of-reach ball is tested once, in
+    // tests/sweep_builtin.rs.)
 }
 
 /// An engine wrapper that counts what it was asked to score: the sweep must only use the

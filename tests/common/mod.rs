@@ -6,6 +6,8 @@ use std::path::Path;
 use std::process::Command;
 
 use sdmp::engine::gpu::{GpuConfig, GpuEngine};
+use sdmp::model::Model;
+use sdmp::rollout::{rollout, RolloutSpec};
 
 /// The `sdmp-sweep` binary built for this test run.
 pub fn bin() -> Command {
@@ -17,9 +19,18 @@ pub fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// The one rule for GPU tests: a GPU engine when an adapter works (lavapipe counts).
-/// With `CI=true` a missing adapter **fails** the test; elsewhere it prints a notice and
-/// the caller skips its GPU part.
+/// The GPU engine of a test marked `#[ignore = "needs a Vulkan adapter"]`. Such a test
+/// runs only when asked for (`-- --include-ignored`, as in CI), and then a missing
+/// adapter **fails** it: a test that cannot run never counts as passed.
+pub fn require_gpu(config: GpuConfig) -> GpuEngine {
+    GpuEngine::with_config(config).unwrap_or_else(|e| {
+        panic!("this test needs a Vulkan adapter (lavapipe counts) and none works: {e}")
+    })
+}
+
+/// For a test with a CPU and a GPU branch (both asserting): a GPU engine when an adapter
+/// works (lavapipe counts). With `CI=true` a missing adapter **fails** the test; elsewhere
+/// it prints a notice and the caller takes its CPU-only branch.
 pub fn gpu_engine(config: GpuConfig) -> Option<GpuEngine> {
     match GpuEngine::with_config(config) {
         Ok(g) => Some(g),
@@ -36,4 +47,36 @@ pub fn gpu_engine(config: GpuConfig) -> Option<GpuEngine> {
 /// [`gpu_engine`] with the default configuration, as a yes/no.
 pub fn gpu_present() -> bool {
     gpu_engine(GpuConfig::default()).is_some()
+}
+
+/// The integrator (exact FOH) error on demonstration `k` of `model`: at the default dt
+/// (the demo's own sample interval) every DoF's positions stay within 1e-3 of that DoF's
+/// range of a 16x finer f64 solution. Returns the worst error relative to the range.
+pub fn assert_integrator_error_at_default_dt(model: &Model, k: usize, label: &str) -> f64 {
+    let sp = RolloutSpec::for_demo(model, k).unwrap();
+    let coarse = rollout(model, &sp).unwrap();
+    let mut fine = sp.clone();
+    fine.dt = sp.dt / 16.0;
+    let fine = rollout(model, &fine).unwrap();
+    let mut worst = 0.0f64;
+    for d in 0..model.dofs() {
+        let (yc, yf) = (coarse.dof(d), fine.dof(d));
+        let (lo, hi) = yf
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(*v), b.max(*v))
+            });
+        let err = yc
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (v - yf[16 * i]).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            err <= 1e-3 * (hi - lo),
+            "{label} demo {k} dof {d}: err {err}, range {}",
+            hi - lo
+        );
+        worst = worst.max(err / (hi - lo));
+    }
+    worst
 }
