@@ -1,11 +1,11 @@
 //! FK throughput of the built-in arm (examples/arm4.urdf), one core:
 //! * `fk_f64`: `Arm::fk` (elbow + tip, f64), evaluations/s;
-//! * `fk_f32_lanes16`: `fk_lanes::<16>` (structure of arrays, 16 configurations per call).
+//! * `fk_f32_lanes16`: `arm::fk_lanes` (structure of arrays, 16 configurations per call).
 //!
 //! `cargo bench --bench fk`; criterion reports elements/s (= FK evaluations/s).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use sdmp::arm::{fk_batch, Arm};
+use sdmp::arm::{fk_lanes, Arm, FkPlan};
 use std::hint::black_box;
 
 const N: usize = 4096;
@@ -45,7 +45,7 @@ fn bench(c: &mut Criterion) {
             black_box(acc)
         })
     });
-    let z = arm.zchain_f32();
+    let plan = FkPlan::new(&arm.zchain_f32());
     let lanes: Vec<[[f32; 16]; 4]> = qs
         .chunks(16)
         .map(|c| std::array::from_fn(|d| std::array::from_fn(|l| c[l][d] as f32)))
@@ -56,7 +56,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let mut acc = 0.0f32;
             for q in &lanes {
-                fk_batch::fk_lanes::<16>(&z, black_box(q), &mut e, &mut t);
+                fk_lanes(&plan, black_box(q), &mut e, &mut t);
                 acc += t[0][0] + e[2][15];
             }
             black_box(acc)

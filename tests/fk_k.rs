@@ -4,7 +4,7 @@
 //! arm (all axes z, frames turned by rpy) and a synthetic 7-DoF arm with x/y/-y/-z/tilted
 //! unnormalised axes, a continuous joint, fixed joints and a side branch.
 
-use sdmp::arm::{fk_batch, Arm};
+use sdmp::arm::{fk_lanes, Arm, FkPlan};
 
 const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data");
 
@@ -170,7 +170,7 @@ fn f32_lanes_match_f64() {
             .collect();
         let mut e = [[0.0f32; 16]; 3];
         let mut t = [[0.0f32; 16]; 3];
-        fk_batch::fk_lanes::<16>(&z, &lanes, &mut e, &mut t);
+        fk_lanes::fk_lanes(&FkPlan::new(&z), &lanes, &mut e, &mut t);
         for (l, q) in qs.iter().enumerate() {
             let q32: Vec<f64> = q.iter().map(|&v| v as f32 as f64).collect();
             let p = arm.fk(&q32);
@@ -182,7 +182,7 @@ fn f32_lanes_match_f64() {
                     "{path} lane {l}"
                 );
             }
-            let (se, st) = fk_batch::fk_f32(&z, &q.iter().map(|&v| v as f32).collect::<Vec<_>>());
+            let (se, st) = fk_lanes::fk_f32(&z, &q.iter().map(|&v| v as f32).collect::<Vec<_>>());
             assert_eq!(se, [e[0][l], e[1][l], e[2][l]]);
             assert_eq!(st, [t[0][l], t[1][l], t[2][l]]);
         }

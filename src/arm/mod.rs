@@ -11,14 +11,16 @@
 
 pub mod chain;
 pub mod fk;
-pub mod fk_batch;
+pub mod fk_lanes;
 pub mod ik;
 pub mod jacobian;
+pub mod plan;
 pub mod urdf;
 
 pub use chain::{Fixed, ZChain};
 pub use fk::ArmPose;
-pub use fk_batch::{fk_lanes, ZChainF32};
+pub use fk_lanes::{fk_lanes, LANES};
+pub use plan::{chain_codes, FkPlan, ZChainF32};
 
 use crate::{Error, Result};
 use nalgebra::{Isometry3, Matrix3xX, Matrix6xX};
@@ -32,7 +34,6 @@ pub const BUILTIN_URDF: &str = include_str!("../../examples/arm4.urdf");
 #[derive(Clone, Debug)]
 pub struct Arm {
     name: String,
-    base: String,
     tip: String,
     joint_names: Vec<String>,
     limits: Vec<(f64, f64)>,
@@ -92,7 +93,6 @@ impl Arm {
         }];
         Ok(Arm {
             name: "chain".into(),
-            base: "base".into(),
             tip: "tip".into(),
             joint_names,
             limits,
@@ -106,7 +106,6 @@ impl Arm {
         let elbow = default_elbow(&p.joint_names);
         Ok(Arm {
             name: p.robot,
-            base: p.base,
             tip: p.tip,
             joint_names: p.joint_names,
             limits: p.limits,
@@ -121,11 +120,6 @@ impl Arm {
     /// Robot name (from the URDF).
     pub fn name(&self) -> &str {
         &self.name
-    }
-
-    /// Base link name.
-    pub fn base_link(&self) -> &str {
-        &self.base
     }
 
     /// Tip link name.

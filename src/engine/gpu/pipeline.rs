@@ -32,7 +32,7 @@ pub struct PipelineKey {
     pub elbow: u32,
     /// Objective code (0 joint, 1 ball, 2 obstacle).
     pub objective: u32,
-    /// Structure codes of the chain `(ROT_A, ROT_B, TRANS)` ([`crate::engine::cpu::chain_codes`]).
+    /// Structure codes of the chain `(ROT_A, ROT_B, TRANS)` ([`crate::arm::chain_codes`]).
     pub codes: (u32, u32, u32),
 }
 
@@ -45,7 +45,7 @@ impl PipelineKey {
             .unwrap_or((0, 0));
         let codes = problem
             .chain()
-            .map_or((0, 0, 0), |c| crate::engine::cpu::chain_codes(&c.zchain));
+            .map_or((0, 0, 0), |c| crate::arm::chain_codes(&c.zchain));
         PipelineKey {
             d: problem.dofs() as u32,
             j: problem.n_styles() as u32,

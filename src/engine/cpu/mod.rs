@@ -1,0 +1,202 @@
+//! The CPU backend: the lane-parallel f32 batch integrator of [`crate::rollout::batch`]
+//! (rayon over blocks of [`LANES`] rollouts) plus a scoring observer ([`observe`]).
+//!
+//! There is no integration loop here: [`crate::rollout::batch::run`] integrates (the f32
+//! step of ARCHITECTURE.md, bit-identical to the f32 twin) and calls the observer with
+//! the block's positions `y[d][lane]` at every sample; [`observe`] scores them as the
+//! shader does. The `joint` measure `max_d |y_d(T) - g_d|` is taken here, from the final
+//! positions, per rollout goal.
+//!
+//! Per-rollout tau: grouped by tau like the GPU engine ([`Problem::tau_groups`]).
+//! [`CpuEngine::trajectories`] integrates the chosen rollouts with the f32 twin, which is
+//! bit-identical to the batch integrator.
+
+pub mod observe;
+
+use rayon::prelude::*;
+
+pub use self::observe::{clearance_f32, FinalObserver, Observed, ScoreObserver, ScoreState};
+use super::{BackendInfo, Batch, Engine, Objective, PhaseTiming, Problem, Score, TauTables};
+use crate::dmp::{ForcingScale, StepCoeffsF32};
+use crate::rollout::batch::{self, GoalSpec, LANES};
+use crate::rollout::twin::forcing_factors_f32;
+use crate::rollout::{twin_positions, PhaseTable};
+use crate::{Error, Result};
+
+fn phase_table(problem: &Problem, t: &TauTables) -> PhaseTable {
+    PhaseTable {
+        steps: problem.steps(),
+        dofs: problem.dofs(),
+        styles: problem.n_styles(),
+        tau: t.tau,
+        dt: problem.dt(),
+        data: t.phase.clone(),
+    }
+}
+
+fn coeffs(t: &TauTables) -> StepCoeffsF32 {
+    let c = t.coeffs;
+    StepCoeffsF32 {
+        p00: c[0],
+        p01: c[1],
+        p10: c[2],
+        p11: c[3],
+        a0: c[4],
+        a1: c[5],
+        b0: c[6],
+        b1: c[7],
+    }
+}
+
+/// The multi-threaded CPU backend (rayon's global pool).
+#[derive(Debug, Default)]
+pub struct CpuEngine {
+    timing: PhaseTiming,
+}
+
+impl CpuEngine {
+    /// A CPU engine on the global rayon pool.
+    pub fn new() -> CpuEngine {
+        CpuEngine::default()
+    }
+
+    /// Scores rollouts sharing one tau (styles/goals already gathered).
+    fn score_group(
+        problem: &Problem,
+        tables: &TauTables,
+        styles: &[f32],
+        goals: Option<&[f32]>,
+    ) -> Result<Vec<Score>> {
+        let table = phase_table(problem, tables);
+        let c = coeffs(tables);
+        let goal_spec = match goals {
+            Some(g) => GoalSpec::PerRollout(g),
+            None => GoalSpec::Shared(problem.goal()),
+        };
+        let scale = if problem.goal_offset_scale() {
+            ForcingScale::GoalOffset
+        } else {
+            ForcingScale::Unit
+        };
+        let observed =
+            if problem.chain().is_none() && matches!(problem.objective(), Objective::Joint) {
+                let obs = FinalObserver {
+                    steps: problem.steps(),
+                    dt: problem.dt() as f32,
+                };
+                batch::run(&table, &c, styles, goal_spec, problem.y0(), scale, &obs)?
+            } else {
+                let obs = ScoreObserver::new(problem);
+                batch::run(&table, &c, styles, goal_spec, problem.y0(), scale, &obs)?
+            };
+        let dn = problem.dofs();
+        let joint = matches!(problem.objective(), Objective::Joint);
+        Ok(observed
+            .par_iter()
+            .enumerate()
+            .map(|(i, o)| {
+                let mut s = o.score;
+                if joint {
+                    let g = goals.map_or(problem.goal(), |g| &g[i * dn..(i + 1) * dn]);
+                    let mut m = (o.y_final[0] - g[0]).abs();
+                    for d in 1..dn {
+                        m = m.max((o.y_final[d] - g[d]).abs());
+                    }
+                    s.measure = m;
+                }
+                s
+            })
+            .collect())
+    }
+}
+
+fn gather(src: &[f32], width: usize, idx: &[u32]) -> Vec<f32> {
+    idx.iter()
+        .flat_map(|&i| {
+            src[i as usize * width..(i as usize + 1) * width]
+                .iter()
+                .copied()
+        })
+        .collect()
+}
+
+impl Engine for CpuEngine {
+    fn info(&self) -> BackendInfo {
+        BackendInfo {
+            backend: "cpu".into(),
+            adapter: format!(
+                "{} threads, {LANES} f32 lanes",
+                rayon::current_num_threads()
+            ),
+            device_type: "Cpu".into(),
+        }
+    }
+
+    fn score(&mut self, problem: &Problem, batch: &Batch<'_>) -> Result<Vec<Score>> {
+        let t0 = std::time::Instant::now();
+        let n = problem.check_batch(batch)?;
+        let out = match problem.tau_groups(batch) {
+            None => CpuEngine::score_group(problem, problem.tables(), batch.styles, batch.goals)?,
+            Some(groups) => {
+                let mut out = vec![Score::default(); n];
+                let (j, d) = (problem.n_styles(), problem.dofs());
+                for (tau, idx) in groups {
+                    let tables = problem.tables_for(tau)?;
+                    let s = gather(batch.styles, j, &idx);
+                    let g = batch.goals.map(|g| gather(g, d, &idx));
+                    let res = CpuEngine::score_group(problem, &tables, &s, g.as_deref())?;
+                    for (r, &i) in res.into_iter().zip(&idx) {
+                        out[i as usize] = r;
+                    }
+                }
+                out
+            }
+        };
+        self.timing = PhaseTiming {
+            dispatch: t0.elapsed().as_secs_f64(),
+            ..Default::default()
+        };
+        Ok(out)
+    }
+
+    fn timing(&self) -> PhaseTiming {
+        self.timing
+    }
+
+    fn trajectories(
+        &mut self,
+        problem: &Problem,
+        batch: &Batch<'_>,
+        which: &[usize],
+    ) -> Result<Vec<Vec<f32>>> {
+        let n = problem.check_batch(batch)?;
+        if let Some(&bad) = which.iter().find(|&&w| w >= n) {
+            return Err(Error::invalid(
+                "trajectory index",
+                format!("rollout {bad} of a batch of {n}"),
+            ));
+        }
+        let (j, d) = (problem.n_styles(), problem.dofs());
+        let scale = if problem.goal_offset_scale() {
+            ForcingScale::GoalOffset
+        } else {
+            ForcingScale::Unit
+        };
+        let mut out = Vec::with_capacity(which.len());
+        for &w in which {
+            let tau = batch.taus.map_or(problem.setup().tau as f32, |t| t[w]);
+            let tables = problem.tables_for(tau)?;
+            let table = phase_table(problem, &tables);
+            let s = &batch.styles[w * j..(w + 1) * j];
+            let g = batch
+                .goals
+                .map_or(problem.goal(), |g| &g[w * d..(w + 1) * d]);
+            let kd = forcing_factors_f32(scale, problem.y0(), g);
+            let mut y = vec![0.0f32; (problem.steps() + 1) * d];
+            // the f32 twin: bit-identical to the batch integrator
+            twin_positions(&table, &coeffs(&tables), s, g, problem.y0(), &kd, &mut y);
+            out.push(y);
+        }
+        Ok(out)
+    }
+}
