@@ -6,7 +6,9 @@
 //! returns one [`Score`] per rollout. `cpu` is the multi-threaded SIMD-friendly f32
 //! backend; `gpu` runs the same arithmetic in `shaders/rollout.wgsl`.
 //!
-//! (Interface sketch; the engine owner fills in `problem`, `score`, `cpu`, `gpu`.)
+//! `problem` holds the pre-tabulated inputs, `score` the per-rollout result, `workload`
+//! the synthetic benchmark problems; the backends share no code but `problem`, `score` and the
+//! arm's f32 chain ([`crate::arm::plan`]).
 
 pub mod cpu;
 pub mod gpu;

@@ -1,7 +1,7 @@
 //! How many rollouts go into one dispatch (a chunk), from the adapter's limits.
 //!
 //! A chunk of `c` rollouts needs the buffers `styles` (`4 J c` bytes), `goals`
-//! (`4 D c`), `scores` and its read-back copy (`16 c` each). The capacity is the
+//! (`4 D c`), `scores` and its read-back copy (`16 c` each: `size_of::<Score>() = 16`). The capacity is the
 //! largest multiple of the workgroup size (64) such that
 //!
 //! * every buffer fits `max_storage_buffer_binding_size` and `max_buffer_size`;
@@ -16,6 +16,7 @@
 //! GPU memory is `2 * c * (4 J + 4 D + 32)` bytes plus the phase table, independent of
 //! the batch size.
 
+use crate::engine::Score;
 use crate::{Error, Result};
 
 use super::pipeline::WORKGROUP;
@@ -79,7 +80,7 @@ pub fn chunk_capacity(
             ),
         });
     }
-    let widest = (4 * n_styles.max(dofs)).max(16) as u64;
+    let widest = (4 * n_styles.max(dofs)).max(std::mem::size_of::<Score>()) as u64;
     let wg = WORKGROUP as u64;
     let mut cap = per_binding / widest;
     cap = cap.min(limits.max_workgroups as u64 * wg);

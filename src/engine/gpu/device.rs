@@ -10,8 +10,7 @@
 //! The device is requested with the adapter's own limits, so chunking (see `chunk.rs`)
 //! can use the largest buffers the hardware allows.
 
-use std::collections::HashMap;
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
 use crate::{Error, Result};
@@ -30,8 +29,6 @@ pub struct GpuContext {
     pub limits: wgpu::Limits,
     /// How long instance + adapter + device creation took.
     pub setup_time: Duration,
-    pub(crate) pipelines:
-        Mutex<HashMap<super::pipeline::PipelineKey, Arc<super::pipeline::RolloutPipeline>>>,
 }
 
 impl std::fmt::Debug for GpuContext {
@@ -116,6 +113,5 @@ fn create() -> std::result::Result<GpuContext, String> {
         info,
         limits,
         setup_time: t0.elapsed(),
-        pipelines: Mutex::new(HashMap::new()),
     })
 }

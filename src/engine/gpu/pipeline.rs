@@ -4,10 +4,12 @@
 //! WGSL `override` constants (`D`, `J`, `NJ`, `ELBOW`, `OBJECTIVE`), so loops have
 //! constant trip counts and the per-rollout arrays live in registers. Naga parses and
 //! validates the module when the pipeline is created; any validation error is returned
-//! as [`Error::Gpu`] (never a panic). Pipelines are cached per shape in the context, so
-//! each shape is compiled once per process.
+//! as [`Error::Gpu`] (never a panic). Pipelines are cached per shape for the process
+//! (the device is the process-wide one of [`super::device::context`]), so each shape is
+//! compiled once per process.
 
-use std::sync::Arc;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
 
 use super::device::GpuContext;
 use crate::engine::problem::{Problem, BIG, MAX_DOFS};
@@ -172,18 +174,25 @@ fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
     }
 }
 
+type Cache = Mutex<HashMap<PipelineKey, Arc<RolloutPipeline>>>;
+
+/// The compiled pipelines of the process-wide device, by key.
+fn cache() -> std::sync::MutexGuard<'static, HashMap<PipelineKey, Arc<RolloutPipeline>>> {
+    static CACHE: OnceLock<Cache> = OnceLock::new();
+    // a poisoned lock means a compile panicked; the entries already cached are complete
+    CACHE
+        .get_or_init(Default::default)
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+}
+
 /// The cached pipeline for `key`, compiled (and validated by naga) on first use.
 /// Returns it and the time spent compiling (zero on a cache hit).
 pub fn pipeline(
     ctx: &GpuContext,
     key: PipelineKey,
 ) -> Result<(Arc<RolloutPipeline>, std::time::Duration)> {
-    if let Some(p) = ctx
-        .pipelines
-        .lock()
-        .expect("pipeline cache poisoned")
-        .get(&key)
-    {
+    if let Some(p) = cache().get(&key) {
         return Ok((p.clone(), std::time::Duration::ZERO));
     }
     let t0 = std::time::Instant::now();
@@ -245,9 +254,6 @@ pub fn pipeline(
         });
     }
     let p = Arc::new(RolloutPipeline { pipeline, layout });
-    ctx.pipelines
-        .lock()
-        .expect("pipeline cache poisoned")
-        .insert(key, p.clone());
+    cache().insert(key, p.clone());
     Ok((p, t0.elapsed()))
 }

@@ -1,0 +1,262 @@
+//! Buffers, submission and read-back of the rollout kernel: the one path every dispatch
+//! takes, for scores and for recorded trajectories alike.
+//!
+//! A dispatch writes the uniform block and the inputs of an [`Inputs`] set (params,
+//! styles, goals), binds them with the phase table and an output buffer, runs
+//! `ceil(n / 64)` workgroups, copies the output into a `MAP_READ` buffer and requests
+//! the mapping; [`Stream::collect`] waits for the submission and hands the mapped bytes
+//! to the caller. The mapping's progress is a [`MapState`].
+//!
+//! The engine keeps two [`Inputs`] sets with their score buffers (double buffering: the
+//! upload of chunk `i + 1` overlaps the dispatch of chunk `i`).
+
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use super::device::GpuContext;
+use super::pipeline::{Params, RolloutPipeline, WORKGROUP};
+use crate::engine::Score;
+use crate::{Error, Result};
+
+/// Bytes of one [`Score`] in the output buffer.
+pub const SCORE_BYTES: usize = std::mem::size_of::<Score>();
+
+/// Where a read-back buffer's mapping stands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MapState {
+    /// `map_async` called, callback not run yet.
+    Requested,
+    /// Mapped: the bytes can be read.
+    Mapped,
+    /// The mapping failed.
+    Failed,
+}
+
+/// A set of input buffers and a score output with its read-back copy, for up to `cap`
+/// rollouts.
+pub struct Inputs {
+    /// Rollouts the buffers hold.
+    pub cap: usize,
+    params: wgpu::Buffer,
+    styles: wgpu::Buffer,
+    goals: wgpu::Buffer,
+    /// Scores written by the kernel.
+    pub scores: wgpu::Buffer,
+    /// Their `MAP_READ` copy.
+    pub readback: wgpu::Buffer,
+}
+
+/// One submitted dispatch whose output is being mapped.
+pub struct InFlight {
+    submission: wgpu::SubmissionIndex,
+    readback: wgpu::Buffer,
+    bytes: u64,
+    state: Arc<Mutex<MapState>>,
+}
+
+fn state_of(s: &Mutex<MapState>) -> MapState {
+    // a poisoned lock only means a callback panicked; its last value still stands
+    *s.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The buffers and queue of one engine.
+pub struct Stream {
+    ctx: Arc<GpuContext>,
+    phase: Option<(wgpu::Buffer, u64)>,
+    dummy: wgpu::Buffer,
+}
+
+impl Stream {
+    /// A stream on `ctx` (no phase table yet).
+    pub fn new(ctx: Arc<GpuContext>) -> Stream {
+        let dummy = buffer(&ctx, "dummy", 16, wgpu::BufferUsages::STORAGE);
+        Stream {
+            ctx,
+            phase: None,
+            dummy,
+        }
+    }
+
+    /// A buffer of at least 16 bytes.
+    pub fn buffer(&self, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        buffer(&self.ctx, label, size, usage)
+    }
+
+    /// Input and score buffers for `cap` rollouts of `j` styles and `d` DoFs.
+    pub fn inputs(&self, cap: usize, j: usize, d: usize) -> Inputs {
+        use wgpu::BufferUsages as U;
+        let score_bytes = (cap * SCORE_BYTES) as u64;
+        Inputs {
+            cap,
+            params: self.buffer(
+                "params",
+                std::mem::size_of::<Params>() as u64,
+                U::UNIFORM | U::COPY_DST,
+            ),
+            styles: self.buffer("styles", (cap * j * 4) as u64, U::STORAGE | U::COPY_DST),
+            goals: self.buffer("goals", (cap * d * 4) as u64, U::STORAGE | U::COPY_DST),
+            scores: self.buffer("scores", score_bytes, U::STORAGE | U::COPY_SRC),
+            readback: self.buffer("readback", score_bytes, U::MAP_READ | U::COPY_DST),
+        }
+    }
+
+    /// Writes the phase table (growing its buffer when needed).
+    pub fn upload_phase(&mut self, phase: &[f32]) {
+        let bytes = (phase.len() * 4) as u64;
+        let fits = matches!(&self.phase, Some((_, cap)) if *cap >= bytes);
+        if !fits {
+            let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
+            self.phase = Some((self.buffer("phase", bytes, usage), bytes));
+        }
+        if let Some((b, _)) = &self.phase {
+            self.ctx
+                .queue
+                .write_buffer(b, 0, bytemuck::cast_slice(phase));
+        }
+    }
+
+    /// Uploads `params`, `styles` and `goals` into `inputs`, runs the kernel on
+    /// `params.n` rollouts and copies `bytes` of its output (`scores`, or `traj` when
+    /// `params.record == 1`) into `readback`, whose mapping is requested.
+    #[allow(clippy::too_many_arguments)]
+    pub fn dispatch(
+        &self,
+        pipe: &RolloutPipeline,
+        inputs: &Inputs,
+        params: &Params,
+        styles: &[f32],
+        goals: Option<&[f32]>,
+        output: &wgpu::Buffer,
+        readback: &wgpu::Buffer,
+        bytes: u64,
+    ) -> Result<InFlight> {
+        let Some((phase, _)) = &self.phase else {
+            return Err(Error::Gpu {
+                message: "internal: dispatch before the phase table was uploaded".into(),
+            });
+        };
+        let q = &self.ctx.queue;
+        q.write_buffer(&inputs.params, 0, bytemuck::bytes_of(params));
+        q.write_buffer(&inputs.styles, 0, bytemuck::cast_slice(styles));
+        if let Some(g) = goals {
+            q.write_buffer(&inputs.goals, 0, bytemuck::cast_slice(g));
+        }
+        let recording = params.record != 0;
+        let (scores, traj) = if recording {
+            (&inputs.scores, output)
+        } else {
+            (output, &self.dummy)
+        };
+        let device = &self.ctx.device;
+        let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("rollout"),
+            layout: &pipe.layout,
+            entries: &[
+                entry(0, &inputs.params),
+                entry(1, phase),
+                entry(2, &inputs.styles),
+                entry(3, &inputs.goals),
+                entry(4, scores),
+                entry(5, traj),
+            ],
+        });
+        let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("rollout"),
+        });
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("rollout"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&pipe.pipeline);
+            pass.set_bind_group(0, &bg, &[]);
+            pass.dispatch_workgroups(params.n.div_ceil(WORKGROUP), 1, 1);
+        }
+        enc.copy_buffer_to_buffer(output, 0, readback, 0, bytes);
+        let submission = q.submit([enc.finish()]);
+        let state = Arc::new(Mutex::new(MapState::Requested));
+        let cb = state.clone();
+        readback
+            .slice(..bytes)
+            .map_async(wgpu::MapMode::Read, move |r| {
+                let mut s = cb.lock().unwrap_or_else(|e| e.into_inner());
+                *s = if r.is_ok() {
+                    MapState::Mapped
+                } else {
+                    MapState::Failed
+                };
+            });
+        Ok(InFlight {
+            submission,
+            readback: readback.clone(),
+            bytes,
+            state,
+        })
+    }
+
+    fn wait(&self, f: &InFlight) -> Result<()> {
+        self.ctx
+            .device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(f.submission.clone()),
+                timeout: None,
+            })
+            .map(|_| ())
+            .map_err(|e| Error::Gpu {
+                message: format!("waiting for the rollout dispatch: {e}"),
+            })
+    }
+
+    /// Waits for `f`, passes its mapped bytes to `read` and unmaps. Returns the time
+    /// blocked waiting and the time spent reading.
+    pub fn collect(
+        &self,
+        f: InFlight,
+        read: impl FnOnce(&[u8]),
+    ) -> Result<(Duration, Duration)> {
+        let t0 = Instant::now();
+        self.wait(&f)?;
+        let t1 = Instant::now();
+        if state_of(&f.state) != MapState::Mapped {
+            return Err(Error::Gpu {
+                message: "mapping the read-back buffer failed".into(),
+            });
+        }
+        {
+            let view = f
+                .readback
+                .slice(..f.bytes)
+                .get_mapped_range()
+                .map_err(|e| Error::Gpu {
+                    message: format!("reading back results: {e:?}"),
+                })?;
+            read(&view);
+        }
+        f.readback.unmap();
+        Ok((t1 - t0, t1.elapsed()))
+    }
+
+    /// Waits for `f` and drops its results (a call that failed half-way left it).
+    pub fn discard(&self, f: InFlight) {
+        let _ = self.wait(&f);
+        if state_of(&f.state) == MapState::Mapped {
+            f.readback.unmap();
+        }
+    }
+}
+
+fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry {
+        binding,
+        resource: buffer.as_entire_binding(),
+    }
+}
+
+fn buffer(ctx: &GpuContext, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+    ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: size.max(16),
+        usage,
+        mapped_at_creation: false,
+    })
+}
