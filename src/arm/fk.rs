@@ -6,10 +6,8 @@
 //! `R Rz(q)` only mixes the first two columns of `R`:
 //! `c0' = c c0 + s c1`, `c1' = -s c0 + c c1`.
 //!
-//! `sin`/`cos` come from [`sincos`]: Cody-Waite reduction by `pi/2` (two-part constant
-//! of fdlibm, exact for `|q| < 2^19 pi/2`) and fdlibm's degree-13/14 kernels on
-//! `[-pi/4, pi/4]`; within 2 ulp of `f64::sin_cos` (tested), about 3x faster, and
-//! `f64::sin_cos` itself for `|q| >= 1e5` or non-finite `q`.
+//! `sin`/`cos` are `f64::sin_cos`: this is the reference the f32 paths are measured
+//! against.
 
 use super::chain::{Fixed, ZChain};
 
@@ -46,48 +44,9 @@ fn rot_vec(r: &Cols, v: &[f64; 3]) -> [f64; 3] {
     out
 }
 
-const PIO2_1: f64 = 1.570_796_326_734_125_6e0;
-const PIO2_1T: f64 = 6.077_100_506_506_192e-11;
-
-/// `(sin q, cos q)` (see the module docs).
-#[inline(always)]
-pub fn sincos(q: f64) -> (f64, f64) {
-    if q.is_nan() || q.abs() >= 1e5 {
-        return q.sin_cos();
-    }
-    sincos_reduced(q)
-}
-
-/// [`sincos`] for `|q| < 1e5` (no range check).
-#[inline(always)]
-fn sincos_reduced(q: f64) -> (f64, f64) {
-    let k = (q * std::f64::consts::FRAC_2_PI).round_ties_even();
-    let r = (q - k * PIO2_1) - k * PIO2_1T;
-    let z = r * r;
-    let s = r + r
-        * z
-        * (-1.666_666_666_666_663_2e-1
-            + z * (8.333_333_333_322_49e-3
-                + z * (-1.984_126_982_985_795e-4
-                    + z * (2.755_731_370_707_007e-6
-                        + z * (-2.505_076_025_340_686e-8 + z * 1.589_690_995_211_55e-10)))));
-    let c = 1.0 - 0.5 * z
-        + z * z
-            * (4.166_666_666_666_66e-2
-                + z * (-1.388_888_888_887_411e-3
-                    + z * (2.480_158_728_947_673e-5
-                        + z * (-2.755_731_435_139_066e-7
-                            + z * (2.087_572_321_298_175e-9 + z * -1.135_964_755_778_819_5e-11)))));
-    let ki = k as i64;
-    let (a, b) = if ki & 1 == 0 { (s, c) } else { (c, s) };
-    let sin = if ki & 2 == 0 { a } else { -a };
-    let cos = if (ki + 1) & 2 == 0 { b } else { -b };
-    (sin, cos)
-}
-
 #[inline(always)]
 fn rot_z(r: &mut Cols, q: f64) {
-    let (s, c) = sincos(q);
+    let (s, c) = q.sin_cos();
     let c0 = r[0];
     let c1 = r[1];
     for i in 0..3 {
@@ -124,50 +83,11 @@ fn walk(chain: &ZChain, q: &[f64], mut visit: impl FnMut(usize, &Cols, &[f64; 3]
 pub fn fk(chain: &ZChain, q: &[f64]) -> ArmPose {
     let n = chain.dof();
     assert_eq!(q.len(), n, "fk: expected {n} joint values, got {}", q.len());
-    if n > MAX_VECTOR_SINCOS {
-        return fk_body(chain, q, n, |i| sincos(q[i]));
-    }
-    // All joint angles are known up front: their sines and cosines in SIMD groups of 4.
-    let mut s = [0.0; MAX_VECTOR_SINCOS];
-    let mut c = [0.0; MAX_VECTOR_SINCOS];
-    let mut g = 0;
-    while g < n {
-        let mut x = [0.0; 4];
-        let m = (n - g).min(4);
-        x[..m].copy_from_slice(&q[g..g + m]);
-        let (sg, cg) = sincos4(&x);
-        s[g..g + m].copy_from_slice(&sg[..m]);
-        c[g..g + m].copy_from_slice(&cg[..m]);
-        g += 4;
-    }
-    fk_body(chain, q, n, |i| (s[i], c[i]))
-}
-
-/// Chains up to this many joints take their sines and cosines 4 at a time.
-const MAX_VECTOR_SINCOS: usize = 32;
-
-/// [`sincos`] of 4 angles at once (lane loops the compiler vectorises).
-#[inline(always)]
-fn sincos4(q: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
-    if !q.iter().all(|v| v.abs() < 1e5) {
-        let mut s = [0.0; 4];
-        let mut c = [0.0; 4];
-        for l in 0..4 {
-            (s[l], c[l]) = sincos(q[l]);
-        }
-        return (s, c);
-    }
-    let mut s = [0.0; 4];
-    let mut c = [0.0; 4];
-    for l in 0..4 {
-        (s[l], c[l]) = sincos_reduced(q[l]);
-    }
-    (s, c)
+    fk_body(chain, n, |i| q[i].sin_cos())
 }
 
 #[inline(always)]
-fn fk_body(chain: &ZChain, q: &[f64], n: usize, sc: impl Fn(usize) -> (f64, f64)) -> ArmPose {
-    let _ = q;
+fn fk_body(chain: &ZChain, n: usize, sc: impl Fn(usize) -> (f64, f64)) -> ArmPose {
     let tip_t = chain.fixed[n].trans;
     let mut elbow = [0.0; 3];
     let mut r: Cols = [[0.0; 3]; 3];
@@ -245,25 +165,4 @@ fn cols_to_rows(c: &Cols) -> [[f64; 3]; 3] {
         [c[0][1], c[1][1], c[2][1]],
         [c[0][2], c[1][2], c[2][2]],
     ]
-}
-
-#[cfg(test)]
-mod tests {
-    use super::sincos;
-
-    #[test]
-    fn sincos_matches_std() {
-        let mut worst = 0.0f64;
-        let mut x = -50.0;
-        while x < 50.0 {
-            let (s, c) = sincos(x);
-            let (s0, c0) = x.sin_cos();
-            worst = worst.max((s - s0).abs()).max((c - c0).abs());
-            x += 0.000_977_3;
-        }
-        // 2 ulp of 1
-        assert!(worst <= 4.5e-16, "worst {worst:e}");
-        assert_eq!(sincos(1e6), 1e6f64.sin_cos());
-        assert!(sincos(f64::NAN).0.is_nan());
-    }
 }

@@ -172,7 +172,12 @@ fn fk_fixed<const N: usize>(
 #[inline]
 pub fn fk_lanes(plan: &FkPlan, q: &[Lanes], elbow: &mut [Lanes; 3], tip: &mut [Lanes; 3]) {
     let n = plan.dof();
-    assert_eq!(q.len(), n, "fk_lanes: expected {n} joint rows, got {}", q.len());
+    assert_eq!(
+        q.len(),
+        n,
+        "fk_lanes: expected {n} joint rows, got {}",
+        q.len()
+    );
     match n {
         1 => fk_fixed::<1>(plan, q, elbow, tip),
         2 => fk_fixed::<2>(plan, q, elbow, tip),

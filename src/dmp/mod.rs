@@ -474,6 +474,42 @@ mod tests {
         assert!((c.p00 * e0 + c.p01 * z0 - e).abs() < 1e-14);
     }
 
+    /// `expm4` against nalgebra's `Matrix4::exp` (Pade with scaling and squaring): the
+    /// Van Loan matrices of the integrator over a range of stiffness and step, and a
+    /// general matrix with a larger norm (several squarings).
+    #[test]
+    fn expm4_matches_nalgebra() {
+        let mut cases: Vec<[[f64; 4]; 4]> = Vec::new();
+        for (az, tau, dt) in [(25.0, 1.0, 0.001), (25.0, 0.3, 0.01), (48.0, 2.0, 0.05)] {
+            let mut m = [[0.0f64; 4]; 4];
+            m[0][1] = dt / tau;
+            m[1][0] = -az * (az / 4.0) * dt / tau;
+            m[1][1] = -az * dt / tau;
+            m[0][2] = dt / tau;
+            m[2][3] = 1.0;
+            cases.push(m);
+        }
+        cases.push(std::array::from_fn(|i| {
+            std::array::from_fn(|j| ((i * 4 + j) as f64 * 0.7).sin() * 1.5)
+        }));
+        for m in cases {
+            let ours = expm4(&m);
+            let theirs = nalgebra::Matrix4::from_fn(|i, j| m[i][j]).exp();
+            let scale = theirs.amax().max(1.0);
+            for i in 0..4 {
+                for j in 0..4 {
+                    let d = (ours[i][j] - theirs[(i, j)]).abs();
+                    assert!(
+                        d <= 1e-13 * scale,
+                        "({i},{j}): {} vs {}",
+                        ours[i][j],
+                        theirs[(i, j)]
+                    );
+                }
+            }
+        }
+    }
+
     #[test]
     fn normalized_kernels_sum_to_one_and_never_nan() {
         let k = Kernels::new(30, 3.0, 1.0, 1.0, 1.0).unwrap();

@@ -464,6 +464,19 @@ impl Problem {
         Ok(std::borrow::Cow::Owned(t))
     }
 
+    /// [`Problem::check_batch`], and that every index of `which` names a rollout of it
+    /// (the arguments of `Engine::trajectories`).
+    pub fn check_trajectories(&self, batch: &Batch<'_>, which: &[usize]) -> Result<()> {
+        let n = self.check_batch(batch)?;
+        match which.iter().find(|&&w| w >= n) {
+            Some(&bad) => Err(Error::invalid(
+                "trajectory index",
+                format!("rollout {bad} of a batch of {n}"),
+            )),
+            None => Ok(()),
+        }
+    }
+
     /// Checks a batch against this problem and returns its number of rollouts.
     pub fn check_batch(&self, batch: &Batch<'_>) -> Result<usize> {
         let j = self.n_styles;

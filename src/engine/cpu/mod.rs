@@ -21,7 +21,7 @@ use crate::dmp::{ForcingScale, StepCoeffsF32};
 use crate::rollout::batch::{self, GoalSpec, LANES};
 use crate::rollout::twin::forcing_factors_f32;
 use crate::rollout::{twin_positions, PhaseTable};
-use crate::{Error, Result};
+use crate::Result;
 
 fn phase_table(problem: &Problem, t: &TauTables) -> PhaseTable {
     PhaseTable {
@@ -98,11 +98,13 @@ impl CpuEngine {
                 let mut s = o.score;
                 if joint {
                     let g = goals.map_or(problem.goal(), |g| &g[i * dn..(i + 1) * dn]);
-                    let mut m = (o.y_final[0] - g[0]).abs();
-                    for d in 1..dn {
-                        m = m.max((o.y_final[d] - g[d]).abs());
-                    }
-                    s.measure = m;
+                    // max_d |y_d(T) - g_d|, in d order
+                    s.measure = o.y_final[1..dn]
+                        .iter()
+                        .zip(&g[1..])
+                        .fold((o.y_final[0] - g[0]).abs(), |m, (y, g)| {
+                            m.max((y - g).abs())
+                        });
                 }
                 s
             })
@@ -169,13 +171,7 @@ impl Engine for CpuEngine {
         batch: &Batch<'_>,
         which: &[usize],
     ) -> Result<Vec<Vec<f32>>> {
-        let n = problem.check_batch(batch)?;
-        if let Some(&bad) = which.iter().find(|&&w| w >= n) {
-            return Err(Error::invalid(
-                "trajectory index",
-                format!("rollout {bad} of a batch of {n}"),
-            ));
-        }
+        problem.check_trajectories(batch, which)?;
         let (j, d) = (problem.n_styles(), problem.dofs());
         let scale = if problem.goal_offset_scale() {
             ForcingScale::GoalOffset

@@ -54,7 +54,7 @@ use self::device::GpuContext;
 use self::pipeline::{Params, PipelineKey, RolloutPipeline};
 use self::stream::{InFlight, Inputs, Stream, SCORE_BYTES};
 use super::{BackendInfo, Batch, Engine, PhaseTiming, Problem, Score};
-use crate::{Error, Result};
+use crate::Result;
 
 /// Settings of the GPU engine.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -101,7 +101,7 @@ fn sec(d: Duration) -> f64 {
 
 impl GpuEngine {
     /// An engine on the process-wide GPU context (created on first call; an
-    /// [`Error::Gpu`] when no adapter exists).
+    /// [`crate::Error::Gpu`] when no adapter exists).
     pub fn new() -> Result<GpuEngine> {
         GpuEngine::with_config(GpuConfig::default())
     }
@@ -273,13 +273,7 @@ impl GpuEngine {
         which: &[usize],
     ) -> Result<Vec<Vec<f32>>> {
         self.discard_pending();
-        let n = problem.check_batch(batch)?;
-        if let Some(&bad) = which.iter().find(|&&w| w >= n) {
-            return Err(Error::invalid(
-                "trajectory index",
-                format!("rollout {bad} of a batch of {n}"),
-            ));
-        }
+        problem.check_trajectories(batch, which)?;
         let (j, d, steps) = (problem.n_styles(), problem.dofs(), problem.steps());
         let pipe = self.pipeline_for(problem)?;
         let cap = chunk::trajectory_capacity(ChunkLimits::from(&self.ctx.limits), d, steps)?;

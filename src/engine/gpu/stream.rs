@@ -209,11 +209,7 @@ impl Stream {
 
     /// Waits for `f`, passes its mapped bytes to `read` and unmaps. Returns the time
     /// blocked waiting and the time spent reading.
-    pub fn collect(
-        &self,
-        f: InFlight,
-        read: impl FnOnce(&[u8]),
-    ) -> Result<(Duration, Duration)> {
+    pub fn collect(&self, f: InFlight, read: impl FnOnce(&[u8])) -> Result<(Duration, Duration)> {
         let t0 = Instant::now();
         self.wait(&f)?;
         let t1 = Instant::now();
