@@ -99,26 +99,26 @@ fn add_rt(p: &mut [W; 3], r: &[[W; 3]; 3], t: [f32; 3], kind: TransKind, tip_ord
 
 /// `M = R F.R` with `F.R`'s structure.
 #[inline(always)]
-fn mul_rot(r: &[[W; 3]; 3], rot: &[[f32; 3]; 3], kind: RotKind) -> [[W; 3]; 3] {
+fn mul_rot(r: &[[W; 3]; 3], rot: &[[f32; 3]; 3], kind: RotKind, m: &mut [[W; 3]; 3]) {
     match kind {
-        RotKind::Identity => *r,
-        RotKind::Perm { perm, sign } => std::array::from_fn(|row| {
-            std::array::from_fn(|col| {
-                let v = pick(&r[row], perm[col]);
-                if sign[col] < 0.0 {
-                    -v
-                } else {
-                    v
+        RotKind::Identity => *m = *r,
+        RotKind::Perm { perm, sign } => {
+            for row in 0..3 {
+                for col in 0..3 {
+                    let v = pick(&r[row], perm[col]);
+                    m[row][col] = if sign[col] < 0.0 { -v } else { v };
                 }
-            })
-        }),
-        RotKind::Dense => std::array::from_fn(|row| {
-            std::array::from_fn(|col| {
-                r[row][0] * W::splat(rot[0][col])
-                    + r[row][1] * W::splat(rot[1][col])
-                    + r[row][2] * W::splat(rot[2][col])
-            })
-        }),
+            }
+        }
+        RotKind::Dense => {
+            for row in 0..3 {
+                for col in 0..3 {
+                    m[row][col] = r[row][0] * W::splat(rot[0][col])
+                        + r[row][1] * W::splat(rot[1][col])
+                        + r[row][2] * W::splat(rot[2][col]);
+                }
+            }
+        }
     }
 }
 
@@ -132,14 +132,17 @@ fn walk(plan: &FkPlan, n: usize, q: &[Lanes], elbow: &mut [Lanes; 3], tip: &mut 
     let mut el = [zero; 3];
     for i in 0..n {
         let fi = &f[i];
-        let m = if i == 0 {
+        let mut m = [[zero; 3]; 3];
+        if i == 0 {
             // R = I: p = F.p and M = F.R (what 1 * t0 + 0 * t1 + 0 * t2 gives for finite t)
             p = fi.trans.map(W::splat);
-            fi.rot.map(|row| row.map(W::splat))
+            for row in 0..3 {
+                m[row] = fi.rot[row].map(W::splat);
+            }
         } else {
             add_rt(&mut p, &r, fi.trans, plan.trans[i], false);
-            mul_rot(&r, &fi.rot, plan.rot[i])
-        };
+            mul_rot(&r, &fi.rot, plan.rot[i], &mut m);
+        }
         if i == plan.chain.elbow {
             el = p;
         }
@@ -187,8 +190,15 @@ pub fn fk_lanes(plan: &FkPlan, q: &[Lanes], elbow: &mut [Lanes; 3], tip: &mut [L
         6 => fk_fixed::<6>(plan, q, elbow, tip),
         7 => fk_fixed::<7>(plan, q, elbow, tip),
         8 => fk_fixed::<8>(plan, q, elbow, tip),
-        _ => walk(plan, n, q, elbow, tip),
+        _ => walk_any(plan, q, elbow, tip),
     }
+}
+
+/// Chains of more than 8 joints (not unrolled; kept out of line so that the unrolled
+/// cases stay small enough to inline into the scoring loop).
+#[inline(never)]
+fn walk_any(plan: &FkPlan, q: &[Lanes], elbow: &mut [Lanes; 3], tip: &mut [Lanes; 3]) {
+    walk(plan, plan.dof(), q, elbow, tip)
 }
 
 /// One configuration through [`fk_lanes`] (every lane the same): `(elbow, tip)`.
