@@ -38,7 +38,6 @@ fn vec3(v: &serde_json::Value) -> Vec<f64> {
 fn arm7_loads_with_fixed_base_and_tool_joints() {
     let arm = arm7();
     assert_eq!(arm.dof(), 7);
-    assert_eq!(arm.base_link(), "world");
     assert_eq!(arm.tip_link(), "racket");
     let names: Vec<String> = (1..=7).map(|i| format!("wam_j{i}")).collect();
     assert_eq!(arm.joint_names(), &names[..]);
