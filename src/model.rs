@@ -336,6 +336,74 @@ impl Model {
         Ok(model)
     }
 
+    /// The same model with its DoFs reordered: DoF `i` of the result is DoF `order[i]` of
+    /// `self` (e.g. [`crate::arm::Arm::joint_order`], to drive an arm whose joints come in
+    /// another order). The styles do not change: permuting the columns of `F_target^all`
+    /// leaves `U` and `Σ` as they are and permutes the rows of the basis (the weights).
+    pub fn with_dof_order(&self, order: &[usize]) -> Result<Model> {
+        let d = self.dofs();
+        let mut seen = vec![false; d];
+        if order.len() != d
+            || order
+                .iter()
+                .any(|&i| i >= d || std::mem::replace(&mut seen[i], true))
+        {
+            return Err(Error::invalid(
+                "DoF order",
+                format!("{order:?} is not a permutation of 0..{d}"),
+            ));
+        }
+        // Every field listed, so that a new per-DoF field cannot be forgotten here.
+        let Model {
+            format_version,
+            dof_names,
+            constants,
+            kernels,
+            weights,
+            singular_values,
+            styles,
+            demos,
+            regressor,
+            forcing_scale,
+            dof_scale,
+            nominal,
+            samples,
+            dt,
+        } = self.clone();
+        let pick = |v: &[f64]| order.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+        let block = weights.len() / d.max(1);
+        Ok(Model {
+            format_version,
+            dof_names: order.iter().map(|&i| dof_names[i].clone()).collect(),
+            constants,
+            kernels,
+            weights: order
+                .iter()
+                .flat_map(|&i| weights[i * block..(i + 1) * block].iter().copied())
+                .collect(),
+            singular_values,
+            styles,
+            demos: demos
+                .into_iter()
+                .map(|mut m| {
+                    m.y0 = pick(&m.y0);
+                    m.goal = pick(&m.goal);
+                    m
+                })
+                .collect(),
+            regressor,
+            forcing_scale,
+            dof_scale: if dof_scale.len() == d {
+                pick(&dof_scale)
+            } else {
+                dof_scale
+            },
+            nominal,
+            samples,
+            dt,
+        })
+    }
+
     /// Writes the model as pretty JSON.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();

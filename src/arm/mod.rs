@@ -8,6 +8,10 @@
 //! `min_d min(q_d - lo_d, hi_d - q_d)` (`+inf` when every joint is continuous).
 //!
 //! [`Arm::builtin`] is `examples/arm4.urdf` (embedded), loaded by the same code as any URDF.
+//!
+//! [`Arm::joint_order`] matches a model's DoF names to the joint names: by name where both
+//! have names, by order where the model's are the generic `q1..qD` (or the arm's, for a
+//! chain built with [`Arm::from_zchain`]).
 
 pub mod chain;
 pub mod fk;
@@ -221,6 +225,79 @@ impl Arm {
     pub fn limit_margin(&self, q: &[f64]) -> f64 {
         limit_margin(&self.limits, q)
     }
+
+    /// Which DoF of a model drives each joint: `order[a]` is the index in `dof_names` of
+    /// joint `a` (base to tip).
+    ///
+    /// When the model's names (or the arm's) are the generic `q1..qD` ([`generic_names`])
+    /// the DoFs drive the joints in order. Otherwise every joint must be named by exactly
+    /// one DoF: a name the arm lacks, or a joint no DoF names, is an error that lists them.
+    /// `Ok(None)` means the identity (the same names in the same order, or by order).
+    pub fn joint_order(&self, dof_names: &[String]) -> Result<Option<Vec<usize>>> {
+        let n = self.dof();
+        if dof_names.len() != n {
+            return Err(Error::invalid(
+                "--arm",
+                format!(
+                    "the arm `{}` has {n} joints ({}) but the model has {} DoFs ({})",
+                    self.name,
+                    self.joint_names.join(", "),
+                    dof_names.len(),
+                    dof_names.join(", ")
+                ),
+            ));
+        }
+        if generic_names(dof_names)
+            || generic_names(&self.joint_names)
+            || dof_names == self.joint_names
+        {
+            return Ok(None);
+        }
+        let missing: Vec<&str> = dof_names
+            .iter()
+            .filter(|d| !self.joint_names.contains(d))
+            .map(String::as_str)
+            .collect();
+        let unnamed: Vec<&str> = self
+            .joint_names
+            .iter()
+            .filter(|j| !dof_names.contains(j))
+            .map(String::as_str)
+            .collect();
+        let mut order = Vec::with_capacity(n);
+        for j in &self.joint_names {
+            let mut hits = dof_names.iter().enumerate().filter(|(_, d)| *d == j);
+            match (hits.next(), hits.next()) {
+                (Some((i, _)), None) => order.push(i),
+                _ => {
+                    return Err(Error::invalid(
+                        "--arm",
+                        if missing.is_empty() && unnamed.is_empty() {
+                            format!("the model names the DoF `{j}` more than once")
+                        } else {
+                            format!(
+                                "the model's DoFs do not match the joints of arm `{}` by name: not in the arm: [{}]; joints no DoF names: [{}] (rename the demonstration columns, or pick the chain with --base/--tip)",
+                                self.name,
+                                missing.join(", "),
+                                unnamed.join(", ")
+                            )
+                        },
+                    ))
+                }
+            }
+        }
+        Ok(Some(order))
+    }
+}
+
+/// Whether `names` are the generic names `q1..qD` a demonstration file without names
+/// gets (or all empty): such a model has no real joint names and maps by order.
+pub fn generic_names(names: &[String]) -> bool {
+    names.iter().all(|n| n.trim().is_empty())
+        || names
+            .iter()
+            .enumerate()
+            .all(|(i, n)| n.eq_ignore_ascii_case(&format!("q{}", i + 1)))
 }
 
 /// `min_d min(q_d - lo_d, hi_d - q_d)` over the given limits (`+inf` for no finite limit).
@@ -243,6 +320,27 @@ fn default_elbow(names: &[String]) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn joint_order_by_name_by_order_and_mismatch() {
+        let arm = Arm::builtin();
+        let names: Vec<String> = arm.joint_names().to_vec();
+        assert_eq!(arm.joint_order(&names).unwrap(), None);
+        let generic: Vec<String> = (1..=4).map(|i| format!("q{i}")).collect();
+        assert_eq!(arm.joint_order(&generic).unwrap(), None);
+        let mut swapped = names.clone();
+        swapped.swap(0, 3);
+        assert_eq!(arm.joint_order(&swapped).unwrap(), Some(vec![3, 1, 2, 0]));
+        let mut wrong = names.clone();
+        wrong[1] = "wrist".into();
+        let e = arm.joint_order(&wrong).unwrap_err().to_string();
+        assert!(
+            e.contains("[wrist]") && e.contains("[shoulder_abduction]"),
+            "{e}"
+        );
+        let e = arm.joint_order(&names[..3]).unwrap_err().to_string();
+        assert!(e.contains("4 joints") && e.contains("3 DoFs"), "{e}");
+    }
 
     #[test]
     fn builtin_hangs_down_at_zero() {

@@ -6,13 +6,19 @@
 //! `stage`), `top` (K distinct styles with their measures, best first), `stages` (per
 //! stage: `name`, `rollouts`, `seconds`, `best_cost`), `rollouts`, `seconds`, `backend`
 //! (`backend`, `adapter`, `device_type`), `seed`, `samples`, `rounds`, `region`, `setup`,
-//! `model`, `arm`. `measures` holds `met`, `hit`/`miss_distance`/`miss_time` (ball) or
+//! `model`, `arm`, `situation`. `measures` holds `met`, `hit`/`miss_distance`/`miss_time` (ball) or
 //! `cleared`/`clearance`/`clearance_time` (obstacle), `limit_margin`, `feasible`,
 //! `naturalness`, `diverged`; a non-finite number is written as `null`.
 //!
 //! **Motion CSV** (`--trajectory`): the rollout CSV of [`crate::io::trajectory`] (`t`, the
-//! joint angles, their velocities `<name>_dot`) with the arm columns
-//! `tip_x,tip_y,tip_z,elbow_x,elbow_y,elbow_z` ([`arm_columns`], metres, base frame).
+//! joint angles, their velocities `<name>_dot` and accelerations `<name>_ddot`) with the
+//! arm columns `tip_x,tip_y,tip_z,elbow_x,elbow_y,elbow_z` ([`arm_columns`], metres, base
+//! frame). With several targets, file K (1-based) of `--trajectory best.csv` is
+//! `best-K.csv` ([`numbered`]), and likewise for `--plot`.
+//!
+//! `situation` (written when the caller sets it): `dof_names`, `start`, `goal`,
+//! `duration`, `tau`, `dt` and `source` (`start`, `goal`, `duration`: `"demos' mean"` /
+//! `"nominal demo"`, `"target file"` or `"flags"`), the situation every rollout was made in.
 
 use std::io::Write;
 use std::path::Path;

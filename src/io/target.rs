@@ -14,25 +14,63 @@
 //!   required; `floor` (< height, default -1.45, [`crate::task::obstacle::DEFAULT_FLOOR`])
 //!   and `margin` (>= 0, default 0) optional.
 //!
+//! Next to `ball` or `obstacle`, a target object may carry its own situation
+//! ([`crate::sweep::situation`]): `"start": [q1, ..., qD]`, `"goal": [q1, ..., qD]` (one
+//! finite number per DoF of the model, in its DoF order) and `"duration": T` (s, > 0):
+//!
+//! ```json
+//! {"ball": {"position": [0.72, -0.2, 1.0], "radius": 0.01}, "start": [0.1, 0.2, 0.3, 0.4], "duration": 0.6}
+//! ```
+//!
+//! [`load_entries`] returns them with the target ([`Entry`]); their lengths are checked
+//! against the model when the situation is resolved (the error names the field, e.g.
+//! `[1].start`). Flags given on the command line win over these keys.
+//!
 //! Unknown keys, wrong lengths, wrong types, non-positive radius, non-finite numbers
 //! (JSON has no NaN; a bare `NaN`/`Infinity` token is reported with the key before it)
 //! give [`Error::Parse`] naming the field, e.g. `field "[1].ball.radius"`.
 
+use crate::sweep::situation::SituationSpec;
 use crate::task::obstacle::DEFAULT_FLOOR;
 use crate::task::{Ball, Obstacle, Target};
 use crate::{Error, Result};
 use serde_json::{Map, Value};
 use std::path::{Path, PathBuf};
 
+/// One target of a file with its own situation keys (empty when the file gives none).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Entry {
+    /// The target.
+    pub target: Target,
+    /// Its `start`, `goal` and `duration` keys.
+    pub situation: SituationSpec,
+    /// The field prefix of this target in error messages: `""` for a single object,
+    /// `"[i]."` for the i-th (0-based) of an array.
+    pub field: String,
+}
+
 /// Loads a target file: one target object or an array of them (at least one).
 pub fn load(path: impl AsRef<Path>) -> Result<Vec<Target>> {
-    let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    parse_str(&text, path)
+    Ok(load_entries(path)?.into_iter().map(|e| e.target).collect())
 }
 
 /// Parses target JSON text; `path` labels errors.
 pub fn parse_str(text: &str, path: impl AsRef<Path>) -> Result<Vec<Target>> {
+    Ok(parse_entries(text, path)?
+        .into_iter()
+        .map(|e| e.target)
+        .collect())
+}
+
+/// Loads a target file with every target's situation keys.
+pub fn load_entries(path: impl AsRef<Path>) -> Result<Vec<Entry>> {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    parse_entries(&text, path)
+}
+
+/// Parses target JSON text with every target's situation keys; `path` labels errors.
+pub fn parse_entries(text: &str, path: impl AsRef<Path>) -> Result<Vec<Entry>> {
     let p = Ctx {
         path: path.as_ref().to_path_buf(),
     };
@@ -45,10 +83,10 @@ pub fn parse_str(text: &str, path: impl AsRef<Path>) -> Result<Vec<Target>> {
             items
                 .iter()
                 .enumerate()
-                .map(|(i, v)| p.target(v, &format!("[{i}]")))
+                .map(|(i, v)| p.entry(v, &format!("[{i}]")))
                 .collect()
         }
-        v @ Value::Object(_) => Ok(vec![p.target(&v, "")?]),
+        v @ Value::Object(_) => Ok(vec![p.entry(&v, "")?]),
         _ => Err(p.err(
             "(top level)",
             "expected a target object such as {\"ball\": {...}} or an array of them",
@@ -158,14 +196,72 @@ impl Ctx {
         Ok(out)
     }
 
+    fn entry(&self, v: &Value, prefix: &str) -> Result<Entry> {
+        let target = self.target(v, prefix)?;
+        let field = if prefix.is_empty() {
+            String::new()
+        } else {
+            format!("{prefix}.")
+        };
+        let mut situation = SituationSpec::default();
+        if let Value::Object(m) = v {
+            for key in ["start", "goal"] {
+                let f = join(prefix, key);
+                let value = match m.get(key) {
+                    None | Some(Value::Null) => continue,
+                    Some(Value::Array(a)) => {
+                        if a.is_empty() {
+                            return Err(self.err(&f, "expected one number per DoF, got none"));
+                        }
+                        a.iter()
+                            .enumerate()
+                            .map(|(i, x)| self.number(Some(x), &format!("{f}[{i}]")))
+                            .collect::<Result<Vec<f64>>>()?
+                    }
+                    Some(other) => {
+                        return Err(self.err(
+                            &f,
+                            format!(
+                                "expected an array of numbers (one per DoF, rad), got {}",
+                                kind(other)
+                            ),
+                        ))
+                    }
+                };
+                if key == "start" {
+                    situation.start = Some(value);
+                } else {
+                    situation.goal = Some(value);
+                }
+            }
+            match m.get("duration") {
+                None | Some(Value::Null) => {}
+                d => {
+                    let f = join(prefix, "duration");
+                    let t = self.number(d, &f)?;
+                    if t <= 0.0 {
+                        return Err(self.err(&f, format!("must be > 0 (seconds), got {t}")));
+                    }
+                    situation.duration = Some(t);
+                }
+            }
+        }
+        Ok(Entry {
+            target,
+            situation,
+            field,
+        })
+    }
+
     fn target(&self, v: &Value, prefix: &str) -> Result<Target> {
         let here = if prefix.is_empty() {
             "(top level)"
         } else {
             prefix
         };
-        let m = self.object(v, here, &["ball", "obstacle"]).map_err(|e| {
-            match (e, prefix.is_empty()) {
+        let m = self
+            .object(v, here, &["ball", "obstacle", "start", "goal", "duration"])
+            .map_err(|e| match (e, prefix.is_empty()) {
                 (
                     Error::Parse {
                         location, message, ..
@@ -177,15 +273,15 @@ impl Ctx {
                     message,
                 ),
                 (e, _) => e,
-            }
-        })?;
-        if m.len() != 1 {
+            })?;
+        let kinds = ["ball", "obstacle"]
+            .iter()
+            .filter(|k| m.contains_key(**k))
+            .count();
+        if kinds != 1 {
             return Err(self.err(
                 here,
-                format!(
-                    "expected exactly one of `ball` or `obstacle`, got {} keys",
-                    m.len()
-                ),
+                format!("expected exactly one of `ball` or `obstacle`, got {kinds}"),
             ));
         }
         if let Some(b) = m.get("ball") {

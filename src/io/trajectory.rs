@@ -1,13 +1,19 @@
-//! Writing a rolled-out trajectory as CSV.
+//! Writing a rolled-out trajectory as CSV, and reading one back as a motion.
 //!
-//! Columns: `t` (s), one position column per DoF (named as in the demonstrations),
-//! one velocity column per DoF (`<name>_dot`, units/s), then any extra columns the
-//! caller adds (e.g. `tip_x,tip_y,tip_z,elbow_x,elbow_y,elbow_z` in m from an arm's FK).
-//! Numbers are written in Rust's shortest round-trip form.
+//! Columns (a frozen contract, other tools read these): `t` (s); one position column per
+//! DoF in model order, named as the model's DoFs; one velocity column per DoF
+//! (`<name>_dot`, units/s); one acceleration column per DoF (`<name>_ddot`, units/s²);
+//! then any extra columns the caller adds (`tip_x,tip_y,tip_z,elbow_x,elbow_y,elbow_z` in
+//! m from an arm's FK). Numbers are written in Rust's shortest round-trip form.
+//!
+//! [`read_motion`] reads such a file (or any CSV with a `t` column and one column per
+//! DoF) back as a [`Demonstration`]: the position columns named as the model's DoFs, every
+//! other column ignored. [`reordered`] puts a trajectory's DoFs into a given order.
 
 use std::io::Write;
 use std::path::Path;
 
+use crate::learn::Demonstration;
 use crate::rollout::Trajectory;
 use crate::{Error, Result};
 
@@ -49,10 +55,18 @@ pub fn write_to(
             });
         }
     }
+    if traj.accelerations.len() != n * d || traj.velocities.len() != n * d {
+        return Err(Error::Dimension {
+            what: "trajectory velocities / accelerations".into(),
+            expected: n * d,
+            got: traj.accelerations.len().min(traj.velocities.len()),
+        });
+    }
     let io = |e: std::io::Error| Error::io("<trajectory csv>", e);
     let mut header = vec!["t".to_string()];
     header.extend(traj.dof_names.iter().cloned());
     header.extend(traj.dof_names.iter().map(|s| format!("{s}_dot")));
+    header.extend(traj.dof_names.iter().map(|s| format!("{s}_ddot")));
     if let Some(x) = extra {
         header.extend(x.names.iter().cloned());
     }
@@ -63,6 +77,7 @@ pub fn write_to(
             .position(k)
             .iter()
             .chain(&traj.velocities[k * d..(k + 1) * d])
+            .chain(&traj.accelerations[k * d..(k + 1) * d])
         {
             line.push(',');
             line.push_str(&v.to_string());
@@ -77,4 +92,80 @@ pub fn write_to(
         writeln!(out, "{line}").map_err(io)?;
     }
     Ok(())
+}
+
+/// `traj` with its DoFs in the order of `names` (each a name of `traj.dof_names`).
+pub fn reordered(traj: &Trajectory, names: &[String]) -> Result<Trajectory> {
+    let d = traj.dofs();
+    let idx: Vec<usize> = names
+        .iter()
+        .map(|n| {
+            traj.dof_names.iter().position(|m| m == n).ok_or_else(|| {
+                Error::invalid(
+                    "trajectory",
+                    format!("has no DoF `{n}` (it has {:?})", traj.dof_names),
+                )
+            })
+        })
+        .collect::<Result<_>>()?;
+    let pick = |v: &[f64]| -> Vec<f64> {
+        v.chunks_exact(d)
+            .flat_map(|row| idx.iter().map(move |&i| row[i]))
+            .collect()
+    };
+    Ok(Trajectory {
+        dof_names: names.to_vec(),
+        t: traj.t.clone(),
+        positions: pick(&traj.positions),
+        velocities: pick(&traj.velocities),
+        accelerations: pick(&traj.accelerations),
+    })
+}
+
+/// Reads a motion CSV: the time column `t` and the position columns named `dof_names`
+/// (in that order), every other column (`<name>_dot`, `<name>_ddot`, `tip_x`, ...)
+/// ignored. A file whose columns are exactly the generic `q1..qD` (no header) or whose
+/// DoF columns are named otherwise but number as many as `dof_names` is an error naming
+/// the missing columns, except that a headerless file maps by order.
+pub fn read_motion(file: &Path, dof_names: &[String]) -> Result<Demonstration> {
+    let (names, demo) = crate::io::demos::load_csv(file)?;
+    if names == dof_names {
+        return Ok(demo);
+    }
+    if crate::arm::generic_names(&names) && names.len() == dof_names.len() {
+        return Ok(demo); // no header: by order
+    }
+    let idx: Vec<usize> = dof_names
+        .iter()
+        .filter_map(|n| names.iter().position(|m| m == n))
+        .collect();
+    if idx.len() != dof_names.len() {
+        let missing: Vec<&str> = dof_names
+            .iter()
+            .filter(|n| !names.contains(n))
+            .map(String::as_str)
+            .collect();
+        return Err(Error::parse(
+            file,
+            Some("line 1".into()),
+            format!(
+                "no column for the model's DoF(s) [{}] (columns: {}); the motion needs `t` and one position column per DoF, named as the model's",
+                missing.join(", "),
+                names.join(", ")
+            ),
+        ));
+    }
+    let w = names.len();
+    let positions: Vec<f64> = demo
+        .positions()
+        .chunks_exact(w)
+        .flat_map(|row| idx.iter().map(move |&i| row[i]))
+        .collect();
+    Demonstration::new(
+        demo.name().to_string(),
+        dof_names.len(),
+        demo.times().to_vec(),
+        positions,
+    )
+    .map_err(|e| Error::parse(file, None, e.to_string()))
 }

@@ -1,5 +1,6 @@
 //! The sweep's settings: [`SweepConfig`] (sample counts, seed, the refine and polish
-//! options) and [`default_setup`], the rollout setup every style shares.
+//! options) and [`default_setup`], the rollout setup every style shares by default (the
+//! default [`Situation`]).
 //!
 //! Defaults: `N = 65536` cover samples, 4 refine rounds, `K = 5` distinct candidates,
 //! seed 1, the demos' style box grown by [`region::DEFAULT_GROWTH`] spans per side, and
@@ -13,6 +14,7 @@ use super::cem::CemOptions;
 use super::natural::NaturalOptions;
 use super::polish::GaussNewtonOptions;
 use super::region;
+use super::situation::Situation;
 use crate::engine::RolloutSetup;
 use crate::model::Model;
 use crate::{Error, Result};
@@ -89,31 +91,10 @@ impl SweepConfig {
 
 /// Where the rollouts start and end, and their timing: the same for every style.
 ///
-/// Start and goal are the means of the demonstrations' starts and goals, tau the model's,
-/// dt the model's sample interval and the number of steps `round(duration / dt)` (at
-/// least 1) of the nominal demonstration.
+/// The setup of [`Situation::default_for`]: start and goal are the means of the
+/// demonstrations' starts and goals, tau the model's, dt the model's sample interval and
+/// the number of steps `round(duration / dt)` (at least 1) of the nominal demonstration.
+/// A situated sweep builds its setup with [`Situation::setup`] instead.
 pub fn default_setup(model: &Model) -> Result<RolloutSetup> {
-    let m = model.demos.len();
-    if m == 0 {
-        return Err(Error::invalid("model", "has no demonstrations"));
-    }
-    let d = model.dofs();
-    let mut y0 = vec![0.0; d];
-    let mut goal = vec![0.0; d];
-    for demo in &model.demos {
-        for i in 0..d {
-            y0[i] += demo.y0[i] / m as f64;
-            goal[i] += demo.goal[i] / m as f64;
-        }
-    }
-    let nominal = model.demo_setup(model.nominal)?;
-    let dt = model.dt;
-    let steps = (nominal.duration / dt).round().max(1.0) as usize;
-    Ok(RolloutSetup {
-        y0,
-        goal,
-        tau: model.constants.tau,
-        dt,
-        steps,
-    })
+    Ok(Situation::default_for(model)?.setup())
 }

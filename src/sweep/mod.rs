@@ -39,6 +39,7 @@ pub mod region;
 pub mod report;
 pub mod rng;
 pub mod scorer;
+pub mod situation;
 
 use std::time::Instant;
 
@@ -47,6 +48,7 @@ pub use rank::EXACT_HIT;
 pub use reach::{reach_bound, unreachable_reason};
 pub use report::{SetupReport, StageReport, StyleReport, SweepResult, FORMAT_VERSION};
 pub use scorer::Progress;
+pub use situation::{Situation, SituationSpec};
 
 use crate::arm::Arm;
 use crate::engine::{Engine, Objective, Problem, RolloutSetup};
@@ -142,5 +144,6 @@ pub fn sweep(
         setup: SetupReport::from(setup),
         model: String::new(),
         arm: String::new(),
+        situation: None,
     })
 }

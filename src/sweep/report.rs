@@ -5,6 +5,7 @@
 //! never from the f32 engine. Non-finite numbers are written as `null`.
 
 use super::region::Region;
+use super::situation::Situation;
 use crate::engine::{BackendInfo, RolloutSetup};
 use crate::measure::{Measures, Motion};
 use crate::task::Target;
@@ -107,4 +108,8 @@ pub struct SweepResult {
     pub model: String,
     /// The arm used (set by the caller).
     pub arm: String,
+    /// The situation searched in (start, goal, duration, tau and where each came from;
+    /// set by the caller, not written when `None`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub situation: Option<Situation>,
 }

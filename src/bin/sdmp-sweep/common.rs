@@ -1,6 +1,131 @@
-//! Flag types and parsers shared by several subcommands.
+//! Flag types and parsers shared by several subcommands: the backend, the situation
+//! flags (`--start`, `--goal`, `--duration`, `--tau`) and the arm flags (`--arm`,
+//! `--base`, `--tip`), and fitting a model's DoFs to an arm's joints by name.
 
+use std::path::PathBuf;
+
+use sdmp::arm::Arm;
+use sdmp::engine::RolloutSetup;
+use sdmp::model::Model;
+use sdmp::sweep::situation::{Situation, SituationSpec};
 use sdmp::{Error, Result};
+
+/// The situation flags: where the motion starts and ends and how long it takes.
+#[derive(clap::Args, Debug, Default, Clone)]
+pub struct SituationArgs {
+    /// Start posture y0, one value per DoF of the model in its DoF order (rad), e.g.
+    /// 0.1,-0.2,0.3,0.4. Default: the demonstrations' mean start (with --demo K: demo K's).
+    #[arg(long, value_name = "Q1,...,QD", allow_hyphen_values = true)]
+    pub start: Option<String>,
+    /// Goal posture g, one value per DoF (rad). Default: the demonstrations' mean goal
+    /// (with --demo K: demo K's).
+    #[arg(long, value_name = "Q1,...,QD", allow_hyphen_values = true)]
+    pub goal: Option<String>,
+    /// Duration of the motion, s (> 0). Default: the nominal demonstration's (with --demo
+    /// K: demo K's). Sets tau too: tau = tau_nominal * duration / nominal duration (the
+    /// same motion, time-scaled); with --tau as well, both are taken as given.
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
+    pub duration: Option<f64>,
+    /// Temporal scale tau, s (> 0), instead of --duration: duration = nominal duration *
+    /// tau / tau_nominal. Default: the model's (nominal) tau.
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
+    pub tau: Option<f64>,
+}
+
+impl SituationArgs {
+    /// The flags as a situation spec (numbers checked; lengths are checked against the model).
+    pub fn spec(&self) -> Result<SituationSpec> {
+        Ok(SituationSpec {
+            start: self
+                .start
+                .as_deref()
+                .map(|t| parse_list("--start", t))
+                .transpose()?,
+            goal: self
+                .goal
+                .as_deref()
+                .map(|t| parse_list("--goal", t))
+                .transpose()?,
+            duration: self.duration,
+            tau: self.tau,
+        })
+    }
+}
+
+/// The arm flags.
+#[derive(clap::Args, Debug, Default, Clone)]
+pub struct ArmArgs {
+    /// URDF of the arm (default: the built-in 4-DoF arm, examples/arm4.urdf). The
+    /// model's DoFs drive its joints by name (by order when the model's are q1..qD).
+    #[arg(long, value_name = "URDF")]
+    pub arm: Option<PathBuf>,
+    /// Base link of the chain in the URDF (default: its root link).
+    #[arg(long, value_name = "LINK", requires = "arm")]
+    pub base: Option<String>,
+    /// Tip link of the chain in the URDF (default: its only leaf link).
+    #[arg(long, value_name = "LINK", requires = "arm")]
+    pub tip: Option<String>,
+}
+
+impl ArmArgs {
+    /// The arm and a label for it (`None` without `--arm`, for commands whose arm is optional).
+    pub fn load(&self) -> Result<Option<(Arm, String)>> {
+        let Some(p) = &self.arm else { return Ok(None) };
+        let arm = Arm::from_urdf_file(p, self.base.as_deref(), self.tip.as_deref())?;
+        let label = if self.base.is_some() || self.tip.is_some() {
+            format!(
+                "{} ({} -> {})",
+                p.display(),
+                arm.base_link(),
+                arm.tip_link()
+            )
+        } else {
+            p.display().to_string()
+        };
+        Ok(Some((arm, label)))
+    }
+
+    /// The arm and its label, the built-in arm without `--arm`.
+    pub fn load_or_builtin(&self) -> Result<(Arm, String)> {
+        Ok(self.load()?.unwrap_or_else(|| {
+            let arm = Arm::builtin();
+            let label = format!("built-in {} (examples/arm4.urdf)", arm.name());
+            (arm, label)
+        }))
+    }
+}
+
+/// A model fitted to an arm: `fitted` drives the arm's joints in their order; `order`
+/// (`None`: the identity) maps them back to the user's model (`fitted` DoF `a` is the
+/// user's DoF `order[a]`).
+pub struct Fitted {
+    /// The model with its DoFs in the arm's joint order.
+    pub fitted: Model,
+    /// See the type docs.
+    pub order: Option<Vec<usize>>,
+}
+
+impl Fitted {
+    /// Matches `model`'s DoF names to `arm`'s joints ([`Arm::joint_order`]).
+    pub fn new(model: &Model, arm: &Arm) -> Result<Fitted> {
+        let order = arm.joint_order(&model.dof_names)?;
+        let fitted = match &order {
+            Some(o) => model.with_dof_order(o)?,
+            None => model.clone(),
+        };
+        Ok(Fitted { fitted, order })
+    }
+
+    /// A situation's setup (user DoF order) in the fitted model's order.
+    pub fn setup(&self, situation: &Situation) -> RolloutSetup {
+        let mut s = situation.setup();
+        if let Some(o) = &self.order {
+            s.y0 = o.iter().map(|&i| s.y0[i]).collect();
+            s.goal = o.iter().map(|&i| s.goal[i]).collect();
+        }
+        s
+    }
+}
 
 /// Which engine rolls the styles out.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -27,7 +152,6 @@ impl From<BackendChoice> for sdmp::engine::BackendChoice {
 /// Parses a comma-separated list of finite numbers such as `0.1,-0.2,0.3`.
 ///
 /// `what` names the flag in the error message.
-#[allow(dead_code)]
 pub fn parse_list(what: &str, text: &str) -> Result<Vec<f64>> {
     text.split(',')
         .map(|item| {

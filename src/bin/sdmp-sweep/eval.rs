@@ -1,7 +1,10 @@
 //! `sdmp-sweep eval`: every task measure of one style against a target file.
 //!
-//! Rolls the style out with the f64 reference path (from the nominal demonstration's
-//! start, goal, tau and duration, or demonstration K's with `--demo K`), runs the arm's FK
+//! Rolls the style out with the f64 reference path in a situation
+//! ([`sdmp::sweep::situation`]): the sweep's default (the demonstrations' mean start and
+//! goal, the nominal duration and tau) with `--style`, demonstration K's own with `--demo
+//! K`; the target file's `start`/`goal`/`duration` keys replace parts of it per target,
+//! and `--start`/`--goal`/`--duration`/`--tau` win over those. It runs the arm's FK
 //! on every sample and prints, for each target in the file, the measure (ball: miss
 //! distance; obstacle: clearance), its time and whether it is met, then the motion's
 //! joint-limit margin and the style's naturalness (Mahalanobis distance to the
@@ -21,11 +24,11 @@ use sdmp::arm::Arm;
 use sdmp::engine::{self, BackendInfo, Batch, Objective, Problem, RolloutSetup, Score};
 use sdmp::measure::{self, ser_finite, Measures};
 use sdmp::model::Model;
-use sdmp::rollout::{RolloutSpec, StyleSchedule};
 use sdmp::task::{Naturalness, Target};
 use sdmp::{Error, Result};
 
-use crate::common::{parse_list, BackendChoice};
+use crate::common::{parse_list, ArmArgs, BackendChoice, Fitted, SituationArgs};
+use sdmp::sweep::situation::Situation;
 
 /// Flags of `sdmp-sweep eval`.
 #[derive(clap::Args, Debug)]
@@ -44,7 +47,7 @@ pub struct Args {
     /// Or a folder of demonstrations to learn from first (learner defaults).
     #[arg(long, value_name = "DIR")]
     pub demos: Option<PathBuf>,
-    /// Style s, J comma-separated numbers (dimensionless); rolled out from the nominal demo's start, goal, tau and duration.
+    /// Style s, J comma-separated numbers (dimensionless); rolled out in the sweep's default situation (the demos' mean start and goal, the nominal duration) unless the flags or the target file say otherwise.
     #[arg(
         long,
         value_name = "S1,S2,...",
@@ -53,21 +56,18 @@ pub struct Args {
         allow_hyphen_values = true
     )]
     pub style: Option<String>,
-    /// Or demonstration K's own style, start, goal, tau and duration (1-based, file-name order).
+    /// Or demonstration K's own style, start, goal, tau and duration (K is a 1-based index, file-name order, never a file).
     #[arg(long, value_name = "K")]
     pub demo: Option<usize>,
     /// Integration step, s. Default: the demonstration's sample interval.
     #[arg(long, value_name = "DT")]
     pub dt: Option<f64>,
-    /// URDF of the arm (default: the built-in 4-DoF arm, examples/arm4.urdf).
-    #[arg(long, value_name = "URDF")]
-    pub arm: Option<PathBuf>,
-    /// Base link of the chain in the URDF (default: its root link).
-    #[arg(long, value_name = "LINK", requires = "arm")]
-    pub base: Option<String>,
-    /// Tip link of the chain in the URDF (default: its only leaf link).
-    #[arg(long, value_name = "LINK", requires = "arm")]
-    pub tip: Option<String>,
+    /// The arm: --arm URDF [--base LINK] [--tip LINK].
+    #[command(flatten)]
+    pub arm: ArmArgs,
+    /// The situation: flags win over the target file's keys, which win over the defaults.
+    #[command(flatten)]
+    pub situation: SituationArgs,
     /// Engine that also scores the style (f32, as `sweep` does); its score is printed
     /// next to the f64 reference measures, which alone decide the exit code.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
@@ -108,7 +108,9 @@ struct EvalJson<'a> {
     style: &'a [f64],
     duration: f64,
     samples: usize,
-    targets: Vec<TargetJson>,
+    /// The situation of the first target (each target carries its own too).
+    situation: &'a Situation,
+    targets: Vec<TargetJson<'a>>,
     #[serde(serialize_with = "ser_finite")]
     limit_margin: f64,
     #[serde(serialize_with = "ser_finite")]
@@ -122,7 +124,9 @@ struct EvalJson<'a> {
 
 /// The f64 measure of one target.
 #[derive(serde::Serialize)]
-struct TargetJson {
+struct TargetJson<'a> {
+    /// The situation its motion was made in.
+    situation: &'a Situation,
     kind: &'static str,
     /// `miss` or `clearance`.
     measure: &'static str,
@@ -158,8 +162,9 @@ fn measure_name(t: &Target) -> &'static str {
     }
 }
 
-fn spec(a: &Args, model: &Model) -> Result<RolloutSpec> {
-    let mut sp = match a.demo {
+/// The style to evaluate and the base situation (before the file and the flags).
+fn style_and_base(a: &Args, model: &Model) -> Result<(Vec<f64>, Situation)> {
+    let mut base = match a.demo {
         Some(0) => return Err(Error::invalid("--demo", "K is 1-based (1..=M)")),
         Some(k) if k > model.demos.len() => {
             return Err(Error::invalid(
@@ -170,19 +175,23 @@ fn spec(a: &Args, model: &Model) -> Result<RolloutSpec> {
                 ),
             ))
         }
-        Some(k) => RolloutSpec::for_demo(model, k - 1)?,
-        None => RolloutSpec::for_demo(model, model.nominal)?,
+        Some(k) => Situation::for_demo(model, k - 1)?,
+        None => Situation::default_for(model)?,
     };
-    if let Some(s) = &a.style {
-        let s = parse_list("--style", s)?;
-        if s.len() != model.n_styles() {
-            return Err(Error::invalid(
-                "--style",
-                format!("expected {} values (J), got {}", model.n_styles(), s.len()),
-            ));
+    let style = match (&a.style, a.demo) {
+        (Some(s), _) => {
+            let s = parse_list("--style", s)?;
+            if s.len() != model.n_styles() {
+                return Err(Error::invalid(
+                    "--style",
+                    format!("expected {} values (J), got {}", model.n_styles(), s.len()),
+                ));
+            }
+            s
         }
-        sp.style = StyleSchedule::Constant(s);
-    }
+        (None, Some(k)) => model.styles[k - 1].clone(),
+        (None, None) => return Err(Error::invalid("--style", "give --style S1,... or --demo K")),
+    };
     if let Some(dt) = a.dt {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(Error::invalid(
@@ -190,19 +199,15 @@ fn spec(a: &Args, model: &Model) -> Result<RolloutSpec> {
                 format!("must be finite and > 0 s, got {dt}"),
             ));
         }
-        sp.dt = dt;
+        base.dt = dt;
     }
-    sp.validate(model)?;
-    Ok(sp)
+    Ok((style, base))
 }
 
 /// Runs `sdmp-sweep eval`.
 pub fn run(a: Args) -> Result<ExitCode> {
-    let targets = sdmp::io::target::load(&a.target)?;
-    let arm = match &a.arm {
-        Some(p) => Arm::from_urdf_file(p, a.base.as_deref(), a.tip.as_deref())?,
-        None => Arm::builtin(),
-    };
+    let entries = sdmp::io::target::load_entries(&a.target)?;
+    let (arm, _) = a.arm.load_or_builtin()?;
     let model = match (&a.model, &a.demos) {
         (Some(m), _) => Model::load(m)?,
         (None, Some(d)) => {
@@ -216,47 +221,66 @@ pub fn run(a: Args) -> Result<ExitCode> {
             ))
         }
     };
-    if model.dofs() != arm.dof() {
-        return Err(Error::Dimension {
-            what: format!("DoFs of the model vs joints of arm `{}`", arm.name()),
-            expected: arm.dof(),
-            got: model.dofs(),
-        });
-    }
-    let sp = spec(&a, &model)?;
-    let style = match &sp.style {
-        StyleSchedule::Constant(s) => s.clone(),
-        StyleSchedule::Keyframes(k) => k[0].style.clone(),
-    };
-    let setup = RolloutSetup {
-        y0: sp.y0.clone(),
-        goal: sp.goal.clone(),
-        tau: sp.tau,
-        dt: sp.dt,
-        steps: sp.steps(),
-    };
-    let motion = measure::motion(&model, &arm, &setup, &style)?;
-    let (info, scores) = engine_scores(a.backend, &model, &arm, &setup, &style, &targets)?;
-    let n = motion.trajectory.len();
+    let fit = Fitted::new(&model, &arm)?;
+    let (style, base) = style_and_base(&a, &model)?;
+    let flags = a.situation.spec()?;
     let naturalness = Naturalness::from_styles(&model.styles)?.distance(&style);
-    let reports: Vec<(Target, Measures)> = targets
-        .into_iter()
-        .map(|t| {
-            let m = Measures::of_motion(Some(&motion), &arm, &t, naturalness);
-            (t, m)
-        })
-        .collect();
-    let margin = motion.limit_margin(&arm);
-    let all_met = reports.iter().all(|(_, m)| m.task_met());
+    // One motion per distinct situation (usually one for the whole file).
+    let mut motions: Vec<(Situation, measure::Motion)> = Vec::new();
+    let mut reports: Vec<(Target, Measures, usize)> = Vec::with_capacity(entries.len());
+    let mut setups: Vec<RolloutSetup> = Vec::new();
+    for e in entries {
+        let field = format!("{}: {}", a.target.display(), e.field);
+        let sit = base.clone().resolve(Some((&e.situation, &field)), &flags)?;
+        let k = match motions.iter().position(|(s, _)| *s == sit) {
+            Some(k) => k,
+            None => {
+                let setup = fit.setup(&sit);
+                let m = measure::motion(&fit.fitted, &arm, &setup, &style)?;
+                motions.push((sit, m));
+                setups.push(setup);
+                motions.len() - 1
+            }
+        };
+        let m = Measures::of_motion(Some(&motions[k].1), &arm, &e.target, naturalness);
+        reports.push((e.target, m, k));
+    }
+    let targets: Vec<Target> = reports.iter().map(|(t, _, _)| t.clone()).collect();
+    let mut scores = Vec::with_capacity(targets.len());
+    let mut info = None;
+    for (k, setup) in setups.iter().enumerate() {
+        let idx: Vec<usize> = (0..reports.len()).filter(|&i| reports[i].2 == k).collect();
+        let ts: Vec<Target> = idx.iter().map(|&i| targets[i].clone()).collect();
+        let (inf, sc) = engine_scores(a.backend, &fit.fitted, &arm, setup, &style, &ts)?;
+        info = Some(inf);
+        for (i, s) in idx.into_iter().zip(sc) {
+            scores.push((i, s));
+        }
+    }
+    scores.sort_by_key(|(i, _)| *i);
+    let scores: Vec<Score> = scores.into_iter().map(|(_, s)| s).collect();
+    let info = info.ok_or_else(|| Error::invalid("--target", "no target"))?;
+    let (sit0, motion) = &motions[0];
+    let n = motion.trajectory.len();
+    let margin = motions
+        .iter()
+        .map(|(_, m)| m.limit_margin(&arm))
+        .fold(f64::INFINITY, f64::min);
+    let all_met = reports.iter().all(|(_, m, _)| m.task_met());
+    let situations: Vec<&Situation> = reports.iter().map(|(_, _, k)| &motions[*k].0).collect();
+    let reports: Vec<(Target, Measures)> = reports.into_iter().map(|(t, m, _)| (t, m)).collect();
 
     if a.json {
         let doc = EvalJson {
             style: &style,
-            duration: sp.duration,
+            duration: sit0.duration,
             samples: n,
+            situation: sit0,
             targets: reports
                 .iter()
-                .map(|(t, m)| TargetJson {
+                .zip(&situations)
+                .map(|((t, m), sit)| TargetJson {
+                    situation: sit,
                     kind: t.kind(),
                     measure: measure_name(t),
                     value: m.measure(),
@@ -302,10 +326,14 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 .collect::<Vec<_>>()
                 .join(", "),
             n,
-            sp.duration,
+            sit0.duration,
             arm.name()
         );
-        for (t, m) in &reports {
+        println!("situation: {}", sit0.summary());
+        for ((t, m), sit) in reports.iter().zip(&situations) {
+            if *sit != sit0 {
+                println!("situation: {}", sit.summary());
+            }
             let (value, time, met) = (
                 m.measure(),
                 m.measure_time().unwrap_or(f64::NAN),

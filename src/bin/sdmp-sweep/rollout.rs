@@ -1,5 +1,12 @@
 //! `sdmp-sweep rollout`: one style (or one demonstration's setup) -> trajectory CSV.
 //!
+//! The motion is made in a situation ([`sdmp::sweep::situation`]): with `--style` or
+//! `--keyframe`, the sweep's default (the demonstrations' mean start and goal, the nominal
+//! duration and tau, the model's step), so that a sweep's best style rolls out to the
+//! sweep's motion; with `--demo K`, demonstration K's own. `--start`, `--goal`,
+//! `--duration`/`--tau` replace parts of it (a duration alone time-scales the motion:
+//! `tau = tau_base * duration / duration_base`), `--dt` the step.
+//!
 //! By default (`--backend cpu`) the trajectory is the f64 reference rollout. With
 //! `--backend gpu` (or `auto` finding an adapter) the positions are the GPU engine's f32
 //! trajectory (the shader's arithmetic); velocities are then central finite differences
@@ -14,7 +21,8 @@ use sdmp::model::Model;
 use sdmp::rollout::{rollout, Keyframe, RolloutSpec, StyleSchedule, Trajectory};
 use sdmp::{Error, Result};
 
-use crate::common::{parse_list, BackendChoice};
+use crate::common::{parse_list, ArmArgs, BackendChoice, Fitted, SituationArgs};
+use sdmp::sweep::situation::{Situation, FLAGS};
 
 /// Flags of `sdmp-sweep rollout`.
 #[derive(clap::Args, Debug)]
@@ -32,25 +40,18 @@ pub struct Args {
     /// styles are blended linearly between keyframes and held outside them.
     #[arg(long, value_name = "T:S1,...", allow_hyphen_values = true)]
     pub keyframe: Vec<String>,
-    /// Goal g, one value per DoF (DoF units). Default: the demonstration's (--demo) or the nominal demo's goal.
-    #[arg(long, value_name = "G1,...", allow_hyphen_values = true)]
-    pub goal: Option<String>,
-    /// Start y0, one value per DoF (DoF units). Default: the demonstration's or the nominal demo's start.
-    #[arg(long, value_name = "Y1,...", allow_hyphen_values = true)]
-    pub start: Option<String>,
-    /// Temporal scale tau, s. Default: the demonstration's or the model's nominal tau.
-    #[arg(long, value_name = "T", allow_hyphen_values = true)]
-    pub tau: Option<f64>,
-    /// Integration step, s. Default: the demonstration's sample interval.
+    /// The situation: --start, --goal, --duration / --tau.
+    #[command(flatten)]
+    pub situation: SituationArgs,
+    /// Integration step, s. Default: the model's sample interval (with --demo K: demo K's).
     #[arg(long, value_name = "DT", allow_hyphen_values = true)]
     pub dt: Option<f64>,
-    /// Duration, s. Default: the demonstration's duration scaled by tau.
-    #[arg(long, value_name = "D", allow_hyphen_values = true)]
-    pub duration: Option<f64>,
-    /// URDF of the arm whose joints the DoFs are: adds tip_x..elbow_z columns (m) from its FK.
-    #[arg(long, value_name = "URDF")]
-    pub arm: Option<PathBuf>,
-    /// Where to write the trajectory CSV (t, positions, velocities[, tip and elbow]).
+    /// The arm whose joints the DoFs drive (--arm URDF [--base LINK] [--tip LINK]): adds
+    /// tip_x..elbow_z columns (m) from its FK.
+    #[command(flatten)]
+    pub arm: ArmArgs,
+    /// Where to write the trajectory CSV (t, positions, `_dot` velocities, `_ddot`
+    /// accelerations[, tip and elbow]).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
     /// Who integrates: `cpu` (default) is the f64 reference path. `gpu` takes the
@@ -152,9 +153,9 @@ fn parse_keyframe(text: &str) -> Result<Keyframe> {
     })
 }
 
-/// Validates the flags into a rollout spec for `model`.
-pub fn spec(a: &Args, model: &Model) -> Result<RolloutSpec> {
-    let base_index = match a.demo {
+/// Validates the flags into a rollout spec for `model`, with its situation.
+pub fn spec(a: &Args, model: &Model) -> Result<(RolloutSpec, Situation)> {
+    let base = match a.demo {
         Some(0) => return Err(Error::invalid("--demo", "K is 1-based (1..=M)")),
         Some(k) if k > model.demos.len() => {
             return Err(Error::invalid(
@@ -165,76 +166,51 @@ pub fn spec(a: &Args, model: &Model) -> Result<RolloutSpec> {
                 ),
             ))
         }
-        Some(k) => k - 1,
-        None => model.nominal,
+        Some(k) => Situation::for_demo(model, k - 1)?,
+        None => Situation::default_for(model)?,
     };
-    let mut sp = RolloutSpec::for_demo(model, base_index)?;
-    if let Some(s) = &a.style {
-        sp.style = StyleSchedule::Constant(parse_list("--style", s)?);
+    let mut sit = base.with(&a.situation.spec()?, FLAGS, "--")?;
+    if let Some(dt) = a.dt {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(Error::invalid(
+                "--dt",
+                format!("must be finite and > 0 s, got {dt}"),
+            ));
+        }
+        sit.dt = dt;
+    }
+    let style = if let Some(s) = &a.style {
+        StyleSchedule::Constant(parse_list("--style", s)?)
     } else if !a.keyframe.is_empty() {
-        sp.style = StyleSchedule::Keyframes(
+        StyleSchedule::Keyframes(
             a.keyframe
                 .iter()
                 .map(|k| parse_keyframe(k))
                 .collect::<Result<_>>()?,
-        );
-    } else if a.demo.is_none() {
+        )
+    } else if let Some(k) = a.demo {
+        StyleSchedule::Constant(model.styles[k - 1].clone())
+    } else {
         return Err(Error::invalid(
             "--style",
             "give --style S1,..., --keyframe T:S1,... or --demo K",
         ));
-    }
-    if let Some(g) = &a.goal {
-        sp.goal = parse_list("--goal", g)?;
-    }
-    if let Some(y) = &a.start {
-        sp.y0 = parse_list("--start", y)?;
-    }
-    if let Some(t) = a.tau {
-        if !(t.is_finite() && t > 0.0) {
-            return Err(Error::invalid(
-                "--tau",
-                format!("must be finite and > 0 s, got {t}"),
-            ));
-        }
-        // same motion, time-scaled: duration and dt follow tau unless given
-        let r = t / sp.tau;
-        sp.duration *= r;
-        sp.dt *= r;
-        sp.tau = t;
-    }
-    if let Some(dt) = a.dt {
-        sp.dt = dt;
-    }
-    if let Some(d) = a.duration {
-        sp.duration = d;
-    }
-    for (flag, v) in [("--dt", sp.dt), ("--duration", sp.duration)] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(Error::invalid(
-                flag,
-                format!("must be finite and > 0 s, got {v}"),
-            ));
-        }
-    }
+    };
+    let sp = RolloutSpec {
+        style,
+        y0: sit.start.clone(),
+        goal: sit.goal.clone(),
+        tau: sit.tau,
+        dt: sit.dt,
+        duration: sit.duration,
+    };
     sp.validate(model).map_err(|e| match e {
-        Error::Dimension {
-            what,
-            expected,
-            got,
-        } => Error::invalid(
-            if what.contains("goal") {
-                "--goal"
-            } else if what.contains("start") {
-                "--start"
-            } else {
-                "--style"
-            },
-            format!("expected {expected} values, got {got}"),
-        ),
+        Error::Dimension { expected, got, .. } => {
+            Error::invalid("--style", format!("expected {expected} values, got {got}"))
+        }
         other => other,
     })?;
-    Ok(sp)
+    Ok((sp, sit))
 }
 
 fn produced_by(info: &BackendInfo) -> String {
@@ -247,7 +223,7 @@ fn produced_by(info: &BackendInfo) -> String {
 /// Runs `sdmp-sweep rollout`.
 pub fn run(a: Args) -> Result<ExitCode> {
     let model = Model::load(&a.model)?;
-    let sp = spec(&a, &model)?;
+    let (sp, sit) = spec(&a, &model)?;
     let traj = match a.backend {
         BackendChoice::Cpu => rollout(&model, &sp)?,
         choice => {
@@ -271,21 +247,16 @@ pub fn run(a: Args) -> Result<ExitCode> {
             }
         }
     };
-    let extra = match &a.arm {
+    let extra = match a.arm.load()? {
         None => None,
-        Some(urdf) => {
-            let arm = sdmp::arm::Arm::from_urdf_file(urdf, None, None)?;
-            if arm.dof() != model.dofs() {
-                return Err(Error::invalid(
-                    "--arm",
-                    format!(
-                        "the arm has {} joints but the model has {} DoFs",
-                        arm.dof(),
-                        model.dofs()
-                    ),
-                ));
-            }
-            let motion = sdmp::measure::Motion::of_trajectory(&arm, traj.clone());
+        Some((arm, _)) => {
+            // FK in the arm's joint order (by name, or by order for q1..qD models)
+            let fit = Fitted::new(&model, &arm)?;
+            let joints = match &fit.order {
+                Some(_) => sdmp::io::trajectory::reordered(&traj, &fit.fitted.dof_names)?,
+                None => traj.clone(),
+            };
+            let motion = sdmp::measure::Motion::of_trajectory(&arm, joints);
             Some(sdmp::io::result::arm_columns(&motion))
         }
     };
@@ -298,5 +269,6 @@ pub fn run(a: Args) -> Result<ExitCode> {
         sp.tau,
         a.out.display()
     );
+    println!("situation: {}", sit.summary());
     Ok(ExitCode::SUCCESS)
 }

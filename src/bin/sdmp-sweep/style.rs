@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use sdmp::model::Model;
-use sdmp::{Error, Result};
+use sdmp::Result;
 
 /// Flags of `sdmp-sweep style`.
 #[derive(clap::Args, Debug)]
@@ -12,25 +12,17 @@ pub struct Args {
     /// The learned model (JSON from `sdmp-sweep learn`).
     #[arg(long, value_name = "FILE")]
     pub model: PathBuf,
-    /// The motion: one CSV file (header `t,<DoF names>`), same DoFs as the model.
+    /// The motion: a CSV file with a time column `t` and one position column per DoF,
+    /// named as the model's DoFs (a demonstration, or a trajectory CSV written by
+    /// `rollout` or `--trajectory`: its `_dot`, `_ddot` and tip/elbow columns are ignored).
     #[arg(long, value_name = "FILE")]
-    pub demo: PathBuf,
+    pub motion: PathBuf,
 }
 
 /// Runs `sdmp-sweep style`.
 pub fn run(a: Args) -> Result<ExitCode> {
     let model = Model::load(&a.model)?;
-    let (names, demo) = sdmp::io::demos::load_csv(&a.demo)?;
-    if names != model.dof_names {
-        return Err(Error::parse(
-            &a.demo,
-            Some("line 1".into()),
-            format!(
-                "DoF columns {names:?} differ from the model's {:?}",
-                model.dof_names
-            ),
-        ));
-    }
+    let demo = sdmp::io::trajectory::read_motion(&a.motion, &model.dof_names)?;
     let s = sdmp::learn::infer_style(&model, &demo)?;
     let text: Vec<String> = s.iter().map(|v| format!("{v}")).collect();
     println!("{}", text.join(","));

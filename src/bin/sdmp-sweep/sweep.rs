@@ -6,7 +6,14 @@
 //! `examples/demos/reach` for an obstacle), learned on the fly with the default settings.
 //! `--model` or `--demos` replace the demonstrations for every target, `--arm` the arm.
 //! Several targets (`--target` holding an array, or `--targets`) are swept one after
-//! another with the same engine. Exit codes: 0 every target met, 2 some target not met
+//! another with the same engine.
+//!
+//! Every target is swept in its situation ([`sdmp::sweep::situation`]): the
+//! demonstrations' mean start and goal and the nominal duration by default, replaced per
+//! field by the target's own `start`/`goal`/`duration` keys in the target file, and those
+//! by `--start`/`--goal`/`--duration`/`--tau` (flags apply to every target). The
+//! reachability check, the search and every measure use it; the summary and
+//! `result.json` (`situation`) say where each part came from. Exit codes: 0 every target met, 2 some target not met
 //! (the best found is still written), 1 bad input or failure.
 
 use std::collections::HashMap;
@@ -26,7 +33,9 @@ use sdmp::sweep::{self, SweepConfig, SweepResult};
 use sdmp::task::Target;
 use sdmp::{Error, Result};
 
-use crate::common::BackendChoice;
+use crate::common::{ArmArgs, BackendChoice, Fitted, SituationArgs};
+use sdmp::sweep::situation::Situation;
+use sdmp::sweep::SetupReport;
 
 /// Flags of `sdmp-sweep sweep`.
 #[derive(clap::Args, Debug, Default)]
@@ -43,9 +52,12 @@ pub struct Args {
     /// Demonstrations (folder of CSV or a JSON file) to learn from, for every target.
     #[arg(long, value_name = "DIR")]
     pub demos: Option<PathBuf>,
-    /// The arm (URDF); default the built-in 4-DoF arm.
-    #[arg(long, value_name = "URDF")]
-    pub arm: Option<PathBuf>,
+    /// The arm: --arm URDF [--base LINK] [--tip LINK].
+    #[command(flatten)]
+    pub arm: ArmArgs,
+    /// The situation: flags win over the target file's keys, which win over the defaults.
+    #[command(flatten)]
+    pub situation: SituationArgs,
     /// Cover samples (low-discrepancy styles).
     #[arg(long, value_name = "N", default_value_t = sweep::DEFAULT_SAMPLES)]
     pub samples: usize,
@@ -64,10 +76,11 @@ pub struct Args {
     /// Result JSON (`-`: stdout).
     #[arg(long, value_name = "FILE", default_value = "result.json")]
     pub out: PathBuf,
-    /// Write the best motion as CSV (joints, tip and elbow); numbered per target.
+    /// Write the best motion as CSV (t, joints, `_dot`, `_ddot`, tip and elbow); with
+    /// several targets, file K is `<stem>-K.<ext>`.
     #[arg(long, value_name = "FILE")]
     pub trajectory: Option<PathBuf>,
-    /// Draw the best motion (.png or .svg); numbered per target.
+    /// Draw the best motion (.png or .svg); with several targets, file K is `<stem>-K.<ext>`.
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
     /// No progress bar and no summary on stderr.
@@ -77,7 +90,10 @@ pub struct Args {
 
 /// A model ready to sweep with, and how it was obtained.
 struct Source {
-    model: Model,
+    /// The model as given (the user's DoF order): situations are read in it.
+    user: Model,
+    /// The model fitted to the arm's joints.
+    fit: Fitted,
     label: String,
     /// The demonstrations' own motions, for the plot (rolled out lazily).
     demo_motions: Option<Vec<Motion>>,
@@ -100,6 +116,18 @@ fn builtin_demos(kind: &str) -> Result<PathBuf> {
     ))
 }
 
+impl Source {
+    fn new(user: Model, arm: &Arm, label: String) -> Result<Source> {
+        let fit = Fitted::new(&user, arm)?;
+        Ok(Source {
+            user,
+            fit,
+            label,
+            demo_motions: None,
+        })
+    }
+}
+
 fn learn_from(path: &Path) -> Result<Model> {
     let demos = io::demos::load(path)?;
     Ok(learn::learn(&demos, &LearnConfig::default())?.0)
@@ -109,9 +137,15 @@ fn learn_from(path: &Path) -> Result<Model> {
 pub fn run(args: Args) -> Result<ExitCode> {
     let t_start = Instant::now();
     let mut targets: Vec<Target> = Vec::new();
+    let mut situated: Vec<(io::target::Entry, String)> = Vec::new();
     for p in [&args.target, &args.targets].into_iter().flatten() {
-        targets.extend(io::target::load(p)?);
+        for e in io::target::load_entries(p)? {
+            targets.push(e.target.clone());
+            let field = format!("{}: {}", p.display(), e.field);
+            situated.push((e, field));
+        }
     }
+    let flags = args.situation.spec()?;
     if targets.is_empty() {
         return Err(Error::invalid(
             "--target",
@@ -138,25 +172,15 @@ pub fn run(args: Args) -> Result<ExitCode> {
             ));
         }
     }
-    let (arm, arm_label) = match &args.arm {
-        Some(p) => (Arm::from_urdf_file(p, None, None)?, p.display().to_string()),
-        None => (
-            Arm::builtin(),
-            format!("built-in {} (examples/arm4.urdf)", Arm::builtin().name()),
-        ),
-    };
+    let (arm, arm_label): (Arm, String) = args.arm.load_or_builtin()?;
     // Models: one for all targets (--model / --demos), or one per built-in set, learned once.
     let mut fixed: Option<Source> = match (&args.model, &args.demos) {
-        (Some(p), _) => Some(Source {
-            model: Model::load(p)?,
-            label: p.display().to_string(),
-            demo_motions: None,
-        }),
-        (None, Some(p)) => Some(Source {
-            model: learn_from(p)?,
-            label: format!("learned from {}", p.display()),
-            demo_motions: None,
-        }),
+        (Some(p), _) => Some(Source::new(Model::load(p)?, &arm, p.display().to_string())?),
+        (None, Some(p)) => Some(Source::new(
+            learn_from(p)?,
+            &arm,
+            format!("learned from {}", p.display()),
+        )?),
         (None, None) => None,
     };
     let mut builtin: HashMap<&'static str, Source> = HashMap::new();
@@ -182,20 +206,20 @@ pub fn run(args: Args) -> Result<ExitCode> {
                     let model = learn_from(&dir)?;
                     builtin.insert(
                         kind,
-                        Source {
+                        Source::new(
                             model,
-                            label: format!(
-                                "learned from the built-in `{kind}` set ({})",
-                                dir.display()
-                            ),
-                            demo_motions: None,
-                        },
+                            &arm,
+                            format!("learned from the built-in `{kind}` set ({})", dir.display()),
+                        )?,
                     );
                 }
                 builtin.get_mut(kind).expect("inserted above")
             }
         };
-        let setup = sweep::default_setup(&src.model)?;
+        let (entry, field) = &situated[ti];
+        let situation =
+            Situation::default_for(&src.user)?.resolve(Some((&entry.situation, field)), &flags)?;
+        let setup = src.fit.setup(&situation);
         let bar = if show {
             ProgressBar::with_draw_target(Some(1), ProgressDrawTarget::stderr())
         } else {
@@ -214,7 +238,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         let mut stage_now = String::new();
         let mut res = sweep::sweep(
             eng.as_mut(),
-            &src.model,
+            &src.fit.fitted,
             &arm,
             target,
             &setup,
@@ -231,21 +255,22 @@ pub fn run(args: Args) -> Result<ExitCode> {
         bar.finish_and_clear();
         res.model = src.label.clone();
         res.arm = arm_label.clone();
+        res.setup = SetupReport::from(&situation.setup());
+        res.situation = Some(situation);
         // The sweep measured the best style on the f64 path: reuse that motion.
         let best = res.best_motion.as_ref();
         if let (Some(p), Some(m)) = (&args.trajectory, best) {
             io::trajectory::write_csv(
                 io::result::numbered(p, ti, n_targets),
-                &m.trajectory,
+                &io::trajectory::reordered(&m.trajectory, &src.user.dof_names)?,
                 Some(&io::result::arm_columns(m)),
             )?;
         }
         if let (Some(p), Some(m)) = (&args.plot, best) {
             if src.demo_motions.is_none() {
-                let motions = (0..src.model.demos.len())
-                    .filter_map(|k| {
-                        measure::motion(&src.model, &arm, &setup, &src.model.styles[k]).ok()
-                    })
+                let model = &src.fit.fitted;
+                let motions = (0..model.demos.len())
+                    .filter_map(|k| measure::motion(model, &arm, &setup, &model.styles[k]).ok())
                     .collect();
                 src.demo_motions = Some(motions);
             }
@@ -328,6 +353,9 @@ fn summary(r: &SweepResult, i: usize, n: usize) {
         "{head}{what}; limit margin {:.3} rad; naturalness {:.2}",
         m.limit_margin, m.naturalness
     );
+    if let Some(s) = &r.situation {
+        eprintln!("  situation: {}", s.summary());
+    }
     if let Some(reason) = &r.unreachable_reason {
         if r.met {
             eprintln!("  note: {reason}");

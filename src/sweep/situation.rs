@@ -1,0 +1,343 @@
+//! The situation of a motion: where it starts, where it ends and how long it takes.
+//!
+//! Every motion the tool makes (a sweep's rollouts, `rollout`, `eval`) is rolled out from
+//! a start posture `y0` to a goal `g` over a duration `T` with temporal scale `tau`. The
+//! defaults are the demonstrations' mean start and goal and the nominal demonstration's
+//! duration `T_n` and tau `tau_n` ([`Situation::default_for`]); `--demo K` uses
+//! demonstration K's own ([`Situation::for_demo`]). A [`SituationSpec`] (from flags or from
+//! a target file) replaces any of them. Duration and tau are tied by the time scaling of
+//! the DMP: a motion stretched to last `T` has
+//!
+//! ```text
+//! tau = tau_b * T / T_b          (T_b, tau_b: the base situation's duration and tau)
+//! ```
+//!
+//! so giving only `duration` sets `tau` and giving only `tau` sets `duration`
+//! (`T = T_b * tau / tau_b`); giving both takes both as given (the motion then runs
+//! shorter or longer than its own time). The step `dt` stays the base's (the model's
+//! sample interval for the defaults) and `steps = max(1, round(T / dt))`.
+//!
+//! Precedence, per field (start, goal, timing): flags > the target's own keys in the
+//! target file > the defaults. [`Situation::source`] says where each field came from.
+
+// Index loops over the DoFs read like the means they compute.
+#![allow(clippy::needless_range_loop)]
+
+use crate::engine::RolloutSetup;
+use crate::model::Model;
+use crate::{Error, Result};
+
+/// Label of a start or goal taken from the demonstrations' means.
+pub const DEMOS_MEAN: &str = "demos' mean";
+/// Label of a duration taken from the nominal demonstration.
+pub const NOMINAL_DEMO: &str = "nominal demo";
+/// Label of a value from the target file.
+pub const TARGET_FILE: &str = "target file";
+/// Label of a value from the command-line flags.
+pub const FLAGS: &str = "flags";
+
+/// Parts of a situation given by one source; every field optional. Values are in the
+/// model's DoF order.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct SituationSpec {
+    /// Start posture, one value per DoF.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub start: Option<Vec<f64>>,
+    /// Goal posture, one value per DoF.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub goal: Option<Vec<f64>>,
+    /// Duration, s (> 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub duration: Option<f64>,
+    /// Temporal scale, s (> 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tau: Option<f64>,
+}
+
+impl SituationSpec {
+    /// Whether no field is given.
+    pub fn is_empty(&self) -> bool {
+        self.start.is_none() && self.goal.is_none() && self.duration.is_none() && self.tau.is_none()
+    }
+}
+
+/// Where each field of a [`Situation`] came from.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct SituationSources {
+    /// Of the start posture.
+    pub start: String,
+    /// Of the goal posture.
+    pub goal: String,
+    /// Of the duration and tau.
+    pub duration: String,
+}
+
+/// A resolved situation (see the module docs).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Situation {
+    /// DoF names, the order of `start` and `goal`.
+    pub dof_names: Vec<String>,
+    /// Start posture `y0`.
+    pub start: Vec<f64>,
+    /// Goal posture `g`.
+    pub goal: Vec<f64>,
+    /// Duration `T`, s.
+    pub duration: f64,
+    /// Temporal scale `tau`, s.
+    pub tau: f64,
+    /// Step, s.
+    pub dt: f64,
+    /// Where each field came from.
+    pub source: SituationSources,
+}
+
+fn positive(field: &str, v: f64) -> Result<f64> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(Error::invalid(
+            field,
+            format!("must be a finite number > 0 (s), got {v}"),
+        ))
+    }
+}
+
+impl Situation {
+    /// The defaults: the demonstrations' mean start and goal, the nominal
+    /// demonstration's duration and tau (the model's), the model's step.
+    pub fn default_for(model: &Model) -> Result<Situation> {
+        let m = model.demos.len();
+        if m == 0 {
+            return Err(Error::invalid("model", "has no demonstrations"));
+        }
+        let d = model.dofs();
+        let mut start = vec![0.0; d];
+        let mut goal = vec![0.0; d];
+        for demo in &model.demos {
+            for i in 0..d {
+                start[i] += demo.y0[i] / m as f64;
+                goal[i] += demo.goal[i] / m as f64;
+            }
+        }
+        let nominal = model.demo_setup(model.nominal)?;
+        Ok(Situation {
+            dof_names: model.dof_names.clone(),
+            start,
+            goal,
+            duration: nominal.duration,
+            tau: model.constants.tau,
+            dt: model.dt,
+            source: SituationSources {
+                start: DEMOS_MEAN.into(),
+                goal: DEMOS_MEAN.into(),
+                duration: NOMINAL_DEMO.into(),
+            },
+        })
+    }
+
+    /// Demonstration `k`'s own (0-based): its start, goal, duration, tau and sample interval.
+    pub fn for_demo(model: &Model, k: usize) -> Result<Situation> {
+        let s = model.demo_setup(k)?;
+        let label = format!("demo {}", k + 1);
+        Ok(Situation {
+            dof_names: model.dof_names.clone(),
+            start: s.y0,
+            goal: s.goal,
+            duration: s.duration,
+            tau: s.tau,
+            dt: s.dt,
+            source: SituationSources {
+                start: label.clone(),
+                goal: label.clone(),
+                duration: label,
+            },
+        })
+    }
+
+    /// This situation with the fields `spec` gives replaced, labelled `source`. `field`
+    /// names the spec in errors: `"--"` gives `--start`, `--goal`, ...; a target-file
+    /// prefix such as `"[1]."` gives `[1].start`, ...
+    pub fn with(mut self, spec: &SituationSpec, source: &str, field: &str) -> Result<Situation> {
+        let d = self.dof_names.len();
+        let name = |k: &str| format!("{field}{k}");
+        for (key, value, slot) in [
+            ("start", &spec.start, &mut self.start),
+            ("goal", &spec.goal, &mut self.goal),
+        ] {
+            if let Some(v) = value {
+                if v.len() != d {
+                    return Err(Error::invalid(
+                        name(key),
+                        format!(
+                            "expected {d} values (one per DoF of the model: {}), got {}",
+                            self.dof_names.join(", "),
+                            v.len()
+                        ),
+                    ));
+                }
+                if let Some(bad) = v.iter().find(|x| !x.is_finite()) {
+                    return Err(Error::invalid(name(key), format!("`{bad}` is not finite")));
+                }
+                slot.clone_from(v);
+            }
+        }
+        if spec.start.is_some() {
+            self.source.start = source.into();
+        }
+        if spec.goal.is_some() {
+            self.source.goal = source.into();
+        }
+        let (t_b, tau_b) = (self.duration, self.tau);
+        match (spec.duration, spec.tau) {
+            (None, None) => {}
+            (Some(t), None) => {
+                self.duration = positive(&name("duration"), t)?;
+                self.tau = tau_b * t / t_b;
+            }
+            (None, Some(tau)) => {
+                self.tau = positive(&name("tau"), tau)?;
+                self.duration = t_b * tau / tau_b;
+            }
+            (Some(t), Some(tau)) => {
+                self.duration = positive(&name("duration"), t)?;
+                self.tau = positive(&name("tau"), tau)?;
+            }
+        }
+        if spec.duration.is_some() || spec.tau.is_some() {
+            self.source.duration = source.into();
+        }
+        let steps = self.duration / self.dt;
+        if steps * d as f64 > 3e7 {
+            return Err(Error::invalid(
+                name("duration"),
+                format!(
+                    "{steps:.0} steps of {} s x {d} DoFs is too many for one motion (max 3e7 values)",
+                    self.dt
+                ),
+            ));
+        }
+        Ok(self)
+    }
+
+    /// Applies, in order of rising precedence, the target file's spec then the flags'.
+    pub fn resolve(
+        self,
+        file: Option<(&SituationSpec, &str)>,
+        flags: &SituationSpec,
+    ) -> Result<Situation> {
+        let s = match file {
+            Some((spec, prefix)) => self.with(spec, TARGET_FILE, prefix)?,
+            None => self,
+        };
+        s.with(flags, FLAGS, "--")
+    }
+
+    /// Number of steps, `max(1, round(duration / dt))`.
+    pub fn steps(&self) -> usize {
+        (self.duration / self.dt).round().max(1.0) as usize
+    }
+
+    /// The rollout setup of this situation.
+    pub fn setup(&self) -> RolloutSetup {
+        RolloutSetup {
+            y0: self.start.clone(),
+            goal: self.goal.clone(),
+            tau: self.tau,
+            dt: self.dt,
+            steps: self.steps(),
+        }
+    }
+
+    /// One line for a human: `start demos' mean, goal flags, 0.600 s (tau 0.48 s, nominal demo)`.
+    pub fn summary(&self) -> String {
+        format!(
+            "start: {}; goal: {}; duration {:.3} s, tau {:.4} s: {}",
+            self.source.start, self.source.goal, self.duration, self.tau, self.source.duration
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn base() -> Situation {
+        Situation {
+            dof_names: vec!["a".into(), "b".into()],
+            start: vec![0.0, 0.0],
+            goal: vec![1.0, 1.0],
+            duration: 2.0,
+            tau: 1.0,
+            dt: 0.01,
+            source: SituationSources {
+                start: DEMOS_MEAN.into(),
+                goal: DEMOS_MEAN.into(),
+                duration: NOMINAL_DEMO.into(),
+            },
+        }
+    }
+
+    #[test]
+    fn duration_scales_tau_and_flags_beat_the_file() {
+        let file = SituationSpec {
+            start: Some(vec![0.5, 0.5]),
+            duration: Some(1.0),
+            ..Default::default()
+        };
+        let flags = SituationSpec {
+            duration: Some(3.0),
+            ..Default::default()
+        };
+        let s = base().resolve(Some((&file, "[0].")), &flags).unwrap();
+        assert_eq!(s.start, vec![0.5, 0.5]);
+        assert_eq!(s.goal, vec![1.0, 1.0]);
+        assert_eq!(s.duration, 3.0);
+        assert!((s.tau - 1.5).abs() < 1e-12);
+        assert_eq!(s.steps(), 300);
+        assert_eq!(s.source.start, TARGET_FILE);
+        assert_eq!(s.source.goal, DEMOS_MEAN);
+        assert_eq!(s.source.duration, FLAGS);
+        let t = base()
+            .with(
+                &SituationSpec {
+                    tau: Some(0.5),
+                    ..Default::default()
+                },
+                FLAGS,
+                "--",
+            )
+            .unwrap();
+        assert!((t.duration - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn bad_values_name_the_field_and_the_length() {
+        let e = base()
+            .with(
+                &SituationSpec {
+                    goal: Some(vec![1.0]),
+                    ..Default::default()
+                },
+                TARGET_FILE,
+                "[2].",
+            )
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("[2].goal") && e.contains("expected 2 values"),
+            "{e}"
+        );
+        let e = base()
+            .with(
+                &SituationSpec {
+                    duration: Some(0.0),
+                    ..Default::default()
+                },
+                FLAGS,
+                "--",
+            )
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--duration") && e.contains("> 0"), "{e}");
+    }
+}
