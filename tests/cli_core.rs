@@ -81,7 +81,10 @@ fn learn_rollout_demo_and_style_round_trip() {
         String::from_utf8_lossy(&out.stderr)
     );
     let (header, rows) = read_csv(&traj);
-    assert_eq!(header, ["t", "px", "py", "px_dot", "py_dot"]);
+    assert_eq!(
+        header,
+        ["t", "px", "py", "px_dot", "py_dot", "px_ddot", "py_ddot"]
+    );
     let demo = &data[1];
     assert_eq!(rows.len(), demo.len());
     let mut worst = 0.0f64;
@@ -100,7 +103,7 @@ fn learn_rollout_demo_and_style_round_trip() {
     let out = bin()
         .args(["style", "--model"])
         .arg(&model)
-        .arg("--demo")
+        .arg("--motion")
         .arg(demos.join("demo_1.csv"))
         .output()
         .unwrap();
@@ -127,7 +130,8 @@ fn learn_rollout_demo_and_style_round_trip() {
     }
     assert!(String::from_utf8_lossy(&out.stderr).contains("nearest demonstration: 2"));
 
-    // an explicit style, goal and tau: the goal is reached when the motion runs long enough
+    // an explicit style, goal, tau and duration (both given: taken as given, so the
+    // motion runs on past its own time): the goal is reached when it runs long enough
     let out = bin()
         .args(["rollout", "--model"])
         .arg(&model)
@@ -136,6 +140,8 @@ fn learn_rollout_demo_and_style_round_trip() {
             &format!("{},{},{}", learned[0], learned[1], learned[2]),
             "--goal",
             "2,-3",
+            "--tau",
+            &m["constants"]["tau"].to_string(),
             "--duration",
             "6",
             "--out",
