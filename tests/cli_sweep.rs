@@ -159,9 +159,9 @@ fn hit_writes_result_csv_and_plots_and_is_confirmed_on_the_reference() {
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    assert_eq!(header.len(), 1 + 4 + 4 + 6, "{header:?}");
+    assert_eq!(header.len(), 1 + 4 + 4 + 4 + 6, "{header:?}");
     assert_eq!(
-        &header[9..],
+        &header[13..],
         ["tip_x", "tip_y", "tip_z", "elbow_x", "elbow_y", "elbow_z"]
     );
     let rows: Vec<Vec<f64>> = lines
@@ -174,7 +174,7 @@ fn hit_writes_result_csv_and_plots_and_is_confirmed_on_the_reference() {
     let best_csv = rows
         .iter()
         .map(|row| {
-            ((row[9] - c[0]).powi(2) + (row[10] - c[1]).powi(2) + (row[11] - c[2]).powi(2)).sqrt()
+            ((row[13] - c[0]).powi(2) + (row[14] - c[1]).powi(2) + (row[15] - c[2]).powi(2)).sqrt()
         })
         .fold(f64::INFINITY, f64::min);
     assert!(
