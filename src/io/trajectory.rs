@@ -123,10 +123,9 @@ pub fn reordered(traj: &Trajectory, names: &[String]) -> Result<Trajectory> {
 }
 
 /// Reads a motion CSV: the time column `t` and the position columns named `dof_names`
-/// (in that order), every other column (`<name>_dot`, `<name>_ddot`, `tip_x`, ...)
-/// ignored. A file whose columns are exactly the generic `q1..qD` (no header) or whose
-/// DoF columns are named otherwise but number as many as `dof_names` is an error naming
-/// the missing columns, except that a headerless file maps by order.
+/// (taken in that order), every other column (`<name>_dot`, `<name>_ddot`, `tip_x`, ...)
+/// ignored. A file without a header (columns `q1..qD`) with one column per DoF maps by
+/// order. A DoF without a column is an error naming it.
 pub fn read_motion(file: &Path, dof_names: &[String]) -> Result<Demonstration> {
     let (names, demo) = crate::io::demos::load_csv(file)?;
     if names == dof_names {
