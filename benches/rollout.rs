@@ -35,7 +35,7 @@ fn bench(c: &mut Criterion) {
     let tau = model.constants.tau;
     let dt = model.nominal_duration() / STEPS as f64;
     let table = sdmp::rollout::PhaseTable::from_model(&model, tau, dt, STEPS);
-    let coeffs = StepCoeffs::new(model.constants.alpha_z, model.constants.beta_z, tau, dt).to_f32();
+    let coeffs = model.constants.step(tau, dt).unwrap().to_f32();
     let styles: Vec<f32> = (0..N * 3)
         .map(|i| ((i * 7919 % 1000) as f32 / 1000.0 - 0.5) * 0.8)
         .collect();

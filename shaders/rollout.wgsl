@@ -38,7 +38,7 @@ struct Params {
     record: u32,     // 1: write y_k into `traj`
     _pad0: u32,
     dt: f32,
-    _pad1: f32,
+    offset_gain: f32, // start term o_d = offset_gain * (y0_d - g_d) (0: paper form)
     _pad2: f32,
     _pad3: f32,
     c0: vec4<f32>,   // p00 p01 p10 p11
@@ -220,6 +220,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var z: array<f32, MAX_D>;
     var f: array<f32, MAX_D>;
     var y: array<f32, MAX_D>;
+    var od: array<f32, MAX_D>;
+    let xb = (P.steps + 1u) * D * J;   // x_k follows the table: phase[xb + k]
     for (var d = 0u; d < D; d++) {
         let y0 = v4(P.y0, d);
         var gd = v4(P.goal, d);
@@ -230,11 +232,12 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         kd[d] = select(1.0, gd - y0, P.scale_mode == 1u);
         e[d] = y0 - gd;
         z[d] = 0.0;
+        od[d] = P.offset_gain * e[d];
         var acc = s[0] * phase[d * J];
         for (var j = 1u; j < J; j++) {
             acc = acc + s[j] * phase[d * J + j];
         }
-        f[d] = kd[d] * acc;
+        f[d] = kd[d] * acc + od[d] * phase[xb];
         y[d] = gd + e[d];
     }
 
@@ -252,7 +255,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
                 for (var j = 1u; j < J; j++) {
                     acc = acc + s[j] * phase[base + d * J + j];
                 }
-                let fnew = kd[d] * acc;
+                let fnew = kd[d] * acc + od[d] * phase[xb + k];
                 let en = p00 * e[d] + p01 * z[d] + a0 * f[d] + a1 * fnew;
                 let zn = p10 * e[d] + p11 * z[d] + b0 * f[d] + b1 * fnew;
                 e[d] = en;

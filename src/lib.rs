@@ -20,6 +20,7 @@
 //! | [`learn`] | steps (i)-(iv): alignment, forcing targets, SVD styles, regressors, style inference |
 //! | [`model`] | the learned [`model::Model`] and its JSON format |
 //! | [`rollout`] | the CPU reference path: f64 rollouts, the f32 twin of the shader, batches |
+//! | [`smoothness`] | start speed, acceleration ripple and peak acceleration of a motion (Savitzky-Golay) |
 //! | [`arm`] | serial revolute chains: FK, Jacobian, limits, URDF loading |
 //! | [`task`] | targets (ball, obstacle) and their measures, the style statistics (naturalness) |
 //! | [`measure`] | the f64 reference motion of a style and all its measures, in one place |
@@ -36,6 +37,7 @@ pub mod learn;
 pub mod measure;
 pub mod model;
 pub mod rollout;
+pub mod smoothness;
 pub mod sweep;
 pub mod task;
 

@@ -49,7 +49,9 @@ fn learn_rollout_demo_and_style_round_trip() {
     let out = bin()
         .args(["learn", "--demos"])
         .arg(&demos)
-        .args(["--styles", "3", "--out"])
+        // these demos start moving (dx/dt(0) = 1/T): the paper's form reproduces a start
+        // velocity, the default acceleration form starts at rest
+        .args(["--styles", "3", "--form", "paper", "--out"])
         .arg(&model)
         .output()
         .unwrap();

@@ -40,8 +40,11 @@ fn model() -> Model {
             beta_z: 1.5,
             alpha_x: 0.2,
             tau: 0.13,
+            form: sdmp::dmp::DmpForm::Paper,
         },
         options: LearnOptions {
+            // the paper's experiment, in the paper's form (eq 7)
+            form: sdmp::learn::FormRule::Fixed(sdmp::dmp::DmpForm::Paper),
             tau_rule: TauRule::Fixed,
             ..Default::default()
         },

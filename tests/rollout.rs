@@ -108,13 +108,7 @@ fn batch_equals_twin_bitwise() {
         let base = spec_for(&model, &model.styles[0]);
         let steps = base.steps();
         let table = PhaseTable::from_model(&model, base.tau, base.dt, steps);
-        let c = StepCoeffs::new(
-            model.constants.alpha_z,
-            model.constants.beta_z,
-            base.tau,
-            base.dt,
-        )
-        .to_f32();
+        let c = model.constants.step(base.tau, base.dt).unwrap().to_f32();
         let n = 37; // not a multiple of LANES
         let s = styles(n, j);
         let s32: Vec<f32> = s.iter().map(|v| *v as f32).collect();
@@ -348,8 +342,7 @@ fn run_taus_matches_separate_runs() {
     .unwrap();
     for i in 0..n {
         let table = PhaseTable::from_model(&model, taus[i], dt, steps);
-        let c =
-            StepCoeffs::new(model.constants.alpha_z, model.constants.beta_z, taus[i], dt).to_f32();
+        let c = model.constants.step(taus[i], dt).unwrap().to_f32();
         let one = batch::run(
             &table,
             &c,

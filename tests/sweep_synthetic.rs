@@ -278,12 +278,23 @@ fn obstacle_is_cleared_by_the_most_natural_clearing_style() {
     let m = &res.best.measures;
     let c = m.clearance.unwrap();
     assert!(c >= 0.02, "clearance {c}");
-    // On the boundary: within 2 mm above the margin (SAFETY is 0.1 mm; the polish stops
-    // when its search radius falls below 1e-3 whitened units).
-    assert!(
-        c - 0.02 < 2e-3,
-        "clearance {c} is far above the margin: not the most natural"
-    );
+    // Most natural: no style on the segment from the best towards the demos' mean (all
+    // more natural) clears. (v0.1 asserted clearance within 2 mm of the margin; in the
+    // acceleration form the clearing set's boundary here is where the forearm leaves the
+    // footprint, a jump of the clearance, so the boundary test is the honest one.)
+    let best = &res.best.style;
+    for t in [0.01, 0.03, 0.1, 0.3, 0.6] {
+        let s: Vec<f64> = best
+            .iter()
+            .zip(&mean)
+            .map(|(b, m)| b + t * (m - b))
+            .collect();
+        let closer = measure::reference_measures(&model, &arm, &target, &setup, &nat, &s);
+        assert!(
+            !closer.met,
+            "a more natural style (t = {t} towards the mean) also clears: {closer:?}; best {m:?}"
+        );
+    }
     for other in &res.top[1..] {
         if other.measures.met {
             assert!(other.measures.naturalness >= m.naturalness);

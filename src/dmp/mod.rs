@@ -11,6 +11,26 @@
 //! psi_i(x) = exp(-h_i (x - c_i)^2)                                          (10)
 //! ```
 //!
+//! **Two forms** ([`DmpForm`]). The paper's (eq 7, [`DmpForm::Paper`]) lets the forcing
+//! enter `dy/dt`, so any ripple of f passes straight into the velocity and twice
+//! amplified into the acceleration, and the start velocity is `f(1)/tau`. The default,
+//! [`DmpForm::Acceleration`], is the acceleration form of Ijspeert et al. (2013) with the
+//! start term of Hoffmann et al. (2009):
+//!
+//! ```text
+//! tau dz/dt = alpha_z (beta_z (g - y) - z) - alpha_z beta_z (g - y0) x + f~(x; s)
+//! tau dy/dt = z
+//! ```
+//!
+//! The forcing now enters `dz/dt`: the velocity is its integral (`dy/dt(0) = 0` exactly,
+//! a motion starts at rest), and the start term cancels the spring's pull
+//! `alpha_z beta_z (g - y0)` at `x = 1`, so no motion starts with an acceleration kick that
+//! depends on where it starts. Both forms are linear in `(e, z)` and in f, so the engines
+//! run them with the same step arithmetic: only the input vector `b` of the FOH
+//! discretisation differs, and the start term is an extra input `o_d x_k`,
+//! `o_d = alpha_z beta_z (y0_d - g_d)` (zero in the paper form), added to the forcing.
+//! Styles, kernels, eqs (8)-(10) and the learning steps (i)-(iv) are the paper's in both.
+//!
 //! `k_d = 1` is the paper's form ([`ForcingScale::Unit`], the default);
 //! [`ForcingScale::GoalOffset`] uses `k_d = g_d - y0_d` (the classic DMP scaling), an option.
 //!
@@ -30,7 +50,8 @@
 //!
 //! With `e = y - g` the output system per DoF is linear time-invariant for fixed tau:
 //! `d/dt [e, z] = A [e, z] + b f(t)`, `A = (1/tau) [[0, 1], [-alpha_z beta_z, -alpha_z]]`,
-//! `b = (1/tau) [1, 0]`. [`StepCoeffs`] is its **exact discretisation with a
+//! `b = (1/tau) [1, 0]` (paper form) or `b = (1/tau) [0, 1]` (acceleration form; f there
+//! includes the start term `o_d x`). [`StepCoeffs`] is its **exact discretisation with a
 //! first-order hold** on f (f linear between samples), computed by Van Loan's block
 //! matrix exponential of
 //!
@@ -46,6 +67,44 @@ use serde::{Deserialize, Serialize};
 
 use crate::{Error, Result};
 
+/// Where the forcing term enters the transformation system (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DmpForm {
+    /// Eq (7) of the paper: `tau dy/dt = z + f`, `tau dz/dt = alpha_z (beta_z (g - y) - z)`.
+    /// Models written before the form existed are of this form.
+    Paper,
+    /// `tau dz/dt = alpha_z (beta_z (g - y) - z) - alpha_z beta_z (g - y0) x + f`,
+    /// `tau dy/dt = z`: smooth starts from rest, no start kick (the default).
+    #[default]
+    Acceleration,
+}
+
+impl DmpForm {
+    /// Its name in files and flags: `paper` or `acceleration`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            DmpForm::Paper => "paper",
+            DmpForm::Acceleration => "acceleration",
+        }
+    }
+
+    /// The gain `c` of the start term `o_d = c (y0_d - g_d)`: `alpha_z beta_z` in the
+    /// acceleration form, 0 in the paper's.
+    pub fn offset_gain(&self, alpha_z: f64, beta_z: f64) -> f64 {
+        match self {
+            DmpForm::Paper => 0.0,
+            DmpForm::Acceleration => alpha_z * beta_z,
+        }
+    }
+}
+
+impl std::fmt::Display for DmpForm {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// The DMP time constants of eqs (6)-(8).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DmpConstants {
@@ -57,16 +116,25 @@ pub struct DmpConstants {
     pub alpha_x: f64,
     /// Temporal scaling `tau` of the nominal demonstration, s.
     pub tau: f64,
+    /// Where the forcing enters (absent in files written before it existed: the paper's).
+    #[serde(default = "paper_form")]
+    pub form: DmpForm,
+}
+
+fn paper_form() -> DmpForm {
+    DmpForm::Paper
 }
 
 impl Default for DmpConstants {
-    /// `alpha_z = 25`, `beta_z = alpha_z / 4` (critically damped), `alpha_x = 3`, `tau = 1`.
+    /// `alpha_z = 25`, `beta_z = alpha_z / 4` (critically damped), `alpha_x = 3`, `tau = 1`, the
+    /// acceleration form.
     fn default() -> Self {
         DmpConstants {
             alpha_z: 25.0,
             beta_z: 6.25,
             alpha_x: 3.0,
             tau: 1.0,
+            form: DmpForm::Acceleration,
         }
     }
 }
@@ -93,6 +161,16 @@ impl DmpConstants {
     /// The phase `x(t) = exp(-alpha_x t / tau)` for this `tau` (eq 8, solved exactly).
     pub fn phase(&self, t: f64, tau: f64) -> f64 {
         (-self.alpha_x * t / tau).exp()
+    }
+
+    /// The validated step coefficients of this form for `tau` and `dt`.
+    pub fn step(&self, tau: f64, dt: f64) -> Result<StepCoeffs> {
+        StepCoeffs::checked_form(self.form, self.alpha_z, self.beta_z, tau, dt)
+    }
+
+    /// The gain of the start term (see [`DmpForm::offset_gain`]).
+    pub fn offset_gain(&self) -> f64 {
+        self.form.offset_gain(self.alpha_z, self.beta_z)
     }
 }
 
@@ -313,11 +391,20 @@ impl StepCoeffs {
     /// degree-24 Taylor polynomial (norm scaled below 1/2, so the truncation is far below
     /// f64 round-off).
     pub fn new(alpha_z: f64, beta_z: f64, tau: f64, dt: f64) -> StepCoeffs {
+        StepCoeffs::with_form(DmpForm::Paper, alpha_z, beta_z, tau, dt)
+    }
+
+    /// [`StepCoeffs::new`] for either form: the input vector `b` is `(1/tau) [1, 0]`
+    /// (paper) or `(1/tau) [0, 1]` (acceleration).
+    pub fn with_form(form: DmpForm, alpha_z: f64, beta_z: f64, tau: f64, dt: f64) -> StepCoeffs {
         let mut m = [[0.0f64; 4]; 4];
         m[0][1] = dt / tau;
         m[1][0] = -alpha_z * beta_z * dt / tau;
         m[1][1] = -alpha_z * dt / tau;
-        m[0][2] = dt / tau;
+        match form {
+            DmpForm::Paper => m[0][2] = dt / tau,
+            DmpForm::Acceleration => m[1][2] = dt / tau,
+        }
         m[2][3] = 1.0; // (1/h) * h
         let e = expm4(&m);
         StepCoeffs {
@@ -334,6 +421,17 @@ impl StepCoeffs {
 
     /// Validating constructor: errors on non-finite or non-positive inputs.
     pub fn checked(alpha_z: f64, beta_z: f64, tau: f64, dt: f64) -> Result<StepCoeffs> {
+        StepCoeffs::checked_form(DmpForm::Paper, alpha_z, beta_z, tau, dt)
+    }
+
+    /// [`StepCoeffs::checked`] for either form.
+    pub fn checked_form(
+        form: DmpForm,
+        alpha_z: f64,
+        beta_z: f64,
+        tau: f64,
+        dt: f64,
+    ) -> Result<StepCoeffs> {
         for (name, v) in [
             ("alpha_z", alpha_z),
             ("beta_z", beta_z),
@@ -347,7 +445,7 @@ impl StepCoeffs {
                 ));
             }
         }
-        let c = StepCoeffs::new(alpha_z, beta_z, tau, dt);
+        let c = StepCoeffs::with_form(form, alpha_z, beta_z, tau, dt);
         if [c.p00, c.p01, c.p10, c.p11, c.a0, c.a1, c.b0, c.b1]
             .iter()
             .any(|v| !v.is_finite())

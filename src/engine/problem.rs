@@ -23,7 +23,7 @@
 use std::sync::Arc;
 
 use crate::arm::{Arm, ZChainF32};
-use crate::dmp::{ForcingScale, StepCoeffs};
+use crate::dmp::ForcingScale;
 use crate::model::Model;
 use crate::{Error, Result};
 
@@ -92,6 +92,10 @@ pub struct TauTables {
     pub phase: Vec<f32>,
     /// `[p00, p01, p10, p11, a0, a1, b0, b1]`.
     pub coeffs: [f32; 8],
+    /// The phases `x_k`, `steps + 1` values (read for the start term).
+    pub x: Vec<f32>,
+    /// Gain `c` of the start term `o_d = c (y0_d - g_d)`; 0 in the paper form.
+    pub offset_gain: f32,
 }
 
 /// Computes [`TauTables`] for a tau (the model's kernels, weights and gains live inside).
@@ -154,14 +158,12 @@ impl Problem {
         objective: Objective,
         setup: RolloutSetup,
     ) -> Result<Problem> {
-        let c = model.constants;
         // validates alpha_z, beta_z, tau, dt once, with a clear error
-        StepCoeffs::checked(c.alpha_z, c.beta_z, setup.tau, setup.dt)?;
+        model.constants.step(setup.tau, setup.dt)?;
         let m = Arc::new(model.clone());
         let (dt, steps) = (setup.dt, setup.steps);
         let tabulator: Tabulator = Arc::new(move |tau: f64| {
-            let coeffs =
-                StepCoeffs::checked(m.constants.alpha_z, m.constants.beta_z, tau, dt)?.to_f32();
+            let coeffs = m.constants.step(tau, dt)?.to_f32();
             let table = crate::rollout::PhaseTable::from_model(&m, tau, dt, steps);
             Ok(TauTables {
                 tau,
@@ -170,6 +172,8 @@ impl Problem {
                     coeffs.p00, coeffs.p01, coeffs.p10, coeffs.p11, coeffs.a0, coeffs.a1,
                     coeffs.b0, coeffs.b1,
                 ],
+                x: table.x,
+                offset_gain: table.offset_gain,
             })
         });
         let scaled = model.forcing_scale != ForcingScale::Unit;
@@ -315,11 +319,11 @@ impl Problem {
         }
         let tables = tabulator(setup.tau)?;
         let expect = (setup.steps + 1) * dofs * n_styles;
-        if tables.phase.len() != expect {
+        if tables.phase.len() != expect || tables.x.len() != setup.steps + 1 {
             return Err(Error::Dimension {
-                what: "phase table".into(),
-                expected: expect,
-                got: tables.phase.len(),
+                what: "phase table (B and x)".into(),
+                expected: expect + setup.steps + 1,
+                got: tables.phase.len() + tables.x.len(),
             });
         }
         let y0 = setup.y0.iter().map(|&v| v as f32).collect();

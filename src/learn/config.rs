@@ -1,8 +1,13 @@
 //! The learning configuration: every choice of steps (i)-(iv) the paper leaves open, with
 //! its default, and one check of all of them ([`LearnConfig`]).
 //!
-//! * J: [`StyleCount::Fixed`] or the smallest J with `sum_{j<J} sigma_j^2 >= E sum sigma^2`
-//!   ([`StyleCount::Energy`], default E = 0.99).
+//! * J: by default the leave-one-out rule of [`super::rank`] ([`StyleCount::CrossValidated`]:
+//!   keep each leading style that explains at least 1 % of an unseen demonstration's
+//!   forcing energy); or [`StyleCount::Fixed`]; or the smallest J with
+//!   `sum_{j<J} sigma_j^2 >= E sum sigma^2` ([`StyleCount::Energy`], v0.1's default E = 0.99,
+//!   fragile on smooth spectra).
+//! * The form ([`crate::dmp::DmpForm`], [`FormRule`]): by default the acceleration form when
+//!   every demonstration starts at rest, else the paper's; or either one.
 //! * Kernels: N (default 50) with width factor (default 1), spread over the nominal duration.
 //! * tau: [`TauRule::PhaseAtEnd`]`(x_e)` gives `tau = alpha_x T_n / ln(1 / x_e)` (default
 //!   `x_e = 0.05`, the paper's rule); [`TauRule::Fixed`] keeps `constants.tau`.
@@ -10,7 +15,7 @@
 //! * DoF scaling before the SVD, the forcing scale `k_d` of eq (9), the LS ridge and the
 //!   GPR length and noise.
 
-use crate::dmp::{DmpConstants, ForcingScale};
+use crate::dmp::{DmpConstants, DmpForm, ForcingScale};
 use crate::model::Regressor;
 use crate::{Error, Result};
 
@@ -24,12 +29,14 @@ pub enum StyleCount {
     Fixed(usize),
     /// The smallest J whose singular values hold this fraction (0, 1] of the energy `sum sigma^2`.
     Energy(f64),
+    /// The leave-one-out rule of [`super::rank`] (default).
+    CrossValidated,
 }
 
 impl Default for StyleCount {
-    /// `Energy(0.99)`.
+    /// `CrossValidated`.
     fn default() -> Self {
-        StyleCount::Energy(0.99)
+        StyleCount::CrossValidated
     }
 }
 
@@ -96,6 +103,25 @@ pub struct LearnOptions {
     pub gpr_length: f64,
     /// GPR noise variance relative to the unit signal variance. Default 1e-4.
     pub gpr_noise: f64,
+    /// Which DMP form to learn. Default [`FormRule::Auto`].
+    pub form: FormRule,
+}
+
+/// Largest start speed, as a fraction of a demonstration's peak speed, that counts as
+/// "starts at rest" for [`FormRule::Auto`].
+pub const REST_FRACTION: f64 = 0.05;
+
+/// Which DMP form ([`DmpForm`]) to learn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FormRule {
+    /// The acceleration form when every demonstration starts at rest (speed at its first
+    /// sample at most [`REST_FRACTION`] of its peak speed, Savitzky-Golay estimates): that
+    /// form starts every motion at rest, smoothly. Otherwise the paper's form, whose
+    /// rollouts start with the demonstrations' own velocity `f(1)/tau`.
+    #[default]
+    Auto,
+    /// This form.
+    Fixed(DmpForm),
 }
 
 impl Default for LearnOptions {
@@ -108,6 +134,7 @@ impl Default for LearnOptions {
             ridge: 1e-9,
             gpr_length: 0.5,
             gpr_noise: 1e-4,
+            form: FormRule::Auto,
         }
     }
 }

@@ -12,8 +12,8 @@
 //!   `tau_m = tau T_m / T_n`. The goal of each demo is its last sample, y0 its first. With
 //!   [`ForcingScale::GoalOffset`] (option) targets are divided by `g_d - y0_d`.
 //! * **(iii) SVD** (`svd` module): `F_target^all = U Sigma V^T`; the styles are
-//!   `S = U[:, ..J]`, the basis targets `(Sigma V^T)[..J, :]`, J fixed or by energy
-//!   ([`StyleCount`]).
+//!   `S = U[:, ..J]`, the basis targets `(Sigma V^T)[..J, :]`; J by the leave-one-out
+//!   rule of [`rank`] (default), fixed, or by energy ([`StyleCount`]).
 //! * **(iv) Regression** of each basis target on the phases, see [`regress`]: LWR, LS or
 //!   GPR (default GPR, the paper's choice), all ending in kernel weights.
 //! * **Kernels**: see [`crate::dmp`]; default N = 50 spread over the nominal duration.
@@ -27,6 +27,7 @@
 mod config;
 mod demos;
 mod infer;
+pub mod rank;
 pub mod regress;
 mod svd;
 mod targets;
@@ -34,13 +35,13 @@ mod targets;
 /// The regressor of step (iv); it lives with the [`Model`] that records it.
 pub use crate::model::Regressor;
 pub use config::{
-    DofScaling, KernelConfig, LearnConfig, LearnOptions, Nominal, StyleCount, TauRule,
-    MAX_GPR_SAMPLES,
+    DofScaling, FormRule, KernelConfig, LearnConfig, LearnOptions, Nominal, StyleCount, TauRule,
+    MAX_GPR_SAMPLES, REST_FRACTION,
 };
 pub use demos::{Demonstration, Demonstrations, MIN_SAMPLES};
 pub use infer::infer_style;
 
-use crate::dmp::{DmpConstants, ForcingScale, Kernels, StepCoeffs};
+use crate::dmp::{DmpConstants, DmpForm, ForcingScale, Kernels};
 use crate::model::{DemoInfo, Model, FORMAT_VERSION};
 use crate::{Error, Result};
 use serde::Serialize;
@@ -57,6 +58,11 @@ pub struct DemoReport {
     /// RMSE of the rollout from its own style, start, goal and tau against the demo:
     /// `sqrt(mean_c sum_d (y_cd - y_demo,cd)^2)`, in position units.
     pub rmse: f64,
+    /// RMS over the demo's samples of the joint-velocity error norm, position units / s
+    /// (against the demo's Savitzky-Golay velocity).
+    pub velocity_rmse: f64,
+    /// RMS over the demo's samples of the joint-acceleration error norm, units / s^2.
+    pub acceleration_rmse: f64,
     /// The demo's largest per-DoF range, for scale.
     pub range: f64,
 }
@@ -70,6 +76,12 @@ pub struct LearnReport {
     pub styles: usize,
     /// Fraction of `sum sigma^2` held by the first J.
     pub energy: f64,
+    /// Why this J (the rule and its numbers, one line).
+    pub styles_reason: String,
+    /// The DMP form learned.
+    pub form: crate::dmp::DmpForm,
+    /// Why this form (one line).
+    pub form_reason: String,
     /// The nominal demo (0-based).
     pub nominal: usize,
     /// The nominal tau, s.
@@ -103,12 +115,15 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
         TauRule::Fixed => cfg.constants.tau,
         TauRule::PhaseAtEnd(xe) => cfg.constants.alpha_x * tn / (1.0 / xe).ln(),
     };
+    let dt = tn / (cn - 1) as f64;
+    let aligned: Vec<Vec<f64>> = demos.demos().iter().map(|d| align(d, cn)).collect();
+    let (form, form_reason) = choose_form(opts.form, &aligned, dn, dt);
     let constants = DmpConstants {
         tau,
+        form,
         ..cfg.constants
     };
     constants.validate()?;
-    let dt = tn / (cn - 1) as f64;
     let kernels = Kernels::new(
         cfg.kernels.count,
         constants.alpha_x,
@@ -122,9 +137,8 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
 
     // (i) + (ii)
     let mut rows: Vec<Vec<f64>> = Vec::with_capacity(m);
-    for demo in demos.demos() {
-        let y = align(demo, cn);
-        let mut f = targets(&y, dn, dt, &constants, tau);
+    for (demo, y) in demos.demos().iter().zip(&aligned) {
+        let mut f = targets(y, dn, dt, &constants, tau);
         if opts.forcing_scale == ForcingScale::GoalOffset {
             for d in 0..dn {
                 let k = demo.goal()[d] - demo.y0()[d];
@@ -145,6 +159,7 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
         sigma,
         styles: jn,
         energy,
+        reason,
         style_rows: styles,
         basis,
         dof_scale,
@@ -214,6 +229,9 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
         singular_values: sigma,
         styles: jn,
         energy,
+        styles_reason: reason,
+        form: model.constants.form,
+        form_reason,
         nominal,
         tau,
         demos: reports,
@@ -221,68 +239,97 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
     Ok((model, report))
 }
 
-/// Rolls every demo out from its own style, start, goal and tau and compares it with the demo.
+/// Rolls every demo out from its own style, start, goal and tau (the f64 reference,
+/// [`crate::rollout::rollout`]) and compares it with the demo at the demo's own sample
+/// times (linear interpolation of the rollout). The demo's velocities and accelerations
+/// are Savitzky-Golay estimates ([`crate::smoothness`]) at its mean sample interval.
 pub fn reconstruct(model: &Model, demos: &Demonstrations) -> Result<Vec<DemoReport>> {
-    let (dn, jn, cn) = (model.dofs(), model.n_styles(), model.samples);
-    // x_k is the same for every demo (dt_m / tau_m = dt / tau): tabulate the basis once.
-    let mut table = vec![0.0; cn * dn * jn];
-    for c in 0..cn {
-        let x = model
-            .constants
-            .phase(c as f64 * model.dt, model.constants.tau);
-        model.basis_forcing(x, &mut table[c * dn * jn..(c + 1) * dn * jn]);
-    }
+    let dn = model.dofs();
     let mut out = Vec::with_capacity(demos.len());
     for (mm, demo) in demos.demos().iter().enumerate() {
-        let info = &model.demos[mm];
-        let s = &model.styles[mm];
-        let dtm = model.dt * info.duration / model.nominal_duration();
-        let c = StepCoeffs::checked(
-            model.constants.alpha_z,
-            model.constants.beta_z,
-            info.tau,
-            dtm,
-        )?;
-        let kd = model.forcing_factors(&info.y0, &info.goal);
-        let f_at = |k: usize, d: usize| -> f64 {
-            kd[d]
-                * (0..jn)
-                    .map(|j| s[j] * table[(k * dn + d) * jn + j])
-                    .sum::<f64>()
-        };
-        let mut y = vec![0.0; cn * dn];
+        let spec = crate::rollout::RolloutSpec::for_demo(model, mm)?;
+        let traj = crate::rollout::rollout(model, &spec)?;
+        let n = demo.samples();
+        let dt_demo = demo.duration() / (n - 1) as f64;
+        let w = crate::smoothness::sg_window(dt_demo);
+        let w = w.min(if n % 2 == 1 { n } else { n - 1 });
+        let (mut vel, mut acc) = (vec![0.0; n * dn], vec![0.0; n * dn]);
         for d in 0..dn {
-            let mut e = info.y0[d] - info.goal[d];
-            let mut z = 0.0;
-            y[d] = info.y0[d];
-            for k in 0..cn - 1 {
-                let (f0, f1) = (f_at(k, d), f_at(k + 1, d));
-                let e1 = c.p00 * e + c.p01 * z + c.a0 * f0 + c.a1 * f1;
-                z = c.p10 * e + c.p11 * z + c.b0 * f0 + c.b1 * f1;
-                e = e1;
-                y[(k + 1) * dn + d] = info.goal[d] + e;
+            let q: Vec<f64> = (0..n).map(|c| demo.position(c)[d]).collect();
+            let v = crate::smoothness::savitzky_golay(&q, w, 3, 1, dt_demo)?;
+            let a = crate::smoothness::savitzky_golay(&q, w, 3, 2, dt_demo)?;
+            for c in 0..n {
+                vel[c * dn + d] = v[c];
+                acc[c * dn + d] = a[c];
             }
         }
-        // compare at the demo's own samples (linear interpolation of the rollout)
+        let last = traj.t.len() - 1;
         let t0 = demo.times()[0];
-        let mut ss = 0.0;
-        for ci in 0..demo.samples() {
-            let u = ((demo.times()[ci] - t0) / dtm).clamp(0.0, (cn - 1) as f64);
-            let k = (u.floor() as usize).min(cn - 2);
-            let a = u - k as f64;
-            let p = demo.position(ci);
+        let (mut sp, mut sv, mut sa) = (0.0, 0.0, 0.0);
+        for c in 0..n {
+            let u = ((demo.times()[c] - t0) / spec.dt).clamp(0.0, last as f64);
+            let k = (u.floor() as usize).min(last.saturating_sub(1));
+            let b = u - k as f64;
+            let at =
+                |v: &[f64], d: usize| v[k * dn + d] * (1.0 - b) + v[(k + 1).min(last) * dn + d] * b;
             for d in 0..dn {
-                let yr = y[k * dn + d] * (1.0 - a) + y[(k + 1) * dn + d] * a;
-                ss += (yr - p[d]).powi(2);
+                sp += (at(&traj.positions, d) - demo.position(c)[d]).powi(2);
+                sv += (at(&traj.velocities, d) - vel[c * dn + d]).powi(2);
+                sa += (at(&traj.accelerations, d) - acc[c * dn + d]).powi(2);
             }
         }
-        let rmse = (ss / demo.samples() as f64).sqrt();
+        let nf = n as f64;
         out.push(DemoReport {
             name: demo.name().to_string(),
-            style: s.clone(),
-            rmse,
+            style: model.styles[mm].clone(),
+            rmse: (sp / nf).sqrt(),
+            velocity_rmse: (sv / nf).sqrt(),
+            acceleration_rmse: (sa / nf).sqrt(),
             range: demo.range(),
         });
     }
     Ok(out)
+}
+
+/// The form to learn under `rule`, with the reason (see [`FormRule::Auto`]).
+fn choose_form(rule: FormRule, aligned: &[Vec<f64>], dn: usize, dt: f64) -> (DmpForm, String) {
+    if let FormRule::Fixed(f) = rule {
+        return (f, format!("{f} form, as asked"));
+    }
+    let mut worst: f64 = 0.0;
+    for y in aligned {
+        let cn = y.len() / dn;
+        let w = targets::derivative_window(dt, cn);
+        let mut v = vec![0.0; cn];
+        for d in 0..dn {
+            let q: Vec<f64> = (0..cn).map(|c| y[c * dn + d]).collect();
+            let vd = crate::smoothness::savitzky_golay(&q, w, 3, 1, dt)
+                .unwrap_or_else(|_| vec![0.0; cn]);
+            for (a, b) in v.iter_mut().zip(&vd) {
+                *a += b * b;
+            }
+        }
+        let peak = v.iter().fold(0.0f64, |m, x| m.max(*x)).sqrt();
+        if peak > 0.0 {
+            worst = worst.max(v[0].sqrt() / peak);
+        }
+    }
+    if worst <= REST_FRACTION {
+        (
+            DmpForm::Acceleration,
+            format!(
+                "acceleration form: every demonstration starts at rest (start speed <= {:.1} % of its peak)",
+                100.0 * worst
+            ),
+        )
+    } else {
+        (
+            DmpForm::Paper,
+            format!(
+                "paper form: a demonstration starts moving ({:.1} % of its peak speed > {:.0} %), which the paper's form reproduces",
+                100.0 * worst,
+                100.0 * REST_FRACTION
+            ),
+        )
+    }
 }

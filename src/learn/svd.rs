@@ -10,8 +10,9 @@
 //! * `F_basis = (Sigma V^T)[..J, :]`, each basis row split back into per-DoF basis targets.
 //!
 //! **Sign convention:** each pair (u_j, v_j) is flipped so that `sum_m u_mj >= 0`.
-//! J is [`StyleCount::Fixed`] or the smallest J whose singular values hold a fraction E of
-//! `sum sigma^2` ([`StyleCount::Energy`]).
+//! J is chosen by the leave-one-out rule of [`super::rank`] ([`StyleCount::CrossValidated`],
+//! default), or is [`StyleCount::Fixed`], or the smallest J whose singular values hold a
+//! fraction E of `sum sigma^2` ([`StyleCount::Energy`]). The reason is kept for the report.
 
 use faer::Mat;
 
@@ -26,6 +27,8 @@ pub(super) struct StyleBasis {
     pub styles: usize,
     /// Fraction of `sum sigma^2` held by the first J.
     pub energy: f64,
+    /// Why this J (one line).
+    pub reason: String,
     /// M rows of S, each of length J.
     pub style_rows: Vec<Vec<f64>>,
     /// Basis targets, C x (D*J), column `d*J + j`.
@@ -80,8 +83,26 @@ pub(super) fn decompose(
             message: "non-finite singular values".into(),
         });
     }
+    let mut reason = String::new();
     let jn = match count {
-        StyleCount::Fixed(j) => j.min(sigma.len()),
+        StyleCount::Fixed(j) => {
+            reason = format!("fixed by --styles {j}");
+            j.min(sigma.len())
+        }
+        StyleCount::CrossValidated => {
+            let scaled: Vec<Vec<f64>> = rows
+                .iter()
+                .map(|r| {
+                    r.iter()
+                        .enumerate()
+                        .map(|(i, v)| v / dof_scale[i / cn])
+                        .collect()
+                })
+                .collect();
+            let choice = super::rank::choose(&scaled)?;
+            reason = choice.reason();
+            choice.styles
+        }
         StyleCount::Energy(e) => {
             let mut acc = 0.0;
             let mut j = sigma.len();
@@ -100,6 +121,13 @@ pub(super) fn decompose(
     } else {
         1.0
     };
+    if let StyleCount::Energy(e) = count {
+        reason = format!(
+            "the first {jn} singular values hold {:.2} % >= {:.2} % of the energy (--energy)",
+            100.0 * energy,
+            100.0 * e
+        );
+    }
     let (ua, va) = (svd.U(), svd.V());
     let mut style_rows = vec![vec![0.0; jn]; m];
     let mut basis = Mat::<f64>::zeros(cn, dn * jn);
@@ -119,6 +147,7 @@ pub(super) fn decompose(
         sigma,
         styles: jn,
         energy,
+        reason,
         style_rows,
         basis,
         dof_scale,

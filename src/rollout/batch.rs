@@ -6,7 +6,8 @@
 //! hence one [`PhaseTable`]: the forcing of DoF d at step k is a J-term dot product of the
 //! lane's style with the table row `B[k][d][..]` (a broadcast scalar per j). The step is
 //! exactly the f32 arithmetic of [`super::twin`] (same operations, same order, no FMA
-//! contraction), so a batch rollout equals the twin bit for bit.
+//! contraction; in the acceleration form the start term `o_d x_k` is added after the
+//! `k_d` product), so a batch rollout equals the twin bit for bit.
 //!
 //! The step loop allocates nothing: the block state lives in fixed-size arrays
 //! (`D <= MAX_DOFS`, `J <= MAX_STYLES`). What happens with the positions is up to a
@@ -20,7 +21,7 @@ use rayon::prelude::*;
 
 use super::twin::forcing_factors_f32;
 use super::PhaseTable;
-use crate::dmp::{ForcingScale, StepCoeffs, StepCoeffsF32};
+use crate::dmp::{ForcingScale, StepCoeffsF32};
 use crate::model::Model;
 use crate::{Error, Result};
 
@@ -113,6 +114,13 @@ fn check(table: &PhaseTable, styles: &[f32], goals: GoalSpec<'_>, y0: &[f32]) ->
             what: "phase table".into(),
             expected: (table.steps + 1) * dn * jn,
             got: table.data.len(),
+        });
+    }
+    if table.x.len() != table.steps + 1 {
+        return Err(Error::Dimension {
+            what: "phase table x".into(),
+            expected: table.steps + 1,
+            got: table.x.len(),
         });
     }
     if !styles.len().is_multiple_of(jn) {
@@ -277,8 +285,7 @@ pub fn run_taus<O: BatchObserver>(
                 .count();
         let idx = &order[start..end];
         let table = PhaseTable::from_model(model, tau, dt, steps);
-        let coeffs =
-            StepCoeffs::checked(model.constants.alpha_z, model.constants.beta_z, tau, dt)?.to_f32();
+        let coeffs = model.constants.step(tau, dt)?.to_f32();
         let s: Vec<f32> = idx
             .iter()
             .flat_map(|i| styles[i * jn..(i + 1) * jn].iter().copied())
@@ -352,6 +359,8 @@ fn run_block<O: BatchObserver>(
         }
     }
     let scaled = scale != ForcingScale::Unit;
+    let offset = table.offset_gain != 0.0;
+    let mut o = [[0.0f32; LANES]; MAX_DOFS];
     // sample 0
     let row0 = table.row(0);
     for d in 0..dn {
@@ -360,6 +369,10 @@ fn run_block<O: BatchObserver>(
             e[d][l] = y0[d] - g[d][l];
             z[d][l] = 0.0;
             f[d][l] = if scaled { kd[d][l] * fd[l] } else { fd[l] };
+            if offset {
+                o[d][l] = table.offset_gain * e[d][l];
+                f[d][l] += o[d][l] * table.x[0];
+            }
             y[d][l] = g[d][l] + e[d][l];
         }
     }
@@ -372,6 +385,12 @@ fn run_block<O: BatchObserver>(
             if scaled {
                 for l in 0..LANES {
                     fnv[l] *= kd[d][l];
+                }
+            }
+            if offset {
+                let x = table.x[k + 1];
+                for l in 0..LANES {
+                    fnv[l] += o[d][l] * x;
                 }
             }
             step(c, &mut e[d], &mut z[d], &mut f[d], &fnv);
@@ -442,15 +461,22 @@ fn run_block_fixed<O: BatchObserver, const D: usize, const J: usize>(
         V::splat(c.b1),
     );
     let scaled = scale != ForcingScale::Unit;
+    let offset = table.offset_gain != 0.0;
+    let gain = V::splat(table.offset_gain);
     let rows = &table.data;
     let mut e = [V::splat(0.0); D];
     let mut z = [V::splat(0.0); D];
     let mut f = [V::splat(0.0); D];
+    let mut o = [V::splat(0.0); D];
     let mut y = [[0.0f32; LANES]; D];
     for d in 0..D {
         let fd = forcing_simd::<J>(&s, &rows[d * J..(d + 1) * J]);
         e[d] = V::splat(y0[d]) - g[d];
         f[d] = if scaled { kd[d] * fd } else { fd };
+        if offset {
+            o[d] = gain * e[d];
+            f[d] += o[d] * V::splat(table.x[0]);
+        }
         y[d] = (g[d] + e[d]).to_array();
     }
     let mut state = observer.init(lanes);
@@ -460,6 +486,9 @@ fn run_block_fixed<O: BatchObserver, const D: usize, const J: usize>(
             let mut fnv = forcing_simd::<J>(&s, &row[d * J..(d + 1) * J]);
             if scaled {
                 fnv = kd[d] * fnv;
+            }
+            if offset {
+                fnv += o[d] * V::splat(table.x[k + 1]);
             }
             let (e0, z0, f0) = (e[d], z[d], f[d]);
             e[d] = p00 * e0 + p01 * z0 + a0 * f0 + a1 * fnv;

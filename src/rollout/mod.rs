@@ -5,7 +5,7 @@
 //! [`crate::dmp::StepCoeffs`] (see `ARCHITECTURE.md`): with `e = y - g`,
 //!
 //! ```text
-//! f_k     = k_d x_k sum_j s_j(t_k) B_dj(x_k),   x_k = exp(-alpha_x k dt / tau)
+//! f_k     = k_d x_k sum_j s_j(t_k) B_dj(x_k) + o_d x_k,   x_k = exp(-alpha_x k dt / tau)
 //! e_{k+1} = p00 e_k + p01 z_k + a0 f_k + a1 f_{k+1}
 //! z_{k+1} = p10 e_k + p11 z_k + b0 f_k + b1 f_{k+1}
 //! y_k     = g + e_k,    y_0 = y0,  z_0 = 0
@@ -15,9 +15,14 @@
 //! of f within a step (measured in `tests/rollout.rs`: at the default dt, the nominal
 //! sample interval, positions stay within 1e-3 of the range of a 16x finer f64 solution).
 //!
-//! * [`rollout`] (f64): positions, velocities `dy/dt = (z + f)/tau` and accelerations
-//!   `d2y/dt2 = (dz/dt + df/dt)/tau` with the analytic `df/dt` (eq 9 differentiated,
-//!   `dx/dt = -alpha_x x / tau`, plus `ds/dt` of a style schedule). The forcing is
+//! where `o_d = alpha_z beta_z (y0_d - g_d)` is the start term of the acceleration form
+//! (0 in the paper's form; see [`crate::dmp::DmpForm`]), and the coefficients are those of
+//! the model's form.
+//!
+//! * [`rollout`] (f64): positions, velocities and accelerations. Paper form:
+//!   `dy/dt = (z + f)/tau`, `d2y/dt2 = (dz/dt + df/dt)/tau` with the analytic `df/dt`
+//!   (eq 9 differentiated, `dx/dt = -alpha_x x / tau`, plus `ds/dt` of a style schedule).
+//!   Acceleration form: `dy/dt = z / tau`, `d2y/dt2 = (alpha_z (beta_z (g - y) - z) + f) / tau^2`. The forcing is
 //!   evaluated exactly in f64 (no table). The style may follow a [`StyleSchedule`] of
 //!   keyframes, blended linearly (held before the first and after the last keyframe).
 //! * [`twin::rollout_f32`]: exactly the f32 arithmetic of the shader and the batch.
@@ -32,7 +37,7 @@ pub mod twin;
 pub use table::PhaseTable;
 pub use twin::{rollout_f32, twin_positions};
 
-use crate::dmp::StepCoeffs;
+use crate::dmp::DmpForm;
 use crate::model::Model;
 use crate::{Error, Result};
 
@@ -288,13 +293,15 @@ pub fn rollout(model: &Model, spec: &RolloutSpec) -> Result<Trajectory> {
     spec.validate(model)?;
     let (dn, jn) = (model.dofs(), model.n_styles());
     let steps = spec.steps();
-    let c = StepCoeffs::checked(
-        model.constants.alpha_z,
-        model.constants.beta_z,
-        spec.tau,
-        spec.dt,
-    )?;
+    let c = model.constants.step(spec.tau, spec.dt)?;
     let kd = model.forcing_factors(&spec.y0, &spec.goal);
+    let acceleration_form = model.constants.form == DmpForm::Acceleration;
+    let offsets: Vec<f64> = spec
+        .y0
+        .iter()
+        .zip(&spec.goal)
+        .map(|(y, g)| model.constants.offset_gain() * (y - g))
+        .collect();
     let (az, bz, ax, tau) = (
         model.constants.alpha_z,
         model.constants.beta_z,
@@ -320,8 +327,8 @@ pub fn rollout(model: &Model, spec: &RolloutSpec) -> Result<Trajectory> {
                 a += s[j] * basis[d * jn + j];
                 b += s[j] * dbasis[d * jn + j] * xdot + ds[j] * basis[d * jn + j];
             }
-            f[d] = kd[d] * a;
-            df[d] = kd[d] * b;
+            f[d] = kd[d] * a + offsets[d] * x;
+            df[d] = kd[d] * b + offsets[d] * xdot;
         }
     };
 
@@ -346,9 +353,14 @@ pub fn rollout(model: &Model, spec: &RolloutSpec) -> Result<Trajectory> {
             } else {
                 spec.goal[d] + e[d]
             };
-            out.velocities[i] = (z[d] + f[d]) / tau;
-            let zdot = az * (-bz * e[d] - z[d]) / tau;
-            out.accelerations[i] = (zdot + df[d]) / tau;
+            if acceleration_form {
+                out.velocities[i] = z[d] / tau;
+                out.accelerations[i] = (az * (-bz * e[d] - z[d]) + f[d]) / (tau * tau);
+            } else {
+                out.velocities[i] = (z[d] + f[d]) / tau;
+                let zdot = az * (-bz * e[d] - z[d]) / tau;
+                out.accelerations[i] = (zdot + df[d]) / tau;
+            }
         }
         if k == steps {
             break;
@@ -430,8 +442,14 @@ pub fn affine(
             got: y0.len().min(goal.len()),
         });
     }
-    let c = StepCoeffs::checked(model.constants.alpha_z, model.constants.beta_z, tau, dt)?;
+    let c = model.constants.step(tau, dt)?;
     let kd = model.forcing_factors(y0, goal);
+    let offsets: Vec<f64> = y0
+        .iter()
+        .zip(goal)
+        .map(|(y, g)| model.constants.offset_gain() * (y - g))
+        .collect();
+    let mut xprev = 1.0;
     let n = steps + 1;
     let mut base = vec![0.0; n * dn];
     let mut gain = vec![0.0; n * dn * jn];
@@ -457,8 +475,10 @@ pub fn affine(
         model.basis_forcing(x, &mut bnext);
         for d in 0..dn {
             let (e0, z0) = (e[d], z[d]);
-            e[d] = c.p00 * e0 + c.p01 * z0;
-            z[d] = c.p10 * e0 + c.p11 * z0;
+            // the style-free part: the start term o_d x_k is part of the base
+            let (o0, o1) = (offsets[d] * xprev, offsets[d] * x);
+            e[d] = c.p00 * e0 + c.p01 * z0 + c.a0 * o0 + c.a1 * o1;
+            z[d] = c.p10 * e0 + c.p11 * z0 + c.b0 * o0 + c.b1 * o1;
             for j in 0..jn {
                 let i = d * jn + j;
                 let (f0, f1) = (kd[d] * bprev[i], kd[d] * bnext[i]);
@@ -468,6 +488,7 @@ pub fn affine(
             }
         }
         std::mem::swap(&mut bprev, &mut bnext);
+        xprev = x;
     }
     Ok(AffineRollout {
         dofs: dn,

@@ -3,7 +3,9 @@
 //! For a fixed tau and dt the phase `x_k = exp(-alpha_x k dt / tau)` is the same for
 //! every rollout, so the forcing of basis j of DoF d at sample k is one number. The table
 //! is computed in f64 and stored in f32, row-major `[k][d][j]`, `k = 0..=steps`; a
-//! rollout's forcing is then `f_d = k_d * (s_0 B[k][d][0] + s_1 B[k][d][1] + ...)`.
+//! rollout's forcing is then `f_d = k_d * (s_0 B[k][d][0] + s_1 B[k][d][1] + ...)`, plus,
+//! in the acceleration form, the start term `o_d x_k` with `o_d = c (y0_d - g_d)` and
+//! `c` = [`PhaseTable::offset_gain`] (the phases `x_k` are stored too, in f32).
 
 use crate::model::Model;
 
@@ -22,6 +24,10 @@ pub struct PhaseTable {
     pub dt: f64,
     /// `(steps + 1) * D * J` values.
     pub data: Vec<f32>,
+    /// The phases `x_k`, `steps + 1` values (f64 evaluated, f32 stored).
+    pub x: Vec<f32>,
+    /// Gain `c` of the start term `o_d = c (y0_d - g_d)` (0 in the paper form), f32.
+    pub offset_gain: f32,
 }
 
 impl PhaseTable {
@@ -31,8 +37,10 @@ impl PhaseTable {
         let mut data = Vec::with_capacity((steps + 1) * d * j);
         let mut row = vec![0.0; d * j];
         let mut feat = vec![0.0; model.n_kernels()];
+        let mut xs = Vec::with_capacity(steps + 1);
         for k in 0..=steps {
             let x = model.constants.phase(k as f64 * dt, tau);
+            xs.push(x as f32);
             model.kernels.features(x, &mut feat);
             model.basis_from_features(&feat, &mut row);
             data.extend(row.iter().map(|v| *v as f32));
@@ -44,6 +52,15 @@ impl PhaseTable {
             tau,
             dt,
             data,
+            x: xs,
+            offset_gain: model.constants.offset_gain() as f32,
+        }
+    }
+
+    /// The start-term coefficients `o_d = c (y0_d - g_d)` in f32 (the order every engine uses).
+    pub fn offsets(&self, y0: &[f32], goal: &[f32], out: &mut [f32]) {
+        for ((o, a), g) in out.iter_mut().zip(y0).zip(goal) {
+            *o = self.offset_gain * (a - g);
         }
     }
 

@@ -5,6 +5,7 @@
 //! e = y0 - g;  z = 0;  f = k_d * (s_0 B[0][d][0] + s_1 B[0][d][1] + ...)      (f32)
 //! for k in 0..steps:
 //!     fn = k_d * (s_0 B[k+1][d][0] + s_1 B[k+1][d][1] + ...)                 // sum in j order
+//!     fn = fn + o_d * x_{k+1}               // acceleration form only, o_d = c * (y0_d - g_d)
 //!     e' = p00 e + p01 z + a0 f + a1 fn                                       // left to right
 //!     z' = p10 e + p11 z + b0 f + b1 fn
 //!     f = fn;  y_{k+1} = g + e'
@@ -14,7 +15,7 @@
 //! `k_d` is `1` ([`ForcingScale::Unit`]) or `g - y0` computed in f32.
 
 use super::{PhaseTable, RolloutSpec, StyleSchedule};
-use crate::dmp::{ForcingScale, StepCoeffs, StepCoeffsF32};
+use crate::dmp::{ForcingScale, StepCoeffsF32};
 use crate::model::Model;
 use crate::{Error, Result};
 
@@ -43,13 +44,19 @@ pub fn twin_positions(
 ) {
     let (dn, jn) = (table.dofs, table.styles);
     assert_eq!(out.len(), (table.steps + 1) * dn);
+    let offset = table.offset_gain != 0.0;
     let forcing = |k: usize, d: usize| -> f32 {
         let row = &table.data[(k * dn + d) * jn..(k * dn + d + 1) * jn];
         let mut acc = style[0] * row[0];
         for j in 1..jn {
             acc += style[j] * row[j];
         }
-        kd[d] * acc
+        let f = kd[d] * acc;
+        if offset {
+            f + table.offset_gain * (y0[d] - goal[d]) * table.x[k]
+        } else {
+            f
+        }
     };
     for d in 0..dn {
         let mut e = y0[d] - goal[d];
@@ -82,13 +89,7 @@ pub fn rollout_f32(model: &Model, spec: &RolloutSpec) -> Result<Vec<f32>> {
     };
     let steps = spec.steps();
     let table = PhaseTable::from_model(model, spec.tau, spec.dt, steps);
-    let c = StepCoeffs::checked(
-        model.constants.alpha_z,
-        model.constants.beta_z,
-        spec.tau,
-        spec.dt,
-    )?
-    .to_f32();
+    let c = model.constants.step(spec.tau, spec.dt)?.to_f32();
     let goal: Vec<f32> = spec.goal.iter().map(|v| *v as f32).collect();
     let y0: Vec<f32> = spec.y0.iter().map(|v| *v as f32).collect();
     let kd = forcing_factors_f32(model.forcing_scale, &y0, &goal);

@@ -3,8 +3,10 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use sdmp::dmp::{DmpConstants, ForcingScale};
-use sdmp::learn::{self, KernelConfig, LearnConfig, LearnOptions, Regressor, StyleCount, TauRule};
+use sdmp::dmp::{DmpConstants, DmpForm, ForcingScale};
+use sdmp::learn::{
+    self, FormRule, KernelConfig, LearnConfig, LearnOptions, Regressor, StyleCount, TauRule,
+};
 use sdmp::{Error, Result};
 
 /// The regressor of step (iv).
@@ -18,18 +20,34 @@ pub enum RegressorChoice {
     Gpr,
 }
 
+/// Where the forcing term enters (see `sdmp::dmp::DmpForm`).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FormChoice {
+    /// The acceleration form when every demonstration starts at rest, else the paper's (default).
+    Auto,
+    /// tau dz/dt = alpha_z (beta_z (g - y) - z) - alpha_z beta_z (g - y0) x + f, tau dy/dt = z:
+    /// starts at rest without a kick, smooth accelerations (default).
+    Acceleration,
+    /// The paper's eq (7): tau dy/dt = z + f.
+    Paper,
+}
+
 /// Flags of `sdmp-sweep learn`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Folder of *.csv demonstrations (file-name order) or one .json file holding them all.
     #[arg(long, value_name = "DIR|FILE")]
     pub demos: PathBuf,
-    /// Number of styles J (1..=M). Default: chosen by --energy.
+    /// Number of styles J (1..=M). Default: the leave-one-out rule (each kept style explains
+    /// at least 1 % of an unseen demonstration's forcing energy).
     #[arg(long, value_name = "J", conflicts_with = "energy")]
     pub styles: Option<usize>,
-    /// Choose the smallest J whose singular values hold this fraction of sum(sigma^2), in (0, 1].
-    #[arg(long, value_name = "E", default_value_t = 0.99)]
-    pub energy: f64,
+    /// Instead: the smallest J whose singular values hold this fraction of sum(sigma^2), in (0, 1].
+    #[arg(long, value_name = "E")]
+    pub energy: Option<f64>,
+    /// Where the forcing term enters.
+    #[arg(long, value_enum, default_value_t = FormChoice::Auto)]
+    pub form: FormChoice,
     /// Number of Gaussian kernels N (>= 2).
     #[arg(long, value_name = "N", default_value_t = 50)]
     pub kernels: usize,
@@ -61,7 +79,10 @@ pub fn config(a: &Args) -> Result<LearnConfig> {
     let styles = match a.styles {
         Some(0) => return Err(Error::invalid("--styles", "J must be at least 1")),
         Some(j) => StyleCount::Fixed(j),
-        None => StyleCount::Energy(a.energy),
+        None => match a.energy {
+            Some(e) => StyleCount::Energy(e),
+            None => StyleCount::CrossValidated,
+        },
     };
     let beta_z = a.beta_z.unwrap_or(a.alpha_z / 4.0);
     let constants = DmpConstants {
@@ -69,6 +90,7 @@ pub fn config(a: &Args) -> Result<LearnConfig> {
         beta_z,
         alpha_x: a.alpha_x,
         tau: a.tau.unwrap_or(1.0),
+        ..Default::default()
     };
     for (flag, v) in [
         ("--alpha-z", a.alpha_z),
@@ -100,6 +122,11 @@ pub fn config(a: &Args) -> Result<LearnConfig> {
                 TauRule::Fixed
             } else {
                 TauRule::PhaseAtEnd(0.05)
+            },
+            form: match a.form {
+                FormChoice::Auto => FormRule::Auto,
+                FormChoice::Acceleration => FormRule::Fixed(DmpForm::Acceleration),
+                FormChoice::Paper => FormRule::Fixed(DmpForm::Paper),
             },
             forcing_scale: if a.goal_scaling {
                 ForcingScale::GoalOffset
@@ -139,24 +166,34 @@ pub fn run(a: Args) -> Result<ExitCode> {
         );
     }
     println!(
-        "chosen J = {} (energy {:.6}), regressor {}, {} kernels",
+        "chosen J = {} ({}); energy {:.6}\n{}; regressor {}, {} kernels",
         report.styles,
+        report.styles_reason,
         report.energy,
+        report.form_reason,
         model.regressor,
         model.n_kernels()
     );
-    println!("reconstruction (rollout from each demo's own style, start, goal, tau):");
+    println!("reconstruction (f64 rollout from each demo's own style, start, goal, duration, at the demo's samples;");
+    println!("  errors are the RMS over the samples of the error norm over the joints; the demo's velocity and");
+    println!("  acceleration are Savitzky-Golay estimates):");
     println!(
-        "  {:>3}  {:<24} {:>12} {:>10}",
-        "k", "demo", "rmse", "% range"
+        "  {:>3}  {:<24} {:>14} {:>16} {:>16} {:>18}",
+        "k", "demo", "position", "% largest joint", "velocity", "acceleration"
+    );
+    println!(
+        "  {:>3}  {:<24} {:>14} {:>16} {:>16} {:>18}",
+        "", "", "(units)", "range", "(units/s)", "(units/s^2)"
     );
     for (k, d) in report.demos.iter().enumerate() {
         println!(
-            "  {:>3}  {:<24} {:>12.6e} {:>9.4}%",
+            "  {:>3}  {:<24} {:>14.6e} {:>15.4}% {:>16.6e} {:>18.6e}",
             k + 1,
             d.name,
             d.rmse,
-            100.0 * d.rmse / d.range.max(f64::MIN_POSITIVE)
+            100.0 * d.rmse / d.range.max(f64::MIN_POSITIVE),
+            d.velocity_rmse,
+            d.acceleration_rmse
         );
     }
     println!("wrote {}", a.out.display());

@@ -31,6 +31,8 @@ fn phase_table(problem: &Problem, t: &TauTables) -> PhaseTable {
         tau: t.tau,
         dt: problem.dt(),
         data: t.phase.clone(),
+        x: t.x.clone(),
+        offset_gain: t.offset_gain,
     }
 }
 

@@ -70,7 +70,7 @@ pub fn chunk_capacity(
     config: ChunkConfig,
 ) -> Result<usize> {
     let per_binding = limits.max_binding.min(limits.max_buffer);
-    let phase_bytes = (steps as u64 + 1) * dofs as u64 * n_styles as u64 * 4;
+    let phase_bytes = (steps as u64 + 1) * (dofs as u64 * n_styles as u64 + 1) * 4;
     if phase_bytes > per_binding {
         return Err(Error::Gpu {
             message: format!(

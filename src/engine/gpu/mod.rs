@@ -294,7 +294,7 @@ impl GpuEngine {
             let mut got: HashMap<usize, Vec<f32>> = HashMap::new();
             for (bits, ws) in by_tau {
                 let tables = problem.tables_for(f32::from_bits(bits))?;
-                self.stream.upload_phase(&tables.phase);
+                self.stream.upload_phase(&tables.phase, &tables.x);
                 self.ensure_slots(ws.len().max(1), j, d);
                 let mut params = Params::new(problem, &tables.coeffs, batch.goals.is_some());
                 params.n = ws.len() as u32;
@@ -360,7 +360,8 @@ impl Engine for GpuEngine {
         match problem.tau_groups(batch) {
             None => {
                 let t0 = Instant::now();
-                self.stream.upload_phase(&problem.tables().phase);
+                self.stream
+                    .upload_phase(&problem.tables().phase, &problem.tables().x);
                 self.timing.upload += sec(t0.elapsed());
                 let coeffs = problem.tables().coeffs;
                 self.run_group(problem, batch, &pipe, &coeffs, None, cap, &mut out)?;
@@ -369,7 +370,7 @@ impl Engine for GpuEngine {
                 for (tau, idx) in groups {
                     let t0 = Instant::now();
                     let tables = problem.tables_for(tau)?;
-                    self.stream.upload_phase(&tables.phase);
+                    self.stream.upload_phase(&tables.phase, &tables.x);
                     let coeffs = tables.coeffs;
                     self.timing.upload += sec(t0.elapsed());
                     self.run_group(problem, batch, &pipe, &coeffs, Some(&idx), cap, &mut out)?;

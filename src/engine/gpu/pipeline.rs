@@ -89,8 +89,10 @@ pub struct Params {
     pub pad0: u32,
     /// Time step, s.
     pub dt: f32,
+    /// Gain of the start term `o_d = c (y0_d - g_d)` (0: the paper form).
+    pub offset_gain: f32,
     /// Padding.
-    pub pad1: [f32; 3],
+    pub pad1: [f32; 2],
     /// `p00 p01 p10 p11`.
     pub c0: [f32; 4],
     /// `a0 a1 b0 b1`.
@@ -125,6 +127,7 @@ impl Params {
         p.goal_mode = per_rollout_goals as u32;
         p.scale_mode = problem.goal_offset_scale() as u32;
         p.dt = problem.dt() as f32;
+        p.offset_gain = problem.tables().offset_gain;
         p.c0.copy_from_slice(&coeffs[0..4]);
         p.c1.copy_from_slice(&coeffs[4..8]);
         for (d, (&y, &g)) in problem.y0().iter().zip(problem.goal()).enumerate() {

@@ -100,9 +100,10 @@ impl Stream {
         }
     }
 
-    /// Writes the phase table (growing its buffer when needed).
-    pub fn upload_phase(&mut self, phase: &[f32]) {
-        let bytes = (phase.len() * 4) as u64;
+    /// Writes the phase table `B` followed by the phases `x_k` (growing the buffer when
+    /// needed); the shader reads `x_k` at `(steps + 1) D J + k`.
+    pub fn upload_phase(&mut self, phase: &[f32], x: &[f32]) {
+        let bytes = ((phase.len() + x.len()) * 4) as u64;
         let fits = matches!(&self.phase, Some((_, cap)) if *cap >= bytes);
         if !fits {
             let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
@@ -112,6 +113,9 @@ impl Stream {
             self.ctx
                 .queue
                 .write_buffer(b, 0, bytemuck::cast_slice(phase));
+            self.ctx
+                .queue
+                .write_buffer(b, (phase.len() * 4) as u64, bytemuck::cast_slice(x));
         }
     }
 
