@@ -12,10 +12,12 @@
 //! limit margin = min_{k,d} min(q_kd - lo_d, hi_d - q_kd)                        (rad, < 0: violated)
 //! naturalness  = |L^-1 (s - mu)|                   (crate::task::Naturalness)
 //! goal error   = max_d |q_{steps,d} - g_d|          (the engines' `joint` objective)
+//! hit velocity = J_pos(q_k*) qdot_k*                 ball: tip velocity at the closest sample k*
 //! ```
 //!
 //! A style is **feasible** when its rollout stays finite and the limit margin is `>= 0`;
-//! it **meets** the target when it is feasible and hits (`miss <= radius`) or clears
+//! it **meets** the target when it is feasible and hits (`miss <= radius`, and the hit
+//! velocity meets the ball's [`crate::task::HitVelocity`] when it has one) or clears
 //! (`clearance >= margin`). A rollout that fails (non-finite state) gives a diverged
 //! [`Measures`] with limit margin `-inf` and NaN task measures; in JSON every non-finite
 //! number is written as `null`.
@@ -92,6 +94,16 @@ pub fn limit_margin<Q: AsRef<[f64]>>(limits: &[(f64, f64)], postures: &[Q]) -> f
         .fold(f64::INFINITY, f64::min)
 }
 
+/// The tip velocity `J_pos(q) qdot` (m/s, base frame) of posture `q` moving at `qdot`.
+pub fn tip_velocity(arm: &Arm, q: &[f64], qdot: &[f64]) -> [f64; 3] {
+    let jp = arm.position_jacobian(q);
+    let mut v = [0.0; 3];
+    for (i, vi) in v.iter_mut().enumerate() {
+        *vi = qdot.iter().enumerate().map(|(d, w)| jp[(i, d)] * w).sum();
+    }
+    v
+}
+
 /// Final goal error `max_d |q_{steps,d} - g_d|` of a trajectory (0 when it is empty).
 pub fn goal_error(trajectory: &Trajectory, goal: &[f64]) -> f64 {
     if trajectory.is_empty() {
@@ -127,6 +139,18 @@ pub struct Measures {
         serialize_with = "ser_opt_finite"
     )]
     pub miss_time: Option<f64>,
+    /// Ball: the tip velocity at the closest sample, m/s (`J_pos(q) qdot` there).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hit_velocity: Option<[f64; 3]>,
+    /// Ball: its norm, the tip speed at the closest sample, m/s.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser_opt_finite"
+    )]
+    pub hit_speed: Option<f64>,
+    /// Ball with a velocity or speed constraint: whether the hit velocity meets it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub velocity_met: Option<bool>,
     /// Obstacle: clearance >= margin.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cleared: Option<bool>,
@@ -186,9 +210,10 @@ impl Measures {
         self.miss_time.or(self.clearance_time)
     }
 
-    /// Whether the task part is met (hit or cleared), feasibility aside.
+    /// Whether the task part is met (hit, with its velocity constraint if any, or
+    /// cleared), feasibility aside.
     pub fn task_met(&self) -> bool {
-        self.hit.or(self.cleared).unwrap_or(false)
+        self.hit.or(self.cleared).unwrap_or(false) && self.velocity_met != Some(false)
     }
 
     /// The measures of `motion` (`None`: its rollout failed) against `target`, for a style
@@ -212,13 +237,31 @@ impl Measures {
             Some(o) => (o.measure, o.time, o.met),
             None => (f64::NAN, f64::NAN, false),
         };
-        let met = feasible && task_met;
+        let (mut hit_velocity, mut velocity_met) = (None, None);
+        if let (Target::Ball(b), Some(m), Some(k)) =
+            (target, motion, outcome.and_then(|o| o.index))
+        {
+            let tr = &m.trajectory;
+            let dn = tr.dofs();
+            let v = tip_velocity(arm, tr.position(k), &tr.velocities[k * dn..(k + 1) * dn]);
+            hit_velocity = Some(v);
+            velocity_met = b.hit_velocity.map(|c| c.met(v));
+        }
+        if let Target::Ball(b) = target {
+            if b.hit_velocity.is_some() && velocity_met.is_none() {
+                velocity_met = Some(false);
+            }
+        }
+        let met = feasible && task_met && velocity_met != Some(false);
         let ball = matches!(target, Target::Ball(_));
         Measures {
             met,
             hit: ball.then_some(task_met),
             miss_distance: ball.then_some(measure),
             miss_time: ball.then_some(time),
+            hit_velocity,
+            hit_speed: hit_velocity.map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()),
+            velocity_met,
             cleared: (!ball).then_some(task_met),
             clearance: (!ball).then_some(measure),
             clearance_time: (!ball).then_some(time),

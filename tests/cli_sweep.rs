@@ -199,6 +199,7 @@ fn hit_writes_result_csv_and_plots_and_is_confirmed_on_the_reference() {
         position: c,
         radius: 0.02,
         window: None,
+        hit_velocity: None,
     })
     .evaluate(&m.trajectory.t, &m.elbow, &m.tip);
     assert!(o.measure <= 1e-3 && o.met, "reference miss {}", o.measure);

@@ -72,6 +72,7 @@ fn swing_demos_hit_their_balls_from_their_own_styles() {
                 position: [p[0], p[1], p[2]],
                 radius: 0.01,
                 window: None,
+                hit_velocity: None,
             })
         })
         .collect();

@@ -52,6 +52,7 @@ fn reference(p: &Problem, style: &[f32], tau: f64) -> (f64, f64, f64) {
                 position: b.position,
                 radius: b.radius,
                 window: b.window,
+                hit_velocity: None,
             };
             let m = task::ball::miss(&ball, &tr.t, &tips);
             (m.distance, m.time, margin)

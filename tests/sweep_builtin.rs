@@ -102,6 +102,7 @@ fn balls_in_the_hitting_region_are_hit_within_a_millimetre() {
             position: p,
             radius: 0.02,
             window: None,
+            hit_velocity: None,
         });
         let res = sweep::sweep(
             &mut engine,
@@ -272,6 +273,7 @@ fn unreachable_targets_are_reported_quickly_with_true_measures() {
         position: [1.5, -0.3, -0.2],
         radius: 0.02,
         window: None,
+        hit_velocity: None,
     });
     let res = sweep::sweep(
         &mut engine,

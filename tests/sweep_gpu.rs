@@ -77,6 +77,7 @@ fn gpu_and_cpu_sweeps_agree_on_the_best_style() {
         position: m.tip[m.tip.len() * 2 / 5],
         radius: 0.02,
         window: None,
+        hit_velocity: None,
     });
     let mut cfg = SweepConfig {
         samples: 2048,

@@ -90,6 +90,7 @@ fn balls_between_demos_are_hit_within_a_millimetre_and_confirmed_on_the_referenc
             position: m.tip[k],
             radius: 0.02,
             window: None,
+            hit_velocity: None,
         });
         let res = sweep::sweep(
             &mut engine,
@@ -138,6 +139,7 @@ fn same_seed_same_result() {
         position: [2.0, 0.3, -0.2],
         radius: 0.02,
         window: None,
+        hit_velocity: None,
     });
     let a = sweep::sweep(
         &mut engine,
@@ -212,6 +214,7 @@ fn reported_engine_rollouts_are_the_scored_ones() {
         position: m.tip[m.tip.len() / 3],
         radius: 0.01,
         window: None,
+        hit_velocity: None,
     });
     let mut eng = Counting {
         inner: CpuEngine::new(),
@@ -304,6 +307,7 @@ fn a_time_window_without_samples_is_reported_not_an_error() {
         position: [0.4, -0.2, -0.3],
         radius: 0.02,
         window: Some((5.0, 6.0)),
+        hit_velocity: None,
     });
     let mut engine = CpuEngine::new();
     let res = sweep::sweep(

@@ -20,7 +20,8 @@ fn examples_parse() {
         vec![Target::Ball(Ball {
             position: [0.3647, -0.4216, -0.2916],
             radius: 0.01,
-            window: None
+            window: None,
+            hit_velocity: None
         })]
     );
     let o = load(format!("{root}/examples/obstacle.json")).unwrap();
@@ -41,7 +42,8 @@ fn examples_parse() {
         Target::Ball(Ball {
             position: [0.40, -0.30, -0.20],
             radius: 0.02,
-            window: Some((0.2, 0.6))
+            window: Some((0.2, 0.6)),
+            hit_velocity: None
         })
     );
     match &all[1] {

@@ -125,6 +125,7 @@ pub fn target(model: &Model, arm: &Arm, kind: WorkloadKind) -> Option<Target> {
             position: arm.fk(&mid).tip,
             radius: 0.05,
             window: None,
+            hit_velocity: None,
         })),
         WorkloadKind::Obstacle => {
             let tip = arm.fk(&mid).tip;

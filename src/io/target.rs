@@ -9,7 +9,10 @@
 //! ```
 //!
 //! * `ball`: `position` (3 finite numbers) and `radius` (> 0) required; `window`
-//!   (`[t0, t1]`, `0 <= t0 <= t1`) optional.
+//!   (`[t0, t1]`, `0 <= t0 <= t1`) optional. Optionally the tip velocity at the closest
+//!   approach ([`crate::task::HitVelocity`]): `velocity` (`[vx, vy, vz]`, m/s) with
+//!   `velocity_tolerance` (> 0, m/s, required with `velocity` and only with it), or
+//!   `speed` (`[min, max]`, `0 <= min <= max`, m/s); not both.
 //! * `obstacle`: `height` and `footprint` (`min`, `max`: 2 numbers each, `min < max`)
 //!   required; `floor` (< height, default -1.45, [`crate::task::obstacle::DEFAULT_FLOOR`])
 //!   and `margin` (>= 0, default 0) optional.
@@ -19,7 +22,7 @@
 //! give [`Error::Parse`] naming the field, e.g. `field "[1].ball.radius"`.
 
 use crate::task::obstacle::DEFAULT_FLOOR;
-use crate::task::{Ball, Obstacle, Target};
+use crate::task::{Ball, HitVelocity, Obstacle, Target};
 use crate::{Error, Result};
 use serde_json::{Map, Value};
 use std::path::{Path, PathBuf};
@@ -190,7 +193,18 @@ impl Ctx {
         }
         if let Some(b) = m.get("ball") {
             let f = join(prefix, "ball");
-            let b = self.object(b, &f, &["position", "radius", "window"])?;
+            let b = self.object(
+                b,
+                &f,
+                &[
+                    "position",
+                    "radius",
+                    "window",
+                    "velocity",
+                    "velocity_tolerance",
+                    "speed",
+                ],
+            )?;
             let position = self.array::<3>(b.get("position"), &join(&f, "position"))?;
             let radius = self.number(b.get("radius"), &join(&f, "radius"))?;
             if radius <= 0.0 {
@@ -214,10 +228,12 @@ impl Ctx {
                     Some((t0, t1))
                 }
             };
+            let hit_velocity = self.hit_velocity(b, &f)?;
             return Ok(Target::Ball(Ball {
                 position,
                 radius,
                 window,
+                hit_velocity,
             }));
         }
         let o = m.get("obstacle").expect("one key, not ball");
@@ -272,6 +288,58 @@ impl Ctx {
     }
 }
 
+impl Ctx {
+    /// The optional `velocity` + `velocity_tolerance` or `speed` of a ball object `b`
+    /// (field prefix `f`).
+    fn hit_velocity(&self, b: &Map<String, Value>, f: &str) -> Result<Option<HitVelocity>> {
+        let present = |k: &str| !matches!(b.get(k), None | Some(Value::Null));
+        let (vel, tol, speed) = (
+            present("velocity"),
+            present("velocity_tolerance"),
+            present("speed"),
+        );
+        if vel && speed {
+            return Err(self.err(
+                &join(f, "speed"),
+                "give either `velocity` (with `velocity_tolerance`) or `speed`, not both",
+            ));
+        }
+        if tol && !vel {
+            return Err(self.err(
+                &join(f, "velocity_tolerance"),
+                "only allowed together with `velocity` ([vx, vy, vz], m/s)",
+            ));
+        }
+        if vel {
+            let velocity = self.array::<3>(b.get("velocity"), &join(f, "velocity"))?;
+            let tf = join(f, "velocity_tolerance");
+            if !tol {
+                return Err(self.err(&tf, "missing (required with `velocity`, m/s, > 0)"));
+            }
+            let tolerance = self.number(b.get("velocity_tolerance"), &tf)?;
+            if tolerance <= 0.0 {
+                return Err(self.err(&tf, format!("must be > 0 (m/s), got {tolerance}")));
+            }
+            return Ok(Some(HitVelocity::Velocity {
+                velocity,
+                tolerance,
+            }));
+        }
+        if speed {
+            let sf = join(f, "speed");
+            let [min, max] = self.array::<2>(b.get("speed"), &sf)?;
+            if min < 0.0 || max < min || max <= 0.0 {
+                return Err(self.err(
+                    &sf,
+                    format!("expected [min, max] with 0 <= min <= max, max > 0 (m/s), got [{min}, {max}]"),
+                ));
+            }
+            return Ok(Some(HitVelocity::Speed { min, max }));
+        }
+        Ok(None)
+    }
+}
+
 fn kind(v: &Value) -> &'static str {
     match v {
         Value::Null => "null",
@@ -300,11 +368,22 @@ mod tests {
     fn a_serialised_target_parses_back_to_itself() {
         let text = r#"[{"ball": {"position": [0.45, -0.3, -0.05], "radius": 0.02, "window": [0.2, 0.9]}},
             {"ball": {"position": [0.1, 0.2, 0.3], "radius": 0.01}},
+            {"ball": {"position": [0.1, 0.2, 0.3], "radius": 0.01, "velocity": [1.0, 0.5, 0.0], "velocity_tolerance": 0.3}},
+            {"ball": {"position": [0.1, 0.2, 0.3], "radius": 0.01, "speed": [1.0, 2.5]}},
             {"obstacle": {"height": -0.1, "floor": -1.2, "footprint": {"min": [0.25, -0.15], "max": [0.4, 0.05]}, "margin": 0.02}}]"#;
         let targets = parse_str(text, "t.json").unwrap();
         let back = serde_json::to_string(&targets).unwrap();
         assert_eq!(parse_str(&back, "back.json").unwrap(), targets);
-        let objective = crate::engine::Objective::from(&targets[2]);
+        assert_eq!(
+            targets[3],
+            Target::Ball(Ball {
+                position: [0.1, 0.2, 0.3],
+                radius: 0.01,
+                window: None,
+                hit_velocity: Some(HitVelocity::Speed { min: 1.0, max: 2.5 }),
+            })
+        );
+        let objective = crate::engine::Objective::from(&targets[4]);
         assert_eq!(
             objective,
             crate::engine::Objective::Obstacle(crate::engine::ObstacleSpec {
@@ -314,5 +393,23 @@ mod tests {
                 margin: 0.02,
             })
         );
+    }
+
+    #[test]
+    fn velocity_fields_are_checked_strictly() {
+        let bad = |body: &str, field: &str| {
+            let text = format!(r#"{{"ball": {{"position": [0, 0, 0], "radius": 0.01, {body}}}}}"#);
+            let e = parse_str(&text, "t.json").unwrap_err().to_string();
+            assert!(e.contains(field), "{body}: {e}");
+        };
+        bad(r#""velocity": [1, 0, 0]"#, "ball.velocity_tolerance");
+        bad(r#""velocity": [1, 0], "velocity_tolerance": 0.1"#, "ball.velocity");
+        bad(r#""velocity": [1, 0, 0], "velocity_tolerance": 0"#, "ball.velocity_tolerance");
+        bad(r#""velocity_tolerance": 0.1"#, "ball.velocity_tolerance");
+        bad(r#""speed": [2, 1]"#, "ball.speed");
+        bad(r#""speed": [-1, 1]"#, "ball.speed");
+        bad(r#""speed": [1, 2], "velocity": [1, 0, 0], "velocity_tolerance": 0.1"#, "ball.speed");
+        bad(r#""speed": "fast""#, "ball.speed");
+        bad(r#""velocity": [1, 0, "x"], "velocity_tolerance": 0.1"#, "ball.velocity[2]");
     }
 }

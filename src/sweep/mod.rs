@@ -10,16 +10,19 @@
 //! 3. **Polish** ([`polish`]): for a ball, Gauss-Newton on `s` from every mode, using the
 //!    exact affine form `q_k(s) = base_k + gain_k s` (fixed goal and tau) and the arm's
 //!    position Jacobian, so the residual `tip(q_k*(s)) - c` at the closest sample `k*` and
-//!    its derivative are exact; it drives the miss to <= 1 mm wherever a hit exists. For an
-//!    obstacle, from every clearing mode, the most natural style that still clears with
-//!    the margin ([`natural`], in whitened style space).
+//!    its derivative are exact; it drives the miss to <= 1 mm wherever a hit exists. Then,
+//!    from every hit, the most natural style that still hits with `miss <= 0.9 radius`
+//!    within the joint limits (and the ball's velocity/speed constraint) ([`natural_hit`],
+//!    SQP in whitened style space). For an obstacle, from every clearing mode, the most
+//!    natural style that still clears with the margin ([`natural`], in whitened style
+//!    space).
 //!
 //! The cost that orders candidates is [`objective::cost`]. Every reported measure is
 //! recomputed on the f64 reference path ([`crate::measure`]), not taken from the f32
-//! engine. Among the polished candidates the best ([`rank`]) is, for a ball: a feasible
-//! hit with miss <= 1 mm if any (the most natural of those), else a feasible hit, else the
-//! smallest cost; for an obstacle: the most natural feasible clearing style, else the
-//! smallest cost. Before searching, the workspace bound of [`reach`] is checked; an
+//! engine. Among the polished candidates the best ([`rank`]) is the most natural style that
+//! meets the target (for a ball: feasible, hit, velocity met), else the smallest
+//! violation. The radius is the user's tolerance: a small ball asks for a precise hit, a
+//! larger one lets the style move towards the demonstrations' mean. Before searching, the workspace bound of [`reach`] is checked; an
 //! unreachable target gets a reduced search. Settings are in [`config`], the result types
 //! in [`report`].
 //!
@@ -30,6 +33,7 @@ pub mod config;
 pub mod cover;
 pub mod lowdisc;
 pub mod natural;
+pub mod natural_hit;
 pub mod objective;
 pub mod polish;
 pub mod rank;
@@ -43,7 +47,6 @@ pub mod scorer;
 use std::time::Instant;
 
 pub use config::{default_setup, SweepConfig, DEFAULT_SAMPLES, UNREACHABLE_SAMPLES};
-pub use rank::EXACT_HIT;
 pub use reach::{reach_bound, unreachable_reason};
 pub use report::{SetupReport, StageReport, StyleReport, SweepResult, FORMAT_VERSION};
 pub use scorer::Progress;
@@ -122,7 +125,10 @@ pub fn sweep(
 
     let stages = vec![covered, refined.report, polished.report];
     let best = polished.top[0].clone();
+    let naturalness_demos = run.stats.demo_range(&model.styles);
     Ok(SweepResult {
+        naturalness_outside_demos: naturalness_demos.outside(best.measures.naturalness),
+        naturalness_demos,
         format_version: FORMAT_VERSION,
         target: target.clone(),
         met: best.measures.met,

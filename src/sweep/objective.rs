@@ -18,7 +18,10 @@
 //! per metre of missing clearance and `SAFETY = 1e-4 m` (0.1 mm kept in hand so that a
 //! style found on the f32 engines at the boundary still clears on the f64 reference).
 //! A style **meets** the target when it is feasible (`m_q >= 0`, not diverged) and hits
-//! (`d <= radius`) or clears (`c >= m`).
+//! (`d <= radius`) or clears (`c >= m`). The engines score the miss only: a ball's
+//! velocity or speed constraint ([`crate::task::HitVelocity`]) is not part of this cost;
+//! it enters in the polish ([`super::natural_hit`]) and the f64 verdict
+//! ([`crate::measure`]).
 
 use crate::engine::Score;
 use crate::task::Target;
@@ -31,6 +34,9 @@ pub const W_NAT: f64 = 1e-4;
 pub const FAIL: f64 = 1e3;
 /// Weight of missing clearance, per metre.
 pub const W_CLEAR: f64 = 1e3;
+/// Weight of a violated hit-velocity constraint in the ranking of failing ball styles,
+/// metres per m/s (the f32 engines' cost scores the miss only; see [`super::rank`]).
+pub const W_VELOCITY: f64 = 0.1;
 /// Clearance kept in hand above the margin while searching, metres.
 pub const SAFETY: f64 = 1e-4;
 
@@ -91,6 +97,7 @@ mod tests {
             position: [0.0; 3],
             radius,
             window: None,
+            hit_velocity: None,
         })
     }
 

@@ -16,7 +16,14 @@
 //!   little as possible. For the ball, `r = tip(q_k*(s)) - c` at the sample `k*` of
 //!   closest approach: `q_k(s) = base_k + gain_k s` is exactly affine in `s` at fixed goal
 //!   and tau ([`crate::rollout::affine`]), so `J = J_pos(q_k*) gain_k*` is exact. It drives
-//!   the miss to <= 1 mm wherever a hit exists.
+//!   the miss to <= 1 mm wherever a hit exists. From every such hit the **most natural
+//!   hit** ([`super::natural_hit`]) then minimises the naturalness subject to
+//!   `miss <= 0.9 radius`, the joint limits and the ball's velocity/speed constraint (an
+//!   SQP on the same affine form). Both the Gauss-Newton point and the most natural hit
+//!   join the pool, so the ranking ([`super::rank`]: the most natural style that meets
+//!   the target) never does worse than the plain Gauss-Newton hit. The f32 engines' cover
+//!   and refine score only the miss; a velocity constraint enters here and in the f64
+//!   verdict ([`crate::measure`]).
 //! * **Obstacle: the most natural clearing style** from every clearing mode
 //!   ([`super::natural`], in whitened style space), scored on the engine; a style counts
 //!   as clearing when it meets the target with `clearance >= margin + SAFETY`.
@@ -29,6 +36,7 @@ use std::time::Instant;
 
 use super::cem::Candidate;
 use super::natural::{self, NaturalOptions};
+use super::natural_hit::{self, HitOptions, HitProblem};
 use super::objective;
 use super::rank;
 use super::region::Region;
@@ -225,6 +233,11 @@ pub fn polish(
                 setup.steps,
             )?;
             let (k0, k1) = run.problem.k_window();
+            let vel = match b.hit_velocity {
+                Some(_) => Some(natural_hit::affine_velocities(model, setup)?),
+                None => None,
+            };
+            let hit_opts = HitOptions::default();
             for (idx, m) in modes.iter().enumerate() {
                 progress(Progress {
                     stage: "polish",
@@ -246,7 +259,20 @@ pub fn polish(
                 )?;
                 rollouts += rep.evaluations;
                 if rep.x.iter().all(|v| v.is_finite()) {
+                    let hp = HitProblem {
+                        positions: &aff,
+                        velocities: vel.as_ref(),
+                        arm,
+                        ball: b,
+                        window: (k0 as usize, k1 as usize),
+                        stats: &run.stats,
+                    };
+                    let nat = natural_hit::most_natural_hit(&hp, &rep.x, &hit_opts)?;
+                    rollouts += nat.evaluations;
                     pool.push((rep.x, "polish"));
+                    if nat.feasible {
+                        pool.push((nat.style, "polish"));
+                    }
                 }
             }
         }

@@ -4,14 +4,16 @@
 //! Key `(class, value)`, smaller first:
 //!
 //! ```text
-//! ball:     class 0  feasible hit with miss <= EXACT_HIT   value: naturalness
-//!           class 1  feasible hit                          value: miss
-//!           class 2  the rest                              value: miss + W_LIMIT max(0, -m_q)
+//! ball:     class 0  met (feasible, hit, velocity met)     value: naturalness
+//!           class 1  the rest                              value: max(0, miss - r) + W_LIMIT max(0, -m_q) + W_VEL v
 //! obstacle: class 0  feasible and cleared                  value: naturalness
 //!           class 1  the rest                              value: max(0, margin - c) + W_LIMIT max(0, -m_q)
 //! ```
 //!
-//! (`m_q` the limit margin; a NaN margin counts as an infinite violation.) The sort is
+//! (`m_q` the limit margin, a NaN margin counting as an infinite violation; `v` the
+//! violation of the ball's velocity constraint in m/s, `W_VEL` =
+//! [`objective::W_VELOCITY`].) The ball's class 0 is the most-natural-hit rule: among the
+//! styles that meet the target, the most natural wins, however close to the radius. The sort is
 //! stable; then [`distinct_top`] ([`super::cem::select_distinct`] in that order) keeps up
 //! to `K` styles pairwise [`super::cem::CemOptions::min_distance`] apart.
 
@@ -24,9 +26,6 @@ use crate::engine::RolloutSetup;
 use crate::measure::{self, Measures, Motion};
 use crate::model::Model;
 use crate::task::{Naturalness, Target};
-
-/// A polished ball hit is "exact" when the miss is at most this (metres).
-pub const EXACT_HIT: f64 = 1e-3;
 
 /// One measured candidate: its report and its reference motion (`None`: the rollout
 /// failed).
@@ -90,14 +89,22 @@ pub fn rank_key(target: &Target, m: &Measures) -> (u8, f64) {
     };
     let fix = |v: f64| if v.is_nan() { f64::INFINITY } else { v };
     match target {
-        Target::Ball(_) => {
+        Target::Ball(b) => {
             let miss = fix(m.miss_distance.unwrap_or(f64::INFINITY));
-            if m.met && miss <= EXACT_HIT {
+            if m.met {
                 (0, m.naturalness)
-            } else if m.met {
-                (1, miss)
             } else {
-                (2, miss + objective::W_LIMIT * viol)
+                let vel = match (b.hit_velocity, m.hit_velocity) {
+                    (Some(c), Some(v)) => c.violations(v, 0.0).iter().map(|g| g.max(0.0)).sum(),
+                    (Some(_), None) => f64::INFINITY,
+                    _ => 0.0,
+                };
+                (
+                    1,
+                    (miss - b.radius).max(0.0)
+                        + objective::W_LIMIT * viol
+                        + objective::W_VELOCITY * vel,
+                )
             }
         }
         Target::Obstacle(o) => {

@@ -7,7 +7,7 @@
 use super::region::Region;
 use crate::engine::{BackendInfo, RolloutSetup};
 use crate::measure::{Measures, Motion};
-use crate::task::Target;
+use crate::task::{DemoRange, Target};
 
 /// Result file format version.
 pub const FORMAT_VERSION: u32 = 1;
@@ -79,6 +79,11 @@ pub struct SweepResult {
     pub unreachable_reason: Option<String>,
     /// The best style.
     pub best: StyleReport,
+    /// The naturalness of the demonstrations' own styles, `{min, max}`
+    /// ([`crate::task::DemoRange`]).
+    pub naturalness_demos: DemoRange,
+    /// Whether the best style's naturalness is above that range.
+    pub naturalness_outside_demos: bool,
     /// The best style's f64 reference motion, as measured (`None` when its rollout
     /// failed); not written to JSON.
     #[serde(skip)]

@@ -2,6 +2,18 @@
 //! time lies in the window `[t0, t1]` (all samples without a window), its time, and
 //! hit when `miss <= radius`. Ties go to the first sample; no counted sample gives
 //! `+inf` with time NaN.
+//!
+//! Optionally the racket (tip) velocity at the moment of closest approach is constrained
+//! ([`HitVelocity`]): with `v = J_pos(q_k*) qdot_k*` the tip velocity at the closest
+//! sample `k*` (from the f64 rollout's joint velocities),
+//!
+//! ```text
+//! velocity v* with tolerance e : |v - v*| <= e          (m/s)
+//! speed [a, b]                 : a <= |v| <= b          (m/s)
+//! ```
+//!
+//! [`HitVelocity::violations`] writes both as constraints `g_i(v) <= 0`, the form the
+//! polish linearises ([`crate::sweep::polish`]).
 
 /// A ball of radius `radius` (m) centred at `position` (m, base frame).
 #[derive(Clone, Debug, PartialEq)]
@@ -12,6 +24,67 @@ pub struct Ball {
     pub radius: f64,
     /// Optional time window `(t0, t1)`, seconds, `t0 <= t1`, inclusive.
     pub window: Option<(f64, f64)>,
+    /// Optional constraint on the tip velocity at the closest sample.
+    pub hit_velocity: Option<HitVelocity>,
+}
+
+/// A constraint on the tip (racket) velocity at the moment of closest approach.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum HitVelocity {
+    /// `|v - velocity| <= tolerance` (m/s, base frame; tolerance > 0).
+    Velocity {
+        /// The wanted tip velocity, m/s.
+        velocity: [f64; 3],
+        /// Allowed distance from it, m/s (> 0).
+        tolerance: f64,
+    },
+    /// `min <= |v| <= max` (m/s, `0 <= min <= max`).
+    Speed {
+        /// Lowest speed, m/s.
+        min: f64,
+        /// Highest speed, m/s.
+        max: f64,
+    },
+}
+
+impl HitVelocity {
+    /// The constraint values `g_i(v)` (m/s), each met when `<= 0`; `safety` (m/s) is
+    /// kept in hand (each bound tightened by it). One value for a velocity, two (lower,
+    /// upper) for a speed.
+    pub fn violations(&self, v: [f64; 3], safety: f64) -> Vec<f64> {
+        match *self {
+            HitVelocity::Velocity {
+                velocity,
+                tolerance,
+            } => vec![norm(sub(v, velocity)) - (tolerance - safety)],
+            HitVelocity::Speed { min, max } => {
+                let sp = norm(v);
+                vec![(min + safety) - sp, sp - (max - safety)]
+            }
+        }
+    }
+
+    /// Whether `v` meets the constraint (no safety).
+    pub fn met(&self, v: [f64; 3]) -> bool {
+        self.violations(v, 0.0).iter().all(|g| *g <= 0.0)
+    }
+
+    /// The safety margin the polish keeps in hand (m/s): 10 % of the tolerance for a
+    /// velocity, 10 % of the half-width of the interval for a speed.
+    pub fn safety(&self) -> f64 {
+        match *self {
+            HitVelocity::Velocity { tolerance, .. } => 0.1 * tolerance,
+            HitVelocity::Speed { min, max } => 0.05 * (max - min),
+        }
+    }
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn norm(a: [f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
 /// The result of [`miss`].
@@ -67,6 +140,7 @@ mod tests {
             position: [0.0; 3],
             radius: 0.05,
             window: None,
+            hit_velocity: None,
         };
         let m = miss(&b, &times, &tip);
         assert!((m.distance - 0.1).abs() < 1e-12);
@@ -86,5 +160,20 @@ mod tests {
             ..b
         };
         assert_eq!(miss(&none, &times, &tip).distance, f64::INFINITY);
+    }
+
+    #[test]
+    fn velocity_and_speed_constraints() {
+        let v = HitVelocity::Velocity {
+            velocity: [1.0, 0.0, 0.0],
+            tolerance: 0.5,
+        };
+        assert!(v.met([1.3, 0.3, 0.0]));
+        assert!(!v.met([1.0, 0.6, 0.0]));
+        assert!((v.violations([1.0, 0.6, 0.0], 0.05)[0] - 0.15).abs() < 1e-12);
+        let s = HitVelocity::Speed { min: 1.0, max: 2.0 };
+        assert!(s.met([0.0, 1.5, 0.0]) && !s.met([0.0, 0.5, 0.0]) && !s.met([3.0, 0.0, 0.0]));
+        let g = s.violations([0.0, 0.0, 1.5], 0.1);
+        assert!((g[0] + 0.4).abs() < 1e-12 && (g[1] + 0.4).abs() < 1e-12);
     }
 }

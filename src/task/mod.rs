@@ -6,7 +6,9 @@
 //! the initial one included; ties go to the first sample.
 //!
 //! * [`ball::Ball`]: miss distance `min_k |tip_k - c|` (within the optional time window);
-//!   hit when `<= radius`.
+//!   hit when `<= radius`. An optional [`HitVelocity`] constrains the tip velocity at the
+//!   closest sample; it needs the arm's Jacobian and is checked in [`crate::measure`]
+//!   ([`Target::evaluate`] measures the miss only).
 //! * [`obstacle::Obstacle`]: clearance = the lowest height above the box top of the
 //!   forearm segment elbow->tip (tip included), counting only the part of the segment over
 //!   the footprint; `+inf` when nothing ever passes over it; cleared when `>= margin`.
@@ -15,7 +17,8 @@
 //!
 //! The motion-level measures that combine these (and the joint-limit margin) are in
 //! [`crate::measure`]. A [`Target`] serialises to the target-file format that
-//! [`crate::io::target`] reads (`{"ball": {"position": .., "radius": .., "window": ..}}`
+//! [`crate::io::target`] reads (`{"ball": {"position": .., "radius": .., "window": ..,
+//! "velocity": .., "velocity_tolerance": .., "speed": ..}}`
 //! or `{"obstacle": {"height": .., "floor": .., "footprint": {"min": .., "max": ..},
 //! "margin": ..}}`).
 
@@ -23,8 +26,8 @@ pub mod ball;
 pub mod naturalness;
 pub mod obstacle;
 
-pub use ball::Ball;
-pub use naturalness::Naturalness;
+pub use ball::{Ball, HitVelocity};
+pub use naturalness::{DemoRange, Naturalness};
 pub use obstacle::Obstacle;
 
 /// A task target, all coordinates in metres in the arm's base frame.
@@ -95,6 +98,12 @@ impl serde::Serialize for Target {
                 radius: f64,
                 #[serde(skip_serializing_if = "Option::is_none")]
                 window: Option<(f64, f64)>,
+                #[serde(skip_serializing_if = "Option::is_none")]
+                velocity: Option<[f64; 3]>,
+                #[serde(skip_serializing_if = "Option::is_none")]
+                velocity_tolerance: Option<f64>,
+                #[serde(skip_serializing_if = "Option::is_none")]
+                speed: Option<(f64, f64)>,
             },
             Obstacle {
                 height: f64,
@@ -109,11 +118,28 @@ impl serde::Serialize for Target {
             max: &'a [f64; 2],
         }
         let file = match self {
-            Target::Ball(b) => File::Ball {
-                position: &b.position,
-                radius: b.radius,
-                window: b.window,
-            },
+            Target::Ball(b) => {
+                let (mut velocity, mut velocity_tolerance, mut speed) = (None, None, None);
+                match b.hit_velocity {
+                    Some(HitVelocity::Velocity {
+                        velocity: v,
+                        tolerance,
+                    }) => {
+                        velocity = Some(v);
+                        velocity_tolerance = Some(tolerance);
+                    }
+                    Some(HitVelocity::Speed { min, max }) => speed = Some((min, max)),
+                    None => {}
+                }
+                File::Ball {
+                    position: &b.position,
+                    radius: b.radius,
+                    window: b.window,
+                    velocity,
+                    velocity_tolerance,
+                    speed,
+                }
+            }
             Target::Obstacle(o) => File::Obstacle {
                 height: o.height,
                 floor: o.floor,

@@ -15,6 +15,11 @@
 //! has identity covariance over the demonstrations, `d(s) = |u|`, and `s = mu + L u`
 //! ([`Naturalness::unwhiten`]) maps back; the sweep searches in these coordinates. This is
 //! the one type for these statistics in the crate.
+//!
+//! [`DemoRange`] is the range `[min_m d(s_m), max_m d(s_m)]` of the demonstrations' own
+//! styles `s_m`; every result reports a style's naturalness next to it and flags a style
+//! with `d(s) > max` as outside the demos' range (a style more typical than every demo,
+//! `d(s) < min`, is not flagged: it is closer to their mean than any of them).
 
 use crate::{Error, Result};
 use nalgebra::{DMatrix, DVector};
@@ -183,6 +188,39 @@ impl Naturalness {
     }
 }
 
+/// The naturalness of the demonstrations' own styles: `[min, max]`.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct DemoRange {
+    /// The smallest naturalness of a demonstration's style.
+    pub min: f64,
+    /// The largest.
+    pub max: f64,
+}
+
+impl DemoRange {
+    /// Whether a naturalness `n` is outside the range, i.e. `n > max` (or not finite).
+    pub fn outside(&self, n: f64) -> bool {
+        !(n <= self.max)
+    }
+
+    /// `"demos 0.60-3.40"`.
+    pub fn label(&self) -> String {
+        format!("demos {:.2}-{:.2}", self.min, self.max)
+    }
+}
+
+impl Naturalness {
+    /// The [`DemoRange`] of `styles` (the demonstrations' styles these statistics were
+    /// made from; each of length J, panics otherwise). Empty: `[inf, -inf]`.
+    pub fn demo_range<S: AsRef<[f64]>>(&self, styles: &[S]) -> DemoRange {
+        let d: Vec<f64> = styles.iter().map(|s| self.distance(s.as_ref())).collect();
+        DemoRange {
+            min: d.iter().copied().fold(f64::INFINITY, f64::min),
+            max: d.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -204,6 +242,10 @@ mod tests {
         let d = n.distance(&[0.0, 2.0]);
         assert!((d - (4.0f64 / 2.0).sqrt()).abs() < 1e-5, "{d}");
         assert!(n.distance(&[0.0, 0.0]) < 1e-12);
+        let r = n.demo_range(&styles);
+        assert!((r.min - 0.0).abs() < 1e-6 && (r.max - 2.0f64.sqrt()).abs() < 1e-5, "{r:?}");
+        assert!(!r.outside(0.0) && !r.outside(1.0) && r.outside(1.5) && r.outside(f64::NAN));
+        assert_eq!(r.label(), format!("demos 0.00-{:.2}", r.max));
         assert!(Naturalness::from_styles::<Vec<f64>>(&[]).is_err());
         assert!(Naturalness::from_styles(&[vec![1.0], vec![1.0, 2.0]]).is_err());
     }

@@ -324,9 +324,24 @@ fn summary(r: &SweepResult, i: usize, n: usize) {
         ),
         _ => String::new(),
     };
+    let speed = match (m.hit_speed, m.velocity_met) {
+        (Some(v), Some(ok)) => format!(
+            "; tip speed {v:.2} m/s at the hit ({})",
+            if ok { "velocity met" } else { "VELOCITY NOT MET" }
+        ),
+        (Some(v), None) => format!("; tip speed {v:.2} m/s at the hit"),
+        _ => String::new(),
+    };
     eprintln!(
-        "{head}{what}; limit margin {:.3} rad; naturalness {:.2}",
-        m.limit_margin, m.naturalness
+        "{head}{what}{speed}; limit margin {:.3} rad; naturalness {:.2} ({}){}",
+        m.limit_margin,
+        m.naturalness,
+        r.naturalness_demos.label(),
+        if r.naturalness_outside_demos {
+            ", OUTSIDE the demos' range"
+        } else {
+            ""
+        }
     );
     if let Some(reason) = &r.unreachable_reason {
         if r.met {

@@ -1,0 +1,477 @@
+//! The most natural hit: the ball's counterpart of the obstacle's most-natural-clearing
+//! rule ([`super::natural`]). From a hit (the Gauss-Newton point of a mode,
+//! [`super::polish::polish_ball`]) it looks for the style of smallest naturalness that
+//! still meets the ball:
+//!
+//! ```text
+//! min_u |u|^2     (u = L^-1 (s - mu), whitened style: naturalness = |u|)
+//! s.t.  miss(u)      <= (1 - SAFETY_FRACTION) r          (r the ball's radius)
+//!       q_kd(u)      in [lo_d, hi_d]   for every sample k and joint d  (limit margin >= 0)
+//!       g_i(v(u))    <= 0               (the ball's velocity / speed constraint, if any,
+//!                                        each bound tightened by HitVelocity::safety)
+//! ```
+//!
+//! The radius is the user's tolerance: a 1.5 mm ball asks for a precise hit, a 1 cm ball
+//! lets the style move towards the demonstrations' mean. `SAFETY_FRACTION` = 10 % of the
+//! radius is kept in hand, so the miss re-measured on the samples of the written
+//! trajectory (the same f64 rollout; the affine form below agrees with it to round-off)
+//! is `<= radius` with room to spare.
+//!
+//! **Method (SQP with a trust region).** Positions are exactly affine in the style at
+//! fixed goal and tau, `q_k(s) = base_k + gain_k s` ([`crate::rollout::affine`]), and so
+//! are the rollout's joint velocities, `qdot_k(s) = vbase_k + vgain_k s` (taken from
+//! `J + 1` f64 rollouts at `s = 0` and the unit styles, only when the ball constrains the
+//! velocity). Every iteration, at the current `u`:
+//!
+//! 1. evaluates the closest sample `k*` in the ball's window, the miss, the limit margin
+//!    of every sample and the tip velocity `v = J_pos(q_k*) qdot_k*`;
+//! 2. linearises: the miss `miss + (p - c)^T / miss  J_pos gain_k* L d` (exact
+//!    gradient at fixed `k*`), the joint limits (exactly linear: `gain_kd L d`, the rows
+//!    of samples within [`HitOptions::limit_band`] of a limit) and the velocity rows
+//!    (central differences over [`HitOptions::velocity_step`] in `u`, re-evaluating `k*`:
+//!    the velocity at the closest sample jumps when `k*` moves, and a finite step follows
+//!    the trend);
+//! 3. solves the small QP `min |u + d|^2 s.t. A d <= b, |d_j| <= Delta` (Hildreth's dual
+//!    coordinate ascent, [`project_origin`]), aiming at [`HitOptions::aim`] `r` so that a
+//!    full step lands inside the accepted radius despite the curvature; while the current
+//!    point is infeasible (a velocity constraint the Gauss-Newton hit misses), the
+//!    restoration QP `min |d|^2` on the same rows instead;
+//! 4. backtracks `d, d/2, d/4, ...` on the exact (affine, f64) evaluation: a step is
+//!    accepted when it is feasible (`miss <= 0.9 r`, margin `>= 0`, velocity met) and more
+//!    natural, or, while the current point is infeasible, when it reduces the violation.
+//!    An accepted full step doubles `Delta`; no accepted step quarters it.
+//!
+//! It stops after [`HitOptions::iterations`], when `Delta` falls below
+//! [`HitOptions::min_trust`], or when the step is negligible; it returns the most natural
+//! feasible point it visited, or the start when none was (never a worse style).
+
+// Index loops over small fixed dimensions (DoFs, style components) read like the
+// equations they implement.
+#![allow(clippy::needless_range_loop)]
+
+use crate::arm::Arm;
+use crate::engine::RolloutSetup;
+use crate::measure;
+use crate::model::Model;
+use crate::rollout::AffineRollout;
+use crate::task::{Ball, HitVelocity, Naturalness};
+use crate::{Error, Result};
+
+/// Fraction of the radius kept in hand: an accepted style misses by at most
+/// `(1 - SAFETY_FRACTION) r`.
+pub const SAFETY_FRACTION: f64 = 0.1;
+
+/// Settings of the most-natural-hit search.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct HitOptions {
+    /// Most SQP iterations.
+    pub iterations: usize,
+    /// The QP's target miss, as a fraction of the radius (below the accepted
+    /// `1 - SAFETY_FRACTION`).
+    pub aim: f64,
+    /// Initial trust region `Delta` (whitened units, per component).
+    pub initial_trust: f64,
+    /// Stop when `Delta` falls below this.
+    pub min_trust: f64,
+    /// Halvings of a rejected step before the trust region shrinks.
+    pub backtracks: usize,
+    /// Limit rows are linearised for samples within this many radians of a limit.
+    pub limit_band: f64,
+    /// Step of the central differences of the velocity rows (whitened units).
+    pub velocity_step: f64,
+}
+
+impl Default for HitOptions {
+    fn default() -> Self {
+        HitOptions {
+            iterations: 40,
+            aim: 0.85,
+            initial_trust: 1.0,
+            min_trust: 1e-6,
+            backtracks: 6,
+            limit_band: 0.3,
+            velocity_step: 0.02,
+        }
+    }
+}
+
+/// What the most-natural-hit search reached.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HitReport {
+    /// The style (the start when no feasible point was found).
+    pub style: Vec<f64>,
+    /// Its naturalness.
+    pub naturalness: f64,
+    /// Whether `style` is feasible (see the module docs).
+    pub feasible: bool,
+    /// Affine evaluations made.
+    pub evaluations: usize,
+}
+
+/// The joint velocities as an affine form `qdot_k(s) = base_k + gain_k s` (`[k][d]` and
+/// `[k][d][j]`), from `J + 1` f64 reference rollouts.
+pub fn affine_velocities(model: &Model, setup: &RolloutSetup) -> Result<AffineRollout> {
+    let (dn, jn) = (model.dofs(), model.n_styles());
+    let zero = measure::trajectory(model, setup, &vec![0.0; jn])?;
+    let n = zero.len();
+    let mut gain = vec![0.0; n * dn * jn];
+    let mut e = vec![0.0; jn];
+    for j in 0..jn {
+        e.iter_mut().for_each(|v| *v = 0.0);
+        e[j] = 1.0;
+        let t = measure::trajectory(model, setup, &e)?;
+        for i in 0..n * dn {
+            gain[i * jn + j] = t.velocities[i] - zero.velocities[i];
+        }
+    }
+    Ok(AffineRollout {
+        dofs: dn,
+        styles: jn,
+        steps: n - 1,
+        dt: setup.dt,
+        base: zero.velocities,
+        gain,
+    })
+}
+
+/// The problem of one ball: the affine positions (and velocities), the arm, the ball,
+/// the sample window `[k0, k1]` and the style statistics.
+pub struct HitProblem<'a> {
+    /// Affine joint positions.
+    pub positions: &'a AffineRollout,
+    /// Affine joint velocities (needed when the ball constrains the velocity).
+    pub velocities: Option<&'a AffineRollout>,
+    /// The arm.
+    pub arm: &'a Arm,
+    /// The ball.
+    pub ball: &'a Ball,
+    /// Samples the miss counts (inclusive).
+    pub window: (usize, usize),
+    /// The demonstrations' style statistics.
+    pub stats: &'a Naturalness,
+}
+
+/// One exact evaluation.
+struct Eval {
+    miss: f64,
+    k: usize,
+    tip: [f64; 3],
+    margin: f64,
+    /// Velocity constraint values (with safety), empty without a constraint.
+    g: Vec<f64>,
+}
+
+impl HitProblem<'_> {
+    fn q_at(&self, a: &AffineRollout, k: usize, s: &[f64], q: &mut [f64]) {
+        let (dn, jn) = (a.dofs, a.styles);
+        for d in 0..dn {
+            let g = &a.gain[(k * dn + d) * jn..(k * dn + d + 1) * jn];
+            q[d] = a.base[k * dn + d] + g.iter().zip(s).map(|(x, y)| x * y).sum::<f64>();
+        }
+    }
+
+    fn constraint(&self) -> Option<HitVelocity> {
+        self.ball.hit_velocity
+    }
+
+    fn velocity_g(&self, k: usize, s: &[f64]) -> Vec<f64> {
+        let (Some(c), Some(va)) = (self.constraint(), self.velocities) else {
+            return Vec::new();
+        };
+        let dn = self.positions.dofs;
+        let (mut q, mut qd) = (vec![0.0; dn], vec![0.0; dn]);
+        self.q_at(self.positions, k, s, &mut q);
+        self.q_at(va, k, s, &mut qd);
+        c.violations(measure::tip_velocity(self.arm, &q, &qd), c.safety())
+    }
+
+    fn eval(&self, u: &[f64]) -> Eval {
+        let s = self.stats.unwhiten(u);
+        let a = self.positions;
+        let dn = a.dofs;
+        let mut q = vec![0.0; dn];
+        let c = self.ball.position;
+        let (k0, k1) = self.window;
+        let mut best = (f64::INFINITY, k0, [f64::NAN; 3]);
+        let mut margin = f64::INFINITY;
+        for k in 0..=a.steps {
+            self.q_at(a, k, &s, &mut q);
+            margin = margin.min(crate::arm::limit_margin(self.arm.limits(), &q));
+            if k < k0 || k > k1 {
+                continue;
+            }
+            let p = self.arm.fk(&q).tip;
+            let d2 = (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2);
+            if d2 < best.0 {
+                best = (d2, k, p);
+            }
+        }
+        if margin.is_nan() {
+            margin = f64::NEG_INFINITY;
+        }
+        let g = self.velocity_g(best.1, &s);
+        Eval {
+            miss: best.0.sqrt(),
+            k: best.1,
+            tip: best.2,
+            margin,
+            g,
+        }
+    }
+
+    fn feasible(&self, e: &Eval, r_ok: f64) -> bool {
+        e.miss <= r_ok && e.margin >= 0.0 && e.g.iter().all(|g| *g <= 0.0)
+    }
+
+    /// Total violation (scaled to comparable units: radii, radians, m/s).
+    fn violation(&self, e: &Eval, r_ok: f64) -> f64 {
+        let v = (e.miss - r_ok).max(0.0) / self.ball.radius
+            + (-e.margin).max(0.0)
+            + e.g.iter().map(|g| g.max(0.0)).sum::<f64>();
+        if v.is_nan() {
+            f64::INFINITY
+        } else {
+            v
+        }
+    }
+}
+
+/// The most natural hit from the style `start` (see the module docs).
+pub fn most_natural_hit(p: &HitProblem<'_>, start: &[f64], opts: &HitOptions) -> Result<HitReport> {
+    let a = p.positions;
+    let (dn, jn) = (a.dofs, a.styles);
+    if start.len() != jn || p.stats.dim() != jn {
+        return Err(Error::Dimension {
+            what: "most-natural-hit start style".into(),
+            expected: jn,
+            got: start.len(),
+        });
+    }
+    if p.window.0 > p.window.1.min(a.steps) {
+        return Err(Error::invalid("ball window", "holds no sample"));
+    }
+    if p.constraint().is_some() && p.velocities.is_none() {
+        return Err(Error::invalid(
+            "most natural hit",
+            "a velocity constraint needs the affine velocities",
+        ));
+    }
+    let window = (p.window.0, p.window.1.min(a.steps));
+    let p = &HitProblem { window, ..*p };
+    let r = p.ball.radius;
+    let (r_ok, r_aim) = (r * (1.0 - SAFETY_FRACTION), r * opts.aim.min(1.0 - SAFETY_FRACTION));
+    // Columns of L: ds/du.
+    let lm = p.stats.cholesky_l();
+    let norm = |u: &[f64]| u.iter().map(|v| v * v).sum::<f64>().sqrt();
+
+    let u0 = p.stats.whiten(start);
+    let mut u = u0.clone();
+    let mut cur = p.eval(&u);
+    let mut evaluations = 1;
+    let mut best: Option<Vec<f64>> = p.feasible(&cur, r_ok).then(|| u.clone());
+    let mut trust = opts.initial_trust;
+    let mut q = vec![0.0; dn];
+    for _ in 0..opts.iterations {
+        if trust < opts.min_trust {
+            break;
+        }
+        let cur_ok = p.feasible(&cur, r_ok);
+        let s = p.stats.unwhiten(&u);
+        // Rows a . d <= b.
+        let mut rows: Vec<Vec<f64>> = Vec::new();
+        let mut rhs: Vec<f64> = Vec::new();
+        // d q_kd / d u = gain_kd L.
+        let dq_du = |k: usize, d: usize| -> Vec<f64> {
+            let g = &a.gain[(k * dn + d) * jn..(k * dn + d + 1) * jn];
+            (0..jn)
+                .map(|c| (c..jn).map(|m| g[m] * lm[(m, c)]).sum())
+                .collect()
+        };
+        if cur.miss > 1e-12 && cur.miss.is_finite() {
+            p.q_at(a, cur.k, &s, &mut q);
+            let jp = p.arm.position_jacobian(&q);
+            let c = p.ball.position;
+            let w: Vec<f64> = (0..3).map(|i| (cur.tip[i] - c[i]) / cur.miss).collect();
+            let mut row = vec![0.0; jn];
+            for d in 0..dn {
+                let wd: f64 = (0..3).map(|i| w[i] * jp[(i, d)]).sum();
+                for (rv, g) in row.iter_mut().zip(dq_du(cur.k, d)) {
+                    *rv += wd * g;
+                }
+            }
+            rows.push(row);
+            rhs.push(r_aim - cur.miss);
+        }
+        let limits = p.arm.limits();
+        for k in 0..=a.steps {
+            p.q_at(a, k, &s, &mut q);
+            for d in 0..dn {
+                let (lo, hi) = limits[d];
+                if q[d] - lo < opts.limit_band {
+                    rows.push(dq_du(k, d).iter().map(|v| -v).collect());
+                    rhs.push(q[d] - lo);
+                }
+                if hi - q[d] < opts.limit_band {
+                    rows.push(dq_du(k, d));
+                    rhs.push(hi - q[d]);
+                }
+            }
+        }
+        if !cur.g.is_empty() {
+            // The closest sample k* moves with u and the tip velocity jumps with it: a
+            // central difference over a finite step (re-evaluating k*) follows the trend.
+            let h = opts.velocity_step;
+            let mut grads = vec![vec![0.0; jn]; cur.g.len()];
+            let mut up = u.clone();
+            for j in 0..jn {
+                up[j] = u[j] + h;
+                let gp = p.eval(&up).g;
+                up[j] = u[j] - h;
+                let gm = p.eval(&up).g;
+                up[j] = u[j];
+                evaluations += 2;
+                for (i, gr) in grads.iter_mut().enumerate() {
+                    gr[j] = (gp[i] - gm[i]) / (2.0 * h);
+                }
+            }
+            // Aim half a safety deeper, as the miss row aims below the accepted radius.
+            let aim = 0.5 * p.constraint().map_or(0.0, |c| c.safety());
+            for (gr, g) in grads.into_iter().zip(&cur.g) {
+                rows.push(gr);
+                rhs.push(-g - aim);
+            }
+        }
+        for j in 0..jn {
+            let mut e = vec![0.0; jn];
+            e[j] = 1.0;
+            rows.push(e.clone());
+            rhs.push(trust);
+            e[j] = -1.0;
+            rows.push(e);
+            rhs.push(trust);
+        }
+        let d: Vec<f64> = if cur_ok {
+            // In w = u + d: rows . w <= rhs + rows . u; project the origin.
+            let shifted: Vec<f64> = rows
+                .iter()
+                .zip(&rhs)
+                .map(|(row, b)| b + row.iter().zip(&u).map(|(x, y)| x * y).sum::<f64>())
+                .collect();
+            let w = project_origin(&rows, &shifted, 400, 1e-12);
+            w.iter().zip(&u).map(|(a, b)| a - b).collect()
+        } else {
+            // Restoration: the smallest step onto the linearised feasible set.
+            project_origin(&rows, &rhs, 400, 1e-12)
+        };
+        let dmax = d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if !(dmax > 1e-10) {
+            break;
+        }
+        let mut accepted = None;
+        let mut alpha = 1.0;
+        for _ in 0..=opts.backtracks {
+            let ut: Vec<f64> = u.iter().zip(&d).map(|(x, y)| x + alpha * y).collect();
+            let e = p.eval(&ut);
+            evaluations += 1;
+            let ok = p.feasible(&e, r_ok);
+            let better = if cur_ok {
+                ok && norm(&ut) < norm(&u) - 1e-12
+            } else {
+                ok || p.violation(&e, r_ok) < p.violation(&cur, r_ok) - 1e-15
+            };
+            if better {
+                accepted = Some((ut, e, alpha));
+                break;
+            }
+            alpha *= 0.5;
+        }
+        match accepted {
+            Some((ut, e, alpha)) => {
+                u = ut;
+                cur = e;
+                if alpha == 1.0 {
+                    trust = (trust * 2.0).min(4.0 * opts.initial_trust);
+                } else {
+                    trust = trust.min(alpha * dmax * 2.0);
+                }
+                if p.feasible(&cur, r_ok)
+                    && best.as_ref().map_or(true, |b| norm(&u) < norm(b))
+                {
+                    best = Some(u.clone());
+                }
+            }
+            None => trust = 0.25 * trust.min(dmax),
+        }
+    }
+    let feasible = best.is_some();
+    let ub = best.unwrap_or(u0);
+    let style = if feasible {
+        p.stats.unwhiten(&ub)
+    } else {
+        start.to_vec()
+    };
+    Ok(HitReport {
+        naturalness: p.stats.distance(&style),
+        style,
+        feasible,
+        evaluations,
+    })
+}
+
+/// The point of `{w : rows_i . w <= b_i}` nearest to the origin, by Hildreth's dual
+/// coordinate ascent: `w = -sum_i lambda_i rows_i`, `lambda >= 0`, each sweep updating
+/// `lambda_i <- max(0, lambda_i + (rows_i . w - b_i) / |rows_i|^2)`. Stops after `sweeps`
+/// or when no `lambda_i` moved by more than `tol`. On an infeasible set it returns the
+/// last iterate (the caller checks the point).
+pub fn project_origin(rows: &[Vec<f64>], b: &[f64], sweeps: usize, tol: f64) -> Vec<f64> {
+    let n = rows.first().map_or(0, |r| r.len());
+    let mut w = vec![0.0; n];
+    let mut lambda = vec![0.0; rows.len()];
+    let sq: Vec<f64> = rows
+        .iter()
+        .map(|r| r.iter().map(|v| v * v).sum::<f64>())
+        .collect();
+    for _ in 0..sweeps {
+        let mut moved = 0.0f64;
+        for (i, row) in rows.iter().enumerate() {
+            if !(sq[i] > 0.0) {
+                continue;
+            }
+            let viol = row.iter().zip(&w).map(|(x, y)| x * y).sum::<f64>() - b[i];
+            let new = (lambda[i] + viol / sq[i]).max(0.0);
+            let dl = new - lambda[i];
+            if dl != 0.0 {
+                for (wj, rj) in w.iter_mut().zip(row) {
+                    *wj -= dl * rj;
+                }
+                lambda[i] = new;
+                moved = moved.max(dl.abs() * sq[i].sqrt());
+            }
+        }
+        if moved <= tol {
+            break;
+        }
+    }
+    w
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn projection_onto_a_half_plane_and_a_corner() {
+        // u . (0.6, 0.8) >= 1.5  <=>  -(0.6, 0.8) . w <= -1.5: nearest point 1.5 (0.6, 0.8).
+        let w = project_origin(&[vec![-0.6, -0.8]], &[-1.5], 100, 1e-14);
+        assert!((w[0] - 0.9).abs() < 1e-9 && (w[1] - 1.2).abs() < 1e-9, "{w:?}");
+        // x >= 1 and y >= 2: the corner (1, 2).
+        let w = project_origin(&[vec![-1.0, 0.0], vec![0.0, -1.0]], &[-1.0, -2.0], 100, 1e-14);
+        assert!((w[0] - 1.0).abs() < 1e-9 && (w[1] - 2.0).abs() < 1e-9, "{w:?}");
+        // The origin itself is feasible: it stays.
+        let w = project_origin(&[vec![1.0, 1.0]], &[3.0], 100, 1e-14);
+        assert_eq!(w, vec![0.0, 0.0]);
+        // Two non-orthogonal rows: x + y >= 2 and x - y <= 0 -> (1, 1).
+        let w = project_origin(&[vec![-1.0, -1.0], vec![1.0, -1.0]], &[-2.0, 0.0], 2000, 1e-15);
+        assert!((w[0] - 1.0).abs() < 1e-6 && (w[1] - 1.0).abs() < 1e-6, "{w:?}");
+    }
+}
