@@ -1096,6 +1096,7 @@ fn read_targets(manifest: &Path) -> Vec<Target> {
                     position: [p[0], p[1], p[2]],
                     radius: 0.01,
                     window: None,
+                    hit_velocity: None,
                 })
             } else {
                 let f = |k: &str| -> [f64; 2] {

@@ -238,8 +238,7 @@ impl Measures {
             None => (f64::NAN, f64::NAN, false),
         };
         let (mut hit_velocity, mut velocity_met) = (None, None);
-        if let (Target::Ball(b), Some(m), Some(k)) =
-            (target, motion, outcome.and_then(|o| o.index))
+        if let (Target::Ball(b), Some(m), Some(k)) = (target, motion, outcome.and_then(|o| o.index))
         {
             let tr = &m.trajectory;
             let dn = tr.dofs();

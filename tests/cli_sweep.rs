@@ -151,11 +151,11 @@ fn hit_writes_result_csv_and_plots_and_is_confirmed_on_the_reference() {
     assert_eq!(names, ["cover", "refine", "polish"]);
     assert_eq!(r["stages"][0]["rollouts"], 4096);
     let miss = r["best"]["measures"]["miss_distance"].as_f64().unwrap();
-    assert!(miss <= 1e-3, "miss {miss}");
+    assert!(miss <= 0.02, "miss {miss} (radius 2 cm)");
     assert!(!r["top"].as_array().unwrap().is_empty());
     assert!(r["model"].as_str().unwrap().contains("demos"));
 
-    // The CSV: header and one row per sample; its tip passes within 1 mm of the ball.
+    // The CSV: header and one row per sample; its tip passes within the radius.
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -202,7 +202,7 @@ fn hit_writes_result_csv_and_plots_and_is_confirmed_on_the_reference() {
         hit_velocity: None,
     })
     .evaluate(&m.trajectory.t, &m.elbow, &m.tip);
-    assert!(o.measure <= 1e-3 && o.met, "reference miss {}", o.measure);
+    assert!(o.measure <= 0.02 && o.met, "reference miss {}", o.measure);
 
     // The PNG exists and is a PNG.
     let bytes = std::fs::read(&png).unwrap();
@@ -368,7 +368,8 @@ fn default_command_with_no_other_files_learns_the_builtin_swing_set() {
         r["model"]
     );
     assert!(r["arm"].as_str().unwrap().contains("built-in"));
-    assert!(r["best"]["measures"]["miss_distance"].as_f64().unwrap() <= 1e-3);
+    // The most natural hit: within the radius (2 cm).
+    assert!(r["best"]["measures"]["miss_distance"].as_f64().unwrap() <= 0.02);
 }
 
 #[test]

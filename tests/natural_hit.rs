@@ -85,8 +85,7 @@ fn plain_gauss_newton(
                 &Default::default(),
             )
             .ok()?;
-            let m =
-                sdmp::measure::reference_measures(model, arm, target, &setup, &stats, &rep.x);
+            let m = sdmp::measure::reference_measures(model, arm, target, &setup, &stats, &rep.x);
             (m.met && m.miss_distance? <= 1e-3).then_some(m.naturalness)
         })
         .min_by(f64::total_cmp)
@@ -102,7 +101,16 @@ fn the_most_natural_hit_is_more_natural_than_gauss_newton_and_within_the_demos()
     // examples/ball.json is the manifest's second ball; take four more.
     for &p in [balls[1], balls[4], balls[7], balls[10], balls[13]].iter() {
         let wide = ball(p, 0.01);
-        let res = sweep::sweep(&mut engine, &model, &arm, &wide, &setup, &cfg(), &mut |_| {}).unwrap();
+        let res = sweep::sweep(
+            &mut engine,
+            &model,
+            &arm,
+            &wide,
+            &setup,
+            &cfg(),
+            &mut |_| {},
+        )
+        .unwrap();
         let m = &res.best.measures;
         let miss = m.miss_distance.unwrap();
         let mut starts: Vec<Vec<f64>> = res.top.iter().map(|t| t.style.clone()).collect();
@@ -121,13 +129,26 @@ fn the_most_natural_hit_is_more_natural_than_gauss_newton_and_within_the_demos()
 
         // A 1.5 mm ball asks for a precise hit.
         let precise = ball(p, 0.0015);
-        let res =
-            sweep::sweep(&mut engine, &model, &arm, &precise, &setup, &cfg(), &mut |_| {}).unwrap();
+        let res = sweep::sweep(
+            &mut engine,
+            &model,
+            &arm,
+            &precise,
+            &setup,
+            &cfg(),
+            &mut |_| {},
+        )
+        .unwrap();
         let pm = &res.best.measures;
         assert!(res.met && pm.miss_distance.unwrap() <= 0.0015, "{pm:?}");
         // The wider tolerance never gives a less natural style than the precise one by
         // much (both are local optima; the wide one has the larger feasible set).
-        assert!(m.naturalness <= pm.naturalness + 1e-6, "{} vs {}", m.naturalness, pm.naturalness);
+        assert!(
+            m.naturalness <= pm.naturalness + 1e-6,
+            "{} vs {}",
+            m.naturalness,
+            pm.naturalness
+        );
     }
 }
 
@@ -245,7 +266,10 @@ fn speed_and_velocity_constraints_are_met_or_reported() {
         .iter()
         .map(|x| x.as_f64().unwrap())
         .collect();
-    let err = (0..3).map(|i| (got[i] - want[i]).powi(2)).sum::<f64>().sqrt();
+    let err = (0..3)
+        .map(|i| (got[i] - want[i]).powi(2))
+        .sum::<f64>()
+        .sqrt();
     assert!(err <= 0.1 && m["velocity_met"] == true, "{m}");
 
     // 20-30 m/s is out of reach of this arm: reported unmet, exit 2.
@@ -289,4 +313,62 @@ fn velocity_constraint_in_the_library_verdict() {
         max: sp + 0.2,
     });
     assert!(!bad.met && bad.hit == Some(true) && bad.velocity_met == Some(false));
+}
+
+#[test]
+fn naturalness_range_is_reported_for_obstacles_and_in_eval() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.json");
+    let o = common::bin()
+        .current_dir(common::root())
+        .args([
+            "--target",
+            "examples/obstacle.json",
+            "--backend",
+            "cpu",
+            "--samples",
+            "4096",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("(demos "), "{stderr}");
+    let r: Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert!(r["naturalness_demos"]["max"].as_f64().unwrap() > 0.0);
+    assert_eq!(r["naturalness_outside_demos"], false);
+
+    // eval: a demo's own style lies inside; a far style is flagged.
+    let run = |style: Option<&str>| {
+        let mut c = common::bin();
+        c.current_dir(common::root()).args([
+            "eval",
+            "--demos",
+            "examples/demos/swing",
+            "--target",
+            "examples/ball.json",
+            "--backend",
+            "cpu",
+            "--json",
+        ]);
+        match style {
+            Some(s) => c.args(["--style", s]),
+            None => c.args(["--demo", "2"]),
+        };
+        let o = c.output().unwrap();
+        serde_json::from_slice::<Value>(&o.stdout).unwrap()
+    };
+    let v = run(None);
+    let n = v["naturalness"].as_f64().unwrap();
+    let (lo, hi) = (
+        v["naturalness_demos"]["min"].as_f64().unwrap(),
+        v["naturalness_demos"]["max"].as_f64().unwrap(),
+    );
+    assert!(
+        lo <= n && n <= hi && v["naturalness_outside_demos"] == false,
+        "{v}"
+    );
+    let v = run(Some("3,-3,3"));
+    assert_eq!(v["naturalness_outside_demos"], true, "{v}");
 }

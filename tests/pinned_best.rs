@@ -72,22 +72,24 @@ fn many_targets_best_styles_are_pinned() {
     check("examples/targets.json", TARGETS_CODE, TARGETS);
 }
 
-// Measured with `sdmp-sweep --target examples/<name>.json --backend cpu` at commit adaea04
-// (v0.1, before the restructuring).
+// Measured with `sdmp-sweep --target examples/<name>.json --backend cpu`. The obstacle
+// values at commit adaea04 (v0.1, before the restructuring). The ball values changed on
+// purpose with the most-natural-hit rule (issue 9 item 3, branch h-natural, the commit
+// after e854453 "sweep: the most natural hit"): the polish now returns the most natural
+// style with miss <= 0.9 radius instead of the most natural exact (<= 1 mm) hit. Before
+// it, ball.json gave [0.25481919997675817, 0.26013959587140556, 0.26877567276824393]
+// (naturalness 1.39) and the ball of targets.json [0.25715944170951843,
+// 0.13081711530685425, -0.13364717364311218].
 const BALL_CODE: i32 = 0;
-const BALL: &[&[f64]] = &[&[
-    0.25481919997675817,
-    0.26013959587140556,
-    0.26877567276824393,
-]];
+const BALL: &[&[f64]] = &[&[0.25491289088064273, 0.2545031715957369, 0.21488866818089836]];
 const OBSTACLE_CODE: i32 = 0;
 const OBSTACLE: &[&[f64]] = &[&[0.2581142783164978, 0.006609192118048668]];
 const TARGETS_CODE: i32 = 0;
 const TARGETS: &[&[f64]] = &[
     &[
-        0.25715944170951843,
-        0.13081711530685425,
-        -0.13364717364311218,
+        0.2569617933352669,
+        0.1026590201340347,
+        -0.053788288999748204,
     ],
     &[0.2581142783164978, 0.006609192118048668],
 ];

@@ -403,13 +403,25 @@ mod tests {
             assert!(e.contains(field), "{body}: {e}");
         };
         bad(r#""velocity": [1, 0, 0]"#, "ball.velocity_tolerance");
-        bad(r#""velocity": [1, 0], "velocity_tolerance": 0.1"#, "ball.velocity");
-        bad(r#""velocity": [1, 0, 0], "velocity_tolerance": 0"#, "ball.velocity_tolerance");
+        bad(
+            r#""velocity": [1, 0], "velocity_tolerance": 0.1"#,
+            "ball.velocity",
+        );
+        bad(
+            r#""velocity": [1, 0, 0], "velocity_tolerance": 0"#,
+            "ball.velocity_tolerance",
+        );
         bad(r#""velocity_tolerance": 0.1"#, "ball.velocity_tolerance");
         bad(r#""speed": [2, 1]"#, "ball.speed");
         bad(r#""speed": [-1, 1]"#, "ball.speed");
-        bad(r#""speed": [1, 2], "velocity": [1, 0, 0], "velocity_tolerance": 0.1"#, "ball.speed");
+        bad(
+            r#""speed": [1, 2], "velocity": [1, 0, 0], "velocity_tolerance": 0.1"#,
+            "ball.speed",
+        );
         bad(r#""speed": "fast""#, "ball.speed");
-        bad(r#""velocity": [1, 0, "x"], "velocity_tolerance": 0.1"#, "ball.velocity[2]");
+        bad(
+            r#""velocity": [1, 0, "x"], "velocity_tolerance": 0.1"#,
+            "ball.velocity[2]",
+        );
     }
 }

@@ -259,7 +259,10 @@ pub fn most_natural_hit(p: &HitProblem<'_>, start: &[f64], opts: &HitOptions) ->
     let window = (p.window.0, p.window.1.min(a.steps));
     let p = &HitProblem { window, ..*p };
     let r = p.ball.radius;
-    let (r_ok, r_aim) = (r * (1.0 - SAFETY_FRACTION), r * opts.aim.min(1.0 - SAFETY_FRACTION));
+    let (r_ok, r_aim) = (
+        r * (1.0 - SAFETY_FRACTION),
+        r * opts.aim.min(1.0 - SAFETY_FRACTION),
+    );
     // Columns of L: ds/du.
     let lm = p.stats.cholesky_l();
     let norm = |u: &[f64]| u.iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -364,7 +367,7 @@ pub fn most_natural_hit(p: &HitProblem<'_>, start: &[f64], opts: &HitOptions) ->
             project_origin(&rows, &rhs, 400, 1e-12)
         };
         let dmax = d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        if !(dmax > 1e-10) {
+        if dmax.is_nan() || dmax <= 1e-10 {
             break;
         }
         let mut accepted = None;
@@ -394,9 +397,7 @@ pub fn most_natural_hit(p: &HitProblem<'_>, start: &[f64], opts: &HitOptions) ->
                 } else {
                     trust = trust.min(alpha * dmax * 2.0);
                 }
-                if p.feasible(&cur, r_ok)
-                    && best.as_ref().map_or(true, |b| norm(&u) < norm(b))
-                {
+                if p.feasible(&cur, r_ok) && best.as_ref().is_none_or(|b| norm(&u) < norm(b)) {
                     best = Some(u.clone());
                 }
             }
@@ -434,7 +435,7 @@ pub fn project_origin(rows: &[Vec<f64>], b: &[f64], sweeps: usize, tol: f64) -> 
     for _ in 0..sweeps {
         let mut moved = 0.0f64;
         for (i, row) in rows.iter().enumerate() {
-            if !(sq[i] > 0.0) {
+            if sq[i].is_nan() || sq[i] <= 0.0 {
                 continue;
             }
             let viol = row.iter().zip(&w).map(|(x, y)| x * y).sum::<f64>() - b[i];
@@ -463,15 +464,34 @@ mod tests {
     fn projection_onto_a_half_plane_and_a_corner() {
         // u . (0.6, 0.8) >= 1.5  <=>  -(0.6, 0.8) . w <= -1.5: nearest point 1.5 (0.6, 0.8).
         let w = project_origin(&[vec![-0.6, -0.8]], &[-1.5], 100, 1e-14);
-        assert!((w[0] - 0.9).abs() < 1e-9 && (w[1] - 1.2).abs() < 1e-9, "{w:?}");
+        assert!(
+            (w[0] - 0.9).abs() < 1e-9 && (w[1] - 1.2).abs() < 1e-9,
+            "{w:?}"
+        );
         // x >= 1 and y >= 2: the corner (1, 2).
-        let w = project_origin(&[vec![-1.0, 0.0], vec![0.0, -1.0]], &[-1.0, -2.0], 100, 1e-14);
-        assert!((w[0] - 1.0).abs() < 1e-9 && (w[1] - 2.0).abs() < 1e-9, "{w:?}");
+        let w = project_origin(
+            &[vec![-1.0, 0.0], vec![0.0, -1.0]],
+            &[-1.0, -2.0],
+            100,
+            1e-14,
+        );
+        assert!(
+            (w[0] - 1.0).abs() < 1e-9 && (w[1] - 2.0).abs() < 1e-9,
+            "{w:?}"
+        );
         // The origin itself is feasible: it stays.
         let w = project_origin(&[vec![1.0, 1.0]], &[3.0], 100, 1e-14);
         assert_eq!(w, vec![0.0, 0.0]);
         // Two non-orthogonal rows: x + y >= 2 and x - y <= 0 -> (1, 1).
-        let w = project_origin(&[vec![-1.0, -1.0], vec![1.0, -1.0]], &[-2.0, 0.0], 2000, 1e-15);
-        assert!((w[0] - 1.0).abs() < 1e-6 && (w[1] - 1.0).abs() < 1e-6, "{w:?}");
+        let w = project_origin(
+            &[vec![-1.0, -1.0], vec![1.0, -1.0]],
+            &[-2.0, 0.0],
+            2000,
+            1e-15,
+        );
+        assert!(
+            (w[0] - 1.0).abs() < 1e-6 && (w[1] - 1.0).abs() < 1e-6,
+            "{w:?}"
+        );
     }
 }

@@ -200,7 +200,7 @@ pub struct DemoRange {
 impl DemoRange {
     /// Whether a naturalness `n` is outside the range, i.e. `n > max` (or not finite).
     pub fn outside(&self, n: f64) -> bool {
-        !(n <= self.max)
+        n.is_nan() || n > self.max
     }
 
     /// `"demos 0.60-3.40"`.
@@ -243,7 +243,10 @@ mod tests {
         assert!((d - (4.0f64 / 2.0).sqrt()).abs() < 1e-5, "{d}");
         assert!(n.distance(&[0.0, 0.0]) < 1e-12);
         let r = n.demo_range(&styles);
-        assert!((r.min - 0.0).abs() < 1e-6 && (r.max - 2.0f64.sqrt()).abs() < 1e-5, "{r:?}");
+        assert!(
+            (r.min - 0.0).abs() < 1e-6 && (r.max - 2.0f64.sqrt()).abs() < 1e-5,
+            "{r:?}"
+        );
         assert!(!r.outside(0.0) && !r.outside(1.0) && r.outside(1.5) && r.outside(f64::NAN));
         assert_eq!(r.label(), format!("demos 0.00-{:.2}", r.max));
         assert!(Naturalness::from_styles::<Vec<f64>>(&[]).is_err());

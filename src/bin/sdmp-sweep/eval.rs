@@ -113,6 +113,8 @@ struct EvalJson<'a> {
     limit_margin: f64,
     #[serde(serialize_with = "ser_finite")]
     naturalness: f64,
+    naturalness_demos: sdmp::task::DemoRange,
+    naturalness_outside_demos: bool,
     all_met: bool,
     backend: &'a str,
     adapter: &'a str,
@@ -238,7 +240,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let motion = measure::motion(&model, &arm, &setup, &style)?;
     let (info, scores) = engine_scores(a.backend, &model, &arm, &setup, &style, &targets)?;
     let n = motion.trajectory.len();
-    let naturalness = Naturalness::from_styles(&model.styles)?.distance(&style);
+    let stats = Naturalness::from_styles(&model.styles)?;
+    let naturalness = stats.distance(&style);
+    let demo_range = stats.demo_range(&model.styles);
     let reports: Vec<(Target, Measures)> = targets
         .into_iter()
         .map(|t| {
@@ -274,6 +278,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 .collect(),
             limit_margin: margin,
             naturalness,
+            naturalness_demos: demo_range,
+            naturalness_outside_demos: demo_range.outside(naturalness),
             all_met,
             backend: &info.backend,
             adapter: &info.adapter,
@@ -336,7 +342,13 @@ pub fn run(a: Args) -> Result<ExitCode> {
         }
         println!("joint-limit margin {margin:.4} rad");
         println!(
-            "naturalness (Mahalanobis distance to the demonstrations' styles) {naturalness:.3}"
+            "naturalness (Mahalanobis distance to the demonstrations' styles) {naturalness:.3} ({}){}",
+            demo_range.label(),
+            if demo_range.outside(naturalness) {
+                ", OUTSIDE the demos' range"
+            } else {
+                ""
+            }
         );
         println!(
             "engine {} ({}, {}), f32:",

@@ -303,6 +303,8 @@ fn summary(r: &SweepResult, i: usize, n: usize) {
             "ball {} — miss {} at t = {:.3} s",
             if m.met {
                 "HIT"
+            } else if h && m.feasible {
+                "hit but velocity not met"
             } else if h {
                 "hit but infeasible"
             } else {
@@ -327,7 +329,11 @@ fn summary(r: &SweepResult, i: usize, n: usize) {
     let speed = match (m.hit_speed, m.velocity_met) {
         (Some(v), Some(ok)) => format!(
             "; tip speed {v:.2} m/s at the hit ({})",
-            if ok { "velocity met" } else { "VELOCITY NOT MET" }
+            if ok {
+                "velocity met"
+            } else {
+                "VELOCITY NOT MET"
+            }
         ),
         (Some(v), None) => format!("; tip speed {v:.2} m/s at the hit"),
         _ => String::new(),
