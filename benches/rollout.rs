@@ -5,7 +5,6 @@
 //! rollout-steps/s (group `w1_rollout_steps`, one element = one rollout advanced one step).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use sdmp::dmp::StepCoeffs;
 use sdmp::learn::{learn, KernelConfig, LearnConfig, Regressor, StyleCount};
 use sdmp::model::Model;
 use sdmp::rollout::batch::{self, FinalState, GoalSpec};

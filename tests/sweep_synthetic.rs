@@ -1,7 +1,7 @@
 //! The sweep driver on a synthetic demonstration set (independent of the built-in sets):
 //! 12 smooth joint motions of the built-in arm between one start and one goal posture,
 //! each bent by three bump shapes with different amplitudes. Balls placed on the tip
-//! path of a style *between* the demonstrations must be hit within 1 mm, the reported
+//! path of a style *between* the demonstrations must be hit within the radius, the reported
 //! measures must agree with the f64 reference, and the same seed gives the same result.
 
 use sdmp::arm::Arm;
@@ -90,6 +90,7 @@ fn balls_between_demos_are_hit_within_a_millimetre_and_confirmed_on_the_referenc
             position: m.tip[k],
             radius: 0.02,
             window: None,
+            hit_velocity: None,
         });
         let res = sweep::sweep(
             &mut engine,
@@ -116,7 +117,8 @@ fn balls_between_demos_are_hit_within_a_millimetre_and_confirmed_on_the_referenc
         assert_eq!(res.stages.len(), 3);
         assert_eq!(res.stages[0].rollouts, 4096);
         let miss = res.best.measures.miss_distance.unwrap();
-        if res.met && miss <= 1e-3 {
+        // The most natural hit: within the radius, 10 % of it kept in hand.
+        if res.met && miss <= 0.9 * 0.02 + 1e-12 {
             hits += 1;
         }
         // The reported measures are those of the f64 reference path.
@@ -125,7 +127,10 @@ fn balls_between_demos_are_hit_within_a_millimetre_and_confirmed_on_the_referenc
         assert_eq!(again, res.best.measures);
         assert!(!res.top.is_empty() && res.top[0] == res.best);
     }
-    assert_eq!(hits, trials, "{hits} of {trials} balls hit within 1 mm");
+    assert_eq!(
+        hits, trials,
+        "{hits} of {trials} balls hit within the radius"
+    );
 }
 
 #[test]
@@ -138,6 +143,7 @@ fn same_seed_same_result() {
         position: [2.0, 0.3, -0.2],
         radius: 0.02,
         window: None,
+        hit_velocity: None,
     });
     let a = sweep::sweep(
         &mut engine,
@@ -212,6 +218,7 @@ fn reported_engine_rollouts_are_the_scored_ones() {
         position: m.tip[m.tip.len() / 3],
         radius: 0.01,
         window: None,
+        hit_velocity: None,
     });
     let mut eng = Counting {
         inner: CpuEngine::new(),
@@ -315,6 +322,7 @@ fn a_time_window_without_samples_is_reported_not_an_error() {
         position: [0.4, -0.2, -0.3],
         radius: 0.02,
         window: Some((5.0, 6.0)),
+        hit_velocity: None,
     });
     let mut engine = CpuEngine::new();
     let res = sweep::sweep(

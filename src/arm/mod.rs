@@ -38,6 +38,7 @@ pub const BUILTIN_URDF: &str = include_str!("../../examples/arm4.urdf");
 #[derive(Clone, Debug)]
 pub struct Arm {
     name: String,
+    base: String,
     tip: String,
     joint_names: Vec<String>,
     limits: Vec<(f64, f64)>,
@@ -97,6 +98,7 @@ impl Arm {
         }];
         Ok(Arm {
             name: "chain".into(),
+            base: "base".into(),
             tip: "tip".into(),
             joint_names,
             limits,
@@ -110,6 +112,7 @@ impl Arm {
         let elbow = default_elbow(&p.joint_names);
         Ok(Arm {
             name: p.robot,
+            base: p.base,
             tip: p.tip,
             joint_names: p.joint_names,
             limits: p.limits,
@@ -124,6 +127,11 @@ impl Arm {
     /// Robot name (from the URDF).
     pub fn name(&self) -> &str {
         &self.name
+    }
+
+    /// Base link name (the chain's first link).
+    pub fn base_link(&self) -> &str {
+        &self.base
     }
 
     /// Tip link name.

@@ -115,6 +115,8 @@ struct EvalJson<'a> {
     limit_margin: f64,
     #[serde(serialize_with = "ser_finite")]
     naturalness: f64,
+    naturalness_demos: sdmp::task::DemoRange,
+    naturalness_outside_demos: bool,
     all_met: bool,
     backend: &'a str,
     adapter: &'a str,
@@ -224,7 +226,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let fit = Fitted::new(&model, &arm)?;
     let (style, base) = style_and_base(&a, &model)?;
     let flags = a.situation.spec()?;
-    let naturalness = Naturalness::from_styles(&model.styles)?.distance(&style);
+    let stats = Naturalness::from_styles(&model.styles)?;
+    let naturalness = stats.distance(&style);
+    let demo_range = stats.demo_range(&model.styles);
     // One motion per distinct situation (usually one for the whole file).
     let mut motions: Vec<(Situation, measure::Motion)> = Vec::new();
     let mut reports: Vec<(Target, Measures, usize)> = Vec::with_capacity(entries.len());
@@ -298,6 +302,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 .collect(),
             limit_margin: margin,
             naturalness,
+            naturalness_demos: demo_range,
+            naturalness_outside_demos: demo_range.outside(naturalness),
             all_met,
             backend: &info.backend,
             adapter: &info.adapter,
@@ -364,7 +370,13 @@ pub fn run(a: Args) -> Result<ExitCode> {
         }
         println!("joint-limit margin {margin:.4} rad");
         println!(
-            "naturalness (Mahalanobis distance to the demonstrations' styles) {naturalness:.3}"
+            "naturalness (Mahalanobis distance to the demonstrations' styles) {naturalness:.3} ({}){}",
+            demo_range.label(),
+            if demo_range.outside(naturalness) {
+                ", OUTSIDE the demos' range"
+            } else {
+                ""
+            }
         );
         println!(
             "engine {} ({}, {}), f32:",
