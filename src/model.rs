@@ -46,6 +46,7 @@ impl std::fmt::Display for Regressor {
 
 /// What the model remembers of one demonstration.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct DemoInfo {
     /// Name (file stem of the CSV, or the JSON entry's name).
     pub name: String,
@@ -78,8 +79,9 @@ pub struct DemoSetup {
     pub dt: f64,
 }
 
-/// A learned stylistic DMP.
+/// A learned stylistic DMP. Unknown keys in a model file are refused (as for targets).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Model {
     /// File format version, [`FORMAT_VERSION`].
     pub format_version: u32,
@@ -310,13 +312,9 @@ impl Model {
     /// Parses and validates model JSON text; `path` labels errors.
     pub fn from_json(text: &str, path: &Path) -> Result<Model> {
         // Check the version first so an old/new file gets a version message, not a field error.
-        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
-            Error::parse(
-                path,
-                Some(format!("line {}, column {}", e.line(), e.column())),
-                e.to_string(),
-            )
-        })?;
+        let text = crate::io::json::strip_bom(text);
+        let value: serde_json::Value = serde_json::from_str(text)
+            .map_err(|e| crate::io::json::syntax_error(path, text, &e))?;
         match value.get("format_version").and_then(|v| v.as_u64()) {
             Some(v) if v == FORMAT_VERSION as u64 => {}
             Some(v) => {
@@ -341,6 +339,6 @@ impl Model {
         let path = path.as_ref();
         let text = serde_json::to_string_pretty(self)
             .map_err(|e| Error::invalid("model", e.to_string()))?;
-        std::fs::write(path, text).map_err(|e| Error::io(path, e))
+        crate::io::atomic::write_bytes(path, format!("{text}\n").as_bytes())
     }
 }

@@ -126,16 +126,22 @@ fn select_backend_reports_its_choice() {
     assert!(note.is_none());
     let (auto, note) = select_backend(BackendChoice::Auto).unwrap();
     let note = note.unwrap();
+    let hardware = sdmp::engine::gpu::device::hardware_probe().is_ok();
     if gpu_present() {
-        assert_eq!(auto.info().backend, "gpu");
-        assert!(note.contains("using the GPU adapter"), "{note}");
+        // `gpu` takes any adapter, lavapipe included; `auto` only a hardware one.
         assert_eq!(
             select_backend(BackendChoice::Gpu).unwrap().0.info().backend,
             "gpu"
         );
+    }
+    if hardware {
+        assert_eq!(auto.info().backend, "gpu");
+        assert!(note.contains("using the GPU adapter"), "{note}");
     } else {
         assert_eq!(auto.info().backend, "cpu");
-        assert!(note.contains("using the CPU backend"), "{note}");
-        assert!(select_backend(BackendChoice::Gpu).is_err());
+        assert!(note.contains("using the CPU backend, because"), "{note}");
+        if !gpu_present() {
+            assert!(select_backend(BackendChoice::Gpu).is_err());
+        }
     }
 }

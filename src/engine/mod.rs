@@ -84,7 +84,9 @@ impl PhaseTiming {
 /// Which engine to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum BackendChoice {
-    /// A GPU adapter when one exists, else the CPU backend.
+    /// A hardware GPU adapter when one exists, else the CPU backend: a software adapter
+    /// (`DeviceType::Cpu`: llvmpipe, SwiftShader, WARP) counts as none
+    /// ([`gpu::device::hardware_probe`]).
     #[default]
     Auto,
     /// The GPU engine; an error when no adapter exists.
@@ -94,12 +96,15 @@ pub enum BackendChoice {
 }
 
 /// Creates the engine for `choice`. Returns it and, for `Auto`, a note saying which
-/// backend was picked and why (e.g. "no GPU adapter (...): using the CPU backend").
+/// backend was picked and why (e.g. "backend auto: using the CPU backend, because only
+/// software adapters (llvmpipe ...) ...").
 pub fn select_backend(choice: BackendChoice) -> Result<(Box<dyn Engine>, Option<String>)> {
     match choice {
         BackendChoice::Cpu => Ok((Box::new(cpu::CpuEngine::new()), None)),
         BackendChoice::Gpu => Ok((Box::new(gpu::GpuEngine::new()?), None)),
-        BackendChoice::Auto => match gpu::GpuEngine::new() {
+        BackendChoice::Auto => match gpu::device::hardware_probe()
+            .and_then(|_| gpu::GpuEngine::new().map_err(|e| e.to_string()))
+        {
             Ok(g) => {
                 let i = g.info();
                 let note = format!(
@@ -110,7 +115,7 @@ pub fn select_backend(choice: BackendChoice) -> Result<(Box<dyn Engine>, Option<
             }
             Err(e) => Ok((
                 Box::new(cpu::CpuEngine::new()),
-                Some(format!("backend auto: {e}; using the CPU backend")),
+                Some(format!("backend auto: using the CPU backend, because {e}")),
             )),
         },
     }

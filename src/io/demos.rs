@@ -8,8 +8,10 @@
 //! * **JSON file**: `{"dof_names": ["x", "y"], "demos": [{"name": "a", "t": [...],
 //!   "positions": [[x0, y0], [x1, y1], ...]}, ...]}` (`dof_names` optional: `q1..qD`).
 //!
-//! Checks: at least 2 demonstrations, the same DoFs in each, at least 10 samples,
-//! strictly increasing finite times, finite values. Every error names the file and the
+//! Checks: at least 2 demonstrations, the same DoFs in each (distinct, non-empty names in
+//! CSV and JSON alike), at least 10 samples, strictly increasing finite times, finite
+//! values. A UTF-8 byte-order mark is accepted in both formats; text that is not UTF-8 is
+//! refused with its line (CSV) or byte (JSON). Every error names the file and the
 //! line, column or field.
 
 use std::path::{Path, PathBuf};
@@ -205,11 +207,22 @@ pub fn load_csv(file: &Path) -> Result<(Vec<String>, Demonstration)> {
     Ok((dof_names, demo))
 }
 
+/// A readable CSV error (never a Rust debug dump): the line, and for text that is not
+/// UTF-8 the column and a hint.
 fn csv_err(file: &Path, e: csv::Error) -> Error {
     let loc = e.position().map(|p| format!("line {}", p.line()));
+    if let csv::ErrorKind::Utf8 { pos, err } = e.kind() {
+        let line = pos.as_ref().map_or(0, |p| p.line());
+        return Error::parse(
+            file,
+            Some(format!("line {line}, column {}", err.field() + 1)),
+            "not UTF-8 text (save the file as UTF-8)",
+        );
+    }
+    let message = e.to_string();
     match e.into_kind() {
         csv::ErrorKind::Io(io) => Error::io(file, io),
-        other => Error::parse(file, loc, format!("{other:?}")),
+        _ => Error::parse(file, loc, message),
     }
 }
 
@@ -232,14 +245,17 @@ struct JsonDemo {
 
 /// One JSON file holding every demonstration.
 pub fn load_json(file: &Path) -> Result<Demonstrations> {
-    let text = std::fs::read_to_string(file).map_err(|e| Error::io(file, e))?;
-    let parsed: JsonDemos = serde_json::from_str(&text).map_err(|e| {
+    let bytes = std::fs::read(file).map_err(|e| Error::io(file, e))?;
+    let text = String::from_utf8(bytes).map_err(|e| {
         Error::parse(
             file,
-            Some(format!("line {}, column {}", e.line(), e.column())),
-            e.to_string(),
+            Some(format!("byte {}", e.utf8_error().valid_up_to())),
+            "not UTF-8 text (save the file as UTF-8)",
         )
     })?;
+    let text = crate::io::json::strip_bom(&text);
+    let parsed: JsonDemos =
+        serde_json::from_str(text).map_err(|e| crate::io::json::syntax_error(file, text, &e))?;
     if parsed.demos.len() < 2 {
         return Err(Error::parse(
             file,
@@ -266,6 +282,22 @@ pub fn load_json(file: &Path) -> Result<Demonstrations> {
         .dof_names
         .clone()
         .unwrap_or_else(|| (1..=d).map(|i| format!("q{i}")).collect());
+    for (i, n) in dof_names.iter().enumerate() {
+        if n.is_empty() {
+            return Err(Error::parse(
+                file,
+                Some(format!("field \"dof_names[{i}]\"")),
+                "empty DoF name",
+            ));
+        }
+        if dof_names[..i].contains(n) {
+            return Err(Error::parse(
+                file,
+                Some(format!("field \"dof_names[{i}]\"")),
+                format!("duplicate DoF name `{n}`"),
+            ));
+        }
+    }
     let mut demos = Vec::new();
     for (k, jd) in parsed.demos.into_iter().enumerate() {
         let field = format!("demos[{k}]");

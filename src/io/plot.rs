@@ -37,8 +37,21 @@ pub struct PlotInput<'a> {
 pub const SIZE: (u32, u32) = (1200, 900);
 
 /// Draws [`PlotInput`] to `path` (`.png` or `.svg`).
+/// Written to a temporary sibling and renamed into place ([`crate::io::atomic`]); `-`
+/// writes the SVG text (or PNG bytes) to standard output.
 pub fn plot(path: impl AsRef<Path>, input: &PlotInput<'_>) -> Result<()> {
     let path = path.as_ref();
+    if crate::io::atomic::is_stdout(path) {
+        return Err(Error::invalid(
+            "--plot",
+            "`-` (stdout) has no extension; name a .png or .svg file",
+        ));
+    }
+    crate::io::atomic::replace_with(path, |tmp| plot_to(tmp, path, input))
+}
+
+/// Draws to `tmp`, naming `path` in errors.
+fn plot_to(tmp: &Path, path: &Path, input: &PlotInput<'_>) -> Result<()> {
     let ext = path
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
@@ -46,12 +59,12 @@ pub fn plot(path: impl AsRef<Path>, input: &PlotInput<'_>) -> Result<()> {
     let fail = |e: String| Error::io(path, std::io::Error::other(e));
     match ext.as_str() {
         "svg" => {
-            let root = SVGBackend::new(path, SIZE).into_drawing_area();
+            let root = SVGBackend::new(tmp, SIZE).into_drawing_area();
             draw(&root, input, true).map_err(fail)?;
             root.present().map_err(|e| fail(e.to_string()))
         }
         "png" => {
-            let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+            let root = BitMapBackend::new(tmp, SIZE).into_drawing_area();
             draw(&root, input, false).map_err(fail)?;
             root.present().map_err(|e| fail(e.to_string()))
         }

@@ -14,7 +14,6 @@
 //! joint angles, their velocities `<name>_dot`) with the arm columns
 //! `tip_x,tip_y,tip_z,elbow_x,elbow_y,elbow_z` ([`arm_columns`], metres, base frame).
 
-use std::io::Write;
 use std::path::Path;
 
 use crate::io::trajectory::ExtraColumns;
@@ -32,18 +31,11 @@ pub fn to_json(results: &[SweepResult]) -> Result<String> {
     text.map_err(|e| Error::invalid("result", format!("could not serialise: {e}")))
 }
 
-/// Writes [`to_json`] to `path` (`-` writes to stdout).
+/// Writes [`to_json`] to `path` atomically ([`crate::io::atomic`]; `-` writes to stdout).
 pub fn write_json(path: impl AsRef<Path>, results: &[SweepResult]) -> Result<()> {
-    let path = path.as_ref();
     let mut text = to_json(results)?;
     text.push('\n');
-    if path == Path::new("-") {
-        std::io::stdout()
-            .write_all(text.as_bytes())
-            .map_err(|e| Error::io(path, e))
-    } else {
-        std::fs::write(path, text).map_err(|e| Error::io(path, e))
-    }
+    crate::io::atomic::write_bytes(path.as_ref(), text.as_bytes())
 }
 
 /// The arm columns `tip_x,tip_y,tip_z,elbow_x,elbow_y,elbow_z` of a motion, for

@@ -36,6 +36,7 @@ pub fn parse_str(text: &str, path: impl AsRef<Path>) -> Result<Vec<Target>> {
     let p = Ctx {
         path: path.as_ref().to_path_buf(),
     };
+    let text = crate::io::json::strip_bom(text);
     let value: Value = serde_json::from_str(text).map_err(|e| p.syntax(text, &e))?;
     match value {
         Value::Array(items) => {

@@ -29,7 +29,7 @@ pub fn write_csv(
     let path = path.as_ref();
     let mut buf = Vec::new();
     write_to(&mut buf, traj, extra)?;
-    std::fs::write(path, buf).map_err(|e| Error::io(path, e))
+    crate::io::atomic::write_bytes(path, &buf)
 }
 
 /// Writes the CSV text to any writer.

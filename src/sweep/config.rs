@@ -3,7 +3,8 @@
 //!
 //! Defaults: `N = 65536` cover samples, 4 refine rounds, `K = 5` distinct candidates,
 //! seed 1, the demos' style box grown by [`region::DEFAULT_GROWTH`] spans per side, and
-//! engine calls of 16384 styles. When the target is out of reach
+//! engine calls of 16384 styles. Caps, refused by [`SweepConfig::validate`] before any
+//! work: [`MAX_SAMPLES`] = 2^24, [`MAX_ROUNDS`], [`MAX_TOP`], [`MAX_CHUNK`]. When the target is out of reach
 //! ([`super::reach`]) the cover is cut to [`UNREACHABLE_SAMPLES`] and refine is skipped.
 
 // Index loops over small fixed dimensions (DoFs) read like the equations they implement.
@@ -22,6 +23,16 @@ pub const UNREACHABLE_SAMPLES: usize = 4096;
 
 /// Default number of cover samples.
 pub const DEFAULT_SAMPLES: usize = 65_536;
+
+/// Largest `samples` (2^24): the cover streams its styles, so memory stays bounded; the
+/// cap bounds the time (and the Sobol index, which is 32-bit).
+pub const MAX_SAMPLES: usize = 1 << 24;
+/// Largest `rounds` of refine.
+pub const MAX_ROUNDS: usize = 100;
+/// Largest `top` (distinct candidates).
+pub const MAX_TOP: usize = 256;
+/// Largest `chunk` (styles per engine call).
+pub const MAX_CHUNK: usize = 1 << 24;
 
 /// Every setting of a sweep.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -65,17 +76,29 @@ impl Default for SweepConfig {
 impl SweepConfig {
     /// Checks every field.
     pub fn validate(&self) -> Result<()> {
-        if self.samples == 0 || self.samples > u32::MAX as usize {
+        if self.samples == 0 || self.samples > MAX_SAMPLES {
             return Err(Error::invalid(
                 "--samples",
-                format!("must be in 1..=2^32-1, got {}", self.samples),
+                format!("must be in 1..=2^24 (16777216), got {}", self.samples),
             ));
         }
-        if self.top == 0 {
-            return Err(Error::invalid("--top", "must be at least 1"));
+        if self.rounds > MAX_ROUNDS {
+            return Err(Error::invalid(
+                "--rounds",
+                format!("must be in 0..={MAX_ROUNDS}, got {}", self.rounds),
+            ));
         }
-        if self.chunk == 0 {
-            return Err(Error::invalid("chunk", "must be at least 1"));
+        if self.top == 0 || self.top > MAX_TOP {
+            return Err(Error::invalid(
+                "--top",
+                format!("must be in 1..={MAX_TOP}, got {}", self.top),
+            ));
+        }
+        if self.chunk == 0 || self.chunk > MAX_CHUNK {
+            return Err(Error::invalid(
+                "chunk",
+                format!("must be in 1..=2^24, got {}", self.chunk),
+            ));
         }
         if !(self.growth.is_finite() && self.growth >= 0.0) {
             return Err(Error::invalid(

@@ -54,11 +54,12 @@ impl Scorer<'_> {
         progress: &mut dyn FnMut(Progress<'_>),
     ) -> Result<Vec<Score>> {
         let j = self.problem.n_styles();
-        let n = styles.len() / j;
+        let n = styles.len() / j.max(1);
+        let chunk = self.chunk.max(1);
         let mut out = Vec::with_capacity(n);
         let mut i = 0;
         while i < n {
-            let e = (i + self.chunk).min(n);
+            let e = (i + chunk).min(n);
             let s = self
                 .engine
                 .score(&self.problem, &Batch::new(&styles[i * j..e * j]))?;
@@ -70,12 +71,12 @@ impl Scorer<'_> {
                 });
             }
             out.extend_from_slice(&s);
-            i = e;
             progress(Progress {
                 stage,
-                done: done0 + i,
+                done: done0 + e,
                 total,
             });
+            i = e;
         }
         Ok(out)
     }

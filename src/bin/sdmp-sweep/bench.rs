@@ -13,7 +13,14 @@
 //! relative (+1e-6 absolute) or any backend vs f64 exceeds 1e-4 (m or rad).
 //!
 //! The model: `--model FILE`, else one learned from `examples/demos/swing` when that
-//! folder exists, else the synthetic 4-DoF model of `sdmp::engine::workload`.
+//! folder exists, else the synthetic 4-DoF model of `sdmp::engine::workload`. A model
+//! whose DoFs are not the built-in arm's joints benches `joint` only (no arm); asking for
+//! `ball` or `obstacle` with it is an error.
+//!
+//! Memory is bounded for any `--rollouts`: the styles are generated and scored in blocks
+//! of [`BLOCK`] rollouts ([`block_styles`], the same sequence as
+//! `sdmp::engine::workload::styles`), keeping only running reductions (best rollout,
+//! diverged count, the validation maxima), never every score.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -64,13 +71,13 @@ pub struct Args {
     /// Workloads to run.
     #[arg(long, value_enum, default_value = "all")]
     pub workload: BenchWorkload,
-    /// Rollouts per batch.
-    #[arg(long, default_value_t = 65_536)]
+    /// Rollouts per batch (`1e8` notation accepted; at most 2^40), streamed in blocks.
+    #[arg(long, default_value = "65536", value_parser = crate::limits::parse_count)]
     pub rollouts: usize,
-    /// Steps per rollout.
-    #[arg(long, default_value_t = 1000)]
+    /// Steps per rollout (at most 10^6).
+    #[arg(long, default_value = "1000", value_parser = crate::limits::parse_count)]
     pub steps: usize,
-    /// Timed repetitions after the warm-up (the fastest is reported).
+    /// Timed repetitions after the warm-up (the fastest is reported; at most 1000).
     #[arg(long, default_value_t = 3)]
     pub repeat: usize,
     /// Compare against the CPU f32 backend and the f64 reference; print the differences.
@@ -82,7 +89,7 @@ pub struct Args {
     /// A learned model (JSON) instead of the default.
     #[arg(long)]
     pub model: Option<PathBuf>,
-    /// GPU: at most this many rollouts per dispatch (default: from the adapter's limits).
+    /// GPU: at most this many rollouts per dispatch (>= 1; default: from the adapter's limits).
     #[arg(long)]
     pub chunk: Option<usize>,
 }
@@ -123,6 +130,10 @@ struct Record {
     rollout_steps_per_s: f64,
     timing: PhaseTiming,
     warmup_timing: PhaseTiming,
+    /// Index of the best (smallest-measure, non-diverged) rollout.
+    best_rollout: Option<usize>,
+    /// Rollouts that diverged.
+    diverged: usize,
     validation: Option<Validation>,
 }
 
@@ -176,18 +187,62 @@ fn reference(
     })
 }
 
-fn best_index(scores: &[Score]) -> Option<usize> {
-    scores
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| !s.diverged())
-        .min_by(|a, b| a.1.measure.total_cmp(&b.1.measure))
-        .map(|(i, _)| i)
+/// Rollouts per block of the stream: styles and scores of one block at a time.
+pub const BLOCK: usize = 1 << 20;
+
+/// Largest `--rollouts`.
+pub const MAX_ROLLOUTS: usize = 1 << 40;
+/// Largest `--steps`.
+pub const MAX_STEPS: usize = 1_000_000;
+/// Largest `--repeat`.
+pub const MAX_REPEAT: usize = 1000;
+
+/// Styles `i0..i1` of the benchmark sequence (`sdmp::engine::workload::styles(i1, j,
+/// amp)[i0 * j..]`, generated without the first `i0`).
+pub fn block_styles(i0: usize, i1: usize, j: usize, amp: f32) -> Vec<f32> {
+    let mut phi = 2.0f64;
+    for _ in 0..64 {
+        phi = (1.0 + phi).powf(1.0 / (j as f64 + 1.0));
+    }
+    let alpha: Vec<f64> = (1..=j)
+        .map(|k| (1.0 / phi.powi(k as i32)).fract())
+        .collect();
+    let mut out = Vec::with_capacity((i1 - i0) * j);
+    for i in i0..i1 {
+        for a in &alpha {
+            let u = (0.5 + a * (i + 1) as f64).fract();
+            out.push(((2.0 * u - 1.0) * amp as f64) as f32);
+        }
+    }
+    out
 }
 
+/// Running reductions over the scores of a stream.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Reduction {
+    /// (measure, index) of the best non-diverged rollout.
+    best: Option<(f32, usize)>,
+    diverged: usize,
+}
+
+impl Reduction {
+    fn add(&mut self, i0: usize, scores: &[Score]) {
+        for (k, s) in scores.iter().enumerate() {
+            if s.diverged() {
+                self.diverged += 1;
+            } else if self.best.is_none_or(|(m, _)| s.measure.total_cmp(&m).is_lt()) {
+                self.best = Some((s.measure, i0 + k));
+            }
+        }
+    }
+}
+
+/// Compares `scores` with the CPU f32 scores `cpu` of the same rollouts and the first
+/// `refs.len()` with the f64 references; `same_best_style` is left to the caller (it is a
+/// property of the whole stream).
 fn compare(scores: &[Score], cpu: &[Score], refs: &[f64]) -> Validation {
     let mut v = Validation {
-        same_best_style: best_index(scores) == best_index(cpu),
+        same_best_style: true,
         f64_rollouts: refs.len(),
         ..Default::default()
     };
@@ -200,9 +255,16 @@ fn compare(scores: &[Score], cpu: &[Score], refs: &[f64]) -> Validation {
             continue;
         }
         if a.measure != b.measure {
-            let rel = ((a.measure - b.measure).abs() as f64 - 1e-6).max(0.0)
-                / (b.measure.abs() as f64).max(1e-6);
+            let (x, y) = (a.measure as f64, b.measure as f64);
+            let abs = (x - y).abs();
+            // inf vs finite (or NaN) is outside every tolerance
+            let abs = if abs.is_finite() { abs } else { f64::INFINITY };
+            let rel = (abs - 1e-6).max(0.0) / y.abs().max(1e-6);
             v.vs_cpu_f32_max_rel = v.vs_cpu_f32_max_rel.max(rel);
+            v.vs_cpu_f32_max_abs = v.vs_cpu_f32_max_abs.max(abs);
+            if abs > 1e-5 * y.abs() + 1e-6 {
+                v.vs_cpu_f32_outside_tolerance += 1;
+            }
         }
         if a.limit_margin != b.limit_margin {
             v.vs_cpu_f32_margin_max_abs = v
@@ -214,50 +276,138 @@ fn compare(scores: &[Score], cpu: &[Score], refs: &[f64]) -> Validation {
         if a.diverged() || (a.measure.is_infinite() && r.is_infinite()) {
             continue;
         }
-        v.vs_f64_max_abs = v.vs_f64_max_abs.max((a.measure as f64 - r).abs());
+        let d = (a.measure as f64 - r).abs();
+        v.vs_f64_max_abs = v
+            .vs_f64_max_abs
+            .max(if d.is_nan() { f64::INFINITY } else { d });
     }
     v
 }
 
+impl Validation {
+    /// Folds the validation of another block into this one.
+    fn merge(&mut self, o: &Validation) {
+        self.vs_cpu_f32_max_rel = self.vs_cpu_f32_max_rel.max(o.vs_cpu_f32_max_rel);
+        self.vs_cpu_f32_max_abs = self.vs_cpu_f32_max_abs.max(o.vs_cpu_f32_max_abs);
+        self.vs_cpu_f32_outside_tolerance += o.vs_cpu_f32_outside_tolerance;
+        self.vs_cpu_f32_margin_max_abs = self
+            .vs_cpu_f32_margin_max_abs
+            .max(o.vs_cpu_f32_margin_max_abs);
+        self.vs_cpu_f32_flag_mismatches += o.vs_cpu_f32_flag_mismatches;
+        self.vs_f64_max_abs = self.vs_f64_max_abs.max(o.vs_f64_max_abs);
+        self.f64_rollouts += o.f64_rollouts;
+        self.same_best_style &= o.same_best_style;
+    }
+
+    /// Whether the differences are within the stated tolerances (1e-5 relative + 1e-6
+    /// vs CPU f32, 1e-4 vs f64, same flags, same best style).
+    fn passed(&self) -> bool {
+        self.vs_cpu_f32_outside_tolerance == 0
+            && self.vs_cpu_f32_flag_mismatches == 0
+            && self.same_best_style
+            && self.vs_f64_max_abs <= 1e-4
+    }
+}
+
+/// The stream's shape: `n` rollouts of `j` styles with amplitude `amp`, in blocks.
+#[derive(Clone, Copy)]
+struct Stream {
+    n: usize,
+    j: usize,
+    amp: f32,
+    block: usize,
+}
+
+impl Stream {
+    /// Scores the whole stream on `engine`, calling `each(i0, styles, scores)` per block.
+    fn run(
+        &self,
+        engine: &mut dyn Engine,
+        p: &Problem,
+        each: &mut dyn FnMut(usize, &[f32], &[Score]) -> Result<()>,
+    ) -> Result<PhaseTiming> {
+        let mut total = PhaseTiming::default();
+        let mut i0 = 0;
+        while i0 < self.n {
+            let i1 = (i0 + self.block).min(self.n);
+            let styles = block_styles(i0, i1, self.j, self.amp);
+            let scores = engine.score(p, &Batch::new(&styles))?;
+            if scores.len() != i1 - i0 {
+                return Err(Error::Dimension {
+                    what: "bench scores".into(),
+                    expected: i1 - i0,
+                    got: scores.len(),
+                });
+            }
+            let t = engine.timing();
+            total.setup += t.setup;
+            total.upload += t.upload;
+            total.dispatch += t.dispatch;
+            total.readback += t.readback;
+            each(i0, &styles, &scores)?;
+            i0 = i1;
+        }
+        Ok(total)
+    }
+}
+
+/// One backend on one workload: a warm-up on the first block (it carries the setup), then
+/// `repeat` timed passes over the stream; the reductions come from the first timed pass.
 fn timed(
     engine: &mut dyn Engine,
     p: &Problem,
-    batch: &Batch<'_>,
+    stream: Stream,
     repeat: usize,
-) -> Result<(Vec<Score>, f64, PhaseTiming, PhaseTiming)> {
-    let t0 = Instant::now();
-    let scores = engine.score(p, batch)?;
-    let _ = t0.elapsed();
-    let warm = engine.timing();
+    mut each: impl FnMut(usize, &[f32], &[Score]) -> Result<()>,
+) -> Result<(Reduction, f64, PhaseTiming, PhaseTiming)> {
+    let first = Stream {
+        n: stream.n.min(stream.block),
+        ..stream
+    };
+    let warm = first.run(engine, p, &mut |_, _, _| Ok(()))?;
+    let mut red = Reduction::default();
     let mut best = (f64::INFINITY, PhaseTiming::default());
-    for _ in 0..repeat.max(1) {
+    for r in 0..repeat.max(1) {
         let t = Instant::now();
-        let s = engine.score(p, batch)?;
+        let timing = stream.run(engine, p, &mut |i0, styles, scores| {
+            if r == 0 {
+                red.add(i0, scores);
+                each(i0, styles, scores)?;
+            }
+            Ok(())
+        })?;
         let secs = t.elapsed().as_secs_f64();
-        if s.len() != scores.len() {
-            return Err(Error::Numerical {
-                what: "bench".into(),
-                message: "repeated run returned a different count".into(),
-            });
-        }
         if secs < best.0 {
-            best = (secs, engine.timing());
+            best = (secs, timing);
         }
     }
-    Ok((scores, best.0, best.1, warm))
+    Ok((red, best.0, best.1, warm))
+}
+
+/// Checks the size flags before any work.
+fn check_args(args: &Args) -> Result<()> {
+    for (flag, v, max) in [
+        ("--rollouts", args.rollouts, MAX_ROLLOUTS),
+        ("--steps", args.steps, MAX_STEPS),
+        ("--repeat", args.repeat, MAX_REPEAT),
+    ] {
+        crate::limits::check_range(flag, v, 1, max)?;
+    }
+    if args.chunk == Some(0) {
+        return Err(Error::invalid("--chunk", "must be at least 1 rollout"));
+    }
+    Ok(())
 }
 
 /// Runs `sdmp-sweep bench`.
 pub fn run(args: Args) -> Result<ExitCode> {
-    if args.rollouts == 0 {
-        return Err(Error::invalid("--rollouts", "must be at least 1"));
-    }
-    if args.steps == 0 {
-        return Err(Error::invalid("--steps", "must be at least 1"));
+    check_args(&args)?;
+    if let Some(j) = &args.json {
+        crate::output::check_output("--json", j, &[args.model.as_deref()])?;
     }
     let (model, model_name) = load_model(&args)?;
     let arm = Arm::builtin();
-    let kinds: Vec<WorkloadKind> = match args.workload {
+    let mut kinds: Vec<WorkloadKind> = match args.workload {
         BenchWorkload::Joint => vec![WorkloadKind::Joint],
         BenchWorkload::Ball => vec![WorkloadKind::Ball],
         BenchWorkload::Obstacle => vec![WorkloadKind::Obstacle],
@@ -267,6 +417,25 @@ pub fn run(args: Args) -> Result<ExitCode> {
             WorkloadKind::Obstacle,
         ],
     };
+    if model.dofs() != arm.dof() {
+        let why = format!(
+            "the model has {} DoFs but the built-in arm `{}` has {} joints",
+            model.dofs(),
+            arm.name(),
+            arm.dof()
+        );
+        if args.workload != BenchWorkload::All {
+            if kinds != [WorkloadKind::Joint] {
+                return Err(Error::invalid(
+                    "--model",
+                    format!("{why}: the ball and obstacle workloads need the arm; use --workload joint"),
+                ));
+            }
+        } else {
+            eprintln!("notice: {why}: benching the joint workload only (no arm)");
+            kinds = vec![WorkloadKind::Joint];
+        }
+    }
     let mut engines: Vec<Box<dyn Engine>> = Vec::new();
     if matches!(args.backend, BenchBackend::Cpu | BenchBackend::All) {
         engines.push(Box::new(CpuEngine::new()));
@@ -293,38 +462,59 @@ pub fn run(args: Args) -> Result<ExitCode> {
         args.rollouts,
         args.steps
     );
-    let amp = style_amplitude(&model);
-    let styles = workload::styles(args.rollouts, model.n_styles(), amp);
-    let batch = Batch::new(&styles);
+    let stream = Stream {
+        n: args.rollouts,
+        j: model.n_styles(),
+        amp: style_amplitude(&model),
+        block: BLOCK,
+    };
     let mut records = Vec::new();
     let mut failed = false;
     for kind in kinds {
         let p = workload::problem(&model, &arm, kind, args.steps)?;
-        let (cpu_ref, refs) = if args.validate {
-            let cpu = CpuEngine::new().score(&p, &batch)?;
-            let m = args.rollouts.min(64);
-            let target = workload::target(&model, &arm, kind);
-            let stats = Naturalness::from_styles(&model.styles)?;
-            let refs: Vec<f64> = (0..m)
-                .into_par_iter()
-                .map(|i| {
-                    reference(
-                        &model,
-                        &arm,
-                        &p,
-                        target.as_ref(),
-                        &stats,
-                        &styles[i * p.n_styles()..(i + 1) * p.n_styles()],
-                    )
-                })
-                .collect::<Result<_>>()?;
-            (Some(cpu), refs)
+        let target = workload::target(&model, &arm, kind);
+        let stats = Naturalness::from_styles(&model.styles)?;
+        let cpu_best = if args.validate {
+            let mut red = Reduction::default();
+            stream.run(&mut CpuEngine::new(), &p, &mut |i0, _, s| {
+                red.add(i0, s);
+                Ok(())
+            })?;
+            Some(red.best.map(|b| b.1))
         } else {
-            (None, Vec::new())
+            None
         };
         for e in engines.iter_mut() {
             let info = e.info();
-            let (scores, secs, timing, warm) = timed(e.as_mut(), &p, &batch, args.repeat)?;
+            let mut val: Option<Validation> = None;
+            let mut cpu = CpuEngine::new();
+            let (red, secs, timing, warm) =
+                timed(e.as_mut(), &p, stream, args.repeat, |i0, styles, scores| {
+                    if !args.validate {
+                        return Ok(());
+                    }
+                    let cs = cpu.score(&p, &Batch::new(styles))?;
+                    let m = if i0 == 0 { scores.len().min(64) } else { 0 };
+                    let refs: Vec<f64> = (0..m)
+                        .into_par_iter()
+                        .map(|i| {
+                            reference(
+                                &model,
+                                &arm,
+                                &p,
+                                target.as_ref(),
+                                &stats,
+                                &styles[i * p.n_styles()..(i + 1) * p.n_styles()],
+                            )
+                        })
+                        .collect::<Result<_>>()?;
+                    let v = compare(scores, &cs, &refs);
+                    match &mut val {
+                        Some(acc) => acc.merge(&v),
+                        None => val = Some(v),
+                    }
+                    Ok(())
+                })?;
             let rs = args.rollouts as f64 * args.steps as f64 / secs;
             println!(
                 "{:>3} {:<8} {:>10.3e} rollouts/s {:>10.3e} rollout-steps/s  ({:.3} ms: setup {:.3} upload {:.3} dispatch {:.3} readback {:.3}; warm-up setup {:.1} ms)  [{} / {}]",
@@ -341,8 +531,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 info.adapter,
                 info.device_type
             );
-            let validation = cpu_ref.as_ref().map(|cpu| {
-                let v = compare(&scores, cpu, &refs);
+            let validation = val.map(|mut v| {
+                if let Some(cb) = cpu_best {
+                    v.same_best_style = red.best.map(|b| b.1) == cb;
+                }
                 println!(
                     "    validate: vs CPU f32: measure max rel {:.3e} max abs {:.3e} ({} outside 1e-5 rel + 1e-6), margin max abs {:.3e}, flag mismatches {}, same best style {}; vs f64 ({} rollouts): max abs {:.3e}",
                     v.vs_cpu_f32_max_rel,
@@ -354,7 +546,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
                     v.f64_rollouts,
                     v.vs_f64_max_abs
                 );
-                if v.vs_cpu_f32_outside_tolerance > 0 || v.vs_cpu_f32_flag_mismatches > 0 || !v.same_best_style || v.vs_f64_max_abs > 1e-4 {
+                if !v.passed() {
                     println!("    validate: FAILED (tolerances: 1e-5 relative vs CPU f32, 1e-4 vs f64)");
                     failed = true;
                 }
@@ -373,6 +565,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 rollout_steps_per_s: rs,
                 timing,
                 warmup_timing: warm,
+                best_rollout: red.best.map(|b| b.1),
+                diverged: red.diverged,
                 validation,
             });
         }
@@ -382,11 +576,61 @@ pub fn run(args: Args) -> Result<ExitCode> {
             what: "bench JSON".into(),
             message: e.to_string(),
         })?;
-        std::fs::write(path, text).map_err(|e| Error::io(path, e))?;
+        crate::output::write_text(path, &(text + "\n"))?;
     }
     Ok(if failed {
         ExitCode::from(1)
     } else {
         ExitCode::SUCCESS
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn score(m: f32) -> Score {
+        Score {
+            measure: m,
+            time: 0.1,
+            limit_margin: 0.5,
+            flags: 0,
+        }
+    }
+
+    #[test]
+    fn compare_fails_a_perturbed_result() {
+        let cpu: Vec<Score> = (0..8).map(|i| score(0.1 + i as f32 * 0.01)).collect();
+        let same = compare(&cpu, &cpu, &[0.1]);
+        assert!(same.passed(), "{same:?}");
+        let mut bad = cpu.clone();
+        bad[3].measure += 1e-3;
+        let v = compare(&bad, &cpu, &[0.1]);
+        assert_eq!(v.vs_cpu_f32_outside_tolerance, 1, "{v:?}");
+        assert!((v.vs_cpu_f32_max_abs - 1e-3).abs() < 1e-6, "{v:?}");
+        assert!(!v.passed());
+        let mut inf = cpu.clone();
+        inf[0].measure = f32::INFINITY;
+        assert!(!compare(&inf, &cpu, &[]).passed());
+        let far = compare(&cpu, &cpu, &[0.5]);
+        assert!(!far.passed(), "{far:?}");
+    }
+
+    #[test]
+    fn blocks_are_the_workload_sequence() {
+        let all = workload::styles(1000, 3, 1.7);
+        let mut joined = block_styles(0, 333, 3, 1.7);
+        joined.extend(block_styles(333, 1000, 3, 1.7));
+        assert_eq!(all, joined);
+    }
+
+    #[test]
+    fn reduction_keeps_the_first_best() {
+        let mut r = Reduction::default();
+        let mut s = vec![score(0.3), score(0.2), score(0.2)];
+        s[0].flags = sdmp::engine::score::FLAG_DIVERGED;
+        r.add(10, &s);
+        assert_eq!(r.best, Some((0.2, 11)));
+        assert_eq!(r.diverged, 1);
+    }
 }

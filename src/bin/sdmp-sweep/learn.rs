@@ -30,7 +30,7 @@ pub struct Args {
     /// Choose the smallest J whose singular values hold this fraction of sum(sigma^2), in (0, 1].
     #[arg(long, value_name = "E", default_value_t = 0.99)]
     pub energy: f64,
-    /// Number of Gaussian kernels N (>= 2).
+    /// Number of Gaussian kernels N (2..=1000, and at most the samples of the shortest demonstration).
     #[arg(long, value_name = "N", default_value_t = 50)]
     pub kernels: usize,
     /// Regressor for the basis targets.
@@ -51,9 +51,38 @@ pub struct Args {
     /// Scale the forcing term by g - y0 per DoF (classic DMP form) instead of the paper's unit scale.
     #[arg(long)]
     pub goal_scaling: bool,
-    /// Where to write the model JSON.
+    /// Where to write the model JSON (`-`: stdout, and the report goes to stderr).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
+}
+
+/// Largest `--kernels`.
+pub const MAX_KERNELS: usize = 1000;
+
+/// Checks the size flags against what the demonstrations support: `--kernels` at most
+/// [`MAX_KERNELS`] and the samples of the shortest demonstration, `--styles` at most the
+/// number of demonstrations.
+pub fn check_sizes(a: &Args, demos: &sdmp::learn::Demonstrations) -> Result<()> {
+    let shortest = demos.demos().iter().map(|d| d.samples()).min().unwrap_or(0);
+    let max = MAX_KERNELS.min(shortest);
+    if a.kernels < 2 || a.kernels > max {
+        return Err(Error::invalid(
+            "--kernels",
+            format!(
+                "must be in 2..={max} (at most {MAX_KERNELS}, and at most the {shortest} samples of the shortest demonstration), got {}",
+                a.kernels
+            ),
+        ));
+    }
+    if let Some(j) = a.styles {
+        if j > demos.len() {
+            return Err(Error::invalid(
+                "--styles",
+                format!("J = {j} but there are only {} demonstrations", demos.len()),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Validates the flags into a learning configuration.
@@ -114,9 +143,27 @@ pub fn config(a: &Args) -> Result<LearnConfig> {
 /// Runs `sdmp-sweep learn`.
 pub fn run(a: Args) -> Result<ExitCode> {
     let cfg = config(&a)?;
+    crate::output::check_output("--out", &a.out, &[Some(a.demos.as_path())])?;
+    if a.kernels < 2 || a.kernels > MAX_KERNELS {
+        return Err(Error::invalid(
+            "--kernels",
+            format!("must be in 2..={MAX_KERNELS}, got {}", a.kernels),
+        ));
+    }
     let demos = sdmp::io::demos::load(&a.demos)?;
+    check_sizes(&a, &demos)?;
     let (model, report) = learn::learn(&demos, &cfg)?;
     model.save(&a.out)?;
+    if sdmp::io::atomic::is_stdout(&a.out) {
+        // stdout holds the model; the report would corrupt it
+        eprintln!(
+            "learned {} demonstrations, J = {}, {} kernels",
+            demos.len(),
+            report.styles,
+            model.n_kernels()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
     let total: f64 = report.singular_values.iter().map(|s| s * s).sum();
     println!(
         "{} demonstrations, {} DoFs ({}), nominal: {} (tau = {:.6} s)",

@@ -5,12 +5,15 @@
 //! (`sdmp-sweep --target ball.json`).
 //!
 //! Exit codes: 0 success (for a sweep: target met), 1 bad input or failure,
-//! 2 a sweep searched but no style meets the target.
+//! 2 a sweep searched but no style meets the target, 130 interrupted (Ctrl-C). Never
+//! 101: input errors are typed errors, not panics.
 
 mod bench;
 mod common;
 mod eval;
 mod learn;
+mod limits;
+mod output;
 mod rollout;
 mod style;
 mod sweep;

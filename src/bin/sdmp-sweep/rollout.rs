@@ -50,7 +50,7 @@ pub struct Args {
     /// URDF of the arm whose joints the DoFs are: adds tip_x..elbow_z columns (m) from its FK.
     #[arg(long, value_name = "URDF")]
     pub arm: Option<PathBuf>,
-    /// Where to write the trajectory CSV (t, positions, velocities[, tip and elbow]).
+    /// Where to write the trajectory CSV (t, positions, velocities[, tip and elbow]; `-`: stdout).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
     /// Who integrates: `cpu` (default) is the f64 reference path. `gpu` takes the
@@ -246,6 +246,7 @@ fn produced_by(info: &BackendInfo) -> String {
 
 /// Runs `sdmp-sweep rollout`.
 pub fn run(a: Args) -> Result<ExitCode> {
+    crate::output::check_output("--out", &a.out, &[Some(a.model.as_path()), a.arm.as_deref()])?;
     let model = Model::load(&a.model)?;
     let sp = spec(&a, &model)?;
     let traj = match a.backend {
@@ -290,6 +291,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
         }
     };
     write_csv(&a.out, &traj, extra.as_ref())?;
+    if sdmp::io::atomic::is_stdout(&a.out) {
+        return Ok(ExitCode::SUCCESS);
+    }
     println!(
         "wrote {} samples ({} s, dt {} s, tau {} s) to {}",
         traj.len(),

@@ -7,7 +7,10 @@
 //! `--model` or `--demos` replace the demonstrations for every target, `--arm` the arm.
 //! Several targets (`--target` holding an array, or `--targets`) are swept one after
 //! another with the same engine. Exit codes: 0 every target met, 2 some target not met
-//! (the best found is still written), 1 bad input or failure.
+//! (the best found is still written), 1 bad input or a target failed (the others are
+//! still written, see [`crate::output::Results`]), 130 interrupted by Ctrl-C (what is
+//! done is written). A target no motion can meet (the reach bound) is never `met`.
+//! Every output path is checked before any work ([`crate::output::check_output`]).
 
 use std::collections::HashMap;
 use std::io::IsTerminal;
@@ -61,9 +64,12 @@ pub struct Args {
     /// Which engine rolls the styles out.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
-    /// Result JSON (`-`: stdout).
+    /// Result JSON (`-`: stdout); a name ending in `.jsonl` gets one line per finished target.
     #[arg(long, value_name = "FILE", default_value = "result.json")]
     pub out: PathBuf,
+    /// With a `.jsonl` `--out`: skip the targets already recorded there, append the rest.
+    #[arg(long)]
+    pub resume: bool,
     /// Write the best motion as CSV (joints, tip and elbow); numbered per target.
     #[arg(long, value_name = "FILE")]
     pub trajectory: Option<PathBuf>,
@@ -126,6 +132,19 @@ pub fn run(args: Args) -> Result<ExitCode> {
         ..SweepConfig::default()
     };
     cfg.validate()?;
+    let inputs = [
+        args.target.as_deref(),
+        args.targets.as_deref(),
+        args.model.as_deref(),
+        args.demos.as_deref(),
+        args.arm.as_deref(),
+    ];
+    crate::output::check_output("--out", &args.out, &inputs)?;
+    for (flag, p) in [("--trajectory", &args.trajectory), ("--plot", &args.plot)] {
+        if let Some(p) = p {
+            crate::output::check_output(flag, p, &inputs)?;
+        }
+    }
     if let Some(p) = &args.plot {
         let ext = p
             .extension()
@@ -166,109 +185,161 @@ pub fn run(args: Args) -> Result<ExitCode> {
     if let (Some(n), false) = (&note, args.quiet) {
         eprintln!("{n}");
     }
-    let mut results: Vec<SweepResult> = Vec::with_capacity(targets.len());
+    let mut results = crate::output::Results::open(&args.out, args.resume, note.clone())?;
+    let interrupted = crate::output::interrupt_flag();
+    let mut stopped = false;
     let n_targets = targets.len();
     for (ti, target) in targets.iter().enumerate() {
-        let src: &mut Source = match fixed.as_mut() {
-            Some(s) => s,
-            None => {
-                let kind = if matches!(target, Target::Ball(_)) {
-                    "swing"
-                } else {
-                    "reach"
-                };
-                if !builtin.contains_key(kind) {
-                    let dir = builtin_demos(kind)?;
-                    let model = learn_from(&dir)?;
-                    builtin.insert(
-                        kind,
-                        Source {
-                            model,
-                            label: format!(
-                                "learned from the built-in `{kind}` set ({})",
-                                dir.display()
-                            ),
-                            demo_motions: None,
-                        },
-                    );
-                }
-                builtin.get_mut(kind).expect("inserted above")
-            }
-        };
-        let setup = sweep::default_setup(&src.model)?;
-        let bar = if show {
-            ProgressBar::with_draw_target(Some(1), ProgressDrawTarget::stderr())
-        } else {
-            ProgressBar::hidden()
-        };
-        bar.set_style(
-            ProgressStyle::with_template("{prefix} {msg:7} [{bar:30}] {pos}/{len} rollouts")
-                .expect("valid template")
-                .progress_chars("=> "),
-        );
-        bar.set_prefix(if n_targets > 1 {
-            format!("target {}/{}", ti + 1, n_targets)
-        } else {
-            "sweep".to_string()
-        });
-        let mut stage_now = String::new();
-        let mut res = sweep::sweep(
-            eng.as_mut(),
-            &src.model,
-            &arm,
-            target,
-            &setup,
-            &cfg,
-            &mut |p| {
-                if p.stage != stage_now {
-                    stage_now = p.stage.to_string();
-                    bar.set_message(stage_now.clone());
-                    bar.set_length(p.total as u64);
-                }
-                bar.set_position(p.done as u64);
-            },
-        )?;
-        bar.finish_and_clear();
-        res.model = src.label.clone();
-        res.arm = arm_label.clone();
-        // The sweep measured the best style on the f64 path: reuse that motion.
-        let best = res.best_motion.as_ref();
-        if let (Some(p), Some(m)) = (&args.trajectory, best) {
-            io::trajectory::write_csv(
-                io::result::numbered(p, ti, n_targets),
-                &m.trajectory,
-                Some(&io::result::arm_columns(m)),
-            )?;
+        if interrupted.load(std::sync::atomic::Ordering::Relaxed) {
+            stopped = true;
+            break;
         }
-        if let (Some(p), Some(m)) = (&args.plot, best) {
-            if src.demo_motions.is_none() {
-                let motions = (0..src.model.demos.len())
-                    .filter_map(|k| {
-                        measure::motion(&src.model, &arm, &setup, &src.model.styles[k]).ok()
-                    })
-                    .collect();
-                src.demo_motions = Some(motions);
-            }
-            let measure_time = res.best.measures.measure_time();
-            let input = io::plot::PlotInput {
-                target,
-                best: m,
-                demos: src.demo_motions.as_deref().unwrap_or(&[]),
-                joint_names: arm.joint_names(),
-                measure_time,
+        if results.already_done(target) {
+            continue;
+        }
+        let mut kept: Option<SweepResult> = None;
+        let failure: Option<Error> = (|| -> Result<()> {
+            let src: &mut Source = match fixed.as_mut() {
+                Some(s) => s,
+                None => {
+                    let kind = if matches!(target, Target::Ball(_)) {
+                        "swing"
+                    } else {
+                        "reach"
+                    };
+                    if !builtin.contains_key(kind) {
+                        let dir = builtin_demos(kind)?;
+                        let model = learn_from(&dir)?;
+                        builtin.insert(
+                            kind,
+                            Source {
+                                model,
+                                label: format!(
+                                    "learned from the built-in `{kind}` set ({})",
+                                    dir.display()
+                                ),
+                                demo_motions: None,
+                            },
+                        );
+                    }
+                    builtin.get_mut(kind).ok_or_else(|| {
+                        Error::invalid("demonstrations", "built-in set missing")
+                    })?
+                }
             };
-            io::plot::plot(io::result::numbered(p, ti, n_targets), &input)?;
-        }
+            if src.model.dofs() != arm.dof() {
+                return Err(Error::Dimension {
+                    what: format!("DoFs of the model vs joints of arm `{}`", arm.name()),
+                    expected: arm.dof(),
+                    got: src.model.dofs(),
+                });
+            }
+            let setup = sweep::default_setup(&src.model)?;
+            let bar = if show {
+                ProgressBar::with_draw_target(Some(1), ProgressDrawTarget::stderr())
+            } else {
+                ProgressBar::hidden()
+            };
+            if let Ok(style) =
+                ProgressStyle::with_template("{prefix} {msg:7} [{bar:30}] {pos}/{len} rollouts")
+            {
+                bar.set_style(style.progress_chars("=> "));
+            }
+            bar.set_prefix(if n_targets > 1 {
+                format!("target {}/{}", ti + 1, n_targets)
+            } else {
+                "sweep".to_string()
+            });
+            let mut stage_now = String::new();
+            let swept = sweep::sweep(
+                eng.as_mut(),
+                &src.model,
+                &arm,
+                target,
+                &setup,
+                &cfg,
+                &mut |p| {
+                    if p.stage != stage_now {
+                        stage_now = p.stage.to_string();
+                        bar.set_message(stage_now.clone());
+                        bar.set_length(p.total as u64);
+                    }
+                    bar.set_position(p.done as u64);
+                },
+            );
+            bar.finish_and_clear();
+            let mut res = swept?;
+            res.model = src.label.clone();
+            res.arm = arm_label.clone();
+            // Honest verdict: a target no motion of the arm can meet is not met.
+            res.met &= res.reachable;
+            res.unreachable_reason = res
+                .unreachable_reason
+                .as_deref()
+                .map(crate::output::readable_numbers);
+            let res = kept.insert(res);
+            // The sweep measured the best style on the f64 path: reuse that motion.
+            let best = res.best_motion.as_ref();
+            if let (Some(p), Some(m)) = (&args.trajectory, best) {
+                io::trajectory::write_csv(
+                    io::result::numbered(p, ti, n_targets),
+                    &m.trajectory,
+                    Some(&io::result::arm_columns(m)),
+                )?;
+            }
+            if let (Some(p), Some(m)) = (&args.plot, best) {
+                if src.demo_motions.is_none() {
+                    let motions = (0..src.model.demos.len())
+                        .filter_map(|k| {
+                            let s = src.model.styles.get(k)?;
+                            measure::motion(&src.model, &arm, &setup, s).ok()
+                        })
+                        .collect();
+                    src.demo_motions = Some(motions);
+                }
+                let measure_time = res.best.measures.measure_time();
+                let input = io::plot::PlotInput {
+                    target,
+                    best: m,
+                    demos: src.demo_motions.as_deref().unwrap_or(&[]),
+                    joint_names: arm.joint_names(),
+                    measure_time,
+                };
+                io::plot::plot(io::result::numbered(p, ti, n_targets), &input)?;
+            }
+            Ok(())
+        })()
+        .err();
         if !args.quiet {
-            summary(&res, ti, n_targets);
+            if let Some(res) = &kept {
+                summary(res, ti, n_targets);
+            }
+            if let Some(e) = &failure {
+                eprintln!(
+                    "{}FAILED: {e}",
+                    if n_targets > 1 {
+                        format!("target {}/{}: ", ti + 1, n_targets)
+                    } else {
+                        String::new()
+                    }
+                );
+            }
         }
-        results.push(res);
+        results.record(ti, target, kept.as_ref(), failure.as_ref())?;
     }
-    io::result::write_json(&args.out, &results)?;
+    results.finish(n_targets)?;
     if !args.quiet {
-        let met = results.iter().filter(|r| r.met).count();
         if n_targets > 1 {
-            eprintln!("{met} of {n_targets} targets met");
+            eprintln!(
+                "{} of {n_targets} targets met{}{}",
+                results.met,
+                if results.failed > 0 {
+                    format!(", {} failed", results.failed)
+                } else {
+                    String::new()
+                },
+                if stopped { "; interrupted (Ctrl-C)" } else { "" }
+            );
         }
         eprintln!(
             "total {:.2} s (learning, search and output); result: {}",
@@ -276,11 +347,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
             args.out.display()
         );
     }
-    Ok(if results.iter().all(|r| r.met) {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(2)
-    })
+    Ok(results.exit_code(stopped))
 }
 
 fn mm(v: Option<f64>) -> String {

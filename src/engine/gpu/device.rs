@@ -7,6 +7,12 @@
 //! * otherwise the best adapter by type: discrete > integrated > virtual > other > CPU
 //!   (lavapipe / llvmpipe is a `Cpu` adapter and is used when nothing else exists).
 //!
+//! `--backend auto` asks [`hardware_probe`] first: a `Cpu` adapter (llvmpipe, lavapipe,
+//! SwiftShader, WARP) counts as "no GPU" there, and on Linux a machine with no GPU device
+//! node (`/dev/dri/renderD*`, `/dev/nvidia*`) is known to have none without creating a
+//! wgpu instance at all, so Mesa's driver never starts (and never prints its
+//! `XDG_RUNTIME_DIR is invalid` lines). `--backend gpu` still takes a `Cpu` adapter.
+//!
 //! The device is requested with the adapter's own limits, so chunking (see `chunk.rs`)
 //! can use the largest buffers the hardware allows.
 
@@ -62,6 +68,79 @@ fn type_rank(t: wgpu::DeviceType) -> u32 {
         wgpu::DeviceType::Other => 3,
         wgpu::DeviceType::Cpu => 4,
     }
+}
+
+/// Why a hardware adapter cannot exist on this machine, from its device nodes alone
+/// (Linux: no `/dev/dri/renderD*` and no `/dev/nvidia*`), or `None` when one may exist
+/// (or the OS is not Linux).
+pub fn no_gpu_device_nodes() -> Option<String> {
+    if !cfg!(target_os = "linux") {
+        return None;
+    }
+    let any = |dir: &str, prefix: &str| {
+        std::fs::read_dir(dir).is_ok_and(|rd| {
+            rd.filter_map(|e| e.ok())
+                .any(|e| e.file_name().to_string_lossy().starts_with(prefix))
+        })
+    };
+    if any("/dev/dri", "renderD") || any("/dev", "nvidia") {
+        None
+    } else {
+        Some("no GPU device node (/dev/dri/renderD*, /dev/nvidia*)".into())
+    }
+}
+
+/// `auto`'s choice among adapters `(name, type)`: the index of the best hardware adapter
+/// (by type, as for `--backend gpu`), or why there is none (every adapter is a `Cpu`
+/// software rasteriser, or there is no adapter).
+pub fn pick_hardware(adapters: &[(String, wgpu::DeviceType)]) -> std::result::Result<usize, String> {
+    let best = adapters
+        .iter()
+        .enumerate()
+        .filter(|(_, (_, t))| *t != wgpu::DeviceType::Cpu)
+        .min_by_key(|(_, (_, t))| type_rank(*t))
+        .map(|(i, _)| i);
+    match best {
+        Some(i) => Ok(i),
+        None if adapters.is_empty() => Err("no GPU adapter found".into()),
+        None => Err(format!(
+            "only software adapters ({}), which the CPU backend outruns",
+            adapters
+                .iter()
+                .map(|(n, _)| n.as_str())
+                .collect::<Vec<_>>()
+                .join("; ")
+        )),
+    }
+}
+
+/// What `--backend auto` should do: `Ok(name)` of a hardware adapter to use, or
+/// `Err(reason)` for the CPU backend. Checks the device nodes first (no instance is
+/// created when there are none), then enumerates the adapters without creating a device.
+/// `WGPU_ADAPTER_NAME`, when set, is honoured as an explicit choice.
+pub fn hardware_probe() -> std::result::Result<String, String> {
+    let named = std::env::var("WGPU_ADAPTER_NAME").is_ok_and(|v| !v.is_empty());
+    if !named {
+        if let Some(why) = no_gpu_device_nodes() {
+            return Err(why);
+        }
+    }
+    let desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    let backends = desc.backends;
+    let instance = wgpu::Instance::new(desc);
+    let adapters: Vec<(String, wgpu::DeviceType)> =
+        pollster::block_on(instance.enumerate_adapters(backends))
+            .iter()
+            .map(|a| a.get_info())
+            .map(|i| (i.name, i.device_type))
+            .collect();
+    if named {
+        return adapters
+            .first()
+            .map(|a| a.0.clone())
+            .ok_or_else(|| "no GPU adapter found".to_string());
+    }
+    pick_hardware(&adapters).map(|i| adapters[i].0.clone())
 }
 
 fn create() -> std::result::Result<GpuContext, String> {
