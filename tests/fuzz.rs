@@ -33,8 +33,28 @@ fn cases() -> u32 {
 }
 
 const TOKENS: &[&[u8]] = &[
-    b"NaN", b"1e308", b"-1e308", b"\xef\xbb\xbf", b"\xff\xfe", b",", b"\n", b"\"", b"{", b"}",
-    b"[", b"]", b":", b"0", b"-", b"<", b">", b"/>", b"\"x\": 1,", b"inf", b"\r\n", b"",
+    b"NaN",
+    b"1e308",
+    b"-1e308",
+    b"\xef\xbb\xbf",
+    b"\xff\xfe",
+    b",",
+    b"\n",
+    b"\"",
+    b"{",
+    b"}",
+    b"[",
+    b"]",
+    b":",
+    b"0",
+    b"-",
+    b"<",
+    b">",
+    b"/>",
+    b"\"x\": 1,",
+    b"inf",
+    b"\r\n",
+    b"",
 ];
 
 /// One mutation of a seed.
@@ -121,7 +141,9 @@ fn fuzz(reader: &str, ext: &str, read: impl Fn(&Path, &[u8]) -> sdmp::Result<()>
 
 #[test]
 fn fuzz_demos_csv() {
-    fuzz("csv", "csv", |p, _| sdmp::io::demos::load_csv(p).map(|_| ()));
+    fuzz("csv", "csv", |p, _| {
+        sdmp::io::demos::load_csv(p).map(|_| ())
+    });
 }
 
 #[test]
@@ -133,12 +155,16 @@ fn fuzz_demos_json() {
 
 #[test]
 fn fuzz_model() {
-    fuzz("model", "json", |p, _| sdmp::model::Model::load(p).map(|_| ()));
+    fuzz("model", "json", |p, _| {
+        sdmp::model::Model::load(p).map(|_| ())
+    });
 }
 
 #[test]
 fn fuzz_target() {
-    fuzz("target", "json", |p, _| sdmp::io::target::load(p).map(|_| ()));
+    fuzz("target", "json", |p, _| {
+        sdmp::io::target::load(p).map(|_| ())
+    });
 }
 
 #[test]

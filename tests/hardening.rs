@@ -53,7 +53,14 @@ fn auto_sweep_names_its_choice_and_keeps_mesa_quiet() {
         .current_dir(root())
         .env_remove("XDG_RUNTIME_DIR")
         .env_remove("WGPU_ADAPTER_NAME")
-        .args(["--target", "examples/ball.json", "--samples", "512", "--rounds", "0"])
+        .args([
+            "--target",
+            "examples/ball.json",
+            "--samples",
+            "512",
+            "--rounds",
+            "0",
+        ])
         .args(["--out", p(&out)])
         .output()
         .unwrap();
@@ -76,10 +83,32 @@ fn auto_sweep_names_its_choice_and_keeps_mesa_quiet() {
 fn bench_with_a_7_dof_model_refuses_or_benches_without_the_arm() {
     let dir = tempfile::tempdir().unwrap();
     let m = dir.path().join("m7.json");
-    let o = run(&["learn", "--demos", "examples/demos/strikes", "--kernels", "10", "--out", p(&m)]);
+    let o = run(&[
+        "learn",
+        "--demos",
+        "examples/demos/strikes",
+        "--kernels",
+        "10",
+        "--out",
+        p(&m),
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    let small = ["--rollouts", "64", "--steps", "10", "--repeat", "1", "--backend", "cpu"];
-    let o = bin().current_dir(root()).args(["bench", "--model", p(&m)]).args(small).output().unwrap();
+    let small = [
+        "--rollouts",
+        "64",
+        "--steps",
+        "10",
+        "--repeat",
+        "1",
+        "--backend",
+        "cpu",
+    ];
+    let o = bin()
+        .current_dir(root())
+        .args(["bench", "--model", p(&m)])
+        .args(small)
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     assert!(String::from_utf8_lossy(&o.stderr).contains("joint workload only"));
     let o = bin()
@@ -89,7 +118,11 @@ fn bench_with_a_7_dof_model_refuses_or_benches_without_the_arm() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("7 DoFs"), "{}", text(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("7 DoFs"),
+        "{}",
+        text(&o)
+    );
 }
 
 #[test]
@@ -97,9 +130,21 @@ fn learn_kernels_are_bounded_by_the_data() {
     let dir = tempfile::tempdir().unwrap();
     let m = dir.path().join("m.json");
     for k in ["100000", "999"] {
-        let o = run(&["learn", "--demos", "examples/demos/swing", "--kernels", k, "--out", p(&m)]);
+        let o = run(&[
+            "learn",
+            "--demos",
+            "examples/demos/swing",
+            "--kernels",
+            k,
+            "--out",
+            p(&m),
+        ]);
         assert_eq!(o.status.code(), Some(1), "{}", text(&o));
-        assert!(String::from_utf8_lossy(&o.stderr).contains("--kernels"), "{}", text(&o));
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains("--kernels"),
+            "{}",
+            text(&o)
+        );
     }
 }
 
@@ -116,13 +161,25 @@ fn size_flags_are_capped_and_refused_at_once() {
         &["bench", "--rollouts", "1e13"],
         &["bench", "--steps", "1e9"],
         &["bench", "--repeat", "1000000"],
-        &["learn", "--demos", "examples/demos/swing", "--kernels", "100000", "--out", "-"],
+        &[
+            "learn",
+            "--demos",
+            "examples/demos/swing",
+            "--kernels",
+            "100000",
+            "--out",
+            "-",
+        ],
     ];
     for args in cases {
         let t = Instant::now();
         let o = run(args);
         assert_eq!(o.status.code(), Some(1), "{args:?}: {}", text(&o));
-        assert!(t.elapsed() < Duration::from_secs(2), "{args:?} took {:?}", t.elapsed());
+        assert!(
+            t.elapsed() < Duration::from_secs(2),
+            "{args:?} took {:?}",
+            t.elapsed()
+        );
     }
 }
 
@@ -160,7 +217,14 @@ fn an_output_equal_to_an_input_is_refused_before_any_work() {
     assert_eq!(std::fs::read(&t).unwrap(), before);
     let m = dir.path().join("m.json");
     std::fs::copy(root().join("tests/fuzz_corpus/model/swing5.json"), &m).unwrap();
-    let o = run(&["--target", "examples/ball.json", "--model", p(&m), "--out", p(&m)]);
+    let o = run(&[
+        "--target",
+        "examples/ball.json",
+        "--model",
+        p(&m),
+        "--out",
+        p(&m),
+    ]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     let o = run(&["rollout", "--model", p(&m), "--demo", "1", "--out", p(&m)]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
@@ -170,14 +234,34 @@ fn an_output_equal_to_an_input_is_refused_before_any_work() {
 #[test]
 fn a_missing_output_folder_fails_fast() {
     for args in [
-        &["--target", "examples/ball.json", "--out", "/nonexistent-sdmp/r.json"][..],
-        &["--target", "examples/ball.json", "--plot", "/nonexistent-sdmp/p.svg"][..],
-        &["learn", "--demos", "examples/demos/swing", "--out", "/nonexistent-sdmp/m.json"][..],
+        &[
+            "--target",
+            "examples/ball.json",
+            "--out",
+            "/nonexistent-sdmp/r.json",
+        ][..],
+        &[
+            "--target",
+            "examples/ball.json",
+            "--plot",
+            "/nonexistent-sdmp/p.svg",
+        ][..],
+        &[
+            "learn",
+            "--demos",
+            "examples/demos/swing",
+            "--out",
+            "/nonexistent-sdmp/m.json",
+        ][..],
     ] {
         let t = Instant::now();
         let o = run(args);
         assert_eq!(o.status.code(), Some(1), "{}", text(&o));
-        assert!(t.elapsed() < Duration::from_millis(500), "{args:?}: {:?}", t.elapsed());
+        assert!(
+            t.elapsed() < Duration::from_millis(500),
+            "{args:?}: {:?}",
+            t.elapsed()
+        );
         assert!(String::from_utf8_lossy(&o.stderr).contains("does not exist"));
     }
 }
@@ -196,7 +280,15 @@ fn dash_means_stdout_for_every_output() {
     assert!(!dir.path().join("-").exists());
     let o = bin()
         .current_dir(dir.path())
-        .args(["learn", "--demos", p(&root().join("examples/demos/swing")), "--kernels", "5", "--out", "-"])
+        .args([
+            "learn",
+            "--demos",
+            p(&root().join("examples/demos/swing")),
+            "--kernels",
+            "5",
+            "--out",
+            "-",
+        ])
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
@@ -210,10 +302,25 @@ fn writes_leave_no_temporary_files_and_replace_atomically() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("r.json");
     std::fs::write(&out, "old").unwrap();
-    let o = run(&["--target", "examples/ball.json", "--samples", "512", "--rounds", "0", "--backend", "cpu", "--out", p(&out)]);
+    let o = run(&[
+        "--target",
+        "examples/ball.json",
+        "--samples",
+        "512",
+        "--rounds",
+        "0",
+        "--backend",
+        "cpu",
+        "--out",
+        p(&out),
+    ]);
     assert!(matches!(o.status.code(), Some(0 | 2)), "{}", text(&o));
-    let _: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
-    let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    let _: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
     assert_eq!(names.len(), 1, "{names:?}");
 }
 
@@ -242,16 +349,28 @@ fn a_failed_target_keeps_the_others_and_exits_1() {
     std::fs::create_dir(dir.path().join("p-2.svg")).unwrap();
     let o = bin()
         .current_dir(root())
-        .args(["--target", p(&t), "--out", p(&out), "--plot", p(&dir.path().join("p.svg"))])
+        .args([
+            "--target",
+            p(&t),
+            "--out",
+            p(&out),
+            "--plot",
+            p(&dir.path().join("p.svg")),
+        ])
         .args(FAST)
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     let a = v.as_array().unwrap();
     assert_eq!(a.len(), 3);
     assert_eq!(a[1]["met"], false);
-    assert!(a[1]["error"].as_str().unwrap().contains("p-2.svg"), "{}", a[1]["error"]);
+    assert!(
+        a[1]["error"].as_str().unwrap().contains("p-2.svg"),
+        "{}",
+        a[1]["error"]
+    );
     assert!(a[0].get("error").is_none() && a[2].get("error").is_none());
     assert!(a[0]["best"].is_object() && a[2]["best"].is_object());
 }
@@ -262,7 +381,13 @@ fn jsonl_streams_and_resume_skips_what_is_done() {
     let t = three_targets(dir.path());
     let out = dir.path().join("r.jsonl");
     let go = |extra: &[&str]| {
-        bin().current_dir(root()).args(["--target", p(&t), "--out", p(&out)]).args(FAST).args(extra).output().unwrap()
+        bin()
+            .current_dir(root())
+            .args(["--target", p(&t), "--out", p(&out)])
+            .args(FAST)
+            .args(extra)
+            .output()
+            .unwrap()
     };
     let o = go(&[]);
     assert!(matches!(o.status.code(), Some(0 | 2)), "{}", text(&o));
@@ -281,7 +406,17 @@ fn jsonl_streams_and_resume_skips_what_is_done() {
     let last: serde_json::Value = serde_json::from_str(again.lines().last().unwrap()).unwrap();
     assert_eq!(last["target_index"], 2);
     // --resume needs .jsonl
-    let o = bin().current_dir(root()).args(["--target", p(&t), "--resume", "--out", p(&dir.path().join("r.json"))]).output().unwrap();
+    let o = bin()
+        .current_dir(root())
+        .args([
+            "--target",
+            p(&t),
+            "--resume",
+            "--out",
+            p(&dir.path().join("r.json")),
+        ])
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
 }
 
@@ -291,20 +426,40 @@ fn ctrl_c_writes_what_is_done_and_exits_130() {
     let dir = tempfile::tempdir().unwrap();
     let t = dir.path().join("t.json");
     let many: Vec<String> = (0..200)
-        .map(|i| format!(r#"{{"ball": {{"position": [0.40, -0.30, {:.3}], "radius": 0.02}}}}"#, -0.2 + 0.001 * i as f64))
+        .map(|i| {
+            format!(
+                r#"{{"ball": {{"position": [0.40, -0.30, {:.3}], "radius": 0.02}}}}"#,
+                -0.2 + 0.001 * i as f64
+            )
+        })
         .collect();
     std::fs::write(&t, format!("[{}]", many.join(","))).unwrap();
     let out = dir.path().join("r.json");
     let mut child = bin()
         .current_dir(root())
-        .args(["--target", p(&t), "--out", p(&out), "--backend", "cpu", "--samples", "16384", "--rounds", "1", "--quiet"])
+        .args([
+            "--target",
+            p(&t),
+            "--out",
+            p(&out),
+            "--backend",
+            "cpu",
+            "--samples",
+            "16384",
+            "--rounds",
+            "1",
+            "--quiet",
+        ])
         .spawn()
         .unwrap();
     std::thread::sleep(Duration::from_millis(1500));
-    let _ = Command::new("kill").args(["-INT", &child.id().to_string()]).status();
+    let _ = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status();
     let status = child.wait().unwrap();
     assert_eq!(status.code(), Some(130), "{status:?}");
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     let n = v.as_array().unwrap().len();
     assert!(n < 200, "{n}");
 }
@@ -318,9 +473,15 @@ fn an_obstacle_above_the_reach_is_not_met() {
         let t = dir.path().join("o.json");
         std::fs::write(&t, format!(r#"{{"obstacle": {{"height": {h}, "footprint": {{"min": [0.29, -0.26], "max": [0.41, -0.10]}}, "margin": 0.02}}}}"#)).unwrap();
         let out = dir.path().join("r.json");
-        let o = bin().current_dir(root()).args(["--target", p(&t), "--out", p(&out)]).args(FAST).output().unwrap();
+        let o = bin()
+            .current_dir(root())
+            .args(["--target", p(&t), "--out", p(&out)])
+            .args(FAST)
+            .output()
+            .unwrap();
         assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
         assert_eq!(v["met"], false);
         assert_eq!(v["reachable"], false);
         let reason = v["unreachable_reason"].as_str().unwrap();
@@ -335,7 +496,9 @@ fn an_obstacle_above_the_reach_is_not_met() {
 fn a_model_with_an_unknown_key_is_refused() {
     let text = std::fs::read_to_string(root().join("tests/fuzz_corpus/model/swing5.json")).unwrap();
     let bad = text.replacen('{', "{\"colour\": 3,", 1);
-    let e = sdmp::model::Model::from_json(&bad, Path::new("m.json")).unwrap_err().to_string();
+    let e = sdmp::model::Model::from_json(&bad, Path::new("m.json"))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("colour"), "{e}");
     let bom = format!("\u{feff}{text}");
     sdmp::model::Model::from_json(&bom, Path::new("m.json")).unwrap();
@@ -345,21 +508,36 @@ fn a_model_with_an_unknown_key_is_refused() {
 fn demo_readers_agree() {
     let c = root().join("tests/fuzz_corpus");
     // duplicate DoF names: refused in CSV and JSON alike
-    let e = sdmp::io::demos::load_csv(&c.join("csv/dup.csv")).unwrap_err().to_string();
+    let e = sdmp::io::demos::load_csv(&c.join("csv/dup.csv"))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("duplicate"), "{e}");
-    let e = sdmp::io::demos::load_json(&c.join("demos_json/dup.json")).unwrap_err().to_string();
+    let e = sdmp::io::demos::load_json(&c.join("demos_json/dup.json"))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("duplicate DoF name `a`"), "{e}");
     // a BOM: accepted in both, and in targets
     let (names, _) = sdmp::io::demos::load_csv(&c.join("csv/bom.csv")).unwrap();
     assert_eq!(names, ["a", "b"]);
     sdmp::io::demos::load_json(&c.join("demos_json/bom.json")).unwrap();
-    sdmp::io::target::parse_str("\u{feff}{\"ball\": {\"position\": [0, 0, 0], \"radius\": 0.1}}", "t.json").unwrap();
+    sdmp::io::target::parse_str(
+        "\u{feff}{\"ball\": {\"position\": [0, 0, 0], \"radius\": 0.1}}",
+        "t.json",
+    )
+    .unwrap();
     // not UTF-8: readable
-    let e = sdmp::io::demos::load_csv(&c.join("csv/latin1.csv")).unwrap_err().to_string();
+    let e = sdmp::io::demos::load_csv(&c.join("csv/latin1.csv"))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("not UTF-8") && !e.contains("Utf8Error"), "{e}");
     // NaN in JSON demos names its field
-    let e = sdmp::io::demos::load_json(&c.join("demos_json/nan.json")).unwrap_err().to_string();
-    assert!(e.contains("field \"positions\"") && e.contains("NaN"), "{e}");
+    let e = sdmp::io::demos::load_json(&c.join("demos_json/nan.json"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("field \"positions\"") && e.contains("NaN"),
+        "{e}"
+    );
 }
 
 // ---- issue 11.1: the CLI's validation never panics ----
@@ -382,7 +560,10 @@ mod cli_property {
         loop {
             if let Some(s) = child.try_wait().unwrap() {
                 if s.code() == Some(101) {
-                    eprintln!("{}", std::fs::read_to_string(dir.join("stderr.txt")).unwrap_or_default());
+                    eprintln!(
+                        "{}",
+                        std::fs::read_to_string(dir.join("stderr.txt")).unwrap_or_default()
+                    );
                 }
                 return s.code();
             }
@@ -396,14 +577,55 @@ mod cli_property {
     }
 
     const VALUES: &[&str] = &[
-        "0", "1", "-1", "2", "7", "64", "1e3", "1e30", "4294967296", "18446744073709551616",
-        "nan", "inf", "-inf", "0.5", "", "abc", ",", "1,2,3", "-0", "1e-320", "NaN,1",
+        "0",
+        "1",
+        "-1",
+        "2",
+        "7",
+        "64",
+        "1e3",
+        "1e30",
+        "4294967296",
+        "18446744073709551616",
+        "nan",
+        "inf",
+        "-inf",
+        "0.5",
+        "",
+        "abc",
+        ",",
+        "1,2,3",
+        "-0",
+        "1e-320",
+        "NaN,1",
     ];
     const FLAGS: &[(&str, &[&str])] = &[
         ("", &["--samples", "--rounds", "--top", "--seed"]),
-        ("learn", &["--kernels", "--styles", "--energy", "--alpha-z", "--beta-z", "--alpha-x", "--tau"]),
+        (
+            "learn",
+            &[
+                "--kernels",
+                "--styles",
+                "--energy",
+                "--alpha-z",
+                "--beta-z",
+                "--alpha-x",
+                "--tau",
+            ],
+        ),
         ("bench", &["--rollouts", "--steps", "--repeat", "--chunk"]),
-        ("rollout", &["--style", "--demo", "--goal", "--start", "--tau", "--dt", "--duration"]),
+        (
+            "rollout",
+            &[
+                "--style",
+                "--demo",
+                "--goal",
+                "--start",
+                "--tau",
+                "--dt",
+                "--duration",
+            ],
+        ),
         ("eval", &["--style", "--demo", "--dt"]),
     ];
     const FILES: &[&str] = &[

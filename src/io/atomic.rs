@@ -24,7 +24,11 @@ pub fn temp_path(path: &Path) -> PathBuf {
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "out".into());
     let tmp = match path.extension() {
-        Some(e) => format!(".{name}.tmp-{}-{n}.{}", std::process::id(), e.to_string_lossy()),
+        Some(e) => format!(
+            ".{name}.tmp-{}-{n}.{}",
+            std::process::id(),
+            e.to_string_lossy()
+        ),
         None => format!(".{name}.tmp-{}-{n}", std::process::id()),
     };
     path.with_file_name(tmp)
@@ -34,7 +38,8 @@ pub fn temp_path(path: &Path) -> PathBuf {
 /// `path`. On any error the temporary file is removed and `path` is left as it was.
 pub fn replace_with(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
     let tmp = temp_path(path);
-    let done = write(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e)));
+    let done =
+        write(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e)));
     if done.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }

@@ -109,7 +109,11 @@ pub fn cover(
         pool.truncate();
         // index order, so that select_distinct's tie-break by position is by index
         pool.items.sort_by_key(|a| a.1);
-        let styles64: Vec<f64> = pool.items.iter().flat_map(|a| a.2.iter().copied()).collect();
+        let styles64: Vec<f64> = pool
+            .items
+            .iter()
+            .flat_map(|a| a.2.iter().copied())
+            .collect();
         let costs: Vec<f64> = pool.items.iter().map(|a| a.0).collect();
         let keep = cem::select_distinct(&styles64, &costs, region, cfg.top, cfg.cem.min_distance);
         if keep.len() >= cfg.top || !pool.cut {

@@ -230,7 +230,10 @@ impl Reduction {
         for (k, s) in scores.iter().enumerate() {
             if s.diverged() {
                 self.diverged += 1;
-            } else if self.best.is_none_or(|(m, _)| s.measure.total_cmp(&m).is_lt()) {
+            } else if self
+                .best
+                .is_none_or(|(m, _)| s.measure.total_cmp(&m).is_lt())
+            {
                 self.best = Some((s.measure, i0 + k));
             }
         }
@@ -309,6 +312,9 @@ impl Validation {
     }
 }
 
+/// Called per block of a stream with its first index, styles and scores.
+type BlockFn<'a> = dyn FnMut(usize, &[f32], &[Score]) -> Result<()> + 'a;
+
 /// The stream's shape: `n` rollouts of `j` styles with amplitude `amp`, in blocks.
 #[derive(Clone, Copy)]
 struct Stream {
@@ -324,7 +330,7 @@ impl Stream {
         &self,
         engine: &mut dyn Engine,
         p: &Problem,
-        each: &mut dyn FnMut(usize, &[f32], &[Score]) -> Result<()>,
+        each: &mut BlockFn<'_>,
     ) -> Result<PhaseTiming> {
         let mut total = PhaseTiming::default();
         let mut i0 = 0;
@@ -428,7 +434,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
             if kinds != [WorkloadKind::Joint] {
                 return Err(Error::invalid(
                     "--model",
-                    format!("{why}: the ball and obstacle workloads need the arm; use --workload joint"),
+                    format!(
+                        "{why}: the ball and obstacle workloads need the arm; use --workload joint"
+                    ),
                 ));
             }
         } else {

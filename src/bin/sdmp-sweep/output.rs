@@ -225,13 +225,15 @@ impl Results {
         result: Option<&SweepResult>,
         error: Option<&Error>,
     ) -> Result<()> {
-        let ser = |e: serde_json::Error| Error::invalid("result", format!("could not serialise: {e}"));
+        let ser =
+            |e: serde_json::Error| Error::invalid("result", format!("could not serialise: {e}"));
         let mut v = match result {
             Some(r) => serde_json::to_value(r).map_err(ser)?,
             None => serde_json::json!({ "target": serde_json::to_value(target).map_err(ser)? }),
         };
         if let Value::Object(m) = &mut v {
-            if let (Some(c), Some(Value::Object(b))) = (&self.backend_choice, m.get_mut("backend")) {
+            if let (Some(c), Some(Value::Object(b))) = (&self.backend_choice, m.get_mut("backend"))
+            {
                 b.insert("choice".into(), Value::String(c.clone()));
             }
             if let Some(e) = error {

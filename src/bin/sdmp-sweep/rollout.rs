@@ -246,7 +246,11 @@ fn produced_by(info: &BackendInfo) -> String {
 
 /// Runs `sdmp-sweep rollout`.
 pub fn run(a: Args) -> Result<ExitCode> {
-    crate::output::check_output("--out", &a.out, &[Some(a.model.as_path()), a.arm.as_deref()])?;
+    crate::output::check_output(
+        "--out",
+        &a.out,
+        &[Some(a.model.as_path()), a.arm.as_deref()],
+    )?;
     let model = Model::load(&a.model)?;
     let sp = spec(&a, &model)?;
     let traj = match a.backend {

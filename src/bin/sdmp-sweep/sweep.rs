@@ -222,9 +222,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
                             },
                         );
                     }
-                    builtin.get_mut(kind).ok_or_else(|| {
-                        Error::invalid("demonstrations", "built-in set missing")
-                    })?
+                    builtin
+                        .get_mut(kind)
+                        .ok_or_else(|| Error::invalid("demonstrations", "built-in set missing"))?
                 }
             };
             if src.model.dofs() != arm.dof() {
@@ -338,7 +338,11 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 } else {
                     String::new()
                 },
-                if stopped { "; interrupted (Ctrl-C)" } else { "" }
+                if stopped {
+                    "; interrupted (Ctrl-C)"
+                } else {
+                    ""
+                }
             );
         }
         eprintln!(

@@ -93,7 +93,9 @@ pub fn no_gpu_device_nodes() -> Option<String> {
 /// `auto`'s choice among adapters `(name, type)`: the index of the best hardware adapter
 /// (by type, as for `--backend gpu`), or why there is none (every adapter is a `Cpu`
 /// software rasteriser, or there is no adapter).
-pub fn pick_hardware(adapters: &[(String, wgpu::DeviceType)]) -> std::result::Result<usize, String> {
+pub fn pick_hardware(
+    adapters: &[(String, wgpu::DeviceType)],
+) -> std::result::Result<usize, String> {
     let best = adapters
         .iter()
         .enumerate()
