@@ -660,12 +660,10 @@ mod cli_property {
                 args.push(flags[k % flags.len()].into());
                 args.push(VALUES[v].into());
             }
-            if sub == "bench" || sub == "rollout" || sub == "eval" {
-                if file % 2 == 0 {
-                    let model = root().join("tests/fuzz_corpus/model/swing5.json");
-                    let i = args.iter().position(|a| a == "--model").unwrap();
-                    args[i + 1] = p(&model).into();
-                }
+            if (sub == "bench" || sub == "rollout" || sub == "eval") && file % 2 == 0 {
+                let model = root().join("tests/fuzz_corpus/model/swing5.json");
+                let i = args.iter().position(|a| a == "--model").unwrap();
+                args[i + 1] = p(&model).into();
             }
             let code = run_bounded(&args, dir.path(), Duration::from_secs(8));
             prop_assert!(code != Some(101), "{args:?}: exit {code:?}");
