@@ -51,7 +51,7 @@ pub struct Args {
     #[command(flatten)]
     pub arm: ArmArgs,
     /// Where to write the trajectory CSV (t, positions, `_dot` velocities, `_ddot`
-    /// accelerations[, tip and elbow]).
+    /// accelerations[, tip and elbow]; `-`: stdout).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
     /// Who integrates: `cpu` (default) is the f64 reference path. `gpu` takes the
@@ -222,6 +222,11 @@ fn produced_by(info: &BackendInfo) -> String {
 
 /// Runs `sdmp-sweep rollout`.
 pub fn run(a: Args) -> Result<ExitCode> {
+    crate::output::check_output(
+        "--out",
+        &a.out,
+        &[Some(a.model.as_path()), a.arm.arm.as_deref()],
+    )?;
     let model = Model::load(&a.model)?;
     let (sp, sit) = spec(&a, &model)?;
     let traj = match a.backend {
@@ -261,6 +266,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
         }
     };
     write_csv(&a.out, &traj, extra.as_ref())?;
+    if sdmp::io::atomic::is_stdout(&a.out) {
+        return Ok(ExitCode::SUCCESS);
+    }
     println!(
         "wrote {} samples ({} s, dt {} s, tau {} s) to {}",
         traj.len(),
