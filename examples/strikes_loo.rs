@@ -90,7 +90,15 @@ fn main() -> sdmp::Result<()> {
             ..Default::default()
         };
         let mut engine = CpuEngine::new();
-        let res = sweep::sweep(&mut engine, &model, &arm, &target, &setup, &cfg, &mut |_| {})?;
+        let res = sweep::sweep(
+            &mut engine,
+            &model,
+            &arm,
+            &target,
+            &setup,
+            &cfg,
+            &mut |_| {},
+        )?;
         let motion = res.best_motion.as_ref().expect("best motion");
         let found = phase_rmse(
             &motion.trajectory.t,

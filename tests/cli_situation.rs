@@ -484,10 +484,12 @@ fn style_motion_reads_a_rollout_csv_and_the_ddot_columns_integrate_to_the_dot_co
         .split(',')
         .map(|v| v.parse().unwrap())
         .collect();
-    // Inference takes the motion's last sample as its goal and estimates velocities from
-    // the positions (src/learn/infer.rs), so it recovers the style to ~1e-5, not exactly.
+    // Inference takes the motion's last sample as its goal and estimates velocities and
+    // (acceleration form) accelerations from the positions with a 30 ms cubic
+    // Savitzky-Golay window (src/learn/targets.rs), so it recovers the style to ~7e-4
+    // (measured), not exactly; the paper form's first-derivative targets gave ~1e-5.
     for j in 0..3 {
-        assert!((s[j] - style[j]).abs() < 1e-4, "{s:?} vs {style:?}");
+        assert!((s[j] - style[j]).abs() < 1.5e-3, "{s:?} vs {style:?}");
     }
     // `--demo FILE` is gone from `style`: --demo is always an index
     let out = bin()

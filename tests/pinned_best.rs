@@ -72,24 +72,33 @@ fn many_targets_best_styles_are_pinned() {
     check("examples/targets.json", TARGETS_CODE, TARGETS);
 }
 
-// Measured with `sdmp-sweep --target examples/<name>.json --backend cpu`. The obstacle
-// values at commit adaea04 (v0.1, before the restructuring). The ball values changed on
-// purpose with the most-natural-hit rule (issue 9 item 3, branch h-natural, the commit
-// after e854453 "sweep: the most natural hit"): the polish now returns the most natural
-// style with miss <= 0.9 radius instead of the most natural exact (<= 1 mm) hit. Before
-// it, ball.json gave [0.25481919997675817, 0.26013959587140556, 0.26877567276824393]
-// (naturalness 1.39) and the ball of targets.json [0.25715944170951843,
-// 0.13081711530685425, -0.13364717364311218].
+// Measured with `sdmp-sweep --target examples/<name>.json --backend cpu`.
+//
+// History (each change on purpose, regenerated here):
+// * v0.1 (adaea04): ball [0.25481919997675817, 0.26013959587140556, 0.26877567276824393],
+//   obstacle [0.2581142783164978, 0.006609192118048668], targets.json ball
+//   [0.25715944170951843, 0.13081711530685425, -0.13364717364311218]; unchanged by the
+//   restructuring (issue 8).
+// * most-natural-hit rule (issue 9 item 3, e854453): the ball polish returns the most
+//   natural style with miss <= 0.9 radius; ball [0.25491289088064273, 0.2545031715957369,
+//   0.21488866818089836].
+// * acceleration form (issue 9 item 2, 90d6fe8): the built-in sets start at rest, so they
+//   are learned in the acceleration form with the start term; a different basis, hence
+//   different styles for every target (below).
 const BALL_CODE: i32 = 0;
-const BALL: &[&[f64]] = &[&[0.25491289088064273, 0.2545031715957369, 0.21488866818089836]];
+const BALL: &[&[f64]] = &[&[
+    0.2530943623188998,
+    -0.24205126679093494,
+    0.22949808202592015,
+]];
 const OBSTACLE_CODE: i32 = 0;
-const OBSTACLE: &[&[f64]] = &[&[0.2581142783164978, 0.006609192118048668]];
+const OBSTACLE: &[&[f64]] = &[&[0.2581808567047119, 0.0030507470946758986]];
 const TARGETS_CODE: i32 = 0;
 const TARGETS: &[&[f64]] = &[
     &[
-        0.2569617933352669,
-        0.1026590201340347,
-        -0.053788288999748204,
+        0.26119076228275845,
+        -0.09310916567487015,
+        -0.05359495185638662,
     ],
-    &[0.2581142783164978, 0.006609192118048668],
+    &[0.2581808567047119, 0.0030507470946758986],
 ];

@@ -41,7 +41,11 @@ fn check(what: &str, m: &Smoothness, demo_peak: f64) {
         "{what}: |q̇(0)| = {} rad/s",
         m.start_speed
     );
-    assert!(m.ripple <= RIPPLE, "{what}: acceleration ripple {}", m.ripple);
+    assert!(
+        m.ripple <= RIPPLE,
+        "{what}: acceleration ripple {}",
+        m.ripple
+    );
     assert!(
         m.peak_acceleration <= PEAK_RATIO * demo_peak,
         "{what}: peak |q̈| {} > {PEAK_RATIO} x the demo's {demo_peak}",
@@ -113,8 +117,16 @@ fn swept(model: &Model, arm: &Arm, ball: [f64; 3], spec: &SituationSpec) -> (Smo
     let s = &res.best.style;
     let nearest = (0..model.styles.len())
         .min_by(|a, b| {
-            let da: f64 = model.styles[*a].iter().zip(s).map(|(x, y)| (x - y).powi(2)).sum();
-            let db: f64 = model.styles[*b].iter().zip(s).map(|(x, y)| (x - y).powi(2)).sum();
+            let da: f64 = model.styles[*a]
+                .iter()
+                .zip(s)
+                .map(|(x, y)| (x - y).powi(2))
+                .sum();
+            let db: f64 = model.styles[*b]
+                .iter()
+                .zip(s)
+                .map(|(x, y)| (x - y).powi(2))
+                .sum();
             da.total_cmp(&db)
         })
         .unwrap();
@@ -127,7 +139,11 @@ fn swept_swings_are_smooth() {
     let arm = Arm::builtin();
     for ball in [[0.3647, -0.4216, -0.2916], [0.40, -0.30, -0.20]] {
         let (m, near) = swept(&model, &arm, ball, &SituationSpec::default());
-        check(&format!("swing sweep {ball:?}"), &m, demo_peak(&demos, near));
+        check(
+            &format!("swing sweep {ball:?}"),
+            &m,
+            demo_peak(&demos, near),
+        );
     }
     // strikes: each from its own start, to its own goal, over its own duration
     let (demos, model, _) = learned("strikes");
@@ -165,7 +181,12 @@ fn the_default_style_count_is_principled_and_stable() {
     assert!(full.styles <= 7, "{}", full.styles_reason);
     for k in 0..demos.len() {
         let (_, _, r) = learn_report("strikes", Some(k));
-        assert!(r.styles <= 7, "without strike {}: {}", k + 1, r.styles_reason);
+        assert!(
+            r.styles <= 7,
+            "without strike {}: {}",
+            k + 1,
+            r.styles_reason
+        );
         assert!(
             r.styles.abs_diff(full.styles) <= 1,
             "without strike {}: J = {} vs {} ({})",

@@ -241,7 +241,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
                             Source::new(
                                 model,
                                 &arm,
-                                format!("learned from the built-in `{kind}` set ({})", dir.display()),
+                                format!(
+                                    "learned from the built-in `{kind}` set ({})",
+                                    dir.display()
+                                ),
                             )?,
                         );
                     }
