@@ -505,7 +505,10 @@ fn style_motion_reads_a_rollout_csv_and_the_ddot_columns_integrate_to_the_dot_co
     // trapezoid rule of the accelerations, whose error is dt^2 / 12 |a''|; with a''
     // estimated by the second differences of the _ddot column, |Δv/dt - (a_k + a_{k+1})/2|
     // <= 2 * max|a_{j+1} - 2 a_j + a_{j-1}| / 12 (factor 2 for the variation of a'' within
-    // a step; measured: 1.39), plus 1e-9 of the peak for rounding.
+    // a step; measured: 1.39), plus, in the acceleration form, 1e-3 of the peak: its
+    // velocities come from the FOH step, which holds the forcing linear within a step, while
+    // `_ddot` evaluates the exact forcing at the samples (measured 2.4e-4 of the peak on
+    // the built-in swing set).
     for d in 0..4 {
         let (iv, ia) = (5 + d, 9 + d);
         let peak = rows.iter().map(|r| r[ia].abs()).fold(0.0, f64::max);
@@ -518,7 +521,7 @@ fn style_motion_reads_a_rollout_csv_and_the_ddot_columns_integrate_to_the_dot_co
                 .fold(0.0, f64::max)
                 / 12.0;
             assert!(
-                e <= 2.0 * b + 1e-9 * peak,
+                e <= 2.0 * b + 1e-3 * peak,
                 "{}: step {k}: {e} vs bound {b}",
                 names[d]
             );
