@@ -37,7 +37,7 @@ pub const EDGE_FRACTION: f64 = 0.02;
 /// and at least [`SG_MIN_WINDOW`].
 pub fn sg_window(dt: f64) -> usize {
     let n = (SG_SPAN / dt).ceil().max(SG_MIN_WINDOW as f64) as usize;
-    if n % 2 == 0 {
+    if n.is_multiple_of(2) {
         n + 1
     } else {
         n
@@ -53,7 +53,7 @@ pub fn savitzky_golay(
     deriv: usize,
     dt: f64,
 ) -> Result<Vec<f64>> {
-    if w % 2 == 0 || w <= order || deriv > order {
+    if w.is_multiple_of(2) || w <= order || deriv > order {
         return Err(Error::invalid(
             "Savitzky-Golay filter",
             format!(
@@ -101,8 +101,8 @@ pub fn savitzky_golay(
         *o = scale * eval(&first, i as f64 - m);
     }
     let last = coeffs(n - w);
-    for i in n - half..n {
-        out[i] = scale * eval(&last, (i - (n - w)) as f64 - m);
+    for (i, o) in out.iter_mut().enumerate().skip(n - half) {
+        *o = scale * eval(&last, (i - (n - w)) as f64 - m);
     }
     for i in half..n - half {
         // centre of the window: only the deriv-th coefficient survives

@@ -49,7 +49,7 @@ pub const DERIVATIVE_SPAN: f64 = 0.03;
 /// samples and [`DERIVATIVE_SPAN`], at most the samples available.
 pub(crate) fn derivative_window(dt: f64, samples: usize) -> usize {
     let w = ((DERIVATIVE_SPAN / dt).ceil() as usize).max(7);
-    let w = if w % 2 == 0 { w + 1 } else { w };
+    let w = if w.is_multiple_of(2) { w + 1 } else { w };
     let cap = if samples % 2 == 1 {
         samples
     } else {
