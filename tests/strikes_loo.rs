@@ -110,7 +110,10 @@ fn left_out_strikes_are_hit_naturally_and_close_to_the_real_one() {
         n += 1;
     }
     let (found, near) = (found_sum / n as f64, near_sum / n as f64);
-    assert!(found <= 0.12, "mean distance to the left-out strikes {found} rad");
+    assert!(
+        found <= 0.12,
+        "mean distance to the left-out strikes {found} rad"
+    );
     assert!(
         found <= near,
         "mean distance {found} rad is farther than the nearest training strikes' {near} rad"

@@ -135,6 +135,8 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
         .map(|c| constants.phase(c as f64 * dt, tau))
         .collect();
 
+    refuse_degenerate(demos)?;
+
     // (i) + (ii)
     let mut rows: Vec<Vec<f64>> = Vec::with_capacity(m);
     for (demo, y) in demos.demos().iter().zip(&aligned) {
@@ -153,6 +155,7 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
         }
         rows.push(f);
     }
+    refuse_identical(&rows)?;
 
     // (iii)
     let StyleBasis {
@@ -332,4 +335,61 @@ fn choose_form(rule: FormRule, aligned: &[Vec<f64>], dn: usize, dt: f64) -> (Dmp
             ),
         )
     }
+}
+
+/// Relative floor below which a demonstration counts as motionless: its largest joint
+/// range over `1 + ` its largest absolute position.
+pub const MOTION_FLOOR: f64 = 1e-9;
+
+/// Relative floor on the variation between demonstrations: the forcing energy about the
+/// demos' mean over the total forcing energy.
+pub const VARIATION_FLOOR: f64 = 1e-12;
+
+/// Refuses motionless demonstrations: styles learned from them would be noise.
+fn refuse_degenerate(demos: &Demonstrations) -> Result<()> {
+    for d in demos.demos() {
+        let scale = 1.0 + d.positions().iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if d.range() <= MOTION_FLOOR * scale {
+            return Err(Error::invalid(
+                format!("demonstration \"{}\"", d.name()),
+                format!(
+                    "does not move (largest joint range {:.1e}, below {MOTION_FLOOR:.0e} of its scale); \
+                     every demonstration must show the motion",
+                    d.range()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Refuses demonstrations that are all the same motion: there is no style to learn, and
+/// the search box would collapse to a point.
+fn refuse_identical(rows: &[Vec<f64>]) -> Result<()> {
+    let m = rows.len() as f64;
+    let len = rows[0].len();
+    let mean: Vec<f64> = (0..len)
+        .map(|i| rows.iter().map(|r| r[i]).sum::<f64>() / m)
+        .collect();
+    let total: f64 = rows.iter().flatten().map(|v| v * v).sum();
+    let about: f64 = rows
+        .iter()
+        .map(|r| {
+            r.iter()
+                .zip(&mean)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>()
+        })
+        .sum();
+    if total > 0.0 && about <= VARIATION_FLOOR * total {
+        return Err(Error::invalid(
+            "demonstrations",
+            format!(
+                "are the same motion (their forcing differs by {:.1e} of its energy, below {VARIATION_FLOOR:.0e}); \
+                 styles need demonstrations that differ",
+                about / total
+            ),
+        ));
+    }
+    Ok(())
 }
