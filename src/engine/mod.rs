@@ -15,6 +15,7 @@ pub mod gpu;
 pub mod objective;
 pub mod problem;
 pub mod score;
+mod tables;
 pub mod workload;
 
 pub use objective::{BallSpec, Objective, ObstacleSpec};

@@ -20,14 +20,14 @@
 //! cheap as the shared-tau case; a batch where every rollout has its own tau pays one
 //! table per rollout, which is documented rather than hidden.
 
-use std::sync::Arc;
-
 use crate::arm::{Arm, ZChainF32};
 use crate::dmp::ForcingScale;
 use crate::model::Model;
 use crate::{Error, Result};
 
 use super::objective::Objective;
+use super::tables::model_tabulator;
+pub use super::tables::{Tabulator, TauTables};
 
 /// Sentinel for "unlimited" joint limits and "nothing found yet" (finite, so that
 /// finite-math shader compilers cannot fold it away). Results `>= 1e38` are reported as `+inf`.
@@ -82,24 +82,6 @@ impl ChainF32 {
         self.zchain.elbow
     }
 }
-
-/// The tau-dependent tables: phase table and FOH step coefficients, in f32.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TauTables {
-    /// The tau they were computed for, s.
-    pub tau: f64,
-    /// `B[k][d][j]`, row-major, `(steps + 1) * D * J` values.
-    pub phase: Vec<f32>,
-    /// `[p00, p01, p10, p11, a0, a1, b0, b1]`.
-    pub coeffs: [f32; 8],
-    /// The phases `x_k`, `steps + 1` values (read for the start term).
-    pub x: Vec<f32>,
-    /// Gain `c` of the start term `o_d = c (y0_d - g_d)`; 0 in the paper form.
-    pub offset_gain: f32,
-}
-
-/// Computes [`TauTables`] for a tau (the model's kernels, weights and gains live inside).
-pub type Tabulator = Arc<dyn Fn(f64) -> Result<TauTables> + Send + Sync>;
 
 /// A scoring problem: everything a batch needs, in f32.
 #[derive(Clone)]
@@ -160,22 +142,7 @@ impl Problem {
     ) -> Result<Problem> {
         // validates alpha_z, beta_z, tau, dt once, with a clear error
         model.constants.step(setup.tau, setup.dt)?;
-        let m = Arc::new(model.clone());
-        let (dt, steps) = (setup.dt, setup.steps);
-        let tabulator: Tabulator = Arc::new(move |tau: f64| {
-            let coeffs = m.constants.step(tau, dt)?.to_f32();
-            let table = crate::rollout::PhaseTable::from_model(&m, tau, dt, steps);
-            Ok(TauTables {
-                tau,
-                phase: table.data,
-                coeffs: [
-                    coeffs.p00, coeffs.p01, coeffs.p10, coeffs.p11, coeffs.a0, coeffs.a1,
-                    coeffs.b0, coeffs.b1,
-                ],
-                x: table.x,
-                offset_gain: table.offset_gain,
-            })
-        });
+        let tabulator = model_tabulator(model, setup.dt, setup.steps);
         let scaled = model.forcing_scale != ForcingScale::Unit;
         Problem::from_parts(
             model.dofs(),

@@ -7,4 +7,5 @@ pub mod json;
 pub mod plot;
 pub mod result;
 pub mod target;
+mod target_entries;
 pub mod trajectory;

@@ -9,6 +9,7 @@
 //! 101: input errors are typed errors, not panics.
 
 mod bench;
+mod bench_validate;
 mod common;
 mod eval;
 mod learn;

@@ -1,0 +1,156 @@
+//! The entries of a target file: each target with its own situation keys ([`Entry`]),
+//! and the top-level parse ([`load_entries`], [`parse_entries`]) with its JSON syntax
+//! errors. Re-exported from [`crate::io::target`], whose docs describe the format.
+
+use std::path::Path;
+
+use serde_json::Value;
+
+use super::target::{join, kind, Ctx};
+use crate::sweep::situation::SituationSpec;
+use crate::task::Target;
+use crate::{Error, Result};
+
+/// One target of a file with its own situation keys (empty when the file gives none).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Entry {
+    /// The target.
+    pub target: Target,
+    /// Its `start`, `goal` and `duration` keys.
+    pub situation: SituationSpec,
+    /// The field prefix of this target in error messages: `""` for a single object,
+    /// `"[i]."` for the i-th (0-based) of an array.
+    pub field: String,
+}
+
+/// Loads a target file with every target's situation keys.
+pub fn load_entries(path: impl AsRef<Path>) -> Result<Vec<Entry>> {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    parse_entries(&text, path)
+}
+
+/// Parses target JSON text with every target's situation keys; `path` labels errors.
+pub fn parse_entries(text: &str, path: impl AsRef<Path>) -> Result<Vec<Entry>> {
+    let p = Ctx {
+        path: path.as_ref().to_path_buf(),
+    };
+    let text = crate::io::json::strip_bom(text);
+    let value: Value = serde_json::from_str(text).map_err(|e| p.syntax(text, &e))?;
+    match value {
+        Value::Array(items) => {
+            if items.is_empty() {
+                return Err(p.err("(top level)", "the array holds no target"));
+            }
+            items
+                .iter()
+                .enumerate()
+                .map(|(i, v)| p.entry(v, &format!("[{i}]")))
+                .collect()
+        }
+        v @ Value::Object(_) => Ok(vec![p.entry(&v, "")?]),
+        _ => Err(p.err(
+            "(top level)",
+            "expected a target object such as {\"ball\": {...}} or an array of them",
+        )),
+    }
+}
+
+impl Ctx {
+    fn syntax(&self, text: &str, e: &serde_json::Error) -> Error {
+        let (line, col) = (e.line(), e.column());
+        // Locate the offending byte and, for NaN/Infinity tokens, name the key before it.
+        let offset: usize = text
+            .split_inclusive('\n')
+            .take(line.saturating_sub(1))
+            .map(str::len)
+            .sum::<usize>()
+            + col.saturating_sub(1);
+        let rest = text.get(offset.min(text.len())..).unwrap_or("");
+        let rest = rest.trim_start_matches([' ', ':']);
+        let before = text.get(..offset.min(text.len())).unwrap_or("");
+        let token = ["NaN", "nan", "Infinity", "-Infinity", "inf", "-inf"]
+            .iter()
+            .find(|t| rest.starts_with(**t) || before.ends_with(**t));
+        if let Some(t) = token {
+            if let Some(key) = last_key(before) {
+                return Error::parse(
+                    &self.path,
+                    Some(format!("field \"{key}\", line {line}")),
+                    format!("`{t}` is not a finite number (JSON has no NaN or infinity)"),
+                );
+            }
+        }
+        Error::parse(
+            &self.path,
+            Some(format!("line {line}, column {col}")),
+            format!("invalid JSON: {e}"),
+        )
+    }
+
+    fn entry(&self, v: &Value, prefix: &str) -> Result<Entry> {
+        let target = self.target(v, prefix)?;
+        let field = if prefix.is_empty() {
+            String::new()
+        } else {
+            format!("{prefix}.")
+        };
+        let mut situation = SituationSpec::default();
+        if let Value::Object(m) = v {
+            for key in ["start", "goal"] {
+                let f = join(prefix, key);
+                let value = match m.get(key) {
+                    None | Some(Value::Null) => continue,
+                    Some(Value::Array(a)) => {
+                        if a.is_empty() {
+                            return Err(self.err(&f, "expected one number per DoF, got none"));
+                        }
+                        a.iter()
+                            .enumerate()
+                            .map(|(i, x)| self.number(Some(x), &format!("{f}[{i}]")))
+                            .collect::<Result<Vec<f64>>>()?
+                    }
+                    Some(other) => {
+                        return Err(self.err(
+                            &f,
+                            format!(
+                                "expected an array of numbers (one per DoF, rad), got {}",
+                                kind(other)
+                            ),
+                        ))
+                    }
+                };
+                if key == "start" {
+                    situation.start = Some(value);
+                } else {
+                    situation.goal = Some(value);
+                }
+            }
+            match m.get("duration") {
+                None | Some(Value::Null) => {}
+                d => {
+                    let f = join(prefix, "duration");
+                    let t = self.number(d, &f)?;
+                    if t <= 0.0 {
+                        return Err(self.err(&f, format!("must be > 0 (seconds), got {t}")));
+                    }
+                    situation.duration = Some(t);
+                }
+            }
+        }
+        Ok(Entry {
+            target,
+            situation,
+            field,
+        })
+    }
+}
+
+/// The last `"key":` before `text`'s end.
+fn last_key(text: &str) -> Option<String> {
+    let colon = text.rfind(':')?;
+    let head = text[..colon].trim_end();
+    let head = head.strip_suffix('"')?;
+    let start = head.rfind('"')?;
+    Some(head[start + 1..].to_string())
+}
