@@ -411,7 +411,9 @@ fn summary(r: &SweepResult, i: usize, n: usize) {
         ),
         (_, Some(c)) => format!(
             "obstacle {} — clearance {}",
-            if m.met {
+            if !r.reachable {
+                "NOT CLEARED (out of the arm's reach)"
+            } else if m.met {
                 "CLEARED"
             } else if c {
                 "cleared but infeasible"
