@@ -250,12 +250,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     for (var k = 0u; k <= P.steps; k++) {
         if (k > 0u) {
             let base = k * D * J;
+            let xk = phase[xb + k];
             for (var d = 0u; d < D; d++) {
                 var acc = s[0] * phase[base + d * J];
                 for (var j = 1u; j < J; j++) {
                     acc = acc + s[j] * phase[base + d * J + j];
                 }
-                let fnew = kd[d] * acc + od[d] * phase[xb + k];
+                let fnew = kd[d] * acc + od[d] * xk;
                 let en = p00 * e[d] + p01 * z[d] + a0 * f[d] + a1 * fnew;
                 let zn = p10 * e[d] + p11 * z[d] + b0 * f[d] + b1 * fnew;
                 e[d] = en;

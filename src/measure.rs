@@ -298,3 +298,24 @@ pub fn reference_measures(
 ) -> Measures {
     reference(model, arm, target, setup, stats, style).0
 }
+
+/// Phase-normalised joint RMSE of two sampled motions (times, positions `[k][d]`):
+/// `sqrt(mean over 200 phases u in [0, 1] and the joints of (q_a(u) - q_b(u))^2)`, each
+/// motion read (linear interpolation) at the same fraction `u` of its own duration.
+pub fn phase_rmse(ta: &[f64], qa: &[f64], tb: &[f64], qb: &[f64], dofs: usize) -> f64 {
+    let at = |t: &[f64], q: &[f64], u: f64, d: usize| -> f64 {
+        let tt = t[0] + u * (t[t.len() - 1] - t[0]);
+        let i = t.partition_point(|s| *s <= tt).clamp(1, t.len() - 1);
+        let w = ((tt - t[i - 1]) / (t[i] - t[i - 1])).clamp(0.0, 1.0);
+        q[(i - 1) * dofs + d] * (1.0 - w) + q[i * dofs + d] * w
+    };
+    let n = 200;
+    let mut ss = 0.0;
+    for k in 0..n {
+        let u = k as f64 / (n - 1) as f64;
+        for d in 0..dofs {
+            ss += (at(ta, qa, u, d) - at(tb, qb, u, d)).powi(2);
+        }
+    }
+    (ss / (n * dofs) as f64).sqrt()
+}

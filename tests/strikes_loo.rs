@@ -10,29 +10,10 @@ use sdmp::arm::Arm;
 use sdmp::engine::cpu::CpuEngine;
 use sdmp::io;
 use sdmp::learn::{self, Demonstrations, LearnConfig};
+use sdmp::measure::phase_rmse;
 use sdmp::sweep::situation::{Situation, SituationSpec};
 use sdmp::sweep::{self, SweepConfig};
 use sdmp::task::{Ball, Target};
-
-/// `sqrt(mean over 200 phase samples and the joints of (q_a - q_b)^2)`, each motion
-/// sampled at the same fraction of its own duration.
-fn phase_rmse(ta: &[f64], qa: &[f64], tb: &[f64], qb: &[f64], dn: usize) -> f64 {
-    let at = |t: &[f64], q: &[f64], u: f64, d: usize| -> f64 {
-        let tt = t[0] + u * (t[t.len() - 1] - t[0]);
-        let i = t.partition_point(|s| *s <= tt).clamp(1, t.len() - 1);
-        let w = ((tt - t[i - 1]) / (t[i] - t[i - 1])).clamp(0.0, 1.0);
-        q[(i - 1) * dn + d] * (1.0 - w) + q[i * dn + d] * w
-    };
-    let n = 200;
-    let mut ss = 0.0;
-    for k in 0..n {
-        let u = k as f64 / (n - 1) as f64;
-        for d in 0..dn {
-            ss += (at(ta, qa, u, d) - at(tb, qb, u, d)).powi(2);
-        }
-    }
-    (ss / (n * dn) as f64).sqrt()
-}
 
 #[test]
 fn left_out_strikes_are_hit_naturally_and_close_to_the_real_one() {

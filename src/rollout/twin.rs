@@ -45,6 +45,8 @@ pub fn twin_positions(
     let (dn, jn) = (table.dofs, table.styles);
     assert_eq!(out.len(), (table.steps + 1) * dn);
     let offset = table.offset_gain != 0.0;
+    let mut o = vec![0.0f32; dn];
+    table.offsets(y0, goal, &mut o);
     let forcing = |k: usize, d: usize| -> f32 {
         let row = &table.data[(k * dn + d) * jn..(k * dn + d + 1) * jn];
         let mut acc = style[0] * row[0];
@@ -53,7 +55,7 @@ pub fn twin_positions(
         }
         let f = kd[d] * acc;
         if offset {
-            f + table.offset_gain * (y0[d] - goal[d]) * table.x[k]
+            f + o[d] * table.x[k]
         } else {
             f
         }
