@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-mod common;
+use crate::common;
 use common::{bin, root};
 
 /// Learns the swing demonstrations into `dir/m.json`.

@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-mod common;
+use crate::common;
 use common::bin;
 
 /// Six 2-DoF demos of different amplitude and duration, as CSV files in `dir`.

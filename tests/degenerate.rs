@@ -1,7 +1,7 @@
 //! Degenerate demonstrations are refused with a reason (issue "hardening", item 6), through
 //! the library and through `sdmp-sweep learn` (exit 1, no 300-digit numbers).
 
-mod common;
+use crate::common;
 
 use sdmp::learn::{self, Demonstration, Demonstrations, LearnConfig};
 

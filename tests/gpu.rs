@@ -20,7 +20,7 @@ use sdmp::engine::workload::{self, WorkloadKind};
 use sdmp::engine::{Batch, Engine, Objective, Problem, Score};
 use sdmp::rollout::{rollout, RolloutSpec, StyleSchedule};
 
-mod common;
+use crate::common;
 use common::require_gpu as gpu;
 
 fn problem(kind: WorkloadKind, steps: usize) -> Problem {

@@ -4,7 +4,7 @@
 
 use sdmp::engine::{select_backend, BackendChoice};
 
-mod common;
+use crate::common;
 use common::{bin, gpu_present};
 
 #[test]

@@ -11,7 +11,7 @@
 
 use std::path::PathBuf;
 
-mod common;
+use crate::common;
 
 use sdmp::learn::{learn, Demonstrations, LearnConfig, StyleCount};
 

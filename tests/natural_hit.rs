@@ -3,7 +3,7 @@
 //! trajectory), honours velocity and speed constraints on the tip at the hit, and every
 //! result reports its naturalness next to the demos' own range.
 
-mod common;
+use crate::common;
 
 use sdmp::arm::Arm;
 use sdmp::engine::cpu::CpuEngine;

@@ -3,7 +3,7 @@
 //! their exit codes. A refactor that changes any search arithmetic fails here; a change
 //! that alters outputs on purpose regenerates these values and says so in its commit.
 
-mod common;
+use crate::common;
 
 use serde_json::Value;
 

@@ -2,7 +2,7 @@
 
 use std::sync::Mutex;
 
-mod common;
+use crate::common;
 
 use sdmp::dmp::{ForcingScale, StepCoeffs};
 use sdmp::learn::{

@@ -12,7 +12,7 @@ use sdmp::arm::Arm;
 use sdmp::engine::cpu::CpuEngine;
 use sdmp::engine::gpu::GpuConfig;
 
-mod common;
+use crate::common;
 use sdmp::learn::{learn, Demonstration, Demonstrations, LearnConfig, StyleCount};
 use sdmp::measure;
 use sdmp::sweep::{self, rng::Rng, SweepConfig};

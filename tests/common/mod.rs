@@ -1,4 +1,4 @@
-//! Helpers shared by the integration tests (each test file that needs them says `mod common;`).
+//! Helpers shared by the integration tests (each test module that needs them says `use crate::common;`).
 
 #![allow(dead_code)]
 

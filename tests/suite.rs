@@ -1,0 +1,33 @@
+//! The integration tests, as one test binary.
+//!
+//! Each `tests/NAME.rs` is a module of this one binary (`autotests = false` in
+//! Cargo.toml): one link instead of thirty, which keeps a fresh CI build inside its disk
+//! and time. Run one file's tests with `cargo test --release --test suite NAME::`.
+//! `tests/fuzz.rs` stays a binary of its own, so CI can give it its own time limit.
+
+mod common;
+mod cli_backend;
+mod cli_core;
+mod cli_situation;
+mod cli_sweep;
+mod degenerate;
+mod demos_tasks;
+mod engine;
+mod fig4;
+mod fk_k;
+mod gpu;
+mod gpu_cli;
+mod hardening;
+mod io_demos;
+mod lasa;
+mod learn;
+mod natural_hit;
+mod pinned_best;
+mod rollout;
+mod smoothness;
+mod strikes;
+mod strikes_loo;
+mod sweep_builtin;
+mod sweep_gpu;
+mod sweep_synthetic;
+mod targets;
