@@ -39,7 +39,7 @@ fn close(a: f32, b: f32, rel: f32, abs_floor: f32) -> bool {
 /// margin within `rel` (+ a 1e-6 floor: measures near 0, e.g. a joint goal error of
 /// 1e-4, lose relative precision to f32 cancellation in y - g), and time within one
 /// sample when the measures agree (near-ties of the minimum may pick a neighbour).
-fn assert_scores_close(a: &[Score], b: &[Score], rel: f32, dt: f32, what: &str) {
+pub(crate) fn assert_scores_close(a: &[Score], b: &[Score], rel: f32, dt: f32, what: &str) {
     assert_eq!(a.len(), b.len());
     let mut worst = 0.0f32;
     for (i, (x, y)) in a.iter().zip(b).enumerate() {
@@ -211,6 +211,7 @@ fn chunked_and_unchunked_agree_exactly() {
             max_chunk_rollouts: Some(100),
             ..Default::default()
         },
+        ..Default::default()
     })
     .unwrap();
     let p = problem(WorkloadKind::Obstacle, 200);

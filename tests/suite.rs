@@ -5,11 +5,11 @@
 //! and time. Run one file's tests with `cargo test --release --test suite NAME::`.
 //! `tests/fuzz.rs` stays a binary of its own, so CI can give it its own time limit.
 
-mod common;
 mod cli_backend;
 mod cli_core;
 mod cli_situation;
 mod cli_sweep;
+mod common;
 mod degenerate;
 mod demos_tasks;
 mod engine;
@@ -17,6 +17,7 @@ mod fig4;
 mod fk_k;
 mod gpu;
 mod gpu_cli;
+mod gpu_stream;
 mod hardening;
 mod io_demos;
 mod lasa;

@@ -49,6 +49,13 @@ pub trait Engine {
         PhaseTiming::default()
     }
 
+    /// How many rollouts this engine would like per [`Engine::score`] call for
+    /// `problem` (the GPU: enough to keep its ring of chunks full); `None`: no
+    /// preference, the caller's own size is fine.
+    fn call_size(&self, _problem: &Problem) -> Option<usize> {
+        None
+    }
+
     /// The joint trajectories `y[k][d]` (`(steps + 1) * D` values, row-major) of the
     /// rollouts `which` of `batch`, integrated exactly as [`Engine::score`] does.
     fn trajectories(

@@ -84,7 +84,7 @@ pub fn cover(
             items: Vec::new(),
             cut: false,
         };
-        let block = cfg.chunk.max(1);
+        let block = run.chunk.max(1);
         let mut u = vec![0.0; j];
         let mut s = vec![0.0; j];
         let mut i0 = 0;

@@ -94,12 +94,16 @@ pub fn sweep(
     } else {
         (cfg.samples.min(UNREACHABLE_SAMPLES), 0)
     };
+    // the engine's preferred call size when larger (GPU: its ring of chunks full)
+    let chunk = engine
+        .call_size(&problem)
+        .map_or(cfg.chunk, |c| c.max(cfg.chunk));
     let mut run = Scorer {
         engine,
         problem,
         target,
         stats: Naturalness::from_styles(&model.styles)?,
-        chunk: cfg.chunk,
+        chunk,
     };
     let mut rng = Rng::new(cfg.seed ^ 0xC0FF_EE00_D15C_0DE5);
 

@@ -7,6 +7,11 @@
 //! times, and prints the fastest: rollouts/s, rollout-steps/s (`rollouts * steps / s`),
 //! the time split (setup, upload, dispatch, readback) and the adapter.
 //!
+//! For the GPU backend it also prints the small-batch overhead per call: the round trip
+//! (upload, dispatch, wait, read-back) of a call of 1 and of 64 rollouts, at 1 step and
+//! at `--steps`, median and fastest of [`OVERHEAD_CALLS`] calls ([`call_overhead`]), and
+//! the adapter, the shader's runtime checks and the state of the pipeline cache.
+//!
 //! `--validate` also scores the batch with the CPU f32 backend and the first 64 rollouts
 //! with the f64 reference ([`sdmp::measure`], against the workload's target) and prints
 //! the largest differences; it exits with status 1 when GPU vs CPU f32 exceeds 1e-5
@@ -114,6 +119,58 @@ struct Record {
     /// Rollouts that diverged.
     diverged: usize,
     validation: Option<Validation>,
+    /// GPU: round-trip time of tiny calls (empty for the CPU backend).
+    call_overhead: Vec<CallOverhead>,
+}
+
+/// The round trip of one small call (GPU).
+#[derive(Debug, Clone, serde::Serialize)]
+struct CallOverhead {
+    rollouts: usize,
+    steps: usize,
+    p50_ms: f64,
+    min_ms: f64,
+}
+
+/// Timed calls per small-batch size.
+pub const OVERHEAD_CALLS: usize = 20;
+
+/// Median and fastest round trip of [`OVERHEAD_CALLS`] calls of 1 and 64 rollouts, at 1
+/// step and at `steps` (after one untimed call each).
+fn call_overhead(
+    engine: &mut dyn Engine,
+    model: &Model,
+    arm: &Arm,
+    kind: WorkloadKind,
+    steps: usize,
+) -> Result<Vec<CallOverhead>> {
+    let mut out = Vec::new();
+    let mut step_counts = vec![1, steps];
+    step_counts.dedup();
+    for st in step_counts {
+        let p = workload::problem(model, arm, kind, st)?;
+        for n in [1usize, 64] {
+            let styles = block_styles(0, n, model.n_styles(), style_amplitude(model));
+            let batch = Batch::new(&styles);
+            engine.score(&p, &batch)?;
+            let mut ms: Vec<f64> = (0..OVERHEAD_CALLS)
+                .map(|_| {
+                    let t = Instant::now();
+                    engine
+                        .score(&p, &batch)
+                        .map(|_| t.elapsed().as_secs_f64() * 1e3)
+                })
+                .collect::<Result<_>>()?;
+            ms.sort_by(f64::total_cmp);
+            out.push(CallOverhead {
+                rollouts: n,
+                steps: st,
+                p50_ms: ms[ms.len() / 2],
+                min_ms: ms[0],
+            });
+        }
+    }
+    Ok(out)
 }
 
 fn load_model(args: &Args) -> Result<(Model, String)> {
@@ -341,9 +398,24 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 max_chunk_rollouts: args.chunk,
                 ..Default::default()
             },
+            ..Default::default()
         };
         match GpuEngine::with_config(cfg) {
-            Ok(g) => engines.push(Box::new(g)),
+            Ok(g) => {
+                let c = g.context();
+                println!(
+                    "gpu: {} ({:?}, {:?}, driver {} {}); shader runtime checks {:?}; {} chunks in flight; pipeline cache: {}",
+                    c.info.name,
+                    c.info.device_type,
+                    c.info.backend,
+                    c.info.driver,
+                    c.info.driver_info,
+                    g.config().checks,
+                    g.config().in_flight,
+                    c.pipeline_cache_status
+                );
+                engines.push(Box::new(g))
+            }
             Err(e) if args.backend == BenchBackend::All => {
                 eprintln!("notice: GPU backend skipped: {e}")
             }
@@ -421,6 +493,27 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 info.adapter,
                 info.device_type
             );
+            let call_overhead = if info.backend == "gpu" {
+                let o = call_overhead(e.as_mut(), &model, &arm, kind, args.steps)?;
+                let parts: Vec<String> = o
+                    .iter()
+                    .map(|c| {
+                        format!(
+                            "{} x {} steps {:.3} ms (min {:.3})",
+                            c.rollouts, c.steps, c.p50_ms, c.min_ms
+                        )
+                    })
+                    .collect();
+                println!(
+                    "{:>3} {:<8} call overhead, round trip p50 of {OVERHEAD_CALLS}: {}",
+                    info.backend,
+                    kind.name(),
+                    parts.join("; ")
+                );
+                o
+            } else {
+                Vec::new()
+            };
             let validation = val.map(|mut v| {
                 if let Some(cb) = cpu_best {
                     v.same_best_style = red.best.map(|b| b.1) == cb;
@@ -446,6 +539,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 best_rollout: red.best.map(|b| b.1),
                 diverged: red.diverged,
                 validation,
+                call_overhead,
             });
         }
     }

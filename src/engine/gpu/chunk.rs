@@ -11,15 +11,42 @@
 //!   the 2 s Windows TDR limit);
 //! * `c <= max_chunk_rollouts` when set (tests force tiny chunks this way).
 //!
-//! The engine allocates two sets of chunk buffers (double buffering: upload and dispatch
-//! of chunk `i + 1` while chunk `i` is read back) and reuses them for every chunk, so
-//! GPU memory is `2 * c * (4 J + 4 D + 32)` bytes plus the phase table, independent of
-//! the batch size.
+//! The engine allocates `m` sets of chunk buffers (`GpuConfig::in_flight`, default 3:
+//! chunk `i` is read back while chunks `i + 1 .. i + m - 1` are queued on the GPU) and
+//! reuses them for every chunk, so GPU memory is `m * c * (4 J + 4 D + 32)` bytes plus
+//! the phase table, independent of the batch size.
+//!
+//! # Call size
+//!
+//! [`call_size`] is how many rollouts a caller (the sweep) should hand the engine per
+//! call: enough to fill the ring (`m * c`), so that the stream of chunks overlaps, and
+//! never under [`MIN_CALL`] (a large GPU holds ~2^18 resident threads: an H100 has
+//! 132 SMs x 2048), but bounded by [`HOST_BUDGET`] bytes of the caller's styles and
+//! scores (`n * (4 J + 16)`), so host memory stays bounded too.
 
 use crate::engine::Score;
 use crate::{Error, Result};
 
 use super::pipeline::WORKGROUP;
+
+/// Smallest call size [`call_size`] proposes (2^18 rollouts: one resident thread per
+/// rollout on an H100-class GPU).
+pub const MIN_CALL: usize = 1 << 18;
+
+/// Host bytes of styles + scores one call may hold (64 MiB).
+pub const HOST_BUDGET: u64 = 64 << 20;
+
+/// Rollouts per engine call for a problem of `dofs`, `n_styles`, `steps` and a ring of
+/// `in_flight` chunks of `chunk` rollouts (the module docs): `in_flight * chunk`, at
+/// least [`MIN_CALL`], at most what [`HOST_BUDGET`] allows; a multiple of the workgroup
+/// size (64).
+pub fn call_size(n_styles: usize, chunk: usize, in_flight: usize) -> usize {
+    let per = (4 * n_styles + std::mem::size_of::<Score>()) as u64;
+    let budget = (HOST_BUDGET / per) as usize;
+    let want = (chunk * in_flight.max(1)).max(MIN_CALL).min(budget);
+    let wg = WORKGROUP as usize;
+    (want - want % wg).max(wg)
+}
 
 /// Knobs of the chunk planner.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -165,6 +192,18 @@ mod tests {
         )
         .unwrap();
         assert_eq!(c, 5);
+    }
+
+    #[test]
+    fn call_size_fills_the_ring_within_the_host_budget() {
+        // small chunks: the floor MIN_CALL
+        assert_eq!(call_size(4, 1000, 3), MIN_CALL);
+        // 3 chunks of 2^19 = 1.5 M rollouts, 32 bytes each host side: within 64 MiB
+        assert_eq!(call_size(4, 1 << 19, 3), 3 << 19);
+        // 16 styles, 80 bytes each: 64 MiB / 80 = 838 860 -> multiple of 64
+        let c = call_size(16, 1 << 20, 3);
+        assert_eq!(c, 838_860 - 838_860 % 64);
+        assert!(c as u64 * 80 <= HOST_BUDGET);
     }
 
     #[test]

@@ -14,7 +14,9 @@
 //! `XDG_RUNTIME_DIR is invalid` lines). `--backend gpu` still takes a `Cpu` adapter.
 //!
 //! The device is requested with the adapter's own limits, so chunking (see `chunk.rs`)
-//! can use the largest buffers the hardware allows.
+//! can use the largest buffers the hardware allows, and with `Features::PIPELINE_CACHE`
+//! when the adapter offers it (Vulkan): the context then holds one `wgpu::PipelineCache`
+//! for the process, seeded from and written back to the file of [`super::cache`].
 
 use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
@@ -35,6 +37,75 @@ pub struct GpuContext {
     pub limits: wgpu::Limits,
     /// How long instance + adapter + device creation took.
     pub setup_time: Duration,
+    /// The driver's pipeline cache (only when the adapter offers `PIPELINE_CACHE`).
+    pub pipeline_cache: Option<wgpu::PipelineCache>,
+    /// Where the pipeline cache is persisted (None: not persisted).
+    pub pipeline_cache_file: Option<std::path::PathBuf>,
+    /// What happened to the pipeline cache at start-up, in words (for `bench`).
+    pub pipeline_cache_status: String,
+}
+
+impl GpuContext {
+    /// Writes the pipeline cache back to its file (after a new pipeline was compiled).
+    /// A failure is reported on stderr once and otherwise ignored: the cache only saves
+    /// time.
+    pub fn save_pipeline_cache(&self) {
+        let (Some(cache), Some(path)) = (&self.pipeline_cache, &self.pipeline_cache_file) else {
+            return;
+        };
+        let Some(data) = cache.get_data() else {
+            return;
+        };
+        if let Err(e) = super::cache::store(path, &data) {
+            static ONCE: std::sync::Once = std::sync::Once::new();
+            ONCE.call_once(|| eprintln!("notice: GPU pipeline cache not saved: {e}"));
+        }
+    }
+}
+
+/// The pipeline cache of a new device, its file and a status line.
+fn pipeline_cache(
+    device: &wgpu::Device,
+    info: &wgpu::AdapterInfo,
+) -> (
+    Option<wgpu::PipelineCache>,
+    Option<std::path::PathBuf>,
+    String,
+) {
+    use super::cache;
+    if !device.features().contains(wgpu::Features::PIPELINE_CACHE) {
+        return (None, None, "unsupported by the adapter".into());
+    }
+    let file = if cache::disabled() {
+        None
+    } else {
+        cache::dir().and_then(|d| cache::file_for(&d, info))
+    };
+    let (data, status) = match &file {
+        None => (None, "in memory only (not persisted)".to_string()),
+        Some(f) => match cache::load(f) {
+            cache::Loaded::Data(d) => {
+                let s = format!("loaded {} bytes from {}", d.len(), f.display());
+                (Some(d), s)
+            }
+            cache::Loaded::Missing => (None, format!("new, will be written to {}", f.display())),
+            cache::Loaded::Ignored(why) => {
+                (None, format!("ignored {} ({why}); rebuilt", f.display()))
+            }
+        },
+    };
+    // SAFETY: `data` is either None or the payload of an envelope whose length and hash
+    // match (cache::decode), i.e. bytes an earlier `PipelineCache::get_data` returned;
+    // wgpu checks its header (device, driver, wgpu version) and `fallback` makes a stale
+    // one an empty cache.
+    let pc = unsafe {
+        device.create_pipeline_cache(&wgpu::PipelineCacheDescriptor {
+            label: Some("sdmp pipelines"),
+            data: data.as_deref(),
+            fallback: true,
+        })
+    };
+    (Some(pc), file, status)
 }
 
 impl std::fmt::Debug for GpuContext {
@@ -178,15 +249,18 @@ fn create() -> std::result::Result<GpuContext, String> {
     };
     let info = adapter.get_info();
     let limits = adapter.limits();
+    let features = adapter.features() & wgpu::Features::PIPELINE_CACHE;
     let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
         label: Some("sdmp"),
-        required_features: wgpu::Features::empty(),
+        required_features: features,
         required_limits: limits.clone(),
         experimental_features: wgpu::ExperimentalFeatures::disabled(),
         memory_hints: wgpu::MemoryHints::Performance,
         trace: wgpu::Trace::Off,
     }))
     .map_err(|e| format!("adapter {}: could not create a device: {e}", info.name))?;
+    let (pipeline_cache, pipeline_cache_file, pipeline_cache_status) =
+        pipeline_cache(&device, &info);
     Ok(GpuContext {
         adapter,
         device,
@@ -194,5 +268,8 @@ fn create() -> std::result::Result<GpuContext, String> {
         info,
         limits,
         setup_time: t0.elapsed(),
+        pipeline_cache,
+        pipeline_cache_file,
+        pipeline_cache_status,
     })
 }

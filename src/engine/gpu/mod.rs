@@ -26,46 +26,94 @@
 //!
 //! # Batches, chunks and tau
 //!
-//! A batch is cut into chunks (see [`chunk`]) that respect the adapter's limits; two sets
-//! of chunk buffers are reused (double buffering), so memory is bounded independently of
-//! the batch size. Per-rollout tau: rollouts are **grouped by tau** and each group uses
+//! A batch is cut into chunks (see [`chunk`]) that respect the adapter's limits. A ring
+//! of [`GpuConfig::in_flight`] sets of chunk buffers (default 3) is reused, so memory is
+//! bounded independently of the batch size: chunks are submitted without waiting, and
+//! the host reads a chunk back (see [`stream`]: a non-blocking poll first, a blocking
+//! wait on that one submission only when it is not done) only when its slot is needed
+//! again or the call ends, so up to `in_flight` chunks are queued on the GPU at once.
+//! [`GpuEngine::call_size`] tells a caller how many rollouts to pass per call to keep
+//! that ring full (the sweep uses it through [`Engine::call_size`]).
+//! Per-rollout tau: rollouts are **grouped by tau** and each group uses
 //! its own phase table and step coefficients ([`Problem::tau_groups`],
 //! [`Problem::tables_for`]); per-rollout goals are a plain extra input.
+//!
+//! # Start-up
+//!
+//! The device (with the driver's pipeline cache, [`cache`]) is created once per process
+//! ([`device::context`]); each pipeline once per problem shape ([`pipeline::pipeline`]);
+//! [`GpuEngine::prepare`] does both, and allocates the ring, before the first call. The
+//! shader module is built without runtime checks by default; [`pipeline`] says why that
+//! is safe, and [`GpuConfig::checks`] switches them back on.
 //!
 //! # Timing
 //!
 //! [`PhaseTiming`]: `setup` = device (first engine of the process) + pipeline compilation
 //! (first use of a problem shape), `upload` = host time writing buffers, encoding and
 //! submitting, `dispatch` = host time blocked waiting for the GPU, `readback` = copying
-//! mapped scores out. With double buffering, `dispatch` of one chunk overlaps the upload
-//! of the next.
+//! mapped scores out. `dispatch` of one chunk overlaps the upload of the next ones.
+//! [`GpuEngine::stream_stats`] counts the chunks, how many were in flight at most and
+//! how many read-backs had to block.
 
+pub mod cache;
 pub mod chunk;
 pub mod device;
 pub mod pipeline;
 pub mod stream;
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use self::chunk::{ChunkConfig, ChunkLimits};
 use self::device::GpuContext;
-use self::pipeline::{Params, PipelineKey, RolloutPipeline};
+use self::pipeline::{Params, PipelineKey, RolloutPipeline, ShaderChecks};
 use self::stream::{InFlight, Inputs, Stream, SCORE_BYTES};
 use super::{BackendInfo, Batch, Engine, PhaseTiming, Problem, Score};
-use crate::Result;
+use crate::{Error, Result};
 
 /// Settings of the GPU engine.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct GpuConfig {
     /// Chunking knobs (tests force tiny chunks through `max_chunk_rollouts`).
     pub chunk: ChunkConfig,
+    /// Chunks in flight at most (the ring of chunk buffers; clamped to
+    /// `2..=`[`MAX_IN_FLIGHT`]; default 3).
+    pub in_flight: usize,
+    /// Runtime checks of the shader module (default: none, see [`pipeline`]);
+    /// `SDMP_GPU_SHADER_CHECKS=checked` in the environment forces them on.
+    pub checks: ShaderChecks,
 }
 
-/// One of the two chunk slots: its buffers and the chunk in flight.
+/// Largest [`GpuConfig::in_flight`].
+pub const MAX_IN_FLIGHT: usize = 8;
+
+impl Default for GpuConfig {
+    fn default() -> Self {
+        GpuConfig {
+            chunk: ChunkConfig::default(),
+            in_flight: 3,
+            checks: ShaderChecks::default(),
+        }
+    }
+}
+
+/// What the chunk stream of the last [`Engine::score`] call did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct StreamStats {
+    /// Chunks dispatched.
+    pub chunks: usize,
+    /// Most chunks submitted and not yet read back at one time.
+    pub max_in_flight: usize,
+    /// Read-backs that had to block (the others found their chunk already mapped).
+    pub blocking_waits: usize,
+}
+
+/// One slot of the ring: its buffers, its cached bind group and the chunk in flight.
 struct Slot {
     inputs: Inputs,
+    /// `(phase generation, pipeline address, bind group)` of the last score dispatch.
+    bind: Option<(u64, usize, wgpu::BindGroup)>,
     pending: Option<(InFlight, Dest)>,
 }
 
@@ -81,7 +129,10 @@ pub struct GpuEngine {
     config: GpuConfig,
     stream: Stream,
     slots: Vec<Slot>,
+    /// Slots with a chunk in flight, oldest first.
+    order: VecDeque<usize>,
     slot_shape: (usize, usize),
+    stats: StreamStats,
     timing: PhaseTiming,
     setup_pending: Duration,
 }
@@ -107,7 +158,9 @@ impl GpuEngine {
     }
 
     /// An engine with explicit settings.
-    pub fn with_config(config: GpuConfig) -> Result<GpuEngine> {
+    pub fn with_config(mut config: GpuConfig) -> Result<GpuEngine> {
+        config.in_flight = config.in_flight.clamp(2, MAX_IN_FLIGHT);
+        config.checks = config.checks.or_env();
         let t0 = Instant::now();
         let ctx = device::context()?;
         // the first engine of the process reports the device creation as its setup
@@ -119,7 +172,9 @@ impl GpuEngine {
             ctx,
             config,
             slots: Vec::new(),
+            order: VecDeque::new(),
             slot_shape: (0, 0),
+            stats: StreamStats::default(),
             timing: PhaseTiming::default(),
             setup_pending: setup,
         })
@@ -141,8 +196,47 @@ impl GpuEngine {
         )
     }
 
+    /// The settings in force (after clamping and the environment override).
+    pub fn config(&self) -> GpuConfig {
+        self.config
+    }
+
+    /// The chunk stream of the last [`Engine::score`] call.
+    pub fn stream_stats(&self) -> StreamStats {
+        self.stats
+    }
+
+    /// Rollouts per call a caller should pass for `problem` ([`chunk::call_size`]: the
+    /// ring of [`GpuConfig::in_flight`] chunks full, host memory bounded).
+    pub fn call_size(&self, problem: &Problem) -> Result<usize> {
+        let cap = self.chunk_capacity(problem)?;
+        Ok(chunk::call_size(
+            problem.n_styles(),
+            cap,
+            self.config.in_flight,
+        ))
+    }
+
+    /// Compiles the pipeline of `problem` (once per process and shape) and allocates the
+    /// ring of chunk buffers, so the first [`Engine::score`] call pays neither; returns
+    /// the time spent (also reported as the next call's `setup`).
+    pub fn prepare(&mut self, problem: &Problem) -> Result<Duration> {
+        let t0 = Instant::now();
+        let (_, compile) = pipeline::pipeline(&self.ctx, self.key(problem))?;
+        let cap = self.chunk_capacity(problem)?;
+        let cap = cap.min(self.call_size(problem)?);
+        self.ensure_slots(cap, problem.n_styles(), problem.dofs());
+        let spent = t0.elapsed().max(compile);
+        self.setup_pending += spent;
+        Ok(spent)
+    }
+
+    fn key(&self, problem: &Problem) -> PipelineKey {
+        PipelineKey::of(problem, self.config.checks)
+    }
+
     fn ensure_slots(&mut self, cap: usize, j: usize, d: usize) {
-        if self.slots.len() == 2
+        if self.slots.len() == self.config.in_flight
             && self.slots[0].inputs.cap >= cap
             && self.slot_shape.0 >= j
             && self.slot_shape.1 >= d
@@ -150,9 +244,11 @@ impl GpuEngine {
             return;
         }
         let (j, d) = (j.max(self.slot_shape.0), d.max(self.slot_shape.1));
-        self.slots = (0..2)
+        self.discard_pending();
+        self.slots = (0..self.config.in_flight)
             .map(|_| Slot {
                 inputs: self.stream.inputs(cap, j, d),
+                bind: None,
                 pending: None,
             })
             .collect();
@@ -162,6 +258,7 @@ impl GpuEngine {
     /// Drops chunks left in flight by a call that failed half-way (their scores belong
     /// to that call's output, which no longer exists).
     fn discard_pending(&mut self) {
+        self.order.clear();
         for slot in &mut self.slots {
             if let Some((f, _)) = slot.pending.take() {
                 self.stream.discard(f);
@@ -169,12 +266,52 @@ impl GpuEngine {
         }
     }
 
+    /// A slot with no chunk in flight: a free one while the ring is not full, else the
+    /// oldest one, once its chunk is read back into `out`.
+    fn free_slot(&mut self, out: &mut [Score]) -> Result<usize> {
+        if self.order.len() < self.slots.len() {
+            if let Some(si) = self.slots.iter().position(|s| s.pending.is_none()) {
+                return Ok(si);
+            }
+        }
+        let si = self.order.pop_front().ok_or_else(|| Error::Gpu {
+            message: "internal: no chunk slot".into(),
+        })?;
+        self.finish(si, out)?;
+        Ok(si)
+    }
+
+    /// Reads every chunk still in flight into `out`, oldest first.
+    fn drain(&mut self, out: &mut [Score]) -> Result<()> {
+        while let Some(si) = self.order.pop_front() {
+            self.finish(si, out)?;
+        }
+        Ok(())
+    }
+
+    /// The bind group of slot `si` for `pipe` (cached until the pipeline or the phase
+    /// buffer changes).
+    fn slot_bind(&mut self, si: usize, pipe: &Arc<RolloutPipeline>) -> Result<wgpu::BindGroup> {
+        let key = (self.stream.phase_generation(), Arc::as_ptr(pipe) as usize);
+        let slot = &mut self.slots[si];
+        if let Some((g, p, bg)) = &slot.bind {
+            if (*g, *p) == key {
+                return Ok(bg.clone());
+            }
+        }
+        let bg = self
+            .stream
+            .bind(pipe, &slot.inputs, &slot.inputs.scores, false)?;
+        slot.bind = Some((key.0, key.1, bg.clone()));
+        Ok(bg)
+    }
+
     /// Waits for slot `si`'s chunk and writes its scores into `out`.
     fn finish(&mut self, si: usize, out: &mut [Score]) -> Result<()> {
         let Some((f, dest)) = self.slots[si].pending.take() else {
             return Ok(());
         };
-        let (waited, read) = self.stream.collect(f, |bytes| {
+        let got = self.stream.collect(f, |bytes| {
             let scores: &[Score] = bytemuck::cast_slice(bytes);
             match &dest {
                 Dest::Range(start) => out[*start..*start + scores.len()].copy_from_slice(scores),
@@ -185,13 +322,14 @@ impl GpuEngine {
                 }
             }
         })?;
-        self.timing.dispatch += sec(waited);
-        self.timing.readback += sec(read);
+        self.timing.dispatch += sec(got.waited);
+        self.timing.readback += sec(got.read);
+        self.stats.blocking_waits += got.blocked as usize;
         Ok(())
     }
 
     fn pipeline_for(&mut self, problem: &Problem) -> Result<Arc<RolloutPipeline>> {
-        let (p, t) = pipeline::pipeline(&self.ctx, PipelineKey::of(problem))?;
+        let (p, t) = pipeline::pipeline(&self.ctx, self.key(problem))?;
         self.timing.setup += sec(t);
         Ok(p)
     }
@@ -202,7 +340,7 @@ impl GpuEngine {
         &mut self,
         problem: &Problem,
         batch: &Batch<'_>,
-        pipe: &RolloutPipeline,
+        pipe: &Arc<RolloutPipeline>,
         coeffs: &[f32; 8],
         indices: Option<&[u32]>,
         cap: usize,
@@ -213,10 +351,9 @@ impl GpuEngine {
         let total = indices.map_or(out.len(), |i| i.len());
         let mut gs: Vec<f32> = Vec::new();
         let mut gg: Vec<f32> = Vec::new();
-        for (c, start) in (0..total).step_by(cap).enumerate() {
+        for start in (0..total).step_by(cap) {
             let n = cap.min(total - start);
-            let si = c % 2;
-            self.finish(si, out)?;
+            let si = self.free_slot(out)?;
             let t0 = Instant::now();
             let (styles, goals, dest): (&[f32], Option<&[f32]>, Dest) = match indices {
                 None => (
@@ -244,10 +381,12 @@ impl GpuEngine {
             };
             params.n = n as u32;
             params.record = 0;
+            let bg = self.slot_bind(si, pipe)?;
             let slot = &self.slots[si];
             let bytes = (n * SCORE_BYTES) as u64;
             let f = self.stream.dispatch(
                 pipe,
+                &bg,
                 &slot.inputs,
                 &params,
                 styles,
@@ -257,10 +396,11 @@ impl GpuEngine {
                 bytes,
             )?;
             self.slots[si].pending = Some((f, dest));
+            self.order.push_back(si);
+            self.stats.chunks += 1;
+            self.stats.max_in_flight = self.stats.max_in_flight.max(self.order.len());
             self.timing.upload += sec(t0.elapsed());
         }
-        self.finish(0, out)?;
-        self.finish(1, out)?;
         Ok(())
     }
 
@@ -307,8 +447,12 @@ impl GpuEngine {
                 let rb = self
                     .stream
                     .buffer("traj readback", bytes, U::MAP_READ | U::COPY_DST);
+                let bg = self
+                    .stream
+                    .bind(&pipe, &self.slots[0].inputs, &traj, true)?;
                 let f = self.stream.dispatch(
                     &pipe,
+                    &bg,
                     &self.slots[0].inputs,
                     &params,
                     &styles,
@@ -348,6 +492,7 @@ impl Engine for GpuEngine {
             ..Default::default()
         };
         self.discard_pending();
+        self.stats = StreamStats::default();
         let n = problem.check_batch(batch)?;
         let mut out = vec![bytemuck::Zeroable::zeroed(); n];
         if n == 0 {
@@ -373,11 +518,19 @@ impl Engine for GpuEngine {
                     self.stream.upload_phase(&tables.phase, &tables.x);
                     let coeffs = tables.coeffs;
                     self.timing.upload += sec(t0.elapsed());
+                    // the next group's table may overwrite the phase buffer while this
+                    // group's chunks are in flight: queue writes are ordered after the
+                    // submissions before them, so those chunks still read their table
                     self.run_group(problem, batch, &pipe, &coeffs, Some(&idx), cap, &mut out)?;
                 }
             }
         }
+        self.drain(&mut out)?;
         Ok(out)
+    }
+
+    fn call_size(&self, problem: &Problem) -> Option<usize> {
+        GpuEngine::call_size(self, problem).ok()
     }
 
     fn timing(&self) -> PhaseTiming {

@@ -6,7 +6,43 @@
 //! validates the module when the pipeline is created; any validation error is returned
 //! as [`Error::Gpu`] (never a panic). Pipelines are cached per shape for the process
 //! (the device is the process-wide one of [`super::device::context`]), so each shape is
-//! compiled once per process.
+//! compiled once per process; the driver-level `wgpu::PipelineCache` of the context
+//! (when the adapter has one) makes the next process's compilation cheap too.
+//!
+//! # Runtime checks off ([`ShaderChecks::Trusted`], the default)
+//!
+//! By default the module is built with `create_shader_module_trusted` and
+//! `ShaderRuntimeChecks::unchecked()`: naga then emits no bounds clamps on buffer and
+//! array accesses, no loop-bounding counters and no guards around integer division.
+//! That is safe for this shader because every one of those is ruled out by construction:
+//!
+//! * **Storage buffers.** Every access is guarded by `i < P.n` (the first statement of
+//!   `main`), and the host binds, for a dispatch of `n <= cap` rollouts, buffers of
+//!   `cap` entries ([`super::stream::Inputs`]): `styles[i * J + j]` with `j < J`
+//!   (`cap * J` floats), `goals[i * D + d]` with `d < D` (`cap * D`), `scores[i]`
+//!   (`cap`), `traj[(i * (steps + 1) + k) * D + d]` with `k <= steps`, `d < D` (only
+//!   when `record == 1`, bound to a buffer of exactly `n * (steps + 1) * D` floats).
+//!   `phase[k * D * J + d * J + j]` and `phase[(steps + 1) D J + k]` with `k <= steps`
+//!   stay inside the `(steps + 1) (D J + 1)` floats uploaded for the problem whose
+//!   `steps`, `D` and `J` are also the uniform's and the override constants (one
+//!   [`Problem`] gives all three: [`PipelineKey::of`], [`Params::new`]).
+//! * **Function arrays.** `s[j]` with `j < J <= MAX_J = 16` and every `[d]` with
+//!   `d < D <= MAX_D = 8` ([`Problem::new`] refuses more: `MAX_STYLES`, `MAX_DOFS`);
+//!   `P.chain[3 NJ + 2]` with `NJ = D <= 8` is below 27; `v4(a, d)` reads `a[d / 4]`,
+//!   `d / 4 < 2`; `ps[m]`, `qs[m]` with `m < 4`.
+//! * **Structure codes.** `PERMS[(code - 1) / 8]` and the vector index `r[k.x]`: a
+//!   rotation code is `1 + 8 perm + signs` with `perm < 6` and PERMS holds values `< 3`;
+//!   a translation code `2 + a` has `a < 3` ([`crate::arm::chain_codes`] produces no
+//!   other).
+//! * **Loops.** Every loop counts up to `J`, `D`, `NJ`, 4 or `P.steps`, and
+//!   `steps <= MAX_STEPS = 2^24` (checked by [`Problem::new`]), so `k <= steps` ends
+//!   before `k` could wrap: no loop is infinite, which is what loop bounding guards.
+//! * **Integer division.** Only by the constants 4, 8 and unsigned: never by zero, no
+//!   signed overflow.
+//!
+//! `tests/gpu.rs` checks the trusted and the checked module bitwise equal on every
+//! objective. [`ShaderChecks::Checked`] (or `SDMP_GPU_SHADER_CHECKS=checked` in the
+//! environment) builds the checked module instead.
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
@@ -20,6 +56,28 @@ pub const ROLLOUT_WGSL: &str = include_str!("../../../shaders/rollout.wgsl");
 
 /// Workgroup size of the kernel (must match `@workgroup_size` in the shader).
 pub const WORKGROUP: u32 = 64;
+
+/// Whether the shader module keeps wgpu's runtime checks (see the module docs).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
+pub enum ShaderChecks {
+    /// No runtime checks (`ShaderRuntimeChecks::unchecked()`): safe by construction.
+    #[default]
+    Trusted,
+    /// wgpu's default checks (bounds clamps, loop bounding, division guards).
+    Checked,
+}
+
+impl ShaderChecks {
+    /// `Checked` when `SDMP_GPU_SHADER_CHECKS` is `checked` (or `1`, `on`), else `self`.
+    pub fn or_env(self) -> ShaderChecks {
+        match std::env::var("SDMP_GPU_SHADER_CHECKS") {
+            Ok(v) if matches!(v.to_ascii_lowercase().as_str(), "checked" | "1" | "on") => {
+                ShaderChecks::Checked
+            }
+            _ => self,
+        }
+    }
+}
 
 /// The specialisation of the kernel: one pipeline per distinct key.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -36,11 +94,13 @@ pub struct PipelineKey {
     pub objective: u32,
     /// Structure codes of the chain `(ROT_A, ROT_B, TRANS)` ([`crate::arm::chain_codes`]).
     pub codes: (u32, u32, u32),
+    /// Runtime checks of the module.
+    pub checks: ShaderChecks,
 }
 
 impl PipelineKey {
-    /// The key of a problem.
-    pub fn of(problem: &Problem) -> PipelineKey {
+    /// The key of a problem, with `checks`.
+    pub fn of(problem: &Problem, checks: ShaderChecks) -> PipelineKey {
         let (nj, elbow) = problem
             .chain()
             .map(|c| (c.joints() as u32, c.elbow() as u32))
@@ -55,6 +115,7 @@ impl PipelineKey {
             elbow,
             objective: problem.objective().code(),
             codes,
+            checks,
         }
     }
 }
@@ -201,10 +262,18 @@ pub fn pipeline(
     let t0 = std::time::Instant::now();
     let device = &ctx.device;
     let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+    let desc = wgpu::ShaderModuleDescriptor {
         label: Some("rollout.wgsl"),
         source: wgpu::ShaderSource::Wgsl(ROLLOUT_WGSL.into()),
-    });
+    };
+    let module = match key.checks {
+        ShaderChecks::Checked => device.create_shader_module(desc),
+        // SAFETY: every index, loop and division of shaders/rollout.wgsl is bounded by
+        // construction (module docs), and the host upholds the buffer sizes it relies on.
+        ShaderChecks::Trusted => unsafe {
+            device.create_shader_module_trusted(desc, wgpu::ShaderRuntimeChecks::unchecked())
+        },
+    };
     let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("rollout bindings"),
         entries: &[
@@ -249,7 +318,7 @@ pub fn pipeline(
             constants: &constants,
             zero_initialize_workgroup_memory: false,
         },
-        cache: None,
+        cache: ctx.pipeline_cache.as_ref(),
     });
     if let Some(e) = pollster::block_on(scope.pop()) {
         return Err(Error::Gpu {
@@ -258,5 +327,7 @@ pub fn pipeline(
     }
     let p = Arc::new(RolloutPipeline { pipeline, layout });
     cache().insert(key, p.clone());
-    Ok((p, t0.elapsed()))
+    let compiled = t0.elapsed();
+    ctx.save_pipeline_cache();
+    Ok((p, compiled))
 }

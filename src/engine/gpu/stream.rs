@@ -4,11 +4,18 @@
 //! A dispatch writes the uniform block and the inputs of an [`Inputs`] set (params,
 //! styles, goals), binds them with the phase table and an output buffer, runs
 //! `ceil(n / 64)` workgroups, copies the output into a `MAP_READ` buffer and requests
-//! the mapping; [`Stream::collect`] waits for the submission and hands the mapped bytes
-//! to the caller. The mapping's progress is a [`MapState`].
+//! the mapping with `map_async`, whose callback records a [`MapState`]. Nothing blocks
+//! at submission.
 //!
-//! The engine keeps two [`Inputs`] sets with their score buffers (double buffering: the
-//! upload of chunk `i + 1` overlaps the dispatch of chunk `i`).
+//! [`Stream::collect`] is called only when a chunk's scores are needed (its slot must be
+//! reused, or the call ends). It first polls the device **without** blocking, which runs
+//! the callbacks of every finished submission; only when the chunk is still not mapped
+//! does it block, on that one submission. With `m` slots in flight (the engine's ring,
+//! `GpuConfig::in_flight`, default 3) the GPU has `m - 1` chunks queued behind the one
+//! being read, so the host's read-back and the next upload overlap the GPU's work.
+//!
+//! Bind groups are built by [`Stream::bind`]; the engine keeps one per slot and rebuilds
+//! it only when the pipeline or the phase buffer changes ([`Stream::phase_generation`]).
 
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -63,7 +70,19 @@ fn state_of(s: &Mutex<MapState>) -> MapState {
 pub struct Stream {
     ctx: Arc<GpuContext>,
     phase: Option<(wgpu::Buffer, u64)>,
+    phase_gen: u64,
     dummy: wgpu::Buffer,
+}
+
+/// How a [`Stream::collect`] went.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Collected {
+    /// Host time blocked waiting for the GPU.
+    pub waited: Duration,
+    /// Host time copying the mapped bytes.
+    pub read: Duration,
+    /// Whether a blocking wait was needed (false: the non-blocking poll found it mapped).
+    pub blocked: bool,
 }
 
 impl Stream {
@@ -73,8 +92,15 @@ impl Stream {
         Stream {
             ctx,
             phase: None,
+            phase_gen: 0,
             dummy,
         }
+    }
+
+    /// Bumped each time the phase buffer is reallocated (bind groups holding the old one
+    /// must be rebuilt).
+    pub fn phase_generation(&self) -> u64 {
+        self.phase_gen
     }
 
     /// A buffer of at least 16 bytes.
@@ -108,6 +134,7 @@ impl Stream {
         if !fits {
             let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
             self.phase = Some((self.buffer("phase", bytes, usage), bytes));
+            self.phase_gen += 1;
         }
         if let Some((b, _)) = &self.phase {
             self.ctx
@@ -119,13 +146,52 @@ impl Stream {
         }
     }
 
+    /// The bind group of `inputs` with the phase table and the outputs: `output` is the
+    /// score buffer, or the trajectory buffer when `recording` (the scores then go to
+    /// `inputs.scores`).
+    pub fn bind(
+        &self,
+        pipe: &RolloutPipeline,
+        inputs: &Inputs,
+        output: &wgpu::Buffer,
+        recording: bool,
+    ) -> Result<wgpu::BindGroup> {
+        let Some((phase, _)) = &self.phase else {
+            return Err(Error::Gpu {
+                message: "internal: dispatch before the phase table was uploaded".into(),
+            });
+        };
+        let (scores, traj) = if recording {
+            (&inputs.scores, output)
+        } else {
+            (output, &self.dummy)
+        };
+        Ok(self
+            .ctx
+            .device
+            .create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("rollout"),
+                layout: &pipe.layout,
+                entries: &[
+                    entry(0, &inputs.params),
+                    entry(1, phase),
+                    entry(2, &inputs.styles),
+                    entry(3, &inputs.goals),
+                    entry(4, scores),
+                    entry(5, traj),
+                ],
+            }))
+    }
+
     /// Uploads `params`, `styles` and `goals` into `inputs`, runs the kernel on
-    /// `params.n` rollouts and copies `bytes` of its output (`scores`, or `traj` when
-    /// `params.record == 1`) into `readback`, whose mapping is requested.
+    /// `params.n` rollouts with bind group `bg` (from [`Stream::bind`] for these
+    /// `inputs` and `output`) and copies `bytes` of its output into `readback`, whose
+    /// mapping is requested. Does not block.
     #[allow(clippy::too_many_arguments)]
     pub fn dispatch(
         &self,
         pipe: &RolloutPipeline,
+        bg: &wgpu::BindGroup,
         inputs: &Inputs,
         params: &Params,
         styles: &[f32],
@@ -134,36 +200,18 @@ impl Stream {
         readback: &wgpu::Buffer,
         bytes: u64,
     ) -> Result<InFlight> {
-        let Some((phase, _)) = &self.phase else {
+        if self.phase.is_none() {
             return Err(Error::Gpu {
                 message: "internal: dispatch before the phase table was uploaded".into(),
             });
-        };
+        }
         let q = &self.ctx.queue;
         q.write_buffer(&inputs.params, 0, bytemuck::bytes_of(params));
         q.write_buffer(&inputs.styles, 0, bytemuck::cast_slice(styles));
         if let Some(g) = goals {
             q.write_buffer(&inputs.goals, 0, bytemuck::cast_slice(g));
         }
-        let recording = params.record != 0;
-        let (scores, traj) = if recording {
-            (&inputs.scores, output)
-        } else {
-            (output, &self.dummy)
-        };
         let device = &self.ctx.device;
-        let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("rollout"),
-            layout: &pipe.layout,
-            entries: &[
-                entry(0, &inputs.params),
-                entry(1, phase),
-                entry(2, &inputs.styles),
-                entry(3, &inputs.goals),
-                entry(4, scores),
-                entry(5, traj),
-            ],
-        });
         let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("rollout"),
         });
@@ -173,7 +221,7 @@ impl Stream {
                 timestamp_writes: None,
             });
             pass.set_pipeline(&pipe.pipeline);
-            pass.set_bind_group(0, &bg, &[]);
+            pass.set_bind_group(0, bg, &[]);
             pass.dispatch_workgroups(params.n.div_ceil(WORKGROUP), 1, 1);
         }
         enc.copy_buffer_to_buffer(output, 0, readback, 0, bytes);
@@ -198,6 +246,17 @@ impl Stream {
         })
     }
 
+    /// Whether `f`'s mapping callback has run (mapped or failed), after a non-blocking
+    /// poll of the device.
+    pub fn ready(&self, f: &InFlight) -> bool {
+        if state_of(&f.state) != MapState::Requested {
+            return true;
+        }
+        // a failed poll shows up as a failed wait in `collect`
+        let _ = self.ctx.device.poll(wgpu::PollType::Poll);
+        state_of(&f.state) != MapState::Requested
+    }
+
     fn wait(&self, f: &InFlight) -> Result<()> {
         self.ctx
             .device
@@ -211,11 +270,14 @@ impl Stream {
             })
     }
 
-    /// Waits for `f`, passes its mapped bytes to `read` and unmaps. Returns the time
-    /// blocked waiting and the time spent reading.
-    pub fn collect(&self, f: InFlight, read: impl FnOnce(&[u8])) -> Result<(Duration, Duration)> {
+    /// Passes `f`'s mapped bytes to `read` and unmaps, blocking only when a
+    /// non-blocking poll does not find the chunk mapped ([`Stream::ready`]).
+    pub fn collect(&self, f: InFlight, read: impl FnOnce(&[u8])) -> Result<Collected> {
         let t0 = Instant::now();
-        self.wait(&f)?;
+        let blocked = !self.ready(&f);
+        if blocked {
+            self.wait(&f)?;
+        }
         let t1 = Instant::now();
         if state_of(&f.state) != MapState::Mapped {
             return Err(Error::Gpu {
@@ -233,7 +295,11 @@ impl Stream {
             read(&view);
         }
         f.readback.unmap();
-        Ok((t1 - t0, t1.elapsed()))
+        Ok(Collected {
+            waited: t1 - t0,
+            read: t1.elapsed(),
+            blocked,
+        })
     }
 
     /// Waits for `f` and drops its results (a call that failed half-way left it).
