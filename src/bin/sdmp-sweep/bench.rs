@@ -34,6 +34,7 @@ use std::time::Instant;
 use sdmp::arm::Arm;
 use sdmp::engine::cpu::CpuEngine;
 use sdmp::engine::gpu::chunk::ChunkConfig;
+use sdmp::engine::gpu::pipeline::ShaderChecks;
 use sdmp::engine::gpu::{GpuConfig, GpuEngine};
 use sdmp::engine::workload::{self, WorkloadKind};
 use sdmp::engine::{Batch, Engine, PhaseTiming, Problem, Score};
@@ -97,6 +98,13 @@ pub struct Args {
     /// GPU: at most this many rollouts per dispatch (>= 1; default: from the adapter's limits).
     #[arg(long)]
     pub chunk: Option<usize>,
+    /// GPU: chunks in flight at most (2..=8).
+    #[arg(long, default_value_t = 3)]
+    pub in_flight: usize,
+    /// GPU: build the shader with wgpu's runtime checks (bounds clamps, loop bounding)
+    /// instead of the trusted module.
+    #[arg(long)]
+    pub shader_checks: bool,
 }
 
 /// One line of results.
@@ -346,6 +354,12 @@ fn check_args(args: &Args) -> Result<()> {
     if args.chunk == Some(0) {
         return Err(Error::invalid("--chunk", "must be at least 1 rollout"));
     }
+    crate::limits::check_range(
+        "--in-flight",
+        args.in_flight,
+        2,
+        sdmp::engine::gpu::MAX_IN_FLIGHT,
+    )?;
     Ok(())
 }
 
@@ -398,7 +412,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 max_chunk_rollouts: args.chunk,
                 ..Default::default()
             },
-            ..Default::default()
+            in_flight: args.in_flight,
+            checks: if args.shader_checks {
+                ShaderChecks::Checked
+            } else {
+                ShaderChecks::Trusted
+            },
         };
         match GpuEngine::with_config(cfg) {
             Ok(g) => {
