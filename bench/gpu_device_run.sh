@@ -37,7 +37,8 @@ if [[ "${1:-}" == "--prepare" ]]; then
     cp "$suite" .gpu-bin/suite
     # the suite's tests find the CLI and the examples through paths fixed at build time
     pwd >.gpu-bin/ROOT
-    grep -qx '/.gpu-bin/' .git/info/exclude 2>/dev/null || echo /.gpu-bin/ >>"$(git rev-parse --git-path info/exclude)"
+    # ignored by git through its own .gitignore (so it travels only when carried)
+    echo '*' >.gpu-bin/.gitignore
     du -sh .gpu-bin
     exit 0
 fi
