@@ -2,10 +2,10 @@
 # GPU checks and benchmarks of the sdmp engine on a real adapter, as one script sized to
 # finish in about 8 minutes on one H100 (most of it the CPU baseline and the validation).
 #
-#   bench/gpu_device_run.sh --prepare    # on the development machine: release binaries
+#   benches/gpu_device_run.sh --prepare    # on the development machine: release binaries
 #                                        # into .gpu-bin/ (carry it; ~32 MB)
-#   bench/gpu_device_run.sh [OUTDIR]     # on the GPU machine, from the repository root
-#   bench/gpu_device_run.sh --dry-run [OUTDIR]   # the same on a software adapter
+#   benches/gpu_device_run.sh [OUTDIR]     # on the GPU machine, from the repository root
+#   benches/gpu_device_run.sh --dry-run [OUTDIR]   # the same on a software adapter
 #                                        # (lavapipe), every size / 256, tests skipped:
 #                                        # checks the script, measures nothing
 #
