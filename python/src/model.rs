@@ -1,0 +1,618 @@
+//! `sdmp.learn` and `sdmp.Model`: learning (paper II.C, steps (i)-(iv)), the model JSON of
+//! the CLI, style inference, the f64 reference rollout and batched f32 rollouts.
+//!
+//! A rollout's situation is resolved as the CLI's `rollout` does
+//! ([`sdmp::sweep::situation`]): the demonstrations' mean start and goal and the nominal
+//! duration by default, replaced by `start`, `goal`, `duration`, `tau`; `dt` replaces the
+//! model's sample interval; `steps = max(1, round(duration / dt))`, so a result has
+//! `T = steps + 1` samples.
+//!
+//! Batched rollouts integrate the f32 step of `ARCHITECTURE.md` (the arithmetic of the
+//! CPU and GPU engines) with the GIL released, writing into the returned numpy array:
+//! full trajectories row by row with [`twin_positions`] (bit-identical to the lane
+//! integrator), final states with the lane integrator [`batch::run`] in slices of
+//! [`SLICE`] rollouts, each slice's 64-byte records copied into its rows of the array.
+
+use numpy::ndarray::{Array1, Array2};
+use numpy::ndarray::{Ix1, Ix2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rayon::prelude::*;
+use sdmp::dmp::{DmpConstants, DmpForm, ForcingScale};
+use sdmp::engine::RolloutSetup;
+use sdmp::learn::{
+    self as sdmp_learn, Demonstration, FormRule, KernelConfig, LearnConfig, LearnOptions,
+    Regressor, StyleCount, TauRule,
+};
+use sdmp::rollout::batch::{self, FinalState, GoalSpec};
+use sdmp::rollout::twin::forcing_factors_f32;
+use sdmp::rollout::{self as ro, twin_positions, PhaseTable, RolloutSpec, StyleSchedule};
+use sdmp::sweep::situation::{Situation, SituationSpec, FLAGS};
+use sdmp::{Error, Result};
+
+use crate::demos::Demos;
+use crate::IntoPy;
+
+/// Rollouts per slice of the final-state batch (64 lane blocks).
+pub const SLICE: usize = 1024;
+/// Largest `kernels` (the CLI's `--kernels` bound).
+pub const MAX_KERNELS: usize = 1000;
+
+/// A learned SDMP (the library's `Model`, the JSON of `sdmp-sweep learn`).
+#[pyclass(module = "sdmp", frozen)]
+pub struct Model {
+    pub(crate) inner: sdmp::model::Model,
+}
+
+/// A rolled-out trajectory: `t` (T,), `q`, `qd`, `qdd` (T, D), rad, rad/s, rad/s^2.
+#[pyclass(module = "sdmp", frozen)]
+pub struct Rollout {
+    t: Py<PyArray1<f64>>,
+    q: Py<PyArray2<f64>>,
+    qd: Py<PyArray2<f64>>,
+    qdd: Py<PyArray2<f64>>,
+}
+
+#[pymethods]
+impl Rollout {
+    /// Sample times `t_k = k dt`, s, shape (T,).
+    #[getter]
+    fn t(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
+        self.t.clone_ref(py)
+    }
+    /// Positions, shape (T, D).
+    #[getter]
+    fn q(&self, py: Python<'_>) -> Py<PyArray2<f64>> {
+        self.q.clone_ref(py)
+    }
+    /// Velocities, shape (T, D).
+    #[getter]
+    fn qd(&self, py: Python<'_>) -> Py<PyArray2<f64>> {
+        self.qd.clone_ref(py)
+    }
+    /// Accelerations, shape (T, D).
+    #[getter]
+    fn qdd(&self, py: Python<'_>) -> Py<PyArray2<f64>> {
+        self.qdd.clone_ref(py)
+    }
+    fn __repr__(&self, py: Python<'_>) -> String {
+        let s = self.q.bind(py).shape();
+        format!("Rollout(T={}, D={})", s[0], s[1])
+    }
+}
+
+/// `rows x cols` row-major values as a numpy array (moved, not copied).
+fn array2<'py>(py: Python<'py>, v: Vec<f64>, cols: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let rows = if cols == 0 { 0 } else { v.len() / cols };
+    Array2::from_shape_vec((rows, cols), v)
+        .map(|a| a.into_pyarray(py))
+        .map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+impl Rollout {
+    pub(crate) fn from_trajectory(py: Python<'_>, tr: ro::Trajectory) -> PyResult<Rollout> {
+        let d = tr.dofs();
+        Ok(Rollout {
+            t: Array1::from_vec(tr.t).into_pyarray(py).unbind(),
+            q: array2(py, tr.positions, d)?.unbind(),
+            qd: array2(py, tr.velocities, d)?.unbind(),
+            qdd: array2(py, tr.accelerations, d)?.unbind(),
+        })
+    }
+}
+
+/// The learning configuration of the keyword arguments, exactly as `sdmp-sweep learn`
+/// builds it from its flags (the same defaults, bounds and messages).
+#[allow(clippy::too_many_arguments)]
+fn learn_config(
+    demos: &sdmp_learn::Demonstrations,
+    styles: Option<usize>,
+    energy: Option<f64>,
+    kernels: Option<usize>,
+    regressor: Option<&str>,
+    form: Option<&str>,
+    alpha_z: Option<f64>,
+    beta_z: Option<f64>,
+    alpha_x: Option<f64>,
+    tau: Option<f64>,
+    goal_scaling: bool,
+) -> Result<LearnConfig> {
+    if styles.is_some() && energy.is_some() {
+        return Err(Error::invalid(
+            "--styles",
+            "give styles (J) or energy (E), not both",
+        ));
+    }
+    let styles = match (styles, energy) {
+        (Some(0), _) => return Err(Error::invalid("--styles", "J must be at least 1")),
+        (Some(j), _) => StyleCount::Fixed(j),
+        (None, Some(e)) => StyleCount::Energy(e),
+        (None, None) => StyleCount::CrossValidated,
+    };
+    let kernels = kernels.unwrap_or(KernelConfig::default().count);
+    if !(2..=MAX_KERNELS).contains(&kernels) {
+        return Err(Error::invalid(
+            "--kernels",
+            format!("must be in 2..={MAX_KERNELS}, got {kernels}"),
+        ));
+    }
+    let shortest = demos.demos().iter().map(|d| d.samples()).min().unwrap_or(0);
+    let max = MAX_KERNELS.min(shortest);
+    if !(2..=max).contains(&kernels) {
+        return Err(Error::invalid(
+            "--kernels",
+            format!(
+                "must be in 2..={max} (at most {MAX_KERNELS}, and at most the {shortest} samples of the shortest demonstration), got {kernels}"
+            ),
+        ));
+    }
+    if let StyleCount::Fixed(j) = styles {
+        if j > demos.len() {
+            return Err(Error::invalid(
+                "--styles",
+                format!("J = {j} but there are only {} demonstrations", demos.len()),
+            ));
+        }
+    }
+    let regressor = match regressor.map(str::to_ascii_lowercase).as_deref() {
+        None | Some("gpr") => Regressor::Gpr,
+        Some("lwr") => Regressor::Lwr,
+        Some("ls") => Regressor::Ls,
+        Some(other) => {
+            return Err(Error::invalid(
+                "--regressor",
+                format!("`{other}` is not one of lwr, ls, gpr"),
+            ))
+        }
+    };
+    let form = match form.map(str::to_ascii_lowercase).as_deref() {
+        None | Some("auto") => FormRule::Auto,
+        Some("acceleration") => FormRule::Fixed(DmpForm::Acceleration),
+        Some("paper") => FormRule::Fixed(DmpForm::Paper),
+        Some(other) => {
+            return Err(Error::invalid(
+                "--form",
+                format!("`{other}` is not one of auto, acceleration, paper"),
+            ))
+        }
+    };
+    let alpha_z = alpha_z.unwrap_or(25.0);
+    let beta_z = beta_z.unwrap_or(alpha_z / 4.0);
+    let alpha_x = alpha_x.unwrap_or(3.0);
+    let constants = DmpConstants {
+        alpha_z,
+        beta_z,
+        alpha_x,
+        tau: tau.unwrap_or(1.0),
+        ..Default::default()
+    };
+    for (flag, v) in [
+        ("--alpha-z", alpha_z),
+        ("--beta-z", beta_z),
+        ("--alpha-x", alpha_x),
+        ("--tau", constants.tau),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(Error::invalid(
+                flag,
+                format!("must be finite and > 0, got {v}"),
+            ));
+        }
+    }
+    Ok(LearnConfig {
+        styles,
+        kernels: KernelConfig {
+            count: kernels,
+            ..Default::default()
+        },
+        regressor,
+        constants,
+        options: LearnOptions {
+            tau_rule: if tau.is_some() {
+                TauRule::Fixed
+            } else {
+                TauRule::PhaseAtEnd(0.05)
+            },
+            form,
+            forcing_scale: if goal_scaling {
+                ForcingScale::GoalOffset
+            } else {
+                ForcingScale::Unit
+            },
+            ..Default::default()
+        },
+    })
+}
+
+/// Learns one SDMP from the demonstrations (paper II.C). Every `None` is the library's
+/// (and `sdmp-sweep learn`'s) default: J by leave-one-out (`styles` = J or `energy` = E
+/// instead), 50 kernels, GPR (`"lwr"`, `"ls"`), the form by the rest rule (`"paper"`,
+/// `"acceleration"`), alpha_z = 25, beta_z = alpha_z / 4, alpha_x = 3, tau such that
+/// x = 0.05 at the end of the nominal demonstration.
+#[pyfunction]
+#[pyo3(signature = (demos, styles=None, energy=None, kernels=None, regressor=None, form=None,
+    alpha_z=None, beta_z=None, alpha_x=None, tau=None, goal_scaling=false))]
+#[allow(clippy::too_many_arguments)]
+pub fn learn(
+    py: Python<'_>,
+    demos: &Demos,
+    styles: Option<usize>,
+    energy: Option<f64>,
+    kernels: Option<usize>,
+    regressor: Option<String>,
+    form: Option<String>,
+    alpha_z: Option<f64>,
+    beta_z: Option<f64>,
+    alpha_x: Option<f64>,
+    tau: Option<f64>,
+    goal_scaling: bool,
+) -> PyResult<Model> {
+    let d = &demos.inner;
+    let cfg = learn_config(
+        d,
+        styles,
+        energy,
+        kernels,
+        regressor.as_deref(),
+        form.as_deref(),
+        alpha_z,
+        beta_z,
+        alpha_x,
+        tau,
+        goal_scaling,
+    )
+    .py()?;
+    let (model, _report) = py.detach(|| sdmp_learn::learn(d, &cfg)).py()?;
+    Ok(Model { inner: model })
+}
+
+/// The situation of a rollout (see the module docs).
+fn situation(
+    model: &sdmp::model::Model,
+    start: Option<Vec<f64>>,
+    goal: Option<Vec<f64>>,
+    duration: Option<f64>,
+    tau: Option<f64>,
+    dt: Option<f64>,
+) -> Result<Situation> {
+    let spec = SituationSpec {
+        start,
+        goal,
+        duration,
+        tau,
+    };
+    let mut sit = Situation::default_for(model)?.with(&spec, FLAGS, "")?;
+    if let Some(dt) = dt {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(Error::invalid(
+                "dt",
+                format!("must be finite and > 0 s, got {dt}"),
+            ));
+        }
+        sit.dt = dt;
+    }
+    Ok(sit)
+}
+
+/// An optional 1-D array (any numeric dtype, or a list) as a Vec.
+pub(crate) fn vec1(a: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<Option<Vec<f64>>> {
+    a.map(|a| Ok(crate::array::<f64, Ix1>(a, what, "(D,)")?.as_array().to_vec()))
+        .transpose()
+}
+
+#[pymethods]
+impl Model {
+    /// Loads a model JSON (written by `sdmp-sweep learn` or `Model.save`).
+    #[staticmethod]
+    fn load(path: std::path::PathBuf) -> PyResult<Model> {
+        Ok(Model {
+            inner: sdmp::model::Model::load(&path).py()?,
+        })
+    }
+
+    /// Writes the model JSON (the CLI's format), atomically.
+    fn save(&self, path: std::path::PathBuf) -> PyResult<()> {
+        self.inner.save(&path).py()
+    }
+
+    /// The singular values of the stacked forcing targets (all M), shape (M,).
+    #[getter]
+    fn singular_values<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.singular_values)
+    }
+
+    /// The demonstrations' styles, the rows of S: shape (M, J).
+    #[getter]
+    fn styles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let flat: Vec<f64> = self.inner.styles.iter().flatten().copied().collect();
+        array2(py, flat, self.inner.n_styles())
+    }
+
+    /// The DoF names, in column order.
+    #[getter]
+    fn dof_names(&self) -> Vec<String> {
+        self.inner.dof_names.clone()
+    }
+
+    /// D.
+    #[getter]
+    fn dofs(&self) -> usize {
+        self.inner.dofs()
+    }
+
+    /// J, the number of styles.
+    #[getter]
+    fn n_styles(&self) -> usize {
+        self.inner.n_styles()
+    }
+
+    /// Index of the nominal demonstration (0-based).
+    #[getter]
+    fn nominal(&self) -> usize {
+        self.inner.nominal
+    }
+
+    /// Demonstration k's own setup (0-based): `style`, `start`, `goal`, `tau`,
+    /// `duration`, `dt`.
+    fn demo_setup<'py>(&self, py: Python<'py>, k: usize) -> PyResult<Bound<'py, PyDict>> {
+        let s = self.inner.demo_setup(k).py()?;
+        let d = PyDict::new(py);
+        d.set_item("style", PyArray1::from_vec(py, s.style))?;
+        d.set_item("start", PyArray1::from_vec(py, s.y0))?;
+        d.set_item("goal", PyArray1::from_vec(py, s.goal))?;
+        d.set_item("tau", s.tau)?;
+        d.set_item("duration", s.duration)?;
+        d.set_item("dt", s.dt)?;
+        Ok(d)
+    }
+
+    /// The model JSON text (what `save` writes).
+    fn to_json(&self) -> PyResult<String> {
+        serde_json::to_string_pretty(&self.inner)
+            .map_err(|e| PyValueError::new_err(format!("could not serialise the model: {e}")))
+    }
+
+    /// The style of a new motion (least squares on the learned basis): `t` (C,), `q`
+    /// (C, D) in the model's DoF order. Returns shape (J,).
+    fn infer_style<'py>(
+        &self,
+        py: Python<'py>,
+        t: &Bound<'py, PyAny>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let t = crate::array::<f64, Ix1>(t, "t", "(C,)")?;
+        let q = crate::array::<f64, Ix2>(q, "q", "(C, D)")?;
+        let (t, q) = (t.as_array(), q.as_array());
+        if q.nrows() != t.len() {
+            return Err(PyValueError::new_err(format!(
+                "dimension mismatch in motion positions: expected {} rows (one per time), got {}",
+                t.len(),
+                q.nrows()
+            )));
+        }
+        if q.ncols() != self.inner.dofs() {
+            return Err(to_dim("motion DoFs", self.inner.dofs(), q.ncols()));
+        }
+        let demo = Demonstration::new(
+            "motion",
+            q.ncols(),
+            t.iter().copied().collect(),
+            q.iter().copied().collect(),
+        )
+        .py()?;
+        let s = sdmp_learn::infer_style(&self.inner, &demo).py()?;
+        Ok(PyArray1::from_vec(py, s))
+    }
+
+    /// The f64 reference rollout of one style (J,) in a situation (module docs).
+    #[pyo3(signature = (style, start=None, goal=None, duration=None, dt=None, tau=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn rollout(
+        &self,
+        py: Python<'_>,
+        style: &Bound<'_, PyAny>,
+        start: Option<&Bound<'_, PyAny>>,
+        goal: Option<&Bound<'_, PyAny>>,
+        duration: Option<f64>,
+        dt: Option<f64>,
+        tau: Option<f64>,
+    ) -> PyResult<Rollout> {
+        let m = &self.inner;
+        let style = crate::array::<f64, Ix1>(style, "style", "(J,)")?
+            .as_array()
+            .to_vec();
+        if style.len() != m.n_styles() {
+            return Err(to_py_invalid(
+                "style",
+                format!("expected {} values, got {}", m.n_styles(), style.len()),
+            ));
+        }
+        let sit = situation(m, vec1(start, "start")?, vec1(goal, "goal")?, duration, tau, dt).py()?;
+        let sp = RolloutSpec {
+            style: StyleSchedule::Constant(style),
+            y0: sit.start.clone(),
+            goal: sit.goal.clone(),
+            tau: sit.tau,
+            dt: sit.dt,
+            duration: sit.duration,
+        };
+        let tr = py.detach(|| ro::rollout(m, &sp)).py()?;
+        Rollout::from_trajectory(py, tr)
+    }
+
+    /// Batched f32 rollouts of `styles` (N, J) in one situation: positions (N, T, D), or
+    /// with `final_only=True` the final positions (N, D) (workload W1). float32.
+    #[pyo3(signature = (styles, start=None, goal=None, duration=None, dt=None, tau=None, final_only=false))]
+    #[allow(clippy::too_many_arguments)]
+    fn rollout_batch<'py>(
+        &self,
+        py: Python<'py>,
+        styles: &Bound<'py, PyAny>,
+        start: Option<&Bound<'py, PyAny>>,
+        goal: Option<&Bound<'py, PyAny>>,
+        duration: Option<f64>,
+        dt: Option<f64>,
+        tau: Option<f64>,
+        final_only: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let m = &self.inner;
+        let (jn, dn) = (m.n_styles(), m.dofs());
+        let styles = crate::array::<f32, Ix2>(styles, "styles", "(N, J)")?;
+        let view = styles.as_array();
+        if view.ncols() != jn {
+            return Err(to_py_invalid(
+                "styles",
+                format!(
+                    "expected shape (N, {jn}) (one style of J = {jn} per row), got (N, {})",
+                    view.ncols()
+                ),
+            ));
+        }
+        let n = view.nrows();
+        if let Some(bad) = view.iter().find(|v| !v.is_finite()) {
+            return Err(to_py_invalid("styles", format!("`{bad}` is not finite")));
+        }
+        // the caller's buffer when it is C-contiguous float32, else one row-major copy
+        let owned: Vec<f32>;
+        let flat: &[f32] = match styles.as_slice() {
+            Ok(s) => s,
+            Err(_) => {
+                owned = view.iter().copied().collect();
+                &owned
+            }
+        };
+        let sit = situation(m, vec1(start, "start")?, vec1(goal, "goal")?, duration, tau, dt).py()?;
+        let setup = sit.setup();
+        let prep = Prepared::new(m, &setup).py()?;
+        if final_only {
+            let out = PyArray2::<f32>::zeros(py, [n, dn], false);
+            {
+                let mut rw = out.readwrite();
+                let buf = rw
+                    .as_slice_mut()
+                    .map_err(|e| PyValueError::new_err(e.to_string()))?;
+                py.detach(|| prep.final_states(flat, buf)).py()?;
+            }
+            Ok(out.into_any())
+        } else {
+            let t = setup.steps + 1;
+            let out = PyArray3::<f32>::zeros(py, [n, t, dn], false);
+            {
+                let mut rw = out.readwrite();
+                let buf = rw
+                    .as_slice_mut()
+                    .map_err(|e| PyValueError::new_err(e.to_string()))?;
+                py.detach(|| prep.trajectories(flat, buf));
+            }
+            Ok(out.into_any())
+        }
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Model(D={}, J={}, M={}, kernels={}, dof_names={:?})",
+            self.inner.dofs(),
+            self.inner.n_styles(),
+            self.inner.demos.len(),
+            self.inner.n_kernels(),
+            self.inner.dof_names
+        )
+    }
+}
+
+fn to_py_invalid(what: &str, msg: String) -> PyErr {
+    crate::to_py(Error::invalid(what, msg))
+}
+
+fn to_dim(what: &str, expected: usize, got: usize) -> PyErr {
+    crate::to_py(Error::Dimension {
+        what: what.into(),
+        expected,
+        got,
+    })
+}
+
+/// The f32 tables of one situation, shared by every rollout of a batch.
+struct Prepared {
+    table: PhaseTable,
+    coeffs: sdmp::dmp::StepCoeffsF32,
+    y0: Vec<f32>,
+    goal: Vec<f32>,
+    kd: Vec<f32>,
+    scale: ForcingScale,
+}
+
+impl Prepared {
+    fn new(m: &sdmp::model::Model, s: &RolloutSetup) -> Result<Prepared> {
+        let (jn, dn) = (m.n_styles(), m.dofs());
+        if dn > batch::MAX_DOFS || jn > batch::MAX_STYLES {
+            return Err(Error::invalid(
+                "batch",
+                format!(
+                    "D = {dn}, J = {jn}; the batch path handles D <= {} and J <= {}",
+                    batch::MAX_DOFS,
+                    batch::MAX_STYLES
+                ),
+            ));
+        }
+        let coeffs = m.constants.step(s.tau, s.dt)?.to_f32();
+        let table = PhaseTable::from_model(m, s.tau, s.dt, s.steps);
+        let y0: Vec<f32> = s.y0.iter().map(|v| *v as f32).collect();
+        let goal: Vec<f32> = s.goal.iter().map(|v| *v as f32).collect();
+        let kd = forcing_factors_f32(m.forcing_scale, &y0, &goal);
+        Ok(Prepared {
+            table,
+            coeffs,
+            y0,
+            goal,
+            kd,
+            scale: m.forcing_scale,
+        })
+    }
+
+    /// Final positions `out[i][d]` of the rollouts `styles[i][..]` (lane integrator).
+    fn final_states(&self, styles: &[f32], out: &mut [f32]) -> Result<()> {
+        let (jn, dn) = (self.table.styles, self.table.dofs);
+        out.par_chunks_mut(SLICE * dn)
+            .zip(styles.par_chunks(SLICE * jn))
+            .try_for_each(|(o, s)| {
+                let fin = batch::run(
+                    &self.table,
+                    &self.coeffs,
+                    s,
+                    GoalSpec::Shared(&self.goal),
+                    &self.y0,
+                    self.scale,
+                    &FinalState,
+                )?;
+                for (row, f) in o.chunks_exact_mut(dn).zip(&fin) {
+                    row.copy_from_slice(&f.y[..dn]);
+                }
+                Ok(())
+            })
+    }
+
+    /// Positions `out[i][k][d]` of the rollouts `styles[i][..]` (the f32 twin per row).
+    fn trajectories(&self, styles: &[f32], out: &mut [f32]) {
+        let (jn, dn) = (self.table.styles, self.table.dofs);
+        let per = (self.table.steps + 1) * dn;
+        if per == 0 {
+            return;
+        }
+        out.par_chunks_mut(per)
+            .zip(styles.par_chunks(jn))
+            .for_each(|(o, s)| {
+                twin_positions(
+                    &self.table,
+                    &self.coeffs,
+                    s,
+                    &self.goal,
+                    &self.y0,
+                    &self.kd,
+                    o,
+                )
+            });
+    }
+}

@@ -1,0 +1,66 @@
+"""The README's Python example runs as written (matplotlib stubbed when it is not installed)."""
+
+import os
+import re
+import sys
+import types
+
+import numpy as np
+
+from conftest import ROOT
+
+
+def readme_example() -> str:
+    text = (ROOT / "README.md").read_text()
+    section = text.split("\n## Python\n", 1)[1]
+    m = re.search(r"```python\n(.*?)```", section, re.S)
+    assert m, "no ```python block in the README's Python section"
+    return m.group(1)
+
+
+def stub_matplotlib(monkeypatch):
+    """A stand-in for matplotlib.pyplot that records the calls (when matplotlib is missing)."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        return False
+    except ImportError:
+        pass
+
+    class Anything:
+        def __getattr__(self, name):
+            return Anything()
+
+        def __call__(self, *a, **k):
+            return Anything()
+
+        def __getitem__(self, i):
+            return Anything()
+
+    plt = types.ModuleType("matplotlib.pyplot")
+    plt.subplots = lambda *a, **k: (Anything(), [Anything(), Anything()])
+    mpl = types.ModuleType("matplotlib")
+    mpl.pyplot = plt
+    monkeypatch.setitem(sys.modules, "matplotlib", mpl)
+    monkeypatch.setitem(sys.modules, "matplotlib.pyplot", plt)
+    return True
+
+
+def test_readme_example_runs(monkeypatch, tmp_path):
+    code = readme_example()
+    assert 8 <= len([x for x in code.splitlines() if x.strip() and not x.startswith("#")]) <= 12
+    stubbed = stub_matplotlib(monkeypatch)
+    monkeypatch.chdir(ROOT)
+    ns = {}
+    exec(compile(code, "README.md (Python example)", "exec"), ns)
+    res = ns["res"]
+    assert res["met"] is True
+    assert res["best"]["measures"]["miss_distance"] < 0.9 * 0.01
+    tr = res["best"]["trajectory"]
+    assert tr["q"].shape == tr["qd"].shape and tr["q"].shape[1] == 4
+    # the motion starts at rest (the acceleration form) and stays smooth
+    assert np.abs(tr["qd"][0]).max() < 0.05
+    if not stubbed:
+        assert (ROOT / "best.png").is_file()
+        os.remove(ROOT / "best.png")
