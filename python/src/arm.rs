@@ -8,6 +8,9 @@ use sdmp::Error;
 
 use crate::IntoPy;
 
+/// `(tip, elbow)` paths, each (T, 3).
+type Points<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
+
 /// A serial revolute arm.
 #[pyclass(module = "sdmp", frozen)]
 pub struct Arm {
@@ -67,11 +70,7 @@ impl Arm {
 
     /// Forward kinematics of postures `q` (T, D) in joint order: `(tip, elbow)`, each
     /// of shape (T, 3), m, base frame.
-    fn fk<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+    fn fk<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Points<'py>> {
         let q = crate::array::<f64, Ix2>(q, "q", "(T, D)")?;
         let q = q.as_array();
         let d = self.inner.dof();

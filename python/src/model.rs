@@ -85,7 +85,7 @@ impl Rollout {
 
 /// `rows x cols` row-major values as a numpy array (moved, not copied).
 fn array2<'py>(py: Python<'py>, v: Vec<f64>, cols: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let rows = if cols == 0 { 0 } else { v.len() / cols };
+    let rows = v.len().checked_div(cols).unwrap_or(0);
     Array2::from_shape_vec((rows, cols), v)
         .map(|a| a.into_pyarray(py))
         .map_err(|e| PyValueError::new_err(e.to_string()))
@@ -298,8 +298,12 @@ fn situation(
 
 /// An optional 1-D array (any numeric dtype, or a list) as a Vec.
 pub(crate) fn vec1(a: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<Option<Vec<f64>>> {
-    a.map(|a| Ok(crate::array::<f64, Ix1>(a, what, "(D,)")?.as_array().to_vec()))
-        .transpose()
+    a.map(|a| {
+        Ok(crate::array::<f64, Ix1>(a, what, "(D,)")?
+            .as_array()
+            .to_vec())
+    })
+    .transpose()
 }
 
 #[pymethods]
@@ -429,7 +433,15 @@ impl Model {
                 format!("expected {} values, got {}", m.n_styles(), style.len()),
             ));
         }
-        let sit = situation(m, vec1(start, "start")?, vec1(goal, "goal")?, duration, tau, dt).py()?;
+        let sit = situation(
+            m,
+            vec1(start, "start")?,
+            vec1(goal, "goal")?,
+            duration,
+            tau,
+            dt,
+        )
+        .py()?;
         let sp = RolloutSpec {
             style: StyleSchedule::Constant(style),
             y0: sit.start.clone(),
@@ -483,7 +495,15 @@ impl Model {
                 &owned
             }
         };
-        let sit = situation(m, vec1(start, "start")?, vec1(goal, "goal")?, duration, tau, dt).py()?;
+        let sit = situation(
+            m,
+            vec1(start, "start")?,
+            vec1(goal, "goal")?,
+            duration,
+            tau,
+            dt,
+        )
+        .py()?;
         let setup = sit.setup();
         let prep = Prepared::new(m, &setup).py()?;
         if final_only {

@@ -89,7 +89,7 @@ def test_learn_argument_errors_same_message_as_cli(tmp_path):
         (dict(energy=1.5), ["--energy", "1.5"]),
         (dict(kernels=1), ["--kernels", "1"]),
         (dict(kernels=400), ["--kernels", "400"]),
-        (dict(alpha_z=-1.0), ["--alpha-z", "-1"]),
+        (dict(alpha_z=-1.0), ["--alpha-z=-1"]),
     ]:
         msg = cli_error("learn", "--demos", ROOT / "examples/demos/swing", "--out", tmp_path / "m.json", *flags)
         with pytest.raises(ValueError) as e:
