@@ -42,6 +42,7 @@ pub struct Arm {
     tip: String,
     joint_names: Vec<String>,
     limits: Vec<(f64, f64)>,
+    velocity_limits: Vec<Option<f64>>,
     zchain: ZChain,
     links: Vec<LinkFrame>,
 }
@@ -101,6 +102,7 @@ impl Arm {
             base: "base".into(),
             tip: "tip".into(),
             joint_names,
+            velocity_limits: vec![None; limits.len()],
             limits,
             zchain,
             links,
@@ -116,6 +118,7 @@ impl Arm {
             tip: p.tip,
             joint_names: p.joint_names,
             limits: p.limits,
+            velocity_limits: p.velocity_limits,
             zchain: ZChain {
                 fixed: p.fixed,
                 elbow: elbow.min(n - 1),
@@ -152,6 +155,12 @@ impl Arm {
     /// `(lower, upper)` in radians; continuous joints are `(-inf, inf)`.
     pub fn limits(&self) -> &[(f64, f64)] {
         &self.limits
+    }
+
+    /// Joint velocity limits, rad/s, from the URDF's `<limit velocity>` (`None` where not
+    /// given, and for a chain built with [`Arm::from_zchain`]).
+    pub fn velocity_limits(&self) -> &[Option<f64>] {
+        &self.velocity_limits
     }
 
     /// The canonical z-form (ARCHITECTURE.md).

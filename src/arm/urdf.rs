@@ -5,7 +5,8 @@
 //!   (a URDF is a tree, so the path is unique when it exists).
 //! * `fixed` joints on the path are multiplied into the neighbouring fixed transforms.
 //! * `revolute` joints keep their `<limit lower upper>`; `continuous` joints get
-//!   `(-inf, inf)`.
+//!   `(-inf, inf)`. A joint's `<limit velocity>` (rad/s) is kept where it is positive and
+//!   finite (`None` otherwise: no velocity limit).
 //! * `prismatic`, `floating`, `planar`, `spherical` joints, `mimic` joints, zero axes and
 //!   revolute joints with `lower >= upper` (or no `<limit>`) are refused with [`Error::Robot`] naming the joint.
 //! * Without an explicit base, the tree's root link is the base; without an explicit tip,
@@ -42,6 +43,8 @@ pub struct ParsedChain {
     pub joint_names: Vec<String>,
     /// Joint limits in radians.
     pub limits: Vec<(f64, f64)>,
+    /// Joint velocity limits `<limit velocity>`, rad/s (`None`: not given).
+    pub velocity_limits: Vec<Option<f64>>,
     /// `F_0 .. F_{n-1}, F_tip`.
     pub fixed: Vec<Fixed>,
     /// Every link on the path, base to tip.
@@ -195,6 +198,7 @@ fn extract(
 
     let mut joint_names = Vec::new();
     let mut limits = Vec::new();
+    let mut velocity_limits = Vec::new();
     let mut fixed = Vec::new();
     let mut links = vec![LinkFrame {
         name: base_name.clone(),
@@ -253,6 +257,8 @@ fn extract(
                 };
                 joint_names.push(j.name.clone());
                 limits.push(lim);
+                let v = j.limit.velocity;
+                velocity_limits.push((v.is_finite() && v > 0.0).then_some(v));
                 q_prev = q;
                 acc = Fixed::IDENTITY;
             }
@@ -297,6 +303,7 @@ fn extract(
         tip: tip_name,
         joint_names,
         limits,
+        velocity_limits,
         fixed,
         links,
     })

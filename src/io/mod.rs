@@ -3,9 +3,11 @@
 
 pub mod atomic;
 pub mod demos;
+pub mod export;
 pub mod json;
 pub mod plot;
 pub mod result;
 pub mod target;
 mod target_entries;
 pub mod trajectory;
+pub mod view;

@@ -6,7 +6,8 @@
 //! `stage`), `top` (K distinct styles with their measures, best first), `stages` (per
 //! stage: `name`, `rollouts`, `seconds`, `best_cost`), `rollouts`, `seconds`, `backend`
 //! (`backend`, `adapter`, `device_type`), `seed`, `samples`, `rounds`, `region`, `setup`,
-//! `model`, `arm`, `situation`. `measures` holds `met`, `hit`/`miss_distance`/`miss_time` (ball) or
+//! `model`, `arm`, `situation`, `inputs` (absolute paths of the model file or the
+//! demonstrations, and of the URDF with its `base`/`tip`, for `sdmp-sweep view`). `measures` holds `met`, `hit`/`miss_distance`/`miss_time` (ball) or
 //! `cleared`/`clearance`/`clearance_time` (obstacle), `limit_margin`, `feasible`,
 //! `naturalness`, `diverged`; a non-finite number is written as `null`.
 //!

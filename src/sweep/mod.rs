@@ -49,7 +49,7 @@ use std::time::Instant;
 
 pub use config::{default_setup, SweepConfig, DEFAULT_SAMPLES, UNREACHABLE_SAMPLES};
 pub use reach::{reach_bound, unreachable_reason};
-pub use report::{SetupReport, StageReport, StyleReport, SweepResult, FORMAT_VERSION};
+pub use report::{Inputs, SetupReport, StageReport, StyleReport, SweepResult, FORMAT_VERSION};
 pub use scorer::Progress;
 pub use situation::{Situation, SituationSpec};
 
@@ -151,5 +151,6 @@ pub fn sweep(
         model: String::new(),
         arm: String::new(),
         situation: None,
+        inputs: None,
     })
 }

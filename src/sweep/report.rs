@@ -65,6 +65,23 @@ impl From<&RolloutSetup> for SetupReport {
     }
 }
 
+/// Where a sweep's model and arm came from (absolute paths), so that `sdmp-sweep view`
+/// can re-derive the motion: the model is `model_file`, else learned from `demos` with
+/// the default settings; the arm is `arm_file` (chain `base -> tip`), else the built-in arm.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Inputs {
+    /// The model file (`--model`).
+    pub model_file: Option<String>,
+    /// The demonstrations the model was learned from (`--demos` or a built-in set).
+    pub demos: Option<String>,
+    /// The URDF (`--arm`); `None`: the built-in arm.
+    pub arm_file: Option<String>,
+    /// The chain's base link (`--base`).
+    pub base: Option<String>,
+    /// The chain's tip link (`--tip`).
+    pub tip: Option<String>,
+}
+
 /// Everything a sweep found.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SweepResult {
@@ -117,4 +134,8 @@ pub struct SweepResult {
     /// set by the caller, not written when `None`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub situation: Option<Situation>,
+    /// Where the model and arm came from ([`Inputs`]; set by the caller, not written
+    /// when `None`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inputs: Option<Inputs>,
 }

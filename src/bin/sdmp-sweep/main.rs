@@ -18,6 +18,7 @@ mod output;
 mod rollout;
 mod style;
 mod sweep;
+mod view;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -55,6 +56,8 @@ enum Command {
     Bench(bench::Args),
     /// Search style space for the motion that meets a target (the default command).
     Sweep(sweep::Args),
+    /// Write a self-contained 3-D page (HTML) of a sweep's result.
+    View(view::Args),
 }
 
 fn main() -> ExitCode {
@@ -74,6 +77,7 @@ fn main() -> ExitCode {
         Some(Command::Eval(a)) => eval::run(a),
         Some(Command::Bench(a)) => bench::run(a),
         Some(Command::Sweep(a)) => sweep::run(a),
+        Some(Command::View(a)) => view::run(a),
         None => sweep::run(cli.sweep),
     };
     match result {

@@ -252,10 +252,14 @@ impl Results {
             writeln!(f, "{line}")
                 .and_then(|()| f.flush())
                 .map_err(|e| Error::io(&self.out, e))?;
-        } else {
-            self.values.push(v);
         }
+        self.values.push(v);
         Ok(())
+    }
+
+    /// The records of this run so far (for `--view`), in target order.
+    pub fn recorded(&self) -> &[Value] {
+        &self.values
     }
 
     /// Writes the whole file (not for `.jsonl`, which is already written): one object for

@@ -88,9 +88,26 @@ pub struct Args {
     /// several targets, file K is `<stem>-K.<ext>`.
     #[arg(long, value_name = "FILE")]
     pub trajectory: Option<PathBuf>,
+    /// Write the best motion as JointTrajectory-shaped JSON (`joint_names`, `points` with
+    /// positions, velocities, accelerations, time_from_start), checked against the URDF's
+    /// joint velocity limits; with several targets, file K is `<stem>-K.<ext>`.
+    #[arg(long, value_name = "FILE")]
+    pub export: Option<PathBuf>,
+    /// Resample the `--export` at this rate, Hz (quintic Hermite through the rollout's
+    /// samples; default: one point per rollout step).
+    #[arg(long, value_name = "HZ", requires = "export")]
+    pub rate: Option<f64>,
+    /// A joint velocity over its URDF limit in the `--export` is an error (exit 1, the
+    /// export not written), not a warning.
+    #[arg(long, requires = "export")]
+    pub strict_limits: bool,
     /// Draw the best motion (.png or .svg); with several targets, file K is `<stem>-K.<ext>`.
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
+    /// Write a self-contained 3-D page of the result (`sdmp-sweep view`): the arm
+    /// animated along the best motion, every target in one file.
+    #[arg(long, value_name = "FILE")]
+    pub view: Option<PathBuf>,
     /// No progress bar and no summary on stderr.
     #[arg(long)]
     pub quiet: bool,
@@ -103,6 +120,8 @@ struct Source {
     /// The model fitted to the arm's joints.
     fit: Fitted,
     label: String,
+    /// Where the model came from (`model_file` or `demos`), for the result's `inputs`.
+    inputs: sweep::Inputs,
     /// The demonstrations' own motions, for the plot (rolled out lazily).
     demo_motions: Option<Vec<Motion>>,
 }
@@ -125,12 +144,13 @@ fn builtin_demos(kind: &str) -> Result<PathBuf> {
 }
 
 impl Source {
-    fn new(user: Model, arm: &Arm, label: String) -> Result<Source> {
+    fn new(user: Model, arm: &Arm, label: String, inputs: sweep::Inputs) -> Result<Source> {
         let fit = Fitted::new(&user, arm)?;
         Ok(Source {
             user,
             fit,
             label,
+            inputs,
             demo_motions: None,
         })
     }
@@ -176,9 +196,22 @@ pub fn run(args: Args) -> Result<ExitCode> {
         args.arm.arm.as_deref(),
     ];
     crate::output::check_output("--out", &args.out, &inputs)?;
-    for (flag, p) in [("--trajectory", &args.trajectory), ("--plot", &args.plot)] {
+    for (flag, p) in [
+        ("--trajectory", &args.trajectory),
+        ("--plot", &args.plot),
+        ("--export", &args.export),
+        ("--view", &args.view),
+    ] {
         if let Some(p) = p {
             crate::output::check_output(flag, p, &inputs)?;
+        }
+    }
+    if let Some(r) = args.rate {
+        if !(r.is_finite() && r > 0.0) {
+            return Err(Error::invalid(
+                "--rate",
+                format!("{r} is not a positive number of Hz"),
+            ));
         }
     }
     if let Some(p) = &args.plot {
@@ -196,11 +229,23 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let (arm, arm_label): (Arm, String) = args.arm.load_or_builtin()?;
     // Models: one for all targets (--model / --demos), or one per built-in set, learned once.
     let mut fixed: Option<Source> = match (&args.model, &args.demos) {
-        (Some(p), _) => Some(Source::new(Model::load(p)?, &arm, p.display().to_string())?),
+        (Some(p), _) => Some(Source::new(
+            Model::load(p)?,
+            &arm,
+            p.display().to_string(),
+            sweep::Inputs {
+                model_file: Some(absolute(p)),
+                ..Default::default()
+            },
+        )?),
         (None, Some(p)) => Some(Source::new(
             learn_from(p)?,
             &arm,
             format!("learned from {}", p.display()),
+            sweep::Inputs {
+                demos: Some(absolute(p)),
+                ..Default::default()
+            },
         )?),
         (None, None) => None,
     };
@@ -245,6 +290,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
                                     "learned from the built-in `{kind}` set ({})",
                                     dir.display()
                                 ),
+                                sweep::Inputs {
+                                    demos: Some(absolute(&dir)),
+                                    ..Default::default()
+                                },
                             )?,
                         );
                     }
@@ -295,6 +344,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
             res.arm = arm_label.clone();
             res.setup = SetupReport::from(&situation.setup());
             res.situation = Some(situation);
+            res.inputs = Some(sweep::Inputs {
+                arm_file: args.arm.arm.as_deref().map(absolute),
+                base: args.arm.base.clone(),
+                tip: args.arm.tip.clone(),
+                ..src.inputs.clone()
+            });
             // Honest verdict: a target no motion of the arm can meet is not met.
             res.met &= res.reachable;
             res.unreachable_reason = res
@@ -309,6 +364,15 @@ pub fn run(args: Args) -> Result<ExitCode> {
                     io::result::numbered(p, ti, n_targets),
                     &io::trajectory::reordered(&m.trajectory, &src.user.dof_names)?,
                     Some(&io::result::arm_columns(m)),
+                )?;
+            }
+            if let (Some(p), Some(m)) = (&args.export, best) {
+                crate::view::export(
+                    &io::result::numbered(p, ti, n_targets),
+                    &io::trajectory::reordered(&m.trajectory, &src.user.dof_names)?,
+                    &crate::view::velocity_limits(&arm, &src.user, src.fit.order.as_deref()),
+                    args.rate,
+                    args.strict_limits,
                 )?;
             }
             if let (Some(p), Some(m)) = (&args.plot, best) {
@@ -329,6 +393,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
                     demos: src.demo_motions.as_deref().unwrap_or(&[]),
                     joint_names: arm.joint_names(),
                     measure_time,
+                    arm: Some(&arm),
                 };
                 io::plot::plot(io::result::numbered(p, ti, n_targets), &input)?;
             }
@@ -353,6 +418,15 @@ pub fn run(args: Args) -> Result<ExitCode> {
         results.record(ti, target, kept.as_ref(), failure.as_ref())?;
     }
     results.finish(n_targets)?;
+    if let Some(p) = &args.view {
+        if let Err(e) = crate::view::page_of_run(p, results.recorded(), &args.out) {
+            eprintln!("--view: {e}");
+            return Ok(ExitCode::from(1));
+        }
+        if !args.quiet {
+            eprintln!("3-D view: {}", p.display());
+        }
+    }
     if !args.quiet {
         if n_targets > 1 {
             eprintln!(
@@ -377,6 +451,15 @@ pub fn run(args: Args) -> Result<ExitCode> {
         );
     }
     Ok(results.exit_code(stopped))
+}
+
+/// `p` as an absolute path (made so against the current folder when it is relative), as
+/// text for the result's `inputs`.
+fn absolute(p: &Path) -> String {
+    std::path::absolute(p)
+        .unwrap_or_else(|_| p.to_path_buf())
+        .display()
+        .to_string()
 }
 
 fn mm(v: Option<f64>) -> String {
