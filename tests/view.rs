@@ -496,7 +496,9 @@ fn check_page(
     let tb = drv.exec("return window.sdmpView.state();", json!([]))?["t"]
         .as_f64()
         .unwrap_or(-1.0);
-    if !(tb > ta) && !(tb < ta - 0.1) {
+    // (or it wrapped round from the end to the start)
+    let advanced = tb > ta || tb < ta - 0.1;
+    if !advanced {
         return Err(format!(
             "the animation time does not advance ({ta} -> {tb})"
         ));

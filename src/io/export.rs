@@ -149,7 +149,11 @@ pub fn from_trajectory(traj: &Trajectory, rate: Option<f64>) -> Result<JointTraj
                 .min(traj.accelerations.len()),
         });
     }
-    if traj.t.windows(2).any(|w| !(w[1] > w[0])) {
+    if traj
+        .t
+        .windows(2)
+        .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+    {
         return Err(Error::invalid(
             "--export",
             "the motion's sample times do not increase",
@@ -217,7 +221,7 @@ fn sample(traj: &Trajectory, tf: f64, k: &mut usize) -> TrajectoryPoint {
     let h = traj.t[b] - traj.t[a];
     let s = (t - traj.t[a]) / h;
     // A grid time that lands on a sample (up to rounding of `i / rate`) is that sample.
-    if s < 1e-9 || s > 1.0 - 1e-9 {
+    if !(1e-9..=1.0 - 1e-9).contains(&s) {
         return TrajectoryPoint {
             time_from_start: tf,
             ..point_at(traj, if s < 0.5 { a } else { b })
@@ -268,7 +272,8 @@ pub fn velocity_excess(
                 time = p.time_from_start;
             }
         }
-        if !(peak <= limit) {
+        // a NaN peak counts as over the limit
+        if peak.is_nan() || peak > limit {
             out.push(VelocityExcess {
                 joint: name.clone(),
                 peak,

@@ -8,8 +8,8 @@
 //! the top; top view: its footprint). At the time the measure was attained the arm is
 //! drawn: the upper arm (every link from the base to the elbow point, when the arm is
 //! given) and the forearm (elbow to tip). A legend row under the two views names every
-//! mark (path, start, end, ball or box, the hit, upper arm and forearm, the
-//! demonstrations); the joints' legend sits to the right of their curves, off them. Tick
+//! mark (path, start, end, ball or box, the hit or least clearance, upper arm and
+//! forearm then, the demonstrations); the joints' legend sits to the right of their curves, off them. Tick
 //! labels never read `-0.0`. The format follows the extension: `.svg`, or `.png` with the
 //! same text, rasterised from the embedded DejaVu Sans subset (`src/io/fonts/`, its
 //! licence beside it). With several targets the caller writes one figure per target.
@@ -97,6 +97,7 @@ fn plot_to(tmp: &Path, path: &Path, input: &PlotInput<'_>) -> Result<()> {
 
 /// The SVG text of the figure (for tests and callers that embed it).
 pub fn svg_string(input: &PlotInput<'_>) -> Result<String> {
+    register_font();
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, SIZE).into_drawing_area();
@@ -411,9 +412,13 @@ fn legend_row<DB: DrawingBackend>(
 ) -> Fallible {
     let font = ("sans-serif", 14).into_font().color(&BLACK);
     let t = hit_index(input).map(|k| input.best.trajectory.t[k]);
-    let (target, hit) = match input.target {
-        Target::Ball(_) => ("ball (its radius)", "closest approach"),
-        Target::Obstacle(_) => ("obstacle box / footprint, margin dashed", "least clearance"),
+    let (target, hit, when) = match input.target {
+        Target::Ball(_) => ("ball (its radius)", "closest approach", "at the hit"),
+        Target::Obstacle(_) => (
+            "obstacle box, margin dashed",
+            "least clearance",
+            "at least clearance",
+        ),
     };
     let hit = match t {
         Some(t) => format!("{hit}, t = {t:.3} s"),
@@ -435,9 +440,9 @@ fn legend_row<DB: DrawingBackend>(
         (4, BLACK, hit),
     ];
     if input.arm.is_some() {
-        items.push((0, UPPER, "upper arm at the hit".into()));
+        items.push((0, UPPER, format!("upper arm {when}")));
     }
-    items.push((0, FOREARM, "forearm at the hit".into()));
+    items.push((0, FOREARM, format!("forearm {when}")));
     if !input.demos.is_empty() {
         items.push((0, DEMO, "demonstrations".into()));
     }
@@ -530,7 +535,11 @@ fn joints<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, input: &PlotInput<'
                 BLACK.mix(0.6).stroke_width(1),
             ))
             .map_err(s)?;
-        legend.draw_text("the hit", &font, (38, y)).map_err(s)?;
+        let label = match input.target {
+            Target::Ball(_) => "the hit",
+            Target::Obstacle(_) => "least clearance",
+        };
+        legend.draw_text(label, &font, (38, y)).map_err(s)?;
     }
     Ok(())
 }
@@ -538,6 +547,65 @@ fn joints<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, input: &PlotInput<'
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn swing() -> (Arm, Motion) {
+        let arm = Arm::builtin();
+        let n = 200;
+        let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.005).collect();
+        let q = |k: usize, j: usize| 0.3 + 0.5 * ((j as f64 + 1.0) * t[k]).sin();
+        let tr = crate::rollout::Trajectory {
+            dof_names: arm.joint_names().to_vec(),
+            positions: (0..n).flat_map(|k| (0..4).map(move |j| q(k, j))).collect(),
+            velocities: vec![0.0; 4 * n],
+            accelerations: vec![0.0; 4 * n],
+            t,
+        };
+        let m = Motion::of_trajectory(&arm, tr);
+        (arm, m)
+    }
+
+    #[test]
+    fn figures_carry_text_and_legends() {
+        let (arm, m) = swing();
+        let target = Target::Ball(crate::task::Ball {
+            position: m.tip[120],
+            radius: 0.02,
+            window: None,
+            hit_velocity: None,
+        });
+        let input = PlotInput {
+            target: &target,
+            best: &m,
+            demos: std::slice::from_ref(&m),
+            joint_names: arm.joint_names(),
+            measure_time: Some(m.trajectory.t[120]),
+            arm: Some(&arm),
+        };
+        let svg = svg_string(&input).unwrap();
+        for label in [
+            "side view",
+            "top view",
+            "tip path",
+            "start",
+            "end",
+            "ball (its radius)",
+            "closest approach, t = 0.600 s",
+            "upper arm at the hit",
+            "forearm at the hit",
+            "demonstrations",
+            "shoulder_flexion",
+            "the hit",
+        ] {
+            assert!(svg.contains(label), "no `{label}` in the SVG");
+        }
+        assert!(!svg.contains(">-0.0") && !svg.contains(">-0<"));
+        // The PNG has the same text: dark pixels in the title band of the side view.
+        let px = rgb_pixels(&input).unwrap();
+        let dark = (0..24 * SIZE.0 as usize)
+            .filter(|&i| px[3 * i] < 90 && px[3 * i + 1] < 90 && px[3 * i + 2] < 90)
+            .count();
+        assert!(dark > 300, "{dark} dark pixels in the title band");
+    }
 
     #[test]
     fn ticks_never_read_minus_zero() {
