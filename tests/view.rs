@@ -228,6 +228,10 @@ fn a_seven_dof_thousand_sample_page_stays_small() {
         measures: vec![("miss".into(), "0.00 mm".into())],
         best,
     };
+    // Several targets: one entry each, for the page's selector.
+    let two = sdmp::io::view::page_data(&arm, &[vt.clone(), vt.clone()]).unwrap();
+    assert_eq!(two["targets"].as_array().unwrap().len(), 2);
+    assert_eq!(two["arm"]["joints"].as_array().unwrap().len(), 7);
     let page = sdmp::io::view::page(&arm, &[vt]).unwrap();
     eprintln!("7 DoF x 1000 samples: {} bytes", page.len());
     assert!(page.len() < 450_000, "{} bytes", page.len());
