@@ -149,7 +149,9 @@ fn hit_writes_result_csv_and_plots_and_is_confirmed_on_the_reference() {
         .map(|s| s["name"].as_str().unwrap())
         .collect();
     assert_eq!(names, ["cover", "refine", "polish"]);
-    assert_eq!(r["stages"][0]["rollouts"], 4096);
+    // 4096 cover styles (a fixed cover: --samples is the adaptive minimum) and the 12
+    // demos' own styles (the warm start).
+    assert_eq!(r["stages"][0]["rollouts"], 4096 + 12);
     let miss = r["best"]["measures"]["miss_distance"].as_f64().unwrap();
     assert!(miss <= 0.02, "miss {miss} (radius 2 cm)");
     assert!(!r["top"].as_array().unwrap().is_empty());

@@ -84,21 +84,28 @@ fn many_targets_best_styles_are_pinned() {
 //   0.21488866818089836].
 // * acceleration form (issue 9 item 2, 90d6fe8): the built-in sets start at rest, so they
 //   are learned in the acceleration form with the start term; a different basis, hence
-//   different styles for every target (below).
+//   different styles for every target.
+// * adaptive, warm-started cover (issue 10 item 4): the cover scores the demos' own
+//   styles and grows from 4096 samples by doubling until its best cost stops improving
+//   (ball.json stops at 4096 + 15, the targets.json ball at 32768 + 15), so the refine
+//   and polish start from other modes: ball [0.2530943623188998, -0.24205126679093494,
+//   0.22949808202592015] (naturalness 1.2401, now 1.2344), targets.json ball
+//   [0.26119076228275845, -0.09310916567487015, -0.05359495185638662]; the obstacle is
+//   unchanged. Exit codes unchanged (below).
 const BALL_CODE: i32 = 0;
 const BALL: &[&[f64]] = &[&[
-    0.2530943623188998,
-    -0.24205126679093494,
-    0.22949808202592015,
+    0.25322240332977236,
+    -0.24407177328347746,
+    0.22674911985931184,
 ]];
 const OBSTACLE_CODE: i32 = 0;
 const OBSTACLE: &[&[f64]] = &[&[0.2581808567047119, 0.0030507470946758986]];
 const TARGETS_CODE: i32 = 0;
 const TARGETS: &[&[f64]] = &[
     &[
-        0.26119076228275845,
-        -0.09310916567487015,
-        -0.05359495185638662,
+        0.26108874126479975,
+        -0.09413408961069084,
+        -0.05028442176666832,
     ],
     &[0.2581808567047119, 0.0030507470946758986],
 ];

@@ -115,7 +115,8 @@ fn balls_between_demos_are_hit_within_a_millimetre_and_confirmed_on_the_referenc
         );
         assert!(res.reachable);
         assert_eq!(res.stages.len(), 3);
-        assert_eq!(res.stages[0].rollouts, 4096);
+        // 4096 cover styles and the demos' own styles (the warm start)
+        assert_eq!(res.stages[0].rollouts, 4096 + model.styles.len());
         let miss = res.best.measures.miss_distance.unwrap();
         // The most natural hit: within the radius, 10 % of it kept in hand.
         if res.met && miss <= 0.9 * 0.02 + 1e-12 {
@@ -238,13 +239,15 @@ fn reported_engine_rollouts_are_the_scored_ones() {
         eng.rollouts,
         res.stages[0].rollouts + res.stages[1].rollouts
     );
-    assert_eq!(res.stages[0].rollouts, 3000);
+    // 3000 cover styles and the demos' own styles (the warm start, with the first block)
+    assert_eq!(res.stages[0].rollouts, 3000 + model.styles.len());
     // Refine: 3 rounds of per_mode draws for each of the (at most `top`) modes.
     let per_round = res.stages[1].rollouts / 3;
     assert_eq!(res.stages[1].rollouts % (3 * c.cem.per_mode), 0);
     assert!(per_round >= c.cem.per_mode && per_round <= c.top * c.cem.per_mode);
-    // Cover in chunks of 1000 (3 calls), then each round's batch in chunks of 1000.
-    assert_eq!(eng.calls, 3 + 3 * per_round.div_ceil(1000));
+    // Cover in chunks of 1000 (3 calls; the first block's 1000 + 12 warm styles take two),
+    // then each round's batch in chunks of 1000.
+    assert_eq!(eng.calls, 4 + 3 * per_round.div_ceil(1000));
     assert!(events >= eng.calls);
     assert_eq!(
         res.rollouts,

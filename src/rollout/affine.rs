@@ -1,8 +1,161 @@
 //! The affine form of a constant-style rollout, `y_k(s) = base_k + gain_k s`:
-//! [`AffineRollout`] and [`affine`] that builds it (f64).
+//! [`AffineRollout`] and [`affine`] that builds it (f64); and its last sample alone,
+//! [`FinalAffine`] ([`final_affine`]), built from the f32 phase table and step
+//! coefficients the engines integrate with.
+//!
+//! The FOH step is linear in `(e, z, f)` and `f_k = k_d B[k][d] . s + o_d x_k` is affine
+//! in `s`, so for a fixed start, goal and tau the final state is
+//!
+//! ```text
+//! q_T(s) = base + G s,   base_d = g_d + e_T(s = 0),   G[d][j] = d e_T,d / d s_j
+//! ```
+//!
+//! `base` and `G` come from one O(T D J) recursion per problem; each rollout then costs
+//! O(J D) instead of O(T D J) (workload W1, the final joint state). [`FinalAffine`] also
+//! keeps `bound = max_k,d (|e_k,d(0)| + |z_k,d(0)| + |f_k,d(0)|)` and
+//! `slope = max_k,d sum_j (|de_k,d/ds_j| + |dz/ds_j| + |df/ds_j|)`, so that
+//! `bound + slope |s|_inf` bounds every intermediate of the step-by-step integration:
+//! [`FinalAffine::may_overflow_f32`] says when the step-by-step f32 path could have left
+//! the finite range (it is flagged as diverged there; the affine form itself never
+//! overflows on finite styles of moderate size).
 
+use super::PhaseTable;
+use crate::dmp::StepCoeffsF32;
 use crate::model::Model;
 use crate::{Error, Result};
+
+/// The final sample of a constant-style rollout as an affine map of the style, f64:
+/// `q_T(s) = base + gain s` (see the module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FinalAffine {
+    /// D.
+    pub dofs: usize,
+    /// J.
+    pub styles: usize,
+    /// `q_T(0)`, `[d]`.
+    pub base: Vec<f64>,
+    /// `d q_T,d / d s_j`, `[d][j]`.
+    pub gain: Vec<f64>,
+    /// Largest `|e| + |z| + |f|` of the style-free part over all steps and DoFs.
+    pub bound: f64,
+    /// Largest `sum_j |d(e, z, f)/ds_j|` over all steps and DoFs.
+    pub slope: f64,
+}
+
+impl FinalAffine {
+    /// `q_T,d(s)` for every d, f64, written to `out` (length D).
+    pub fn eval(&self, s: &[f64], out: &mut [f64]) {
+        let jn = self.styles;
+        for (d, o) in out.iter_mut().enumerate().take(self.dofs) {
+            let g = &self.gain[d * jn..(d + 1) * jn];
+            *o = self.base[d] + g.iter().zip(s).map(|(a, b)| a * b).sum::<f64>();
+        }
+    }
+
+    /// Whether a step-by-step f32 integration of style `s` could overflow (or `s` is not
+    /// finite): `bound + slope |s|_inf >= f32::MAX / 16` (a factor 16 kept in hand for the
+    /// sums of the step).
+    pub fn may_overflow_f32(&self, s: &[f32]) -> bool {
+        let mut m = 0.0f64;
+        for &v in s {
+            if !v.is_finite() {
+                return true;
+            }
+            m = m.max((v as f64).abs());
+        }
+        self.bound + self.slope * m >= f32::MAX as f64 / 16.0
+    }
+}
+
+/// The final-sample affine form of the rollout the f32 engines integrate with `table`,
+/// `c`, start `y0`, goal `goal` and forcing factors `kd` (all as f32, recursion in f64).
+///
+/// Errors when the lengths do not match the table.
+pub fn final_affine(
+    table: &PhaseTable,
+    c: &StepCoeffsF32,
+    y0: &[f32],
+    goal: &[f32],
+    kd: &[f32],
+) -> Result<FinalAffine> {
+    let (dn, jn) = (table.dofs, table.styles);
+    for (what, v) in [("start", y0), ("goal", goal), ("forcing factors", kd)] {
+        if v.len() != dn {
+            return Err(Error::Dimension {
+                what: what.into(),
+                expected: dn,
+                got: v.len(),
+            });
+        }
+    }
+    if table.data.len() != (table.steps + 1) * dn * jn || table.x.len() != table.steps + 1 {
+        return Err(Error::Dimension {
+            what: "phase table".into(),
+            expected: (table.steps + 1) * dn * jn,
+            got: table.data.len(),
+        });
+    }
+    let f = |v: f32| v as f64;
+    let (p00, p01, p10, p11) = (f(c.p00), f(c.p01), f(c.p10), f(c.p11));
+    let (a0, a1, b0, b1) = (f(c.a0), f(c.a1), f(c.b0), f(c.b1));
+    let mut o = vec![0.0f32; dn];
+    table.offsets(y0, goal, &mut o);
+    let mut base = vec![0.0; dn];
+    let mut gain = vec![0.0; dn * jn];
+    let (mut bound, mut slope) = (0.0f64, 0.0f64);
+    let mut ge = vec![0.0; jn];
+    let mut gz = vec![0.0; jn];
+    let mut gf = vec![0.0; jn];
+    for d in 0..dn {
+        let row = |k: usize| &table.data[(k * dn + d) * jn..(k * dn + d + 1) * jn];
+        let kdd = f(kd[d]);
+        let start = |k: usize| f(o[d]) * f(table.x[k]);
+        let mut e = f(y0[d]) - f(goal[d]);
+        let mut z = 0.0;
+        let mut fs = start(0);
+        for j in 0..jn {
+            ge[j] = 0.0;
+            gz[j] = 0.0;
+            gf[j] = kdd * f(row(0)[j]);
+        }
+        let mut track = |e: f64, z: f64, fs: f64, ge: &[f64], gz: &[f64], gf: &[f64]| {
+            bound = bound.max(e.abs() + z.abs() + fs.abs());
+            let sl: f64 = (0..jn)
+                .map(|j| ge[j].abs() + gz[j].abs() + gf[j].abs())
+                .sum();
+            slope = slope.max(sl);
+        };
+        track(e, z, fs, &ge, &gz, &gf);
+        for k in 0..table.steps {
+            let fn_s = start(k + 1);
+            let e1 = p00 * e + p01 * z + a0 * fs + a1 * fn_s;
+            let z1 = p10 * e + p11 * z + b0 * fs + b1 * fn_s;
+            e = e1;
+            z = z1;
+            fs = fn_s;
+            let rn = row(k + 1);
+            for j in 0..jn {
+                let fnj = kdd * f(rn[j]);
+                let e1 = p00 * ge[j] + p01 * gz[j] + a0 * gf[j] + a1 * fnj;
+                let z1 = p10 * ge[j] + p11 * gz[j] + b0 * gf[j] + b1 * fnj;
+                ge[j] = e1;
+                gz[j] = z1;
+                gf[j] = fnj;
+            }
+            track(e, z, fs, &ge, &gz, &gf);
+        }
+        base[d] = f(goal[d]) + e;
+        gain[d * jn..(d + 1) * jn].copy_from_slice(&ge);
+    }
+    Ok(FinalAffine {
+        dofs: dn,
+        styles: jn,
+        base,
+        gain,
+        bound,
+        slope,
+    })
+}
 
 /// A constant-style rollout written as `y_k(s) = base[k][d] + sum_j gain[k][d][j] s_j`.
 ///

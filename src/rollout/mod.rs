@@ -35,7 +35,7 @@ pub mod batch;
 mod table;
 pub mod twin;
 
-pub use affine::{affine, AffineRollout};
+pub use affine::{affine, final_affine, AffineRollout, FinalAffine};
 pub use table::PhaseTable;
 pub use twin::{rollout_f32, twin_positions};
 

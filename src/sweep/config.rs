@@ -2,7 +2,8 @@
 //! options) and [`default_setup`], the rollout setup every style shares by default (the
 //! default [`Situation`]).
 //!
-//! Defaults: `N = 65536` cover samples, 4 refine rounds, `K = 5` distinct candidates,
+//! Defaults: at most `N = 65536` cover samples, grown adaptively from `N0 = 4096`
+//! ([`DEFAULT_MIN_SAMPLES`], [`DEFAULT_COVER_TOL`]) and warm-started from the demos' styles, 4 refine rounds, `K = 5` distinct candidates,
 //! seed 1, the demos' style box grown by [`region::DEFAULT_GROWTH`] spans per side, and
 //! engine calls of 16384 styles. Caps, refused by [`SweepConfig::validate`] before any
 //! work: [`MAX_SAMPLES`] = 2^24, [`MAX_ROUNDS`], [`MAX_TOP`], [`MAX_CHUNK`]. When the target is out of reach
@@ -26,6 +27,13 @@ pub const UNREACHABLE_SAMPLES: usize = 4096;
 /// Default number of cover samples.
 pub const DEFAULT_SAMPLES: usize = 65_536;
 
+/// Default smallest adaptive cover ([`SweepConfig::min_samples`]).
+pub const DEFAULT_MIN_SAMPLES: usize = 4096;
+
+/// Default tolerance of the adaptive cover ([`SweepConfig::cover_tol`]): 0.1 mm of miss
+/// on a ball (costs are in metres there).
+pub const DEFAULT_COVER_TOL: f64 = 1e-4;
+
 /// Largest `samples` (2^24): the cover streams its styles, so memory stays bounded; the
 /// cap bounds the time (and the Sobol index, which is 32-bit).
 pub const MAX_SAMPLES: usize = 1 << 24;
@@ -39,8 +47,15 @@ pub const MAX_CHUNK: usize = 1 << 24;
 /// Every setting of a sweep.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SweepConfig {
-    /// Cover samples `N`.
+    /// Cover samples `N` (the most, with an adaptive cover).
     pub samples: usize,
+    /// Smallest adaptive cover `N0`: the cover grows by doubling from `N0` until its best
+    /// cost stops improving ([`super::cover`]); `0` or `>= samples`: always `samples`.
+    pub min_samples: usize,
+    /// Improvement below which the adaptive cover stops, relative to `max(1, |cost|)`.
+    pub cover_tol: f64,
+    /// Score the demonstrations' own styles with the cover (warm start).
+    pub warm_start: bool,
     /// Refine rounds.
     pub rounds: usize,
     /// Distinct candidates kept and reported (`K`).
@@ -63,6 +78,9 @@ impl Default for SweepConfig {
     fn default() -> Self {
         SweepConfig {
             samples: DEFAULT_SAMPLES,
+            min_samples: DEFAULT_MIN_SAMPLES,
+            cover_tol: DEFAULT_COVER_TOL,
+            warm_start: true,
             rounds: 4,
             top: 5,
             seed: 1,
@@ -100,6 +118,12 @@ impl SweepConfig {
             return Err(Error::invalid(
                 "chunk",
                 format!("must be in 1..=2^24, got {}", self.chunk),
+            ));
+        }
+        if !(self.cover_tol.is_finite() && self.cover_tol >= 0.0) {
+            return Err(Error::invalid(
+                "cover_tol",
+                format!("must be finite and >= 0, got {}", self.cover_tol),
             ));
         }
         if !(self.growth.is_finite() && self.growth >= 0.0) {

@@ -10,6 +10,18 @@
 //! [`super::cem::select_distinct`]) become the modes that refine starts from. When every
 //! style diverged, the first one is kept (cost `+inf`) so that something is reported.
 //!
+//! **Warm start.** The demonstrations' own styles `s_demo_m` are scored with the first
+//! block (they are a crude map: the demo whose closest approach lies nearest the ball has
+//! the smallest miss, so it competes as a candidate like any cover style). They take the
+//! indices `N + m` (after the Sobol points) in the tie-break by index.
+//!
+//! **Adaptive size.** With [`super::SweepConfig::min_samples`] `= N0 < N`, the cover is
+//! scored in prefixes `N0/2, N0, 2 N0, 4 N0, ... <= N` of the same Sobol sequence (every
+//! prefix of a power-of-two length is itself balanced). After each prefix from `N0` on,
+//! the distinct best modes are selected; the cover stops growing when the best cost
+//! improved by at most [`super::SweepConfig::cover_tol`] `* max(1, |c_best|)` since the
+//! previous prefix and no new distinct mode appeared. `N0 >= N` is the fixed-size cover.
+//!
 //! Memory is bounded for any `N`: the styles are generated, scored and costed in blocks of
 //! [`super::SweepConfig::chunk`], and only a pool of the `P` cheapest finite styles
 //! (`P = max(POOL, 64 K)`, ties by index) is kept. The greedy selection over the pool
@@ -73,11 +85,59 @@ pub fn cover(
     samples: usize,
     progress: &mut dyn FnMut(Progress<'_>),
 ) -> Result<(Vec<Candidate>, StageReport)> {
+    cover_from(run, region, cfg, samples, &[], progress)
+}
+
+/// The prefix lengths at which an adaptive cover of at most `samples` checks whether it
+/// may stop (see the module docs); the last one is `samples`.
+pub fn checkpoints(samples: usize, min_samples: usize) -> Vec<usize> {
+    if min_samples == 0 || min_samples >= samples {
+        return vec![samples];
+    }
+    let mut out = Vec::new();
+    let mut n = (min_samples / 2).max(1);
+    while n < samples {
+        out.push(n);
+        n = n.saturating_mul(2);
+    }
+    out.push(samples);
+    out
+}
+
+/// The pool's distinct modes, in index order of the pool: `(styles, costs, kept)`.
+fn select(pool: &mut Pool, region: &Region, cfg: &SweepConfig) -> (Vec<f64>, Vec<f64>, Vec<usize>) {
+    pool.truncate();
+    // index order, so that select_distinct's tie-break by position is by index
+    pool.items.sort_by_key(|a| a.1);
+    let styles64: Vec<f64> = pool
+        .items
+        .iter()
+        .flat_map(|a| a.2.iter().copied())
+        .collect();
+    let costs: Vec<f64> = pool.items.iter().map(|a| a.0).collect();
+    let keep = cem::select_distinct(&styles64, &costs, region, cfg.top, cfg.cem.min_distance);
+    (styles64, costs, keep)
+}
+
+/// [`cover`] with warm-start styles `warm` (row-major, J per style, f64) scored with the
+/// first block (see the module docs).
+pub fn cover_from(
+    run: &mut Scorer<'_>,
+    region: &Region,
+    cfg: &SweepConfig,
+    samples: usize,
+    warm: &[f64],
+    progress: &mut dyn FnMut(Progress<'_>),
+) -> Result<(Vec<Candidate>, StageReport)> {
     let t = Instant::now();
     let j = run.n_styles();
     let sobol = Sobol::new(j, cfg.seed)?;
     let mut cap = POOL.max(64 * cfg.top);
     let mut scored = 0;
+    let n_warm = if j == 0 { 0 } else { warm.len() / j };
+    let stops = checkpoints(samples, cfg.min_samples);
+    // The cover's size: decided by the first pass, kept by the passes with a larger pool.
+    let mut size: Option<usize> = None;
     let (keep_styles, keep_costs, keep) = loop {
         let mut pool = Pool {
             cap,
@@ -88,9 +148,18 @@ pub fn cover(
         let mut u = vec![0.0; j];
         let mut s = vec![0.0; j];
         let mut i0 = 0;
-        while i0 < samples {
-            let i1 = (i0 + block).min(samples);
-            let mut styles = vec![0f32; (i1 - i0) * j];
+        let mut warm_done = n_warm == 0;
+        let mut last: Option<(f64, usize)> = None;
+        let mut stop_at = size.unwrap_or(samples);
+        let mut next_stop = 0;
+        while i0 < stop_at {
+            let target_end = match size {
+                Some(n) => n,
+                None => stops[next_stop],
+            };
+            let i1 = (i0 + block).min(target_end);
+            let extra = if warm_done { 0 } else { n_warm };
+            let mut styles = vec![0f32; (i1 - i0 + extra) * j];
             for i in i0..i1 {
                 sobol.point(i as u32, &mut u);
                 region.map_unit(&u, &mut s);
@@ -98,24 +167,44 @@ pub fn cover(
                     styles[(i - i0) * j + k] = s[k] as f32;
                 }
             }
-            let scores = run.score(&styles, "cover", i0, samples, progress)?;
+            let off = (i1 - i0) * j;
+            for k in 0..extra * j {
+                styles[off + k] = warm[k] as f32;
+            }
+            let scores = run.score(&styles, "cover", i0, stop_at, progress)?;
             let costs = run.costs(&styles, &scores);
             for (k, c) in costs.iter().enumerate() {
-                pool.push(*c, i0 + k, &styles[k * j..(k + 1) * j]);
+                let index = if k < i1 - i0 {
+                    i0 + k
+                } else {
+                    samples + (k - (i1 - i0))
+                };
+                pool.push(*c, index, &styles[k * j..(k + 1) * j]);
             }
+            scored += styles.len() / j.max(1);
+            warm_done = true;
             i0 = i1;
+            if size.is_none() && i0 == stops[next_stop] {
+                if i0 < samples {
+                    let (_, costs, keep) = select(&mut pool, region, cfg);
+                    let best = keep.first().map_or(f64::INFINITY, |&i| costs[i]);
+                    let now = (best, keep.len());
+                    if i0 >= cfg.min_samples {
+                        if let Some((b0, n0)) = last {
+                            let tol = cfg.cover_tol * best.abs().max(1.0);
+                            let settled = best.is_finite() && b0 - best <= tol && now.1 <= n0;
+                            if settled {
+                                stop_at = i0;
+                            }
+                        }
+                    }
+                    last = Some(now);
+                }
+                next_stop += 1;
+            }
         }
-        scored += samples;
-        pool.truncate();
-        // index order, so that select_distinct's tie-break by position is by index
-        pool.items.sort_by_key(|a| a.1);
-        let styles64: Vec<f64> = pool
-            .items
-            .iter()
-            .flat_map(|a| a.2.iter().copied())
-            .collect();
-        let costs: Vec<f64> = pool.items.iter().map(|a| a.0).collect();
-        let keep = cem::select_distinct(&styles64, &costs, region, cfg.top, cfg.cem.min_distance);
+        size = Some(stop_at);
+        let (styles64, costs, keep) = select(&mut pool, region, cfg);
         if keep.len() >= cfg.top || !pool.cut {
             break (styles64, costs, keep);
         }

@@ -1,6 +1,6 @@
 //! Style-space search: find the style whose rollout meets a target, in three stages.
 //!
-//! 1. **Cover** ([`cover`]): `N` styles from an Owen-scrambled Sobol sequence
+//! 1. **Cover** ([`cover`]): the demonstrations' own styles (warm start) and up to `N` styles from an Owen-scrambled Sobol sequence
 //!    ([`lowdisc`]) over the demonstrations' style box grown by [`region::DEFAULT_GROWTH`]
 //!    spans per side ([`region`]), every one rolled out and scored by the [`Engine`] (CPU
 //!    or GPU: the sweep only talks to the trait, through [`scorer`]).
@@ -47,7 +47,10 @@ pub mod situation;
 
 use std::time::Instant;
 
-pub use config::{default_setup, SweepConfig, DEFAULT_SAMPLES, UNREACHABLE_SAMPLES};
+pub use config::{
+    default_setup, SweepConfig, DEFAULT_COVER_TOL, DEFAULT_MIN_SAMPLES, DEFAULT_SAMPLES,
+    UNREACHABLE_SAMPLES,
+};
 pub use reach::{reach_bound, unreachable_reason};
 pub use report::{SetupReport, StageReport, StyleReport, SweepResult, FORMAT_VERSION};
 pub use scorer::Progress;
@@ -103,7 +106,13 @@ pub fn sweep(
     };
     let mut rng = Rng::new(cfg.seed ^ 0xC0FF_EE00_D15C_0DE5);
 
-    let (modes, covered) = cover::cover(&mut run, &region, cfg, samples, progress)?;
+    // An unreachable target gets the reduced cover only.
+    let warm: &[f64] = if cfg.warm_start && reachable {
+        &demo_styles
+    } else {
+        &[]
+    };
+    let (modes, covered) = cover::cover_from(&mut run, &region, cfg, samples, warm, progress)?;
     let refined = refine::refine(&mut run, modes, &region, cfg, rounds, &mut rng, progress)?;
     let input = PolishInput {
         model,

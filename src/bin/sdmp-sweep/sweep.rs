@@ -66,6 +66,10 @@ pub struct Args {
     /// Cover samples (low-discrepancy styles).
     #[arg(long, value_name = "N", default_value_t = sweep::DEFAULT_SAMPLES)]
     pub samples: usize,
+    /// Smallest adaptive cover: grow from N0 by doubling up to --samples until the best
+    /// cost stops improving (N0 >= --samples: a fixed cover of --samples).
+    #[arg(long, value_name = "N0", default_value_t = sweep::DEFAULT_MIN_SAMPLES)]
+    pub min_samples: usize,
     /// Cross-entropy refine rounds.
     #[arg(long, value_name = "K", default_value_t = 4)]
     pub rounds: usize,
@@ -162,6 +166,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     }
     let cfg = SweepConfig {
         samples: args.samples,
+        min_samples: args.min_samples,
         rounds: args.rounds,
         top: args.top,
         seed: args.seed,

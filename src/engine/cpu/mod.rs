@@ -7,6 +7,16 @@
 //! shader does. The `joint` measure `max_d |y_d(T) - g_d|` is taken here, from the final
 //! positions, per rollout goal.
 //!
+//! **W1 on the affine form.** For the `joint` objective without an arm (final state only)
+//! and one goal, [`FinalPath::Affine`] scores `q_T(s) = base + G s`
+//! ([`crate::rollout::FinalAffine`], built once per call from the same f32 table and
+//! coefficients in f64): O(J D) per rollout instead of O(T D J). The measure is
+//! `max_d |q_T,d - g_d|` with `q_T` rounded to f32 (within f32 round-off of the
+//! step-by-step path, not bit-equal); a rollout is flagged diverged when the step-by-step
+//! path could overflow ([`crate::rollout::FinalAffine::may_overflow_f32`]).
+//! [`FinalPath::Stepwise`] (the default of [`CpuEngine::new`], bit-identical to the twin
+//! and the shader) stays the reference.
+//!
 //! Per-rollout tau: grouped by tau like the GPU engine ([`Problem::tau_groups`]).
 //! [`CpuEngine::trajectories`] integrates the chosen rollouts with the f32 twin, which is
 //! bit-identical to the batch integrator.
@@ -18,9 +28,10 @@ use rayon::prelude::*;
 pub use self::observe::{clearance_f32, FinalObserver, Observed, ScoreObserver, ScoreState};
 use super::{BackendInfo, Batch, Engine, Objective, PhaseTiming, Problem, Score, TauTables};
 use crate::dmp::{ForcingScale, StepCoeffsF32};
+use crate::engine::score::FLAG_DIVERGED;
 use crate::rollout::batch::{self, GoalSpec, LANES};
 use crate::rollout::twin::forcing_factors_f32;
-use crate::rollout::{twin_positions, PhaseTable};
+use crate::rollout::{final_affine, twin_positions, PhaseTable};
 use crate::Result;
 
 fn phase_table(problem: &Problem, t: &TauTables) -> PhaseTable {
@@ -50,25 +61,95 @@ fn coeffs(t: &TauTables) -> StepCoeffsF32 {
     }
 }
 
+/// How the CPU engine scores final-state workloads (the `joint` objective, no arm).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FinalPath {
+    /// Step by step, bit-identical to the f32 twin and the shader (the reference).
+    #[default]
+    Stepwise,
+    /// The affine form `q_T(s) = base + G s`, O(J D) per rollout (see the module docs).
+    Affine,
+}
+
 /// The multi-threaded CPU backend (rayon's global pool).
 #[derive(Debug, Default)]
 pub struct CpuEngine {
     timing: PhaseTiming,
+    final_path: FinalPath,
 }
 
 impl CpuEngine {
-    /// A CPU engine on the global rayon pool.
+    /// A CPU engine on the global rayon pool (final states step by step).
     pub fn new() -> CpuEngine {
         CpuEngine::default()
     }
 
+    /// A CPU engine that scores final-state workloads by `path`.
+    pub fn with_final_path(path: FinalPath) -> CpuEngine {
+        CpuEngine {
+            final_path: path,
+            ..CpuEngine::default()
+        }
+    }
+
+    /// W1 on the affine form: `max_d |q_T,d(s) - g_d|` per style (see the module docs).
+    fn score_final_affine(
+        problem: &Problem,
+        tables: &TauTables,
+        styles: &[f32],
+        scale: ForcingScale,
+    ) -> Result<Vec<Score>> {
+        let table = phase_table(problem, tables);
+        let g = problem.goal();
+        let kd = forcing_factors_f32(scale, problem.y0(), g);
+        let fa = final_affine(&table, &coeffs(tables), problem.y0(), g, &kd)?;
+        let (jn, dn) = (problem.n_styles(), problem.dofs());
+        let time = problem.steps() as f32 * problem.dt() as f32;
+        // f32 copies: the per-rollout sum runs in f32 like the engines (SIMD-friendly)
+        let base: Vec<f32> = fa.base.iter().map(|&v| v as f32).collect();
+        let gain: Vec<f32> = fa.gain.iter().map(|&v| v as f32).collect();
+        Ok(styles
+            .par_chunks(jn * LANES)
+            .flat_map_iter(|blk| {
+                blk.chunks_exact(jn).map(|s| {
+                    let mut m = 0.0f32;
+                    for d in 0..dn {
+                        let row = &gain[d * jn..(d + 1) * jn];
+                        let mut y = base[d];
+                        for (a, b) in row.iter().zip(s) {
+                            y += a * b;
+                        }
+                        m = m.max((y - g[d]).abs());
+                    }
+                    let diverged = fa.may_overflow_f32(s) || !m.is_finite();
+                    Score {
+                        measure: m,
+                        time,
+                        limit_margin: f32::INFINITY,
+                        flags: if diverged { FLAG_DIVERGED } else { 0 },
+                    }
+                })
+            })
+            .collect())
+    }
+
     /// Scores rollouts sharing one tau (styles/goals already gathered).
     fn score_group(
+        &self,
         problem: &Problem,
         tables: &TauTables,
         styles: &[f32],
         goals: Option<&[f32]>,
     ) -> Result<Vec<Score>> {
+        let w1 = problem.chain().is_none() && matches!(problem.objective(), Objective::Joint);
+        if w1 && goals.is_none() && self.final_path == FinalPath::Affine {
+            let scale = if problem.goal_offset_scale() {
+                ForcingScale::GoalOffset
+            } else {
+                ForcingScale::Unit
+            };
+            return CpuEngine::score_final_affine(problem, tables, styles, scale);
+        }
         let table = phase_table(problem, tables);
         let c = coeffs(tables);
         let goal_spec = match goals {
@@ -129,8 +210,13 @@ impl Engine for CpuEngine {
         BackendInfo {
             backend: "cpu".into(),
             adapter: format!(
-                "{} threads, {LANES} f32 lanes",
-                rayon::current_num_threads()
+                "{} threads, {LANES} f32 lanes{}",
+                rayon::current_num_threads(),
+                if self.final_path == FinalPath::Affine {
+                    ", affine final state"
+                } else {
+                    ""
+                }
             ),
             device_type: "Cpu".into(),
         }
@@ -140,7 +226,7 @@ impl Engine for CpuEngine {
         let t0 = std::time::Instant::now();
         let n = problem.check_batch(batch)?;
         let out = match problem.tau_groups(batch) {
-            None => CpuEngine::score_group(problem, problem.tables(), batch.styles, batch.goals)?,
+            None => self.score_group(problem, problem.tables(), batch.styles, batch.goals)?,
             Some(groups) => {
                 let mut out = vec![Score::default(); n];
                 let (j, d) = (problem.n_styles(), problem.dofs());
@@ -148,7 +234,7 @@ impl Engine for CpuEngine {
                     let tables = problem.tables_for(tau)?;
                     let s = gather(batch.styles, j, &idx);
                     let g = batch.goals.map(|g| gather(g, d, &idx));
-                    let res = CpuEngine::score_group(problem, &tables, &s, g.as_deref())?;
+                    let res = self.score_group(problem, &tables, &s, g.as_deref())?;
                     for (r, &i) in res.into_iter().zip(&idx) {
                         out[i as usize] = r;
                     }
