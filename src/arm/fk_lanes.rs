@@ -62,26 +62,29 @@ pub fn sincos(x: wide::f32x16) -> (wide::f32x16, wide::f32x16) {
     (sin, cos)
 }
 
+/// `p += R[.][A] t_A` (one non-zero offset component, compile-time column `A`).
 #[inline(always)]
-fn pick(r: &[W; 3], k: usize) -> W {
-    match k {
-        0 => r[0],
-        1 => r[1],
-        _ => r[2],
+fn add_axis<const A: usize>(p: &mut [W; 3], r: &[[W; 3]; 3], ta: W) {
+    for row in 0..3 {
+        p[row] += r[row][A] * ta;
     }
 }
 
 /// `p + R t` with `t`'s structure (same sums as the dense form, zero terms skipped).
 /// Joint offsets sum `p + (R t)`, the tip `((p + r0 t0) + r1 t1) + r2 t2` (`tip_order`);
-/// both agree whenever at most one term is non-zero.
+/// both agree whenever at most one term is non-zero. The axis is dispatched once per
+/// call to code with a compile-time column (no indexing of `R` by a run-time value,
+/// which would push `R` out of the registers).
 #[inline(always)]
 fn add_rt(p: &mut [W; 3], r: &[[W; 3]; 3], t: [f32; 3], kind: TransKind, tip_order: bool) {
     match kind {
         TransKind::Zero => {}
         TransKind::Axis(a) => {
             let ta = W::splat(t[a]);
-            for row in 0..3 {
-                p[row] += pick(&r[row], a) * ta;
+            match a {
+                0 => add_axis::<0>(p, r, ta),
+                1 => add_axis::<1>(p, r, ta),
+                _ => add_axis::<2>(p, r, ta),
             }
         }
         TransKind::Dense => {
@@ -97,17 +100,39 @@ fn add_rt(p: &mut [W; 3], r: &[[W; 3]; 3], t: [f32; 3], kind: TransKind, tip_ord
     }
 }
 
-/// `M = R F.R` with `F.R`'s structure.
+/// `M[.][c] = +-R[.][P_c]` with compile-time columns `(A, B, C)` and sign masks (`-0.0`
+/// flips the sign bit: the same bits as negation).
+#[inline(always)]
+fn perm_cols<const A: usize, const B: usize, const C: usize>(
+    r: &[[W; 3]; 3],
+    mask: &[W; 3],
+    m: &mut [[W; 3]; 3],
+) {
+    for row in 0..3 {
+        m[row] = [
+            r[row][A] ^ mask[0],
+            r[row][B] ^ mask[1],
+            r[row][C] ^ mask[2],
+        ];
+    }
+}
+
+/// `M = R F.R` with `F.R`'s structure; a permutation is dispatched once per call to a
+/// shuffle with compile-time columns.
 #[inline(always)]
 fn mul_rot(r: &[[W; 3]; 3], rot: &[[f32; 3]; 3], kind: RotKind, m: &mut [[W; 3]; 3]) {
     match kind {
         RotKind::Identity => *m = *r,
-        RotKind::Perm { perm, sign } => {
-            for row in 0..3 {
-                for col in 0..3 {
-                    let v = pick(&r[row], perm[col]);
-                    m[row][col] = if sign[col] < 0.0 { -v } else { v };
-                }
+        RotKind::Perm { index, sign, .. } => {
+            let mask = sign.map(|s| W::splat(if s < 0.0 { -0.0 } else { 0.0 }));
+            // the order of plan::PERMS
+            match index {
+                0 => perm_cols::<0, 1, 2>(r, &mask, m),
+                1 => perm_cols::<0, 2, 1>(r, &mask, m),
+                2 => perm_cols::<1, 0, 2>(r, &mask, m),
+                3 => perm_cols::<1, 2, 0>(r, &mask, m),
+                4 => perm_cols::<2, 0, 1>(r, &mask, m),
+                _ => perm_cols::<2, 1, 0>(r, &mask, m),
             }
         }
         RotKind::Dense => {
@@ -124,12 +149,20 @@ fn mul_rot(r: &[[W; 3]; 3], rot: &[[f32; 3]; 3], kind: RotKind, m: &mut [[W; 3];
 
 /// The walk over `n` joints; inlined into [`fk_fixed`] with a constant `n`.
 #[inline(always)]
-fn walk(plan: &FkPlan, n: usize, q: &[Lanes], elbow: &mut [Lanes; 3], tip: &mut [Lanes; 3]) {
+fn walk(plan: &FkPlan, n: usize, q: &[Lanes]) -> ([W; 3], [W; 3]) {
     let f = &plan.chain.fixed;
     let zero = W::splat(0.0);
     let mut r = [[zero; 3]; 3];
     let mut p = [zero; 3];
     let mut el = [zero; 3];
+    // The joints' sines and cosines first: independent of each other and of the chain,
+    // they overlap in the pipeline instead of waiting on the rotation chain.
+    let mut sc = [(zero, zero); 8];
+    if n <= 8 {
+        for i in 0..n {
+            sc[i] = sincos(W::from(q[i]));
+        }
+    }
     for i in 0..n {
         let fi = &f[i];
         let mut m = [[zero; 3]; 3];
@@ -146,27 +179,19 @@ fn walk(plan: &FkPlan, n: usize, q: &[Lanes], elbow: &mut [Lanes; 3], tip: &mut 
         if i == plan.chain.elbow {
             el = p;
         }
-        let (s, c) = sincos(W::from(q[i]));
+        let (s, c) = if n <= 8 { sc[i] } else { sincos(W::from(q[i])) };
         for row in 0..3 {
             let (a, b) = (m[row][0], m[row][1]);
             r[row] = [c * a + s * b, c * b - s * a, m[row][2]];
         }
     }
     add_rt(&mut p, &r, f[n].trans, plan.trans[n], true);
-    for row in 0..3 {
-        tip[row] = p[row].to_array();
-        elbow[row] = el[row].to_array();
-    }
+    (el, p)
 }
 
 #[inline(always)]
-fn fk_fixed<const N: usize>(
-    plan: &FkPlan,
-    q: &[Lanes],
-    elbow: &mut [Lanes; 3],
-    tip: &mut [Lanes; 3],
-) {
-    walk(plan, N, q, elbow, tip)
+fn fk_fixed<const N: usize>(plan: &FkPlan, q: &[Lanes]) -> ([W; 3], [W; 3]) {
+    walk(plan, N, q)
 }
 
 /// Elbow and tip of [`LANES`] postures: `q[d][lane]` is joint `d` of configuration
@@ -174,6 +199,18 @@ fn fk_fixed<const N: usize>(
 /// `q.len() != plan.dof()` (callers validate dimensions once, at the edge).
 #[inline]
 pub fn fk_lanes(plan: &FkPlan, q: &[Lanes], elbow: &mut [Lanes; 3], tip: &mut [Lanes; 3]) {
+    let (e, t) = fk_lanes_simd(plan, q);
+    for row in 0..3 {
+        elbow[row] = e[row].to_array();
+        tip[row] = t[row].to_array();
+    }
+}
+
+/// [`fk_lanes`] returning `(elbow, tip)` as SIMD vectors (one per axis, lane =
+/// configuration), so that a caller's scoring stays in registers. Panics if
+/// `q.len() != plan.dof()`.
+#[inline(always)]
+pub fn fk_lanes_simd(plan: &FkPlan, q: &[Lanes]) -> ([W; 3], [W; 3]) {
     let n = plan.dof();
     assert_eq!(
         q.len(),
@@ -182,23 +219,23 @@ pub fn fk_lanes(plan: &FkPlan, q: &[Lanes], elbow: &mut [Lanes; 3], tip: &mut [L
         q.len()
     );
     match n {
-        1 => fk_fixed::<1>(plan, q, elbow, tip),
-        2 => fk_fixed::<2>(plan, q, elbow, tip),
-        3 => fk_fixed::<3>(plan, q, elbow, tip),
-        4 => fk_fixed::<4>(plan, q, elbow, tip),
-        5 => fk_fixed::<5>(plan, q, elbow, tip),
-        6 => fk_fixed::<6>(plan, q, elbow, tip),
-        7 => fk_fixed::<7>(plan, q, elbow, tip),
-        8 => fk_fixed::<8>(plan, q, elbow, tip),
-        _ => walk_any(plan, q, elbow, tip),
+        1 => fk_fixed::<1>(plan, q),
+        2 => fk_fixed::<2>(plan, q),
+        3 => fk_fixed::<3>(plan, q),
+        4 => fk_fixed::<4>(plan, q),
+        5 => fk_fixed::<5>(plan, q),
+        6 => fk_fixed::<6>(plan, q),
+        7 => fk_fixed::<7>(plan, q),
+        8 => fk_fixed::<8>(plan, q),
+        _ => walk_any(plan, q),
     }
 }
 
 /// Chains of more than 8 joints (not unrolled; kept out of line so that the unrolled
 /// cases stay small enough to inline into the scoring loop).
 #[inline(never)]
-fn walk_any(plan: &FkPlan, q: &[Lanes], elbow: &mut [Lanes; 3], tip: &mut [Lanes; 3]) {
-    walk(plan, plan.dof(), q, elbow, tip)
+fn walk_any(plan: &FkPlan, q: &[Lanes]) -> ([W; 3], [W; 3]) {
+    walk(plan, plan.dof(), q)
 }
 
 /// One configuration through [`fk_lanes`] (every lane the same): `(elbow, tip)`.

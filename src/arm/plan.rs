@@ -69,6 +69,9 @@ pub(super) enum RotKind {
     Perm {
         /// Row of the one non-zero entry of each column.
         perm: [usize; 3],
+        /// Position of `perm` in the table of the six permutations (the lane FK
+        /// dispatches on it to a shuffle with compile-time indices).
+        index: usize,
         /// Its sign, `+1` or `-1`.
         sign: [f32; 3],
     },
@@ -127,7 +130,9 @@ fn rot_kind(rot: &[[f32; 3]; 3]) -> RotKind {
     } else if perm == [0, 1, 2] && sign == [1.0; 3] {
         RotKind::Identity
     } else {
-        RotKind::Perm { perm, sign }
+        // a permutation of 0..3 (checked above) is always in PERMS
+        let index = PERMS.iter().position(|p| *p == perm).unwrap_or(0);
+        RotKind::Perm { perm, index, sign }
     }
 }
 
@@ -175,9 +180,8 @@ pub fn chain_codes(chain: &ZChainF32) -> (u32, u32, u32) {
         let rc = match r {
             RotKind::Dense => 0,
             RotKind::Identity => 1,
-            RotKind::Perm { perm, sign } => {
-                // a permutation of 0..3 is always in PERMS (rot_kind checked it)
-                let pi = PERMS.iter().position(|p| p == perm).unwrap_or(0) as u32;
+            RotKind::Perm { index, sign, .. } => {
+                let pi = *index as u32;
                 let sg = (0..3)
                     .filter(|&c| sign[c] < 0.0)
                     .map(|c| 1u32 << c)

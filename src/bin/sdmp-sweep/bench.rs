@@ -27,7 +27,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use sdmp::arm::Arm;
-use sdmp::engine::cpu::CpuEngine;
+use sdmp::engine::cpu::{CpuEngine, FinalPath};
 use sdmp::engine::gpu::chunk::ChunkConfig;
 use sdmp::engine::gpu::{GpuConfig, GpuEngine};
 use sdmp::engine::workload::{self, WorkloadKind};
@@ -379,12 +379,17 @@ pub fn run(args: Args) -> Result<ExitCode> {
         } else {
             None
         };
-        for e in engines.iter_mut() {
+        // W1 also on the affine final-state form (CPU): O(J D) per rollout, not O(T D J)
+        let mut affine = CpuEngine::with_final_path(FinalPath::Affine);
+        let with_affine = kind == WorkloadKind::Joint
+            && matches!(args.backend, BenchBackend::Cpu | BenchBackend::All);
+        let extra = with_affine.then_some(&mut affine as &mut dyn Engine);
+        for e in engines.iter_mut().map(|e| e.as_mut()).chain(extra) {
             let info = e.info();
             let mut val: Option<Validation> = None;
             let mut cpu = CpuEngine::new();
             let (red, secs, timing, warm) =
-                timed(e.as_mut(), &p, stream, args.repeat, |i0, styles, scores| {
+                timed(&mut *e, &p, stream, args.repeat, |i0, styles, scores| {
                     if !args.validate {
                         return Ok(());
                     }

@@ -25,7 +25,9 @@ pub mod observe;
 
 use rayon::prelude::*;
 
-pub use self::observe::{clearance_f32, FinalObserver, Observed, ScoreObserver, ScoreState};
+pub use self::observe::{
+    clearance_f32, FinalObserver, Observed, ScoreObserver, ScoreState, WithFinal,
+};
 use super::{BackendInfo, Batch, Engine, Objective, PhaseTiming, Problem, Score, TauTables};
 use crate::dmp::{ForcingScale, StepCoeffsF32};
 use crate::engine::score::FLAG_DIVERGED;
@@ -161,19 +163,26 @@ impl CpuEngine {
         } else {
             ForcingScale::Unit
         };
-        let observed =
-            if problem.chain().is_none() && matches!(problem.objective(), Objective::Joint) {
-                let obs = FinalObserver {
-                    steps: problem.steps(),
-                    dt: problem.dt() as f32,
-                };
-                batch::run(&table, &c, styles, goal_spec, problem.y0(), scale, &obs)?
-            } else {
-                let obs = ScoreObserver::new(problem);
-                batch::run(&table, &c, styles, goal_spec, problem.y0(), scale, &obs)?
-            };
-        let dn = problem.dofs();
         let joint = matches!(problem.objective(), Objective::Joint);
+        if !joint {
+            // ball, obstacle: the observer's 16-byte score is the result
+            let obs = ScoreObserver::new(problem);
+            return batch::run(&table, &c, styles, goal_spec, problem.y0(), scale, &obs);
+        }
+        let observed = if w1 {
+            let obs = FinalObserver {
+                steps: problem.steps(),
+                dt: problem.dt() as f32,
+            };
+            batch::run(&table, &c, styles, goal_spec, problem.y0(), scale, &obs)?
+        } else {
+            let obs = WithFinal {
+                inner: ScoreObserver::new(problem),
+                steps: problem.steps(),
+            };
+            batch::run(&table, &c, styles, goal_spec, problem.y0(), scale, &obs)?
+        };
+        let dn = problem.dofs();
         Ok(observed
             .par_iter()
             .enumerate()

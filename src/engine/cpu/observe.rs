@@ -21,7 +21,8 @@
 
 #![allow(clippy::needless_range_loop)] // lane loops index several arrays in lockstep
 
-use crate::arm::{fk_lanes, FkPlan};
+use crate::arm::fk_lanes::fk_lanes_simd;
+use crate::arm::FkPlan;
 use crate::engine::problem::{ChainF32, BIG, MAX_DOFS as MAXD};
 use crate::engine::score::FLAG_DIVERGED;
 use crate::engine::{Objective, Problem, Score};
@@ -32,7 +33,9 @@ type W = wide::f32x16;
 // the batch integrator's blocks are the lane FK's blocks
 const _: () = assert!(LANES == crate::arm::LANES);
 
-/// Per-rollout output of the observer: the score and the final positions.
+/// Per-rollout output of the final-state observers ([`FinalObserver`], [`WithFinal`]):
+/// the score and the final positions (80 bytes; the task observers output the 16-byte
+/// [`Score`] alone).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Observed {
     /// The score (measure filled in for task objectives).
@@ -48,7 +51,6 @@ pub struct ScoreState {
     best_k: W,
     margin: W,
     diverged: W,
-    y_final: [[f32; LANES]; MAXD],
 }
 
 /// The scoring observer (see the module docs).
@@ -146,7 +148,7 @@ fn clearance_w(e: [W; 3], t: [W; 3], fp: [f32; 4], top: f32) -> W {
 
 impl BatchObserver for ScoreObserver<'_> {
     type State = ScoreState;
-    type Output = Observed;
+    type Output = Score;
 
     fn init(&self, _lanes: usize) -> ScoreState {
         let big = W::splat(BIG);
@@ -155,22 +157,17 @@ impl BatchObserver for ScoreObserver<'_> {
             best_k: W::splat(0.0),
             margin: big,
             diverged: W::splat(0.0),
-            y_final: [[0.0; LANES]; MAXD],
         }
     }
 
     #[inline]
     fn observe(&self, st: &mut ScoreState, k: usize, y: &[[f32; LANES]]) {
-        let dn = y.len();
         // divergence: sum_d |y_d| (d order) non-finite
         let mut chk = W::from(y[0]).abs();
         for row in &y[1..] {
             chk += W::from(*row).abs();
         }
         st.diverged |= chk.is_nan() | chk.is_inf();
-        if k == self.steps {
-            st.y_final[..dn].copy_from_slice(y);
-        }
         let (Some(chain), Some(plan)) = (self.chain, self.plan.as_ref()) else {
             return;
         };
@@ -188,23 +185,17 @@ impl BatchObserver for ScoreObserver<'_> {
                 if kk < self.k_window.0 || kk > self.k_window.1 {
                     return;
                 }
-                let mut elbow = [[0.0f32; LANES]; 3];
-                let mut tip = [[0.0f32; LANES]; 3];
-                fk_lanes(plan, y, &mut elbow, &mut tip);
-                let rx = W::from(tip[0]) - W::splat(b.position[0] as f32);
-                let ry = W::from(tip[1]) - W::splat(b.position[1] as f32);
-                let rz = W::from(tip[2]) - W::splat(b.position[2] as f32);
+                let (_, tip) = fk_lanes_simd(plan, y);
+                let rx = tip[0] - W::splat(b.position[0] as f32);
+                let ry = tip[1] - W::splat(b.position[1] as f32);
+                let rz = tip[2] - W::splat(b.position[2] as f32);
                 let d2 = rx * rx + ry * ry + rz * rz;
                 let better = d2.simd_lt(st.best);
                 st.best = better.bitselect(d2, st.best);
                 st.best_k = better.bitselect(kf, st.best_k);
             }
             Objective::Obstacle(o) => {
-                let mut elbow = [[0.0f32; LANES]; 3];
-                let mut tip = [[0.0f32; LANES]; 3];
-                fk_lanes(plan, y, &mut elbow, &mut tip);
-                let e = elbow.map(W::from);
-                let t = tip.map(W::from);
+                let (e, t) = fk_lanes_simd(plan, y);
                 let fp = [o.x.0 as f32, o.x.1 as f32, o.y.0 as f32, o.y.1 as f32];
                 let h = clearance_w(e, t, fp, o.top as f32);
                 let better = h.simd_lt(st.best);
@@ -214,7 +205,7 @@ impl BatchObserver for ScoreObserver<'_> {
         }
     }
 
-    fn finish(&self, st: ScoreState, out: &mut [Observed]) {
+    fn finish(&self, st: ScoreState, out: &mut [Score]) {
         let best = st.best.to_array();
         let best_k = st.best_k.to_array();
         let margin = st.margin.to_array();
@@ -248,14 +239,48 @@ impl BatchObserver for ScoreObserver<'_> {
             } else {
                 0
             };
-            o.score = Score {
+            *o = Score {
                 measure,
                 time,
                 limit_margin: m,
                 flags,
             };
+        }
+    }
+}
+
+/// A task observer that also keeps the final positions `y_d(T)` (the `joint` objective
+/// with an arm: limits per step, the goal error from the final state).
+#[derive(Debug, Clone)]
+pub struct WithFinal<O> {
+    /// The observer whose score is kept.
+    pub inner: O,
+    /// Steps of the rollout (the sample whose positions are kept).
+    pub steps: usize,
+}
+
+impl<O: BatchObserver<Output = Score>> BatchObserver for WithFinal<O> {
+    type State = (O::State, [[f32; LANES]; MAXD]);
+    type Output = Observed;
+    const EVERY_STEP: bool = O::EVERY_STEP;
+    fn init(&self, lanes: usize) -> Self::State {
+        (self.inner.init(lanes), [[0.0; LANES]; MAXD])
+    }
+    #[inline]
+    fn observe(&self, st: &mut Self::State, k: usize, y: &[[f32; LANES]]) {
+        self.inner.observe(&mut st.0, k, y);
+        if k == self.steps {
+            st.1[..y.len()].copy_from_slice(y);
+        }
+    }
+    fn finish(&self, st: Self::State, out: &mut [Observed]) {
+        let mut scores = [Score::default(); LANES];
+        let n = out.len().min(LANES);
+        self.inner.finish(st.0, &mut scores[..n]);
+        for (l, o) in out.iter_mut().enumerate().take(n) {
+            o.score = scores[l];
             for d in 0..MAXD {
-                o.y_final[d] = st.y_final[d][l];
+                o.y_final[d] = st.1[d][l];
             }
         }
     }
