@@ -134,7 +134,7 @@ pub fn cover_from(
     let sobol = Sobol::new(j, cfg.seed)?;
     let mut cap = POOL.max(64 * cfg.top);
     let mut scored = 0;
-    let n_warm = if j == 0 { 0 } else { warm.len() / j };
+    let n_warm = warm.len().checked_div(j).unwrap_or(0);
     let stops = checkpoints(samples, cfg.min_samples);
     // The cover's size: decided by the first pass, kept by the passes with a larger pool.
     let mut size: Option<usize> = None;
