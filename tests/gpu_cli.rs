@@ -36,7 +36,13 @@ fn bench_validate_writes_json_with_every_backend_and_workload() {
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let recs = v.as_array().unwrap();
     let backends = if gpu_present() { 2 } else { 1 };
-    assert_eq!(recs.len(), 3 * backends, "{stdout}");
+    // every workload on every backend, and W1 once more on the CPU's affine path
+    assert_eq!(recs.len(), 3 * backends + 1, "{stdout}");
+    assert!(recs.iter().any(|r| r["workload"] == "joint"
+        && r["adapter"]
+            .as_str()
+            .unwrap()
+            .contains("affine final state")));
     for r in recs {
         assert!(r["rollout_steps_per_s"].as_f64().unwrap() > 0.0);
         let val = &r["validation"];
