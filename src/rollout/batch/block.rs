@@ -47,7 +47,8 @@ pub(super) fn run_block<O: BatchObserver>(
             }
         }
     }
-    let scaled = scale != ForcingScale::Unit;
+    // k_d = 1 exactly in the unit scale, and 1 * x == x bit for bit: the forcing is
+    // always multiplied (as in the twin), so the step loop has no per-step scale branch
     let offset = table.offset_gain != 0.0;
     let mut o = [[0.0f32; LANES]; MAX_DOFS];
     // sample 0
@@ -57,7 +58,7 @@ pub(super) fn run_block<O: BatchObserver>(
         for l in 0..LANES {
             e[d][l] = y0[d] - g[d][l];
             z[d][l] = 0.0;
-            f[d][l] = if scaled { kd[d][l] * fd[l] } else { fd[l] };
+            f[d][l] = kd[d][l] * fd[l];
             if offset {
                 o[d][l] = table.offset_gain * e[d][l];
                 f[d][l] += o[d][l] * table.x[0];
@@ -71,10 +72,8 @@ pub(super) fn run_block<O: BatchObserver>(
         let row = table.row(k + 1);
         for d in 0..dn {
             let mut fnv = forcing(&s, &row[d * jn..(d + 1) * jn]);
-            if scaled {
-                for l in 0..LANES {
-                    fnv[l] *= kd[d][l];
-                }
+            for l in 0..LANES {
+                fnv[l] *= kd[d][l];
             }
             if offset {
                 let x = table.x[k + 1];
@@ -149,7 +148,7 @@ pub(super) fn run_block_fixed<O: BatchObserver, const D: usize, const J: usize>(
         V::splat(c.b0),
         V::splat(c.b1),
     );
-    let scaled = scale != ForcingScale::Unit;
+    // k_d = 1 exactly in the unit scale (see run_block): no per-step scale branch
     let offset = table.offset_gain != 0.0;
     let gain = V::splat(table.offset_gain);
     let rows = &table.data;
@@ -161,7 +160,7 @@ pub(super) fn run_block_fixed<O: BatchObserver, const D: usize, const J: usize>(
     for d in 0..D {
         let fd = forcing_simd::<J>(&s, &rows[d * J..(d + 1) * J]);
         e[d] = V::splat(y0[d]) - g[d];
-        f[d] = if scaled { kd[d] * fd } else { fd };
+        f[d] = kd[d] * fd;
         if offset {
             o[d] = gain * e[d];
             f[d] += o[d] * V::splat(table.x[0]);
@@ -172,10 +171,7 @@ pub(super) fn run_block_fixed<O: BatchObserver, const D: usize, const J: usize>(
     observer.observe(&mut state, 0, &y);
     for (k, row) in rows.chunks_exact(D * J).skip(1).enumerate() {
         for d in 0..D {
-            let mut fnv = forcing_simd::<J>(&s, &row[d * J..(d + 1) * J]);
-            if scaled {
-                fnv = kd[d] * fnv;
-            }
+            let mut fnv = kd[d] * forcing_simd::<J>(&s, &row[d * J..(d + 1) * J]);
             if offset {
                 fnv += o[d] * V::splat(table.x[k + 1]);
             }
