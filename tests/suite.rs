@@ -5,6 +5,7 @@
 //! and time. Run one file's tests with `cargo test --release --test suite NAME::`.
 //! `tests/fuzz.rs` stays a binary of its own, so CI can give it its own time limit.
 
+mod affine_final;
 mod cli_backend;
 mod cli_core;
 mod cli_situation;
