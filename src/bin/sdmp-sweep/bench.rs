@@ -518,7 +518,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 info.device_type
             );
             let call_overhead = if info.backend == "gpu" {
-                let o = call_overhead(e.as_mut(), &model, &arm, kind, args.steps)?;
+                let o = call_overhead(&mut *e, &model, &arm, kind, args.steps)?;
                 let parts: Vec<String> = o
                     .iter()
                     .map(|c| {
