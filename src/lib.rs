@@ -26,6 +26,7 @@
 //! | [`measure`] | the f64 reference motion of a style and all its measures, in one place |
 //! | [`engine`] | scoring batches of styles: the CPU backend and the GPU (WGSL) backend |
 //! | [`sweep`] | style-space search: cover, refine, polish |
+//! | [`map`] | the style map: ball position -> style, built offline, queried in ~1 ms |
 //! | [`io`] | parsing and validation at the edge, CSV/JSON writers, plots |
 
 pub mod arm;
@@ -34,6 +35,7 @@ pub mod engine;
 pub mod error;
 pub mod io;
 pub mod learn;
+pub mod map;
 pub mod measure;
 pub mod model;
 pub mod rollout;

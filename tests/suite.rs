@@ -21,6 +21,7 @@ mod hardening;
 mod io_demos;
 mod lasa;
 mod learn;
+mod map;
 mod natural_hit;
 mod pinned_best;
 mod rollout;

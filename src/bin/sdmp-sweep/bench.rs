@@ -60,6 +60,8 @@ pub enum BenchWorkload {
     Obstacle,
     /// All three.
     All,
+    /// Style-map queries ([`sdmp::map::StyleMap::query`]): p50/p99 per query, one core.
+    Query,
 }
 
 /// Flags of `sdmp-sweep bench`.
@@ -92,6 +94,9 @@ pub struct Args {
     /// GPU: at most this many rollouts per dispatch (>= 1; default: from the adapter's limits).
     #[arg(long)]
     pub chunk: Option<usize>,
+    /// `--workload query`: the style map to query (default: a small one built in-process).
+    #[arg(long, value_name = "FILE")]
+    pub map: Option<PathBuf>,
 }
 
 /// One line of results.
@@ -294,6 +299,9 @@ fn check_args(args: &Args) -> Result<()> {
 
 /// Runs `sdmp-sweep bench`.
 pub fn run(args: Args) -> Result<ExitCode> {
+    if args.workload == BenchWorkload::Query {
+        return crate::bench_query::run(args.map.as_deref(), args.json.as_deref());
+    }
     check_args(&args)?;
     if let Some(j) = &args.json {
         crate::output::check_output("--json", j, &[args.model.as_deref()])?;
@@ -304,6 +312,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         BenchWorkload::Joint => vec![WorkloadKind::Joint],
         BenchWorkload::Ball => vec![WorkloadKind::Ball],
         BenchWorkload::Obstacle => vec![WorkloadKind::Obstacle],
+        BenchWorkload::Query => Vec::new(),
         BenchWorkload::All => vec![
             WorkloadKind::Joint,
             WorkloadKind::Ball,

@@ -9,11 +9,13 @@
 //! 101: input errors are typed errors, not panics.
 
 mod bench;
+mod bench_query;
 mod bench_validate;
 mod common;
 mod eval;
 mod learn;
 mod limits;
+mod map;
 mod output;
 mod rollout;
 mod style;
@@ -55,6 +57,8 @@ enum Command {
     Bench(bench::Args),
     /// Search style space for the motion that meets a target (the default command).
     Sweep(sweep::Args),
+    /// Build a style map (ball position -> most natural hitting style) offline, or merge its shards.
+    Map(map::Args),
 }
 
 fn main() -> ExitCode {
@@ -74,6 +78,7 @@ fn main() -> ExitCode {
         Some(Command::Eval(a)) => eval::run(a),
         Some(Command::Bench(a)) => bench::run(a),
         Some(Command::Sweep(a)) => sweep::run(a),
+        Some(Command::Map(a)) => map::run(a),
         None => sweep::run(cli.sweep),
     };
     match result {

@@ -57,6 +57,10 @@ pub struct Args {
     /// Demonstrations (folder of CSV or a JSON file) to learn from, for every target.
     #[arg(long, value_name = "DIR")]
     pub demos: Option<PathBuf>,
+    /// A style map (`sdmp-sweep map`): answers balls from it (stage `map`), falling back
+    /// to a local search and then the sweep; it supplies the model, arm and situation.
+    #[arg(long, value_name = "FILE", conflicts_with = "demos")]
+    pub map: Option<PathBuf>,
     /// The arm: --arm URDF [--base LINK] [--tip LINK].
     #[command(flatten)]
     pub arm: ArmArgs,
@@ -109,7 +113,7 @@ struct Source {
 
 /// The folder of a built-in demonstration set: `examples/demos/<kind>` under the current
 /// directory, else under the source tree this binary was built from.
-fn builtin_demos(kind: &str) -> Result<PathBuf> {
+pub(crate) fn builtin_demos(kind: &str) -> Result<PathBuf> {
     let rel = Path::new("examples").join("demos").join(kind);
     if rel.is_dir() {
         return Ok(rel);
@@ -174,6 +178,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         args.model.as_deref(),
         args.demos.as_deref(),
         args.arm.arm.as_deref(),
+        args.map.as_deref(),
     ];
     crate::output::check_output("--out", &args.out, &inputs)?;
     for (flag, p) in [("--trajectory", &args.trajectory), ("--plot", &args.plot)] {
@@ -193,9 +198,24 @@ pub fn run(args: Args) -> Result<ExitCode> {
             ));
         }
     }
-    let (arm, arm_label): (Arm, String) = args.arm.load_or_builtin()?;
-    // Models: one for all targets (--model / --demos), or one per built-in set, learned once.
+    let style_map = match &args.map {
+        Some(p) => Some(crate::map::load_for_sweep(p, args.model.as_deref(), &args.arm)?),
+        None => None,
+    };
+    let (arm, arm_label): (Arm, String) = match &style_map {
+        Some(m) => (m.arm().clone(), m.file().arm.label.clone()),
+        None => args.arm.load_or_builtin()?,
+    };
+    // Models: one for all targets (--map / --model / --demos), or one per built-in set, learned once.
     let mut fixed: Option<Source> = match (&args.model, &args.demos) {
+        _ if style_map.is_some() => style_map
+            .as_ref()
+            .map(|m| {
+                let map_path = args.map.as_deref().unwrap_or(Path::new("map"));
+                let label = format!("the model of the map {}", map_path.display());
+                Source::new(m.model().clone(), &arm, label)
+            })
+            .transpose()?,
         (Some(p), _) => Some(Source::new(Model::load(p)?, &arm, p.display().to_string())?),
         (None, Some(p)) => Some(Source::new(
             learn_from(p)?,
@@ -205,8 +225,13 @@ pub fn run(args: Args) -> Result<ExitCode> {
         (None, None) => None,
     };
     let mut builtin: HashMap<&'static str, Source> = HashMap::new();
-    let (mut eng, note): (Box<dyn Engine>, Option<String>) =
-        engine::select_backend(args.backend.into())?;
+    // With a map the engine is only needed for a fallback sweep: made on first use.
+    let (mut eng, note): (Option<Box<dyn Engine>>, Option<String>) = if style_map.is_some() {
+        (None, None)
+    } else {
+        let (e, n) = engine::select_backend(args.backend.into())?;
+        (Some(e), n)
+    };
     let show = !args.quiet && std::io::stderr().is_terminal();
     if let (Some(n), false) = (&note, args.quiet) {
         eprintln!("{n}");
@@ -254,8 +279,11 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 }
             };
             let (entry, field) = &situated[ti];
-            let situation = Situation::default_for(&src.user)?
-                .resolve(Some((&entry.situation, field)), &flags)?;
+            let base = match &style_map {
+                Some(m) => m.situation(),
+                None => Situation::default_for(&src.user)?,
+            };
+            let situation = base.resolve(Some((&entry.situation, field)), &flags)?;
             let setup = src.fit.setup(&situation);
             let bar = if show {
                 ProgressBar::with_draw_target(Some(1), ProgressDrawTarget::stderr())
@@ -273,22 +301,40 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 "sweep".to_string()
             });
             let mut stage_now = String::new();
-            let swept = sweep::sweep(
-                eng.as_mut(),
-                &src.fit.fitted,
-                &arm,
-                target,
-                &setup,
-                &cfg,
-                &mut |p| {
-                    if p.stage != stage_now {
-                        stage_now = p.stage.to_string();
-                        bar.set_message(stage_now.clone());
-                        bar.set_length(p.total as u64);
+            let mut on_progress = |p: sweep::Progress<'_>| {
+                if p.stage != stage_now {
+                    stage_now = p.stage.to_string();
+                    bar.set_message(stage_now.clone());
+                    bar.set_length(p.total as u64);
+                }
+                bar.set_position(p.done as u64);
+            };
+            let swept = match &style_map {
+                Some(m) => {
+                    let opts = sdmp::map::QueryOptions::default();
+                    let first = match target {
+                        Target::Ball(_) => Some(m.query(target, &setup, &opts)?),
+                        Target::Obstacle(_) => None,
+                    };
+                    match first {
+                        Some(r) if r.met => Ok(r),
+                        first => {
+                            let e = match &mut eng {
+                                Some(e) => e,
+                                None => eng.insert(engine::select_backend(args.backend.into())?.0),
+                            };
+                            m.fall_back(first, target, &setup, e.as_mut(), &cfg, &mut on_progress)
+                        }
                     }
-                    bar.set_position(p.done as u64);
-                },
-            );
+                }
+                None => {
+                    let e = eng
+                        .as_mut()
+                        .ok_or_else(|| Error::invalid("--backend", "no engine"))?;
+                    let fitted = &src.fit.fitted;
+                    sweep::sweep(e.as_mut(), fitted, &arm, target, &setup, &cfg, &mut on_progress)
+                }
+            };
             bar.finish_and_clear();
             let mut res = swept?;
             res.model = src.label.clone();

@@ -1,0 +1,124 @@
+//! `sdmp-sweep bench --workload query`: the latency of one style-map query
+//! ([`sdmp::map::StyleMap::query`]: warm start, polish, f64 confirmation, and the local
+//! search when needed), in process, on one core.
+//!
+//! The queries are 200 held-out balls: points of a scrambled Sobol set (seed 991, not the
+//! map's) in the map's box, radius the map's. Each is timed alone (after one untimed
+//! warm-up query); the p50, p99 and max, the fraction met and which stage answered are
+//! printed. Without `--map` a small map (64 balls of the built-in swing set over its
+//! manifest's hitting region, 1024 cover samples per ball) is built first, untimed.
+
+use std::path::Path;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use sdmp::arm::{Arm, BUILTIN_URDF};
+use sdmp::io;
+use sdmp::learn::{self, LearnConfig};
+use sdmp::map::{self, ArmSource, BallBox, BuildInput, BuildSpec, InterpolantKind, QueryOptions, StyleMap};
+use sdmp::sweep::lowdisc::Sobol;
+use sdmp::sweep::situation::Situation;
+use sdmp::task::{Ball, Target};
+use sdmp::{Error, Result};
+
+/// Held-out queries.
+const QUERIES: usize = 200;
+
+fn builtin_map() -> Result<StyleMap> {
+    let dir = crate::sweep::builtin_demos("swing")?;
+    let model = learn::learn(&io::demos::load(&dir)?, &LearnConfig::default())?.0;
+    let arm = Arm::builtin();
+    let input = BuildInput {
+        model: &model,
+        arm: &arm,
+        arm_source: ArmSource {
+            urdf: BUILTIN_URDF.into(),
+            base: arm.base_link().into(),
+            tip: arm.tip_link().into(),
+            label: "built-in".into(),
+        },
+        situation: Situation::default_for(&model)?,
+        spec: BuildSpec {
+            ball_box: BallBox {
+                min: [0.3454, -0.4925, -0.3123],
+                max: [0.4191, -0.1908, -0.0249],
+            },
+            points: 64,
+            seed: 1,
+            radius: 0.01,
+            samples: 1024,
+            rounds: 1,
+        },
+        interpolant: InterpolantKind::Knn,
+        shard: None,
+    };
+    let file = map::build(&input, &|_, _| {})?;
+    StyleMap::from_file(file, Path::new("(built in process)"))
+}
+
+/// Runs the query benchmark.
+pub fn run(map_path: Option<&Path>, json: Option<&Path>) -> Result<ExitCode> {
+    let t = Instant::now();
+    let m = match map_path {
+        Some(p) => StyleMap::load(p)?,
+        None => builtin_map()?,
+    };
+    println!(
+        "map: {} ({} balls, {} hit); {:.2} s to load or build",
+        map_path.map_or("built in process".into(), |p| p.display().to_string()),
+        m.file().balls.len(),
+        m.hits(),
+        t.elapsed().as_secs_f64()
+    );
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .map_err(|e| Error::invalid("thread pool", e.to_string()))?;
+    let b = m.file().build.ball_box;
+    let sobol = Sobol::new(3, 991)?;
+    let targets: Vec<Target> = (0..QUERIES as u32)
+        .map(|i| {
+            let mut u = [0.0; 3];
+            sobol.point(i, &mut u);
+            Target::Ball(Ball {
+                position: b.at(&u),
+                radius: m.file().build.radius,
+                window: None,
+                hit_velocity: None,
+            })
+        })
+        .collect();
+    let opts = QueryOptions::default();
+    let setup = m.setup().clone();
+    let (mut times, mut met, mut stages) = (Vec::new(), 0usize, std::collections::BTreeMap::new());
+    pool.install(|| -> Result<()> {
+        m.query(&targets[0], &setup, &opts)?;
+        for t in &targets {
+            let t0 = Instant::now();
+            let r = m.query(t, &setup, &opts)?;
+            times.push(t0.elapsed().as_secs_f64());
+            met += r.met as usize;
+            *stages.entry(r.best.stage.clone()).or_insert(0usize) += 1;
+        }
+        Ok(())
+    })?;
+    let mut sorted = times.clone();
+    sorted.sort_by(f64::total_cmp);
+    let q = |p: f64| sorted[((sorted.len() - 1) as f64 * p).round() as usize];
+    let (p50, p99, max) = (q(0.5), q(0.99), q(1.0));
+    println!(
+        "query: {QUERIES} held-out balls, one core: p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms, mean {:.3} ms; met {met}/{QUERIES}; answered by {stages:?}",
+        p50 * 1e3,
+        p99 * 1e3,
+        max * 1e3,
+        times.iter().sum::<f64>() / times.len() as f64 * 1e3
+    );
+    if let Some(j) = json {
+        let v = serde_json::json!({
+            "workload": "query", "queries": QUERIES, "p50_s": p50, "p99_s": p99, "max_s": max,
+            "met": met, "stages": stages,
+        });
+        io::atomic::write_bytes(j, format!("{v}\n").as_bytes())?;
+    }
+    Ok(ExitCode::SUCCESS)
+}

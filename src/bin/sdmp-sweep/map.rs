@@ -1,0 +1,332 @@
+//! `sdmp-sweep map`: build a style map offline ([`sdmp::map`]), and `sdmp-sweep map
+//! merge` to join the parts of a sharded build.
+//!
+//! ```text
+//! sdmp-sweep map [--demos DIR | --model M] [--arm URDF] [--box x0,y0,z0,x1,y1,z1] [--points N]
+//!                [--start ...] [--goal ...] [--duration ...] [--shard K/N] --out map.json
+//! sdmp-sweep map merge part-0.json part-1.json ... --out map.json
+//! ```
+//!
+//! The default box is the demonstration folder's `manifest.json` `hitting_region`, else
+//! the box of its demos' `ball` points; with `--model` (no folder) `--box` is needed.
+//! Without `--demos` and `--model`: the built-in swing set. Exit 0 on success, 1 on bad
+//! input.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use sdmp::arm::BUILTIN_URDF;
+use sdmp::io;
+use sdmp::learn::{self, LearnConfig};
+use sdmp::map::build::{DEFAULT_MAP_RADIUS, DEFAULT_MAP_ROUNDS, DEFAULT_MAP_SAMPLES};
+use sdmp::map::{self, ArmSource, BallBox, BuildInput, BuildSpec, InterpolantKind, MapFile, Shard};
+use sdmp::model::Model;
+use sdmp::sweep::situation::Situation;
+use sdmp::{Error, Result};
+
+use crate::common::{parse_list, ArmArgs, SituationArgs};
+
+/// The interpolant choice.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InterpChoice {
+    /// Inverse-distance weighted k nearest neighbours (default; see `sdmp::map::interp`).
+    Knn,
+    /// Polyharmonic radial basis functions with an affine tail.
+    Rbf,
+}
+
+/// Flags of `sdmp-sweep map`.
+#[derive(clap::Args, Debug)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct Args {
+    #[command(subcommand)]
+    pub command: Option<MapCommand>,
+    /// Demonstrations (folder of CSV, or a JSON file) to learn from (default: the built-in swing set).
+    #[arg(long, value_name = "DIR", conflicts_with = "model")]
+    pub demos: Option<PathBuf>,
+    /// A learned model (JSON) instead of learning from demonstrations (needs --box).
+    #[arg(long, value_name = "FILE")]
+    pub model: Option<PathBuf>,
+    /// The arm: --arm URDF [--base LINK] [--tip LINK].
+    #[command(flatten)]
+    pub arm: ArmArgs,
+    /// The situation every map ball is swept in.
+    #[command(flatten)]
+    pub situation: SituationArgs,
+    /// Ball box, m: xmin,ymin,zmin,xmax,ymax,zmax (default: the manifest's hitting region).
+    #[arg(long = "box", value_name = "X0,Y0,Z0,X1,Y1,Z1", allow_hyphen_values = true)]
+    pub ball_box: Option<String>,
+    /// Balls in the map (a scrambled Sobol set in the box).
+    #[arg(long, value_name = "N", default_value_t = 256)]
+    pub points: u32,
+    /// Radius of every map ball, m.
+    #[arg(long, value_name = "M", default_value_t = DEFAULT_MAP_RADIUS)]
+    pub radius: f64,
+    /// Cover samples of every ball's sweep.
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_MAP_SAMPLES)]
+    pub samples: usize,
+    /// Refine rounds of every ball's sweep.
+    #[arg(long, value_name = "K", default_value_t = DEFAULT_MAP_ROUNDS)]
+    pub rounds: usize,
+    /// Seed of the ball positions and of every ball's sweep.
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    pub seed: u64,
+    /// The interpolant queries use.
+    #[arg(long, value_enum, default_value_t = InterpChoice::Knn)]
+    pub interpolant: InterpChoice,
+    /// Build only part K of N (balls i with i % N == K); join the parts with `map merge`.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// The map file to write.
+    #[arg(long, value_name = "FILE", default_value = "map.json")]
+    pub out: PathBuf,
+    /// No progress bar and no summary on stderr.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Subcommands of `sdmp-sweep map`.
+#[derive(clap::Subcommand, Debug)]
+pub enum MapCommand {
+    /// Join the parts of a sharded build (`--shard K/N`) into one map.
+    Merge(MergeArgs),
+}
+
+/// Flags of `sdmp-sweep map merge`.
+#[derive(clap::Args, Debug)]
+pub struct MergeArgs {
+    /// The part files, one per shard, any order.
+    #[arg(required = true, value_name = "PART")]
+    pub parts: Vec<PathBuf>,
+    /// The merged map file.
+    #[arg(long, value_name = "FILE", default_value = "map.json")]
+    pub out: PathBuf,
+}
+
+/// The default box of a demonstration folder: the manifest's `hitting_region`, else the
+/// box of its demos' `ball` points.
+#[allow(clippy::needless_range_loop)] // the 3 axes
+fn manifest_box(dir: &Path) -> Result<Option<BallBox>> {
+    let path = dir.join("manifest.json");
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok(None);
+    };
+    let v: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| io::json::syntax_error(&path, &text, &e))?;
+    let triple = |x: &serde_json::Value| -> Option<[f64; 3]> {
+        let a = x.as_array()?;
+        if a.len() != 3 {
+            return None;
+        }
+        Some([a[0].as_f64()?, a[1].as_f64()?, a[2].as_f64()?])
+    };
+    if let Some(r) = v.get("hitting_region") {
+        let bad = || {
+            Error::parse(
+                &path,
+                Some("field \"hitting_region\"".into()),
+                "expected {\"min\": [x, y, z], \"max\": [x, y, z]}",
+            )
+        };
+        let b = BallBox {
+            min: r.get("min").and_then(triple).ok_or_else(bad)?,
+            max: r.get("max").and_then(triple).ok_or_else(bad)?,
+        };
+        return Ok(Some(b));
+    }
+    let balls: Vec<[f64; 3]> = v
+        .get("demos")
+        .and_then(|d| d.as_array())
+        .map(|d| d.iter().filter_map(|e| e.get("ball").and_then(triple)).collect())
+        .unwrap_or_default();
+    if balls.len() < 2 {
+        return Ok(None);
+    }
+    let mut b = BallBox {
+        min: [f64::INFINITY; 3],
+        max: [f64::NEG_INFINITY; 3],
+    };
+    for p in &balls {
+        for i in 0..3 {
+            b.min[i] = b.min[i].min(p[i]);
+            b.max[i] = b.max[i].max(p[i]);
+        }
+    }
+    Ok(Some(b))
+}
+
+/// Runs `sdmp-sweep map` (build) or `sdmp-sweep map merge`.
+pub fn run(args: Args) -> Result<ExitCode> {
+    if let Some(MapCommand::Merge(m)) = args.command {
+        return merge(m);
+    }
+    let t0 = Instant::now();
+    let inputs = [
+        args.model.as_deref(),
+        args.demos.as_deref(),
+        args.arm.arm.as_deref(),
+    ];
+    crate::output::check_output("--out", &args.out, &inputs)?;
+    let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
+    let explicit_box = args
+        .ball_box
+        .as_deref()
+        .map(|t| -> Result<BallBox> {
+            let v = parse_list("--box", t)?;
+            if v.len() != 6 {
+                return Err(Error::invalid(
+                    "--box",
+                    format!("expected 6 numbers xmin,ymin,zmin,xmax,ymax,zmax, got {}", v.len()),
+                ));
+            }
+            let b = BallBox {
+                min: [v[0], v[1], v[2]],
+                max: [v[3], v[4], v[5]],
+            };
+            b.validate("--box")?;
+            Ok(b)
+        })
+        .transpose()?;
+    let (model, model_label, dir): (Model, String, Option<PathBuf>) = match (&args.model, &args.demos) {
+        (Some(p), _) => (Model::load(p)?, p.display().to_string(), None),
+        (None, d) => {
+            let dir = match d {
+                Some(d) => d.clone(),
+                None => crate::sweep::builtin_demos("swing")?,
+            };
+            let demos = io::demos::load(&dir)?;
+            let model = learn::learn(&demos, &LearnConfig::default())?.0;
+            (model, format!("learned from {}", dir.display()), Some(dir))
+        }
+    };
+    let ball_box = match explicit_box {
+        Some(b) => b,
+        None => {
+            let found = match &dir {
+                Some(d) if d.is_dir() => manifest_box(d)?,
+                _ => None,
+            };
+            found.ok_or_else(|| {
+                Error::invalid(
+                    "--box",
+                    "no default box: the demonstrations have no manifest.json with a hitting_region or ball points; pass --box xmin,ymin,zmin,xmax,ymax,zmax",
+                )
+            })?
+        }
+    };
+    let (arm, arm_label) = args.arm.load_or_builtin()?;
+    let urdf = match &args.arm.arm {
+        Some(p) => std::fs::read_to_string(p).map_err(|e| Error::io(p, e))?,
+        None => BUILTIN_URDF.to_string(),
+    };
+    let arm_source = ArmSource {
+        urdf,
+        base: arm.base_link().to_string(),
+        tip: arm.tip_link().to_string(),
+        label: arm_label,
+    };
+    let situation = Situation::default_for(&model)?.resolve(None, &args.situation.spec()?)?;
+    let input = BuildInput {
+        model: &model,
+        arm: &arm,
+        arm_source,
+        situation,
+        spec: BuildSpec {
+            ball_box,
+            points: args.points,
+            seed: args.seed,
+            radius: args.radius,
+            samples: args.samples,
+            rounds: args.rounds,
+        },
+        interpolant: match args.interpolant {
+            InterpChoice::Knn => InterpolantKind::Knn,
+            InterpChoice::Rbf => InterpolantKind::Rbf,
+        },
+        shard,
+    };
+    let show = !args.quiet && std::io::stderr().is_terminal();
+    let bar = if show {
+        ProgressBar::with_draw_target(Some(1), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    if let Ok(style) = ProgressStyle::with_template("map [{bar:30}] {pos}/{len} balls {eta}") {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    let file = map::build(&input, &|done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    })?;
+    bar.finish_and_clear();
+    file.save(&args.out)?;
+    if !args.quiet {
+        let hits = file.balls.iter().filter(|b| b.style.is_some()).count();
+        eprintln!(
+            "map: {} balls{} ({hits} hit, {} no hit) in [{:?}, {:?}], model {model_label}, radius {} m; {:.1} s; wrote {}",
+            file.balls.len(),
+            shard.map(|s| format!(" (shard {}/{})", s.index, s.count)).unwrap_or_default(),
+            file.balls.len() - hits,
+            ball_box.min,
+            ball_box.max,
+            args.radius,
+            t0.elapsed().as_secs_f64(),
+            args.out.display()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn merge(args: MergeArgs) -> Result<ExitCode> {
+    let inputs: Vec<Option<&Path>> = args.parts.iter().map(|p| Some(p.as_path())).collect();
+    crate::output::check_output("--out", &args.out, &inputs)?;
+    let parts = args
+        .parts
+        .iter()
+        .map(MapFile::load)
+        .collect::<Result<Vec<MapFile>>>()?;
+    let merged = map::shard::merge(parts)?;
+    merged.save(&args.out)?;
+    eprintln!(
+        "merged {} parts: {} balls; wrote {}",
+        args.parts.len(),
+        merged.balls.len(),
+        args.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Loads `--map` for a sweep. The map supplies the model and the arm: an explicit
+/// `--model` or `--arm` must be the same (the same model, the same chain,
+/// [`map::same_arm`]), else the error names the difference (exit 1).
+pub fn load_for_sweep(path: &Path, model: Option<&Path>, arm: &ArmArgs) -> Result<map::StyleMap> {
+    let m = map::StyleMap::load(path)?;
+    if let Some(p) = model {
+        if &Model::load(p)? != m.model() {
+            return Err(Error::invalid(
+                "--model",
+                format!(
+                    "{} is not the model the map {} was built with; leave --model out (the map supplies it) or rebuild the map",
+                    p.display(),
+                    path.display()
+                ),
+            ));
+        }
+    }
+    if let Some((a, label)) = arm.load()? {
+        if !map::same_arm(&a, m.arm()) {
+            return Err(Error::invalid(
+                "--arm",
+                format!(
+                    "{label} is not the arm the map {} was built for ({}); leave --arm out (the map supplies it) or rebuild the map",
+                    path.display(),
+                    m.file().arm.label
+                ),
+            ));
+        }
+    }
+    Ok(m)
+}

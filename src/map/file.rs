@@ -1,0 +1,374 @@
+//! The style map's file format: versioned JSON ([`MAP_FORMAT_VERSION`]), validated on
+//! read the way the model is ([`crate::model::Model::from_json`]).
+//!
+//! ```json
+//! {
+//!   "format_version": 1,
+//!   "kind": "sdmp-style-map",
+//!   "model": { ...the learned model, its own format... },
+//!   "arm": {"urdf": "<robot ...>", "base": "base_link", "tip": "racket", "label": "examples/arm4.urdf"},
+//!   "situation": {"start": [..D], "goal": [..D], "duration": 0.74, "tau": 0.59, "dt": 0.0025},
+//!   "build": {"box": {"min": [x, y, z], "max": [x, y, z]}, "points": 256, "seed": 1,
+//!             "radius": 0.01, "samples": 4096, "rounds": 1},
+//!   "interpolant": "knn",
+//!   "shard": {"index": 0, "count": 3},
+//!   "balls": [{"index": 0, "position": [x, y, z], "style": [..J], "naturalness": 0.8}, ...]
+//! }
+//! ```
+//!
+//! * Unknown keys anywhere are errors (`deny_unknown_fields`); the version is checked
+//!   first, so a file of another version gets a version message.
+//! * Every number must be finite; `start`/`goal` have one entry per model DoF, every
+//!   `style` one per style dimension; `box.min < box.max`; `radius > 0`; ball indices
+//!   are distinct, below `points`, and belong to the shard (`index % count == shard`).
+//! * `style: null` (with `naturalness: null`) records "no hit": the full sweep found no
+//!   style that meets that ball.
+//! * The model is validated by the model reader, the arm is rebuilt from its URDF text.
+//!   `situation` is in the model's own DoF order.
+//! * `shard` is absent in a whole map; a part written with `--shard K/N` carries it, and
+//!   [`super::shard::merge`] joins the parts.
+
+use std::path::Path;
+
+use crate::model::Model;
+use crate::{Error, Result};
+
+/// Map file format version.
+pub const MAP_FORMAT_VERSION: u32 = 1;
+/// The `kind` key's value.
+pub const MAP_KIND: &str = "sdmp-style-map";
+
+/// The arm a map was built for, as URDF text and the chain's end links.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmSource {
+    /// The URDF document.
+    pub urdf: String,
+    /// Base link of the chain.
+    pub base: String,
+    /// Tip link of the chain.
+    pub tip: String,
+    /// A label for people (the file it came from).
+    pub label: String,
+}
+
+/// The situation a map was built in (model DoF order).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MapSituation {
+    /// Start posture, rad.
+    pub start: Vec<f64>,
+    /// Goal posture, rad.
+    pub goal: Vec<f64>,
+    /// Duration, s.
+    pub duration: f64,
+    /// Temporal scale, s.
+    pub tau: f64,
+    /// Step, s.
+    pub dt: f64,
+}
+
+/// An axis-aligned box of ball positions, metres, base frame.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BallBox {
+    /// Lower corner.
+    pub min: [f64; 3],
+    /// Upper corner.
+    pub max: [f64; 3],
+}
+
+impl BallBox {
+    /// Whether `p` lies inside (boundary included).
+    pub fn contains(&self, p: [f64; 3]) -> bool {
+        (0..3).all(|i| p[i] >= self.min[i] && p[i] <= self.max[i])
+    }
+
+    /// The point at unit coordinates `u in [0, 1)^3`.
+    pub fn at(&self, u: &[f64]) -> [f64; 3] {
+        [0, 1, 2].map(|i| self.min[i] + u[i] * (self.max[i] - self.min[i]))
+    }
+
+    /// Checks the corners: finite, `min < max` per axis.
+    pub fn validate(&self, what: &str) -> Result<()> {
+        for i in 0..3 {
+            let (a, b) = (self.min[i], self.max[i]);
+            if !(a.is_finite() && b.is_finite() && a < b) {
+                return Err(Error::invalid(
+                    what,
+                    format!("axis {i}: expected finite min < max, got [{a}, {b}]"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// How a map was built.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BuildSpec {
+    /// The box the balls fill.
+    #[serde(rename = "box")]
+    pub ball_box: BallBox,
+    /// Balls in the whole map (indices `0..points` of the scrambled Sobol sequence).
+    pub points: u32,
+    /// Seed of the Sobol scrambling of the ball positions and of every ball's sweep.
+    pub seed: u64,
+    /// Radius of every map ball, m.
+    pub radius: f64,
+    /// Cover samples of every ball's sweep.
+    pub samples: usize,
+    /// Refine rounds of every ball's sweep.
+    pub rounds: usize,
+}
+
+/// Which interpolant a map answers with ([`super::interp`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum InterpolantKind {
+    /// Inverse-distance weighted mean of the k nearest hit balls' styles.
+    #[default]
+    Knn,
+    /// Polyharmonic (linear) radial basis functions with an affine tail.
+    Rbf,
+}
+
+/// Which part of a sharded build a file holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Shard {
+    /// `K`, `0 <= K < N`.
+    pub index: u32,
+    /// `N`.
+    pub count: u32,
+}
+
+impl Shard {
+    /// Parses `K/N` (`0 <= K < N`).
+    pub fn parse(text: &str) -> Result<Shard> {
+        let bad = || {
+            Error::invalid(
+                "--shard",
+                format!("`{text}`: expected K/N with 0 <= K < N, e.g. 0/4"),
+            )
+        };
+        let (k, n) = text.split_once('/').ok_or_else(bad)?;
+        let index: u32 = k.trim().parse().map_err(|_| bad())?;
+        let count: u32 = n.trim().parse().map_err(|_| bad())?;
+        if count == 0 || index >= count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// Whether ball `i` belongs to this shard (round-robin: `i % N == K`).
+    pub fn owns(&self, i: u32) -> bool {
+        i % self.count == self.index
+    }
+}
+
+/// One swept ball: its position and its most natural hitting style, or "no hit".
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MapBall {
+    /// Index in the Sobol sequence.
+    pub index: u32,
+    /// Centre, m.
+    pub position: [f64; 3],
+    /// The most natural style that meets it (`None`: no hit).
+    pub style: Option<Vec<f64>>,
+    /// That style's naturalness (`None`: no hit).
+    pub naturalness: Option<f64>,
+}
+
+/// The map file's content (see the module docs).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MapFile {
+    /// [`MAP_FORMAT_VERSION`].
+    pub format_version: u32,
+    /// [`MAP_KIND`].
+    pub kind: String,
+    /// The model the map was built with (user DoF order).
+    pub model: Model,
+    /// The arm.
+    pub arm: ArmSource,
+    /// The situation of every map ball.
+    pub situation: MapSituation,
+    /// Build settings.
+    pub build: BuildSpec,
+    /// The interpolant queries use.
+    pub interpolant: InterpolantKind,
+    /// Which part of a sharded build (absent: the whole map).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<Shard>,
+    /// The balls, by increasing index.
+    pub balls: Vec<MapBall>,
+}
+
+fn finite(path: &Path, field: &str, v: &[f64]) -> Result<()> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(Error::parse(
+            path,
+            Some(format!("field \"{field}\"")),
+            format!("entry {i} is not a finite number"),
+        )),
+        None => Ok(()),
+    }
+}
+
+fn len(path: &Path, field: &str, v: &[f64], want: usize) -> Result<()> {
+    if v.len() != want {
+        return Err(Error::parse(
+            path,
+            Some(format!("field \"{field}\"")),
+            format!("expected {want} numbers, got {}", v.len()),
+        ));
+    }
+    finite(path, field, v)
+}
+
+impl MapFile {
+    /// Reads and validates a map file.
+    pub fn load(path: impl AsRef<Path>) -> Result<MapFile> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        MapFile::from_json(&text, path)
+    }
+
+    /// Parses and validates map JSON text; `path` labels errors.
+    pub fn from_json(text: &str, path: &Path) -> Result<MapFile> {
+        let text = crate::io::json::strip_bom(text);
+        let value: serde_json::Value = serde_json::from_str(text)
+            .map_err(|e| crate::io::json::syntax_error(path, text, &e))?;
+        if value.get("kind").and_then(|v| v.as_str()) != Some(MAP_KIND) {
+            return Err(Error::parse(
+                path,
+                Some("field \"kind\"".into()),
+                format!("missing or not \"{MAP_KIND}\"; is this an sdmp style map?"),
+            ));
+        }
+        match value.get("format_version").and_then(|v| v.as_u64()) {
+            Some(v) if v == MAP_FORMAT_VERSION as u64 => {}
+            Some(v) => {
+                return Err(Error::parse(
+                    path,
+                    Some("field \"format_version\"".into()),
+                    format!("unsupported map format version {v} (this build reads version {MAP_FORMAT_VERSION})"),
+                ))
+            }
+            None => {
+                return Err(Error::parse(
+                    path,
+                    Some("field \"format_version\"".into()),
+                    "missing or not an integer",
+                ))
+            }
+        }
+        // The embedded model goes through the model reader (its version, its checks).
+        let model_text = value
+            .get("model")
+            .map(|m| m.to_string())
+            .ok_or_else(|| Error::parse(path, Some("field \"model\"".into()), "missing"))?;
+        let model = Model::from_json(&model_text, &path.join("model"))?;
+        let mut file: MapFile =
+            serde_json::from_value(value).map_err(|e| Error::parse(path, None, e.to_string()))?;
+        file.model = model;
+        file.validate(path)?;
+        Ok(file)
+    }
+
+    /// Checks everything the module docs list except the model (checked by its reader).
+    pub fn validate(&self, path: &Path) -> Result<()> {
+        let (d, j) = (self.model.dofs(), self.model.n_styles());
+        let s = &self.situation;
+        len(path, "situation.start", &s.start, d)?;
+        len(path, "situation.goal", &s.goal, d)?;
+        for (f, v) in [
+            ("situation.duration", s.duration),
+            ("situation.tau", s.tau),
+            ("situation.dt", s.dt),
+            ("build.radius", self.build.radius),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::parse(
+                    path,
+                    Some(format!("field \"{f}\"")),
+                    format!("must be a finite number > 0, got {v}"),
+                ));
+            }
+        }
+        self.build
+            .ball_box
+            .validate("box")
+            .map_err(|e| Error::parse(path, Some("field \"build.box\"".into()), e.to_string()))?;
+        if self.build.points == 0 {
+            return Err(Error::parse(
+                path,
+                Some("field \"build.points\"".into()),
+                "must be at least 1",
+            ));
+        }
+        if let Some(sh) = self.shard {
+            if sh.count == 0 || sh.index >= sh.count {
+                return Err(Error::parse(
+                    path,
+                    Some("field \"shard\"".into()),
+                    format!("expected 0 <= index < count, got {}/{}", sh.index, sh.count),
+                ));
+            }
+        }
+        let mut prev: Option<u32> = None;
+        for (i, b) in self.balls.iter().enumerate() {
+            let field = format!("balls[{i}]");
+            if b.index >= self.build.points || prev.is_some_and(|p| b.index <= p) {
+                return Err(Error::parse(
+                    path,
+                    Some(format!("field \"{field}.index\"")),
+                    format!(
+                        "{} (indices must increase and stay below build.points = {})",
+                        b.index, self.build.points
+                    ),
+                ));
+            }
+            if let Some(sh) = self.shard {
+                if !sh.owns(b.index) {
+                    return Err(Error::parse(
+                        path,
+                        Some(format!("field \"{field}.index\"")),
+                        format!("ball {} is not in shard {}/{}", b.index, sh.index, sh.count),
+                    ));
+                }
+            }
+            prev = Some(b.index);
+            finite(path, &format!("{field}.position"), &b.position)?;
+            match (&b.style, b.naturalness) {
+                (Some(st), Some(n)) => {
+                    len(path, &format!("{field}.style"), st, j)?;
+                    finite(path, &format!("{field}.naturalness"), &[n])?;
+                }
+                (None, None) => {}
+                _ => {
+                    return Err(Error::parse(
+                        path,
+                        Some(format!("field \"{field}\"")),
+                        "style and naturalness are both numbers (a hit) or both null (no hit)",
+                    ))
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes the map as JSON (compact: maps hold thousands of balls), atomically.
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
+        let text = self.to_json()?;
+        crate::io::atomic::write_bytes(path.as_ref(), format!("{text}\n").as_bytes())
+    }
+
+    /// The map as JSON text.
+    pub fn to_json(&self) -> Result<String> {
+        serde_json::to_string(self).map_err(|e| Error::invalid("map", e.to_string()))
+    }
+}

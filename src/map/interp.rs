@@ -1,0 +1,237 @@
+//! The interpolant from ball position to style, fitted on the map's hit balls.
+//!
+//! * **kNN** ([`InterpolantKind::Knn`]): the `K = 4` nearest hit balls `x_i` (Euclidean,
+//!   metres) and their styles `s_i`, weighted by inverse squared distance,
+//!
+//!   ```text
+//!   s(x) = sum_i w_i s_i / sum_i w_i,     w_i = 1 / (|x - x_i|^2 + eps^2)
+//!   ```
+//!
+//! * **RBF** ([`InterpolantKind::Rbf`]): polyharmonic `phi(r) = r` with an affine tail,
+//!   exact at every hit ball:
+//!
+//!   ```text
+//!   s(x) = sum_i w_i |x - x_i| + c_0 + c^T x,   [Phi P; P^T 0] [w; c] = [S; 0]
+//!   ```
+//!
+//!   (one dense LU of size `n + 4` when the map is loaded).
+//!
+//! Both answer only a *warm start*: the query ([`super::query`]) polishes it on the exact
+//! affine form, so the interpolant has to land in the right basin, not on the answer.
+//! Which is better was measured on held-out balls (`tests/map.rs`,
+//! `interpolants_on_held_out_balls`, BENCHMARKS.md "Style map"): **kNN is the default**.
+//! The most natural hit is not a smooth function of the ball everywhere: where the most
+//! natural branch changes (a ball reachable by two distinct swings) the styles jump, and
+//! RBF, being global, blends the two branches into a style between them that belongs to
+//! neither, and rings near the jump; kNN's weights are local, so a blend mixes only
+//! neighbours, and the query also tries the nearest ball's own style unblended.
+
+// Index loops over the style components and the 3 axes read like the equations.
+#![allow(clippy::needless_range_loop)]
+
+use nalgebra::{DMatrix, DVector};
+
+use super::file::{InterpolantKind, MapBall};
+use crate::{Error, Result};
+
+/// Neighbours of the kNN interpolant.
+pub const KNN: usize = 4;
+/// `eps` of the kNN weights, m (keeps an exact hit finite).
+const EPS: f64 = 1e-6;
+
+/// A fitted interpolant over the hit balls of a map.
+#[derive(Debug, Clone)]
+pub struct Interpolant {
+    kind: InterpolantKind,
+    /// Hit positions.
+    points: Vec<[f64; 3]>,
+    /// Their styles, row-major `n x J`.
+    styles: Vec<f64>,
+    dims: usize,
+    /// RBF: weights `(n + 4) x J`, row-major.
+    rbf: Vec<f64>,
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+impl Interpolant {
+    /// Fits `kind` on the balls that have a style (`dims` style components).
+    pub fn fit(kind: InterpolantKind, balls: &[MapBall], dims: usize) -> Result<Interpolant> {
+        let hits: Vec<&MapBall> = balls.iter().filter(|b| b.style.is_some()).collect();
+        let points: Vec<[f64; 3]> = hits.iter().map(|b| b.position).collect();
+        let styles: Vec<f64> = hits
+            .iter()
+            .flat_map(|b| b.style.iter().flatten().copied())
+            .collect();
+        let n = points.len();
+        let mut rbf = Vec::new();
+        if kind == InterpolantKind::Rbf && n >= 4 {
+            let m = n + 4;
+            let mut a = DMatrix::<f64>::zeros(m, m);
+            for i in 0..n {
+                for k in 0..n {
+                    a[(i, k)] = dist(points[i], points[k]);
+                }
+                a[(i, n)] = 1.0;
+                a[(n, i)] = 1.0;
+                for c in 0..3 {
+                    a[(i, n + 1 + c)] = points[i][c];
+                    a[(n + 1 + c, i)] = points[i][c];
+                }
+            }
+            let lu = a.lu();
+            rbf = vec![0.0; m * dims];
+            for j in 0..dims {
+                let mut rhs = DVector::<f64>::zeros(m);
+                for i in 0..n {
+                    rhs[i] = styles[i * dims + j];
+                }
+                let w = lu.solve(&rhs).ok_or_else(|| Error::Numerical {
+                    what: "RBF interpolant".into(),
+                    message: "singular system (coplanar or repeated ball positions)".into(),
+                })?;
+                for i in 0..m {
+                    rbf[i * dims + j] = w[i];
+                }
+            }
+        }
+        Ok(Interpolant {
+            kind,
+            points,
+            styles,
+            dims,
+            rbf,
+        })
+    }
+
+    /// Hit balls the interpolant holds.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Whether it holds no hit ball (it then answers nothing).
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// The indices (into the hit balls) of the `k` nearest to `x`, nearest first.
+    pub fn nearest(&self, x: [f64; 3], k: usize, out: &mut Vec<(f64, usize)>) {
+        out.clear();
+        for (i, p) in self.points.iter().enumerate() {
+            let d = dist(x, *p);
+            if out.len() < k {
+                out.push((d, i));
+                out.sort_by(|a, b| a.0.total_cmp(&b.0));
+            } else if k > 0 && d < out[k - 1].0 {
+                out[k - 1] = (d, i);
+                out.sort_by(|a, b| a.0.total_cmp(&b.0));
+            }
+        }
+    }
+
+    /// Hit ball `i`'s style.
+    pub fn style(&self, i: usize) -> &[f64] {
+        &self.styles[i * self.dims..(i + 1) * self.dims]
+    }
+
+    /// Hit ball `i`'s position.
+    pub fn position(&self, i: usize) -> [f64; 3] {
+        self.points[i]
+    }
+
+    /// The interpolated style at `x` (`None`: no hit ball).
+    pub fn eval(&self, x: [f64; 3]) -> Option<Vec<f64>> {
+        if self.points.is_empty() {
+            return None;
+        }
+        let j = self.dims;
+        let mut out = vec![0.0; j];
+        if self.kind == InterpolantKind::Rbf && !self.rbf.is_empty() {
+            let n = self.points.len();
+            for (i, p) in self.points.iter().enumerate() {
+                let phi = dist(x, *p);
+                for c in 0..j {
+                    out[c] += self.rbf[i * j + c] * phi;
+                }
+            }
+            for c in 0..j {
+                out[c] += self.rbf[n * j + c];
+                for a in 0..3 {
+                    out[c] += self.rbf[(n + 1 + a) * j + c] * x[a];
+                }
+            }
+            return Some(out);
+        }
+        let mut near = Vec::with_capacity(KNN);
+        self.nearest(x, KNN, &mut near);
+        let mut wsum = 0.0;
+        for &(d, i) in &near {
+            let w = 1.0 / (d * d + EPS * EPS);
+            wsum += w;
+            for (o, s) in out.iter_mut().zip(self.style(i)) {
+                *o += w * s;
+            }
+        }
+        out.iter_mut().for_each(|o| *o /= wsum);
+        Some(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ball(i: u32, p: [f64; 3], s: f64) -> MapBall {
+        MapBall {
+            index: i,
+            position: p,
+            style: Some(vec![s, 2.0 * s]),
+            naturalness: Some(s.abs()),
+        }
+    }
+
+    /// Both interpolants reproduce an affine function of the position exactly (RBF by
+    /// its affine tail; kNN only at the data points).
+    #[test]
+    fn rbf_is_exact_on_affine_data_and_knn_at_the_nodes() {
+        let f = |p: [f64; 3]| 1.0 + 2.0 * p[0] - p[1] + 0.5 * p[2];
+        let pts = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [1.0, 1.0, 1.0],
+            [0.3, 0.7, 0.2],
+        ];
+        let balls: Vec<MapBall> = pts
+            .iter()
+            .enumerate()
+            .map(|(i, p)| ball(i as u32, *p, f(*p)))
+            .collect();
+        let rbf = Interpolant::fit(InterpolantKind::Rbf, &balls, 2).unwrap();
+        let x = [0.4, 0.2, 0.9];
+        let s = rbf.eval(x).unwrap();
+        assert!((s[0] - f(x)).abs() < 1e-9, "{s:?}");
+        assert!((s[1] - 2.0 * f(x)).abs() < 1e-9, "{s:?}");
+        let knn = Interpolant::fit(InterpolantKind::Knn, &balls, 2).unwrap();
+        let s = knn.eval(pts[5]).unwrap();
+        assert!((s[0] - f(pts[5])).abs() < 1e-6, "{s:?}");
+        let mut near = Vec::new();
+        knn.nearest([0.9, 0.1, 0.0], 2, &mut near);
+        assert_eq!(near[0].1, 1);
+    }
+
+    #[test]
+    fn no_hit_ball_answers_nothing() {
+        let b = MapBall {
+            index: 0,
+            position: [0.0; 3],
+            style: None,
+            naturalness: None,
+        };
+        let k = Interpolant::fit(InterpolantKind::Knn, &[b], 2).unwrap();
+        assert!(k.is_empty() && k.eval([0.0; 3]).is_none());
+    }
+}

@@ -1,0 +1,410 @@
+//! Answering a ball from the map ([`StyleMap::query`]), and the fallbacks.
+//!
+//! 1. **Warm starts**: the interpolant at the ball's centre ([`super::interp`]) and the
+//!    styles of the [`QueryOptions::nearest`] nearest hit balls, unblended.
+//! 2. **Polish** each on the exact affine form of the query's own situation (its `y0`,
+//!    `g`, `tau`: the map's cached form when the situation is the map's, else built for
+//!    the query, [`crate::rollout::affine`]): Gauss-Newton on the miss
+//!    ([`crate::sweep::polish::polish_ball`]), then the most natural hit
+//!    ([`crate::sweep::natural_hit::most_natural_hit`]: `min |u|` s.t. `miss <= 0.9 r`,
+//!    limits, velocity), exactly the sweep's polish.
+//! 3. **Confirm** on the f64 reference path ([`crate::measure::reference`]) in the order
+//!    of the polish's naturalness, feasible first, until one meets the target: stage
+//!    `map`.
+//! 4. Else a **local search** (stage `map-local`): the same polish from the
+//!    [`QueryOptions::local_nearest`] nearest hit balls, the demonstrations' own styles
+//!    and [`QueryOptions::local_samples`] scrambled-Sobol styles in a box of
+//!    [`QueryOptions::local_width`] region widths around the warm start; every candidate
+//!    confirmed, ranked like the sweep ([`crate::sweep::rank`]).
+//! 5. Else, in [`StyleMap::query_or_sweep`], the **full sweep**; its stages follow the
+//!    map's in the result, and the better answer (the sweep's ranking) is reported.
+//!
+//! Only ball targets have a map; an obstacle goes straight to the sweep.
+
+use std::borrow::Cow;
+use std::time::Instant;
+
+use super::StyleMap;
+use crate::engine::{BackendInfo, Engine, RolloutSetup, Score};
+use crate::measure::{self, Measures, Motion};
+use crate::rollout;
+use crate::sweep::lowdisc::Sobol;
+use crate::sweep::natural_hit::{self, HitOptions, HitProblem};
+use crate::sweep::polish::{polish_ball, GaussNewtonOptions};
+use crate::sweep::report::{SetupReport, StageReport, StyleReport, SweepResult, FORMAT_VERSION};
+use crate::sweep::{self, objective, rank, Progress, SweepConfig};
+use crate::task::{Ball, Target};
+use crate::{Error, Result};
+
+/// Stage name of an answer from the map's warm starts.
+pub const STAGE_MAP: &str = "map";
+/// Stage name of an answer from the local search.
+pub const STAGE_LOCAL: &str = "map-local";
+
+/// Settings of a query.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QueryOptions {
+    /// Nearest hit balls whose own styles are warm starts besides the interpolant.
+    pub nearest: usize,
+    /// Run the local search when the warm starts fail.
+    pub local: bool,
+    /// Nearest hit balls tried by the local search.
+    pub local_nearest: usize,
+    /// Sobol styles of the local search.
+    pub local_samples: usize,
+    /// Half-width of the local box, in region widths.
+    pub local_width: f64,
+    /// Gauss-Newton settings.
+    pub gauss_newton: GaussNewtonOptions,
+    /// Most-natural-hit settings.
+    pub hit: HitOptions,
+}
+
+impl Default for QueryOptions {
+    fn default() -> Self {
+        QueryOptions {
+            nearest: 2,
+            local: true,
+            local_nearest: 12,
+            local_samples: 32,
+            local_width: 0.15,
+            gauss_newton: GaussNewtonOptions::default(),
+            hit: HitOptions::default(),
+        }
+    }
+}
+
+/// The sample window `[k0, k1]` of a ball (`k0 > k1`: empty), as the engine's problem
+/// computes it.
+fn window(b: &Ball, setup: &RolloutSetup) -> (usize, usize) {
+    match b.window {
+        None => (0, setup.steps),
+        Some((t0, t1)) => {
+            let eps = 1e-9 * setup.dt;
+            let lo = ((t0 - eps) / setup.dt).ceil().max(0.0);
+            let hi = ((t1 + eps) / setup.dt).floor().min(setup.steps as f64);
+            if hi < lo {
+                (1, 0)
+            } else {
+                (lo as usize, hi as usize)
+            }
+        }
+    }
+}
+
+/// A polished candidate: its style and the polish's naturalness (`INFINITY`: infeasible).
+struct Polished {
+    style: Vec<f64>,
+    key: f64,
+}
+
+impl StyleMap {
+    fn backend(&self) -> BackendInfo {
+        BackendInfo {
+            backend: "map".into(),
+            adapter: format!(
+                "style map ({} of {} balls hit, {:?}), f64 affine polish in process",
+                self.hits(),
+                self.file().balls.len(),
+                self.file().interpolant
+            ),
+            device_type: "Cpu".into(),
+        }
+    }
+
+    /// Polishes every start; returns the candidates, feasible and most natural first,
+    /// and the affine evaluations made.
+    fn polish_all(
+        &self,
+        ball: &Ball,
+        setup: &RolloutSetup,
+        starts: &[Vec<f64>],
+        opts: &QueryOptions,
+    ) -> Result<(Vec<Polished>, usize)> {
+        let aff: Cow<'_, rollout::AffineRollout> = if setup == self.setup() {
+            Cow::Borrowed(&self.affine)
+        } else {
+            Cow::Owned(rollout::affine(
+                self.fitted_model(),
+                &setup.y0,
+                &setup.goal,
+                setup.tau,
+                setup.dt,
+                setup.steps,
+            )?)
+        };
+        let vel = match ball.hit_velocity {
+            Some(_) => Some(natural_hit::affine_velocities(self.fitted_model(), setup)?),
+            None => None,
+        };
+        let win = window(ball, setup);
+        let mut out = Vec::new();
+        let mut evaluations = 0;
+        if win.0 > win.1 {
+            return Ok((out, 0));
+        }
+        for s in starts {
+            let gn = polish_ball(
+                &aff,
+                self.arm(),
+                ball.position,
+                win,
+                s,
+                self.stats(),
+                &opts.gauss_newton,
+            )?;
+            evaluations += gn.evaluations;
+            if !gn.x.iter().all(|v| v.is_finite()) {
+                continue;
+            }
+            let hp = HitProblem {
+                positions: &aff,
+                velocities: vel.as_ref(),
+                arm: self.arm(),
+                ball,
+                window: win,
+                stats: self.stats(),
+            };
+            let nat = natural_hit::most_natural_hit(&hp, &gn.x, &opts.hit)?;
+            evaluations += nat.evaluations;
+            if nat.feasible {
+                out.push(Polished {
+                    style: nat.style,
+                    key: nat.naturalness,
+                });
+            }
+            out.push(Polished {
+                style: gn.x,
+                key: f64::INFINITY,
+            });
+        }
+        out.sort_by(|a, b| a.key.total_cmp(&b.key));
+        Ok((out, evaluations))
+    }
+
+    /// Answers a ball target in the setup `setup` (the arm's joint order; see
+    /// [`StyleMap::setup_for`]): warm start, polish, f64 confirmation, then the local
+    /// search (module docs). The result is the sweep's ([`SweepResult`]) with one stage
+    /// per step taken (`map`, `map-local`); `best.stage` names the one that answered.
+    /// The `model` and `arm` labels are left empty for the caller.
+    pub fn query(
+        &self,
+        target: &Target,
+        setup: &RolloutSetup,
+        opts: &QueryOptions,
+    ) -> Result<SweepResult> {
+        let t_all = Instant::now();
+        let Target::Ball(ball) = target else {
+            return Err(Error::invalid(
+                "--map",
+                "a style map answers ball targets; an obstacle needs the sweep",
+            ));
+        };
+        let (model, arm, stats) = (self.fitted_model(), self.arm(), self.stats());
+        let reason = sweep::unreachable_reason(arm, target, setup);
+        let mut stages = Vec::new();
+        let mut starts: Vec<Vec<f64>> = Vec::new();
+        let warm = self.warm_start(ball.position);
+        if let Some(w) = &warm {
+            starts.push(w.clone());
+        }
+        let mut near = Vec::new();
+        self.interp.nearest(ball.position, opts.nearest, &mut near);
+        starts.extend(near.iter().map(|&(_, i)| self.interp.style(i).to_vec()));
+        // Stage "map": confirm in order, stop at the first that meets the target.
+        let t = Instant::now();
+        let (cands, evals) = self.polish_all(ball, setup, &starts, opts)?;
+        let mut measured: Vec<(StyleReport, Option<Motion>)> = Vec::new();
+        for c in cands {
+            let (m, motion) = measure::reference(model, arm, target, setup, stats, &c.style);
+            let met = m.met;
+            measured.push((report(c.style, m, STAGE_MAP), motion));
+            if met {
+                break;
+            }
+        }
+        sort_ranked(target, &mut measured);
+        stages.push(stage(STAGE_MAP, evals, t, target, measured.first()));
+        let met = measured.first().is_some_and(|m| m.0.measures.met);
+        if !met && opts.local {
+            let t = Instant::now();
+            let mut local: Vec<Vec<f64>> = Vec::new();
+            self.interp
+                .nearest(ball.position, opts.local_nearest, &mut near);
+            local.extend(
+                near.iter()
+                    .skip(opts.nearest)
+                    .map(|&(_, i)| self.interp.style(i).to_vec()),
+            );
+            local.extend(model.styles.iter().cloned());
+            let centre = warm.unwrap_or_else(|| stats.mean().to_vec());
+            let widths = self.region.widths();
+            let j = centre.len();
+            let sobol = Sobol::new(j, 0x05EE_D0F1_0CA1)?;
+            let mut u = vec![0.0; j];
+            for i in 0..opts.local_samples {
+                sobol.point(i as u32, &mut u);
+                local.push(
+                    (0..j)
+                        .map(|d| centre[d] + (2.0 * u[d] - 1.0) * opts.local_width * widths[d])
+                        .collect(),
+                );
+            }
+            let (cands, evals) = self.polish_all(ball, setup, &local, opts)?;
+            for c in cands {
+                let (m, motion) = measure::reference(model, arm, target, setup, stats, &c.style);
+                measured.push((report(c.style, m, STAGE_LOCAL), motion));
+            }
+            sort_ranked(target, &mut measured);
+            stages.push(stage(STAGE_LOCAL, evals, t, target, measured.first()));
+        }
+        let (best, best_motion) = match measured.first() {
+            Some((b, m)) => (b.clone(), m.clone()),
+            None => {
+                // No warm start at all (an empty map) and no local search: the
+                // demonstrations' mean style, measured, as the honest "not met".
+                let s = stats.mean().to_vec();
+                let (m, motion) = measure::reference(model, arm, target, setup, stats, &s);
+                (report(s, m, STAGE_MAP), motion)
+            }
+        };
+        let naturalness_demos = stats.demo_range(&model.styles);
+        Ok(SweepResult {
+            format_version: FORMAT_VERSION,
+            target: target.clone(),
+            met: best.measures.met && reason.is_none(),
+            reachable: reason.is_none(),
+            unreachable_reason: reason,
+            naturalness_outside_demos: naturalness_demos.outside(best.measures.naturalness),
+            naturalness_demos,
+            top: vec![best.clone()],
+            best,
+            best_motion,
+            rollouts: stages.iter().map(|s: &StageReport| s.rollouts).sum(),
+            stages,
+            seconds: t_all.elapsed().as_secs_f64(),
+            backend: self.backend(),
+            seed: self.file().build.seed,
+            samples: 0,
+            rounds: 0,
+            region: self.region.clone(),
+            setup: SetupReport::from(setup),
+            model: String::new(),
+            arm: String::new(),
+            situation: None,
+        })
+    }
+
+    /// [`StyleMap::query`], then, when it does not meet the target (or the target is an
+    /// obstacle), [`StyleMap::fall_back`] to the full sweep on `engine` with `cfg`.
+    pub fn query_or_sweep(
+        &self,
+        target: &Target,
+        setup: &RolloutSetup,
+        opts: &QueryOptions,
+        engine: &mut dyn Engine,
+        cfg: &SweepConfig,
+        progress: &mut dyn FnMut(Progress<'_>),
+    ) -> Result<SweepResult> {
+        let first = match target {
+            Target::Ball(_) => {
+                let r = self.query(target, setup, opts)?;
+                if r.met {
+                    return Ok(r);
+                }
+                Some(r)
+            }
+            Target::Obstacle(_) => None,
+        };
+        self.fall_back(first, target, setup, engine, cfg, progress)
+    }
+
+    /// The full sweep after a query `first` that did not meet the target (`None`: no
+    /// query, e.g. an obstacle). The sweep's stages follow the query's; the better of the
+    /// two answers (the sweep's ranking) is reported.
+    pub fn fall_back(
+        &self,
+        first: Option<SweepResult>,
+        target: &Target,
+        setup: &RolloutSetup,
+        engine: &mut dyn Engine,
+        cfg: &SweepConfig,
+        progress: &mut dyn FnMut(Progress<'_>),
+    ) -> Result<SweepResult> {
+        let t = Instant::now();
+        let mut full = sweep::sweep(
+            engine,
+            self.fitted_model(),
+            self.arm(),
+            target,
+            setup,
+            cfg,
+            progress,
+        )?;
+        if let Some(q) = first {
+            let better = rank::rank_key(target, &q.best.measures)
+                < rank::rank_key(target, &full.best.measures);
+            let mut stages = q.stages.clone();
+            stages.append(&mut full.stages);
+            full.stages = stages;
+            full.rollouts += q.rollouts;
+            full.seconds = t.elapsed().as_secs_f64() + q.seconds;
+            if better {
+                full.best = q.best;
+                full.best_motion = q.best_motion;
+                full.top.insert(0, full.best.clone());
+                full.met = q.met;
+                full.naturalness_outside_demos = q.naturalness_outside_demos;
+            }
+        }
+        Ok(full)
+    }
+}
+
+fn report(style: Vec<f64>, measures: Measures, stage: &str) -> StyleReport {
+    StyleReport {
+        style,
+        measures,
+        stage: stage.into(),
+    }
+}
+
+fn sort_ranked(target: &Target, v: &mut [(StyleReport, Option<Motion>)]) {
+    v.sort_by(|a, b| {
+        rank::rank_key(target, &a.0.measures)
+            .partial_cmp(&rank::rank_key(target, &b.0.measures))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+}
+
+fn stage(
+    name: &str,
+    rollouts: usize,
+    t: Instant,
+    target: &Target,
+    best: Option<&(StyleReport, Option<Motion>)>,
+) -> StageReport {
+    let best_cost = best.map_or(f64::INFINITY, |(b, _)| {
+        let m = &b.measures;
+        objective::cost(
+            target,
+            &Score {
+                measure: m.measure() as f32,
+                time: 0.0,
+                limit_margin: m.limit_margin as f32,
+                flags: if m.diverged {
+                    crate::engine::score::FLAG_DIVERGED
+                } else {
+                    0
+                },
+            },
+            m.naturalness,
+        )
+    });
+    StageReport {
+        name: name.into(),
+        rollouts,
+        seconds: t.elapsed().as_secs_f64(),
+        best_cost,
+    }
+}

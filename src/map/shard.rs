@@ -1,0 +1,81 @@
+//! Joining the parts of a sharded build (`sdmp-sweep map --shard K/N`, one process per
+//! part, e.g. a Slurm array or a Kubernetes indexed Job) into one map.
+//!
+//! Part `K` of `N` holds the balls `i` with `i % N == K` ([`super::Shard::owns`]). The
+//! parts must agree on everything but their balls (model, arm, situation, build
+//! settings, interpolant) and be the `N` distinct parts of one build; the merged map
+//! holds every ball by increasing index and no `shard` key, the same file one process
+//! writes (a ball's answer depends only on its index, [`super::build`]).
+
+use super::file::MapFile;
+use crate::{Error, Result};
+
+/// Merges the parts of one sharded build (any order).
+pub fn merge(parts: Vec<MapFile>) -> Result<MapFile> {
+    let Some(first) = parts.first() else {
+        return Err(Error::invalid("map merge", "no parts given"));
+    };
+    let count = match first.shard {
+        Some(s) => s.count,
+        None => {
+            return Err(Error::invalid(
+                "map merge",
+                "part 1 is a whole map (no shard key); merge the files written with --shard K/N",
+            ))
+        }
+    };
+    if parts.len() != count as usize {
+        return Err(Error::invalid(
+            "map merge",
+            format!(
+                "the build has {count} shards but {} parts were given",
+                parts.len()
+            ),
+        ));
+    }
+    let mut seen = vec![false; count as usize];
+    for (p, part) in parts.iter().enumerate() {
+        let Some(s) = part.shard else {
+            return Err(Error::invalid(
+                "map merge",
+                format!("part {} is a whole map (no shard key)", p + 1),
+            ));
+        };
+        if s.count != count {
+            return Err(Error::invalid(
+                "map merge",
+                format!(
+                    "part {} is shard {}/{}, part 1 of a {count}-shard build",
+                    p + 1,
+                    s.index,
+                    s.count
+                ),
+            ));
+        }
+        if std::mem::replace(&mut seen[s.index as usize], true) {
+            return Err(Error::invalid(
+                "map merge",
+                format!("shard {}/{count} is given twice", s.index),
+            ));
+        }
+        let same = part.model == first.model
+            && part.arm == first.arm
+            && part.situation == first.situation
+            && part.build == first.build
+            && part.interpolant == first.interpolant;
+        if !same {
+            return Err(Error::invalid(
+                "map merge",
+                format!(
+                    "part {} was built with another model, arm, situation or build settings than part 1",
+                    p + 1
+                ),
+            ));
+        }
+    }
+    let mut merged = first.clone();
+    merged.shard = None;
+    merged.balls = parts.into_iter().flat_map(|p| p.balls).collect();
+    merged.balls.sort_by_key(|b| b.index);
+    Ok(merged)
+}
