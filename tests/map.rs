@@ -13,8 +13,8 @@ use sdmp::io;
 use sdmp::learn::{self, LearnConfig};
 use sdmp::map::query::{STAGE_LOCAL, STAGE_MAP};
 use sdmp::map::{
-    self, ArmSource, BallBox, BuildInput, BuildSpec, InterpolantKind, MapFile, QueryOptions,
-    Shard, StyleMap,
+    self, ArmSource, BallBox, BuildInput, BuildSpec, InterpolantKind, MapFile, QueryOptions, Shard,
+    StyleMap,
 };
 use sdmp::model::Model;
 use sdmp::sweep::lowdisc::Sobol;
@@ -136,9 +136,16 @@ fn the_reader_rejects_bad_files_with_the_field() {
     assert!(e.contains("version 2"), "{e}");
     let e = err(edit(f, |v| v["kind"] = "model".into()));
     assert!(e.contains("style map"), "{e}");
-    let e = err(edit(f, |v| v["balls"][0]["style"] = serde_json::json!([0.1])));
-    assert!(e.contains("balls[0].style") && e.contains("expected"), "{e}");
-    let e = err(edit(f, |v| v["situation"]["start"] = serde_json::json!([0.1, 0.2])));
+    let e = err(edit(f, |v| {
+        v["balls"][0]["style"] = serde_json::json!([0.1])
+    }));
+    assert!(
+        e.contains("balls[0].style") && e.contains("expected"),
+        "{e}"
+    );
+    let e = err(edit(f, |v| {
+        v["situation"]["start"] = serde_json::json!([0.1, 0.2])
+    }));
     assert!(e.contains("situation.start"), "{e}");
     let e = err(edit(f, |v| v["surprise"] = 1.into()));
     assert!(e.contains("surprise"), "{e}");
@@ -146,11 +153,15 @@ fn the_reader_rejects_bad_files_with_the_field() {
     assert!(e.contains("box"), "{e}");
     let e = err(edit(f, |v| v["balls"][1]["index"] = 0.into()));
     assert!(e.contains("balls[1].index"), "{e}");
-    let e = err(edit(f, |v| v["balls"][0]["naturalness"] = serde_json::Value::Null));
+    let e = err(edit(f, |v| {
+        v["balls"][0]["naturalness"] = serde_json::Value::Null
+    }));
     assert!(e.contains("balls[0]"), "{e}");
     let e = err(edit(f, |v| v["model"]["format_version"] = 99.into()));
     assert!(e.contains("model"), "{e}");
-    let e = err(edit(f, |v| v["shard"] = serde_json::json!({"index": 3, "count": 3})));
+    let e = err(edit(f, |v| {
+        v["shard"] = serde_json::json!({"index": 3, "count": 3})
+    }));
     assert!(e.contains("shard"), "{e}");
 }
 
@@ -194,7 +205,10 @@ fn queries_on_held_out_balls_match_the_full_sweep() {
         v[v.len() / 2]
     };
     let (a, b) = (med(&mut nq.clone()), med(&mut ns.clone()));
-    assert!(a <= 1.1 * b, "map median naturalness {a} vs sweep {b}: {nq:?} {ns:?}");
+    assert!(
+        a <= 1.1 * b,
+        "map median naturalness {a} vs sweep {b}: {nq:?} {ns:?}"
+    );
 }
 
 /// A map with no hit at all answers nothing: the local search or the sweep does, and
@@ -328,7 +342,11 @@ fn cli_builds_merges_and_answers_with_the_map() {
             .arg(d.join(format!("part{k}.json")))
             .output()
             .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
     }
     let out = common::bin()
         .args(["map", "merge"])
@@ -338,15 +356,28 @@ fn cli_builds_merges_and_answers_with_the_map() {
         .arg(d.join("map.json"))
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let f = MapFile::load(d.join("map.json")).unwrap();
     assert_eq!(f.balls.len(), 6);
     assert!(f.shard.is_none());
-    assert_eq!(f.build.ball_box, hitting_box(), "the manifest's hitting region");
+    assert_eq!(
+        f.build.ball_box,
+        hitting_box(),
+        "the manifest's hitting region"
+    );
     let targets = d.join("targets.json");
     let balls: Vec<String> = held_out(3)
         .iter()
-        .map(|p| format!("{{\"ball\": {{\"position\": [{}, {}, {}], \"radius\": 0.01}}}}", p[0], p[1], p[2]))
+        .map(|p| {
+            format!(
+                "{{\"ball\": {{\"position\": [{}, {}, {}], \"radius\": 0.01}}}}",
+                p[0], p[1], p[2]
+            )
+        })
         .collect();
     std::fs::write(&targets, format!("[{}]", balls.join(","))).unwrap();
     let out = common::bin()
@@ -368,9 +399,13 @@ fn cli_builds_merges_and_answers_with_the_map() {
     );
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("result.json")).unwrap()).unwrap();
-    let results = v["results"].as_array().or(v.as_array()).cloned().unwrap_or_else(|| vec![v.clone()]);
+    let results = v["results"]
+        .as_array()
+        .or(v.as_array())
+        .cloned()
+        .unwrap_or_else(|| vec![v.clone()]);
     assert_eq!(results.len(), 3, "{v}");
-    for k in 0..3 {
+    for k in 1..=3 {
         assert!(d.join(format!("best-{k}.csv")).exists());
     }
     // An explicit arm that is not the map's: exit 1, naming --arm.
@@ -418,5 +453,10 @@ fn cli_builds_merges_and_answers_with_the_map() {
         .arg("--quiet")
         .output()
         .unwrap();
-    assert_ne!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_ne!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }

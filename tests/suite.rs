@@ -5,11 +5,11 @@
 //! and time. Run one file's tests with `cargo test --release --test suite NAME::`.
 //! `tests/fuzz.rs` stays a binary of its own, so CI can give it its own time limit.
 
-mod common;
 mod cli_backend;
 mod cli_core;
 mod cli_situation;
 mod cli_sweep;
+mod common;
 mod degenerate;
 mod demos_tasks;
 mod engine;

@@ -16,8 +16,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use rayon::prelude::*;
 
 use super::file::{
-    ArmSource, BuildSpec, InterpolantKind, MapBall, MapFile, MapSituation, Shard, MAP_FORMAT_VERSION,
-    MAP_KIND,
+    ArmSource, BuildSpec, InterpolantKind, MapBall, MapFile, MapSituation, Shard,
+    MAP_FORMAT_VERSION, MAP_KIND,
 };
 use crate::arm::Arm;
 use crate::engine::cpu::CpuEngine;

@@ -84,7 +84,10 @@ impl StyleMap {
         let arm = Arm::from_urdf_str(&a.urdf, Some(&a.base), Some(&a.tip))?;
         if arm.dof() != file.model.dofs() {
             return Err(Error::Dimension {
-                what: format!("{}: arm joints (must equal the model's DoFs)", path.display()),
+                what: format!(
+                    "{}: arm joints (must equal the model's DoFs)",
+                    path.display()
+                ),
                 expected: file.model.dofs(),
                 got: arm.dof(),
             });

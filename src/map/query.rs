@@ -7,8 +7,10 @@
 //!    the query, [`crate::rollout::affine`]): Gauss-Newton on the miss
 //!    ([`crate::sweep::polish::polish_ball`]), then the most natural hit
 //!    ([`crate::sweep::natural_hit::most_natural_hit`]: `min |u|` s.t. `miss <= 0.9 r`,
-//!    limits, velocity), exactly the sweep's polish.
-//! 3. **Confirm** on the f64 reference path ([`crate::measure::reference`]) in the order
+//!    limits, velocity), exactly the sweep's polish, on the samples within
+//!    [`QueryOptions::polish_window`] of the start's closest sample.
+//! 3. **Confirm** on the f64 reference path ([`crate::measure::reference`]), start by start
+//!    (the interpolant first), each start's candidates in the order
 //!    of the polish's naturalness, feasible first, until one meets the target: stage
 //!    `map`.
 //! 4. Else a **local search** (stage `map-local`): the same polish from the
@@ -41,6 +43,12 @@ pub const STAGE_MAP: &str = "map";
 /// Stage name of an answer from the local search.
 pub const STAGE_LOCAL: &str = "map-local";
 
+/// Default [`QueryOptions::polish_window`], samples either side of the start's closest
+/// sample (0.1 s at the swing set's 2.5 ms step): the polish moves the hit in time by
+/// far less, and a miss measured on fewer samples is never smaller than on all of them,
+/// so a hit found there is a hit (the f64 confirmation measures the whole window).
+pub const POLISH_WINDOW: usize = 40;
+
 /// Settings of a query.
 #[derive(Debug, Clone, PartialEq)]
 pub struct QueryOptions {
@@ -54,6 +62,9 @@ pub struct QueryOptions {
     pub local_samples: usize,
     /// Half-width of the local box, in region widths.
     pub local_width: f64,
+    /// Half-width, in samples, of the time window the polish searches around each
+    /// start's closest sample (`None`: the ball's whole window).
+    pub polish_window: Option<usize>,
     /// Gauss-Newton settings.
     pub gauss_newton: GaussNewtonOptions,
     /// Most-natural-hit settings.
@@ -65,9 +76,10 @@ impl Default for QueryOptions {
         QueryOptions {
             nearest: 2,
             local: true,
-            local_nearest: 12,
-            local_samples: 32,
+            local_nearest: 8,
+            local_samples: 16,
             local_width: 0.15,
+            polish_window: Some(POLISH_WINDOW),
             gauss_newton: GaussNewtonOptions::default(),
             hit: HitOptions::default(),
         }
@@ -91,6 +103,12 @@ fn window(b: &Ball, setup: &RolloutSetup) -> (usize, usize) {
         }
     }
 }
+
+/// The affine positions (and velocities, for a velocity constraint) of a query's setup.
+type Forms<'a> = (
+    Cow<'a, rollout::AffineRollout>,
+    Option<rollout::AffineRollout>,
+);
 
 /// A polished candidate: its style and the polish's naturalness (`INFINITY`: infeasible).
 struct Polished {
@@ -118,34 +136,28 @@ impl StyleMap {
         &self,
         ball: &Ball,
         setup: &RolloutSetup,
+        forms: &Forms<'_>,
         starts: &[Vec<f64>],
         opts: &QueryOptions,
     ) -> Result<(Vec<Polished>, usize)> {
-        let aff: Cow<'_, rollout::AffineRollout> = if setup == self.setup() {
-            Cow::Borrowed(&self.affine)
-        } else {
-            Cow::Owned(rollout::affine(
-                self.fitted_model(),
-                &setup.y0,
-                &setup.goal,
-                setup.tau,
-                setup.dt,
-                setup.steps,
-            )?)
-        };
-        let vel = match ball.hit_velocity {
-            Some(_) => Some(natural_hit::affine_velocities(self.fitted_model(), setup)?),
-            None => None,
-        };
+        let (aff, vel) = (forms.0.as_ref(), forms.1.as_ref());
         let win = window(ball, setup);
         let mut out = Vec::new();
         let mut evaluations = 0;
         if win.0 > win.1 {
             return Ok((out, 0));
         }
+        let mut q = vec![0.0; aff.dofs];
         for s in starts {
+            let win = match opts.polish_window {
+                Some(w) => {
+                    let k = closest_sample(aff, self.arm(), ball.position, win, s, &mut q);
+                    (k.saturating_sub(w).max(win.0), (k + w).min(win.1))
+                }
+                None => win,
+            };
             let gn = polish_ball(
-                &aff,
+                aff,
                 self.arm(),
                 ball.position,
                 win,
@@ -158,20 +170,24 @@ impl StyleMap {
                 continue;
             }
             let hp = HitProblem {
-                positions: &aff,
-                velocities: vel.as_ref(),
+                positions: aff,
+                velocities: vel,
                 arm: self.arm(),
                 ball,
                 window: win,
                 stats: self.stats(),
             };
-            let nat = natural_hit::most_natural_hit(&hp, &gn.x, &opts.hit)?;
-            evaluations += nat.evaluations;
-            if nat.feasible {
-                out.push(Polished {
-                    style: nat.style,
-                    key: nat.naturalness,
-                });
+            // The most natural hit from the warm start itself (its restoration phase
+            // moves the least, in whitened units, to a hit) and from the Gauss-Newton hit.
+            for from in [s.as_slice(), gn.x.as_slice()] {
+                let nat = natural_hit::most_natural_hit(&hp, from, &opts.hit)?;
+                evaluations += nat.evaluations;
+                if nat.feasible {
+                    out.push(Polished {
+                        style: nat.style,
+                        key: nat.naturalness,
+                    });
+                }
             }
             out.push(Polished {
                 style: gn.x,
@@ -202,6 +218,23 @@ impl StyleMap {
         };
         let (model, arm, stats) = (self.fitted_model(), self.arm(), self.stats());
         let reason = sweep::unreachable_reason(arm, target, setup);
+        let aff: Cow<'_, rollout::AffineRollout> = if setup == self.setup() {
+            Cow::Borrowed(&self.affine)
+        } else {
+            Cow::Owned(rollout::affine(
+                model,
+                &setup.y0,
+                &setup.goal,
+                setup.tau,
+                setup.dt,
+                setup.steps,
+            )?)
+        };
+        let vel = match ball.hit_velocity {
+            Some(_) => Some(natural_hit::affine_velocities(model, setup)?),
+            None => None,
+        };
+        let forms: Forms<'_> = (aff, vel);
         let mut stages = Vec::new();
         let mut starts: Vec<Vec<f64>> = Vec::new();
         let warm = self.warm_start(ball.position);
@@ -211,16 +244,22 @@ impl StyleMap {
         let mut near = Vec::new();
         self.interp.nearest(ball.position, opts.nearest, &mut near);
         starts.extend(near.iter().map(|&(_, i)| self.interp.style(i).to_vec()));
-        // Stage "map": confirm in order, stop at the first that meets the target.
+        // Stage "map": start by start (the interpolant first), polish and confirm,
+        // stop at the first that meets the target.
         let t = Instant::now();
-        let (cands, evals) = self.polish_all(ball, setup, &starts, opts)?;
         let mut measured: Vec<(StyleReport, Option<Motion>)> = Vec::new();
-        for c in cands {
-            let (m, motion) = measure::reference(model, arm, target, setup, stats, &c.style);
-            let met = m.met;
-            measured.push((report(c.style, m, STAGE_MAP), motion));
-            if met {
-                break;
+        let mut evals = 0;
+        'starts: for st in &starts {
+            let (cands, e) =
+                self.polish_all(ball, setup, &forms, std::slice::from_ref(st), opts)?;
+            evals += e;
+            for c in cands {
+                let (m, motion) = measure::reference(model, arm, target, setup, stats, &c.style);
+                let met = m.met;
+                measured.push((report(c.style, m, STAGE_MAP), motion));
+                if met {
+                    break 'starts;
+                }
             }
         }
         sort_ranked(target, &mut measured);
@@ -250,7 +289,7 @@ impl StyleMap {
                         .collect(),
                 );
             }
-            let (cands, evals) = self.polish_all(ball, setup, &local, opts)?;
+            let (cands, evals) = self.polish_all(ball, setup, &forms, &local, opts)?;
             for c in cands {
                 let (m, motion) = measure::reference(model, arm, target, setup, stats, &c.style);
                 measured.push((report(c.style, m, STAGE_LOCAL), motion));
@@ -359,6 +398,31 @@ impl StyleMap {
         }
         Ok(full)
     }
+}
+
+/// The sample in `[k0, k1]` where the tip of style `s` comes closest to `c`.
+fn closest_sample(
+    aff: &rollout::AffineRollout,
+    arm: &crate::arm::Arm,
+    c: [f64; 3],
+    (k0, k1): (usize, usize),
+    s: &[f64],
+    q: &mut [f64],
+) -> usize {
+    let (dn, jn) = (aff.dofs, aff.styles);
+    let mut best = (f64::INFINITY, k0);
+    for k in k0..=k1.min(aff.steps) {
+        for (d, qd) in q.iter_mut().enumerate() {
+            let g = &aff.gain[(k * dn + d) * jn..(k * dn + d + 1) * jn];
+            *qd = aff.base[k * dn + d] + g.iter().zip(s).map(|(a, b)| a * b).sum::<f64>();
+        }
+        let p = arm.fk(q).tip;
+        let d2 = (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2);
+        if d2 < best.0 {
+            best = (d2, k);
+        }
+    }
+    best.1
 }
 
 fn report(style: Vec<f64>, measures: Measures, stage: &str) -> StyleReport {

@@ -15,15 +15,14 @@ pub fn merge(parts: Vec<MapFile>) -> Result<MapFile> {
     let Some(first) = parts.first() else {
         return Err(Error::invalid("map merge", "no parts given"));
     };
-    let count = match first.shard {
-        Some(s) => s.count,
-        None => {
-            return Err(Error::invalid(
+    let count =
+        match first.shard {
+            Some(s) => s.count,
+            None => return Err(Error::invalid(
                 "map merge",
                 "part 1 is a whole map (no shard key); merge the files written with --shard K/N",
-            ))
-        }
-    };
+            )),
+        };
     if parts.len() != count as usize {
         return Err(Error::invalid(
             "map merge",

@@ -15,7 +15,9 @@ use std::time::Instant;
 use sdmp::arm::{Arm, BUILTIN_URDF};
 use sdmp::io;
 use sdmp::learn::{self, LearnConfig};
-use sdmp::map::{self, ArmSource, BallBox, BuildInput, BuildSpec, InterpolantKind, QueryOptions, StyleMap};
+use sdmp::map::{
+    self, ArmSource, BallBox, BuildInput, BuildSpec, InterpolantKind, QueryOptions, StyleMap,
+};
 use sdmp::sweep::lowdisc::Sobol;
 use sdmp::sweep::situation::Situation;
 use sdmp::task::{Ball, Target};

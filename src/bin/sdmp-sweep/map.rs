@@ -57,7 +57,11 @@ pub struct Args {
     #[command(flatten)]
     pub situation: SituationArgs,
     /// Ball box, m: xmin,ymin,zmin,xmax,ymax,zmax (default: the manifest's hitting region).
-    #[arg(long = "box", value_name = "X0,Y0,Z0,X1,Y1,Z1", allow_hyphen_values = true)]
+    #[arg(
+        long = "box",
+        value_name = "X0,Y0,Z0,X1,Y1,Z1",
+        allow_hyphen_values = true
+    )]
     pub ball_box: Option<String>,
     /// Balls in the map (a scrambled Sobol set in the box).
     #[arg(long, value_name = "N", default_value_t = 256)]
@@ -140,7 +144,11 @@ fn manifest_box(dir: &Path) -> Result<Option<BallBox>> {
     let balls: Vec<[f64; 3]> = v
         .get("demos")
         .and_then(|d| d.as_array())
-        .map(|d| d.iter().filter_map(|e| e.get("ball").and_then(triple)).collect())
+        .map(|d| {
+            d.iter()
+                .filter_map(|e| e.get("ball").and_then(triple))
+                .collect()
+        })
         .unwrap_or_default();
     if balls.len() < 2 {
         return Ok(None);
@@ -179,7 +187,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
             if v.len() != 6 {
                 return Err(Error::invalid(
                     "--box",
-                    format!("expected 6 numbers xmin,ymin,zmin,xmax,ymax,zmax, got {}", v.len()),
+                    format!(
+                        "expected 6 numbers xmin,ymin,zmin,xmax,ymax,zmax, got {}",
+                        v.len()
+                    ),
                 ));
             }
             let b = BallBox {
@@ -190,18 +201,19 @@ pub fn run(args: Args) -> Result<ExitCode> {
             Ok(b)
         })
         .transpose()?;
-    let (model, model_label, dir): (Model, String, Option<PathBuf>) = match (&args.model, &args.demos) {
-        (Some(p), _) => (Model::load(p)?, p.display().to_string(), None),
-        (None, d) => {
-            let dir = match d {
-                Some(d) => d.clone(),
-                None => crate::sweep::builtin_demos("swing")?,
-            };
-            let demos = io::demos::load(&dir)?;
-            let model = learn::learn(&demos, &LearnConfig::default())?.0;
-            (model, format!("learned from {}", dir.display()), Some(dir))
-        }
-    };
+    let (model, model_label, dir): (Model, String, Option<PathBuf>) =
+        match (&args.model, &args.demos) {
+            (Some(p), _) => (Model::load(p)?, p.display().to_string(), None),
+            (None, d) => {
+                let dir = match d {
+                    Some(d) => d.clone(),
+                    None => crate::sweep::builtin_demos("swing")?,
+                };
+                let demos = io::demos::load(&dir)?;
+                let model = learn::learn(&demos, &LearnConfig::default())?.0;
+                (model, format!("learned from {}", dir.display()), Some(dir))
+            }
+        };
     let ball_box = match explicit_box {
         Some(b) => b,
         None => {

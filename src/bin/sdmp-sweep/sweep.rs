@@ -199,7 +199,11 @@ pub fn run(args: Args) -> Result<ExitCode> {
         }
     }
     let style_map = match &args.map {
-        Some(p) => Some(crate::map::load_for_sweep(p, args.model.as_deref(), &args.arm)?),
+        Some(p) => Some(crate::map::load_for_sweep(
+            p,
+            args.model.as_deref(),
+            &args.arm,
+        )?),
         None => None,
     };
     let (arm, arm_label): (Arm, String) = match &style_map {
@@ -332,7 +336,15 @@ pub fn run(args: Args) -> Result<ExitCode> {
                         .as_mut()
                         .ok_or_else(|| Error::invalid("--backend", "no engine"))?;
                     let fitted = &src.fit.fitted;
-                    sweep::sweep(e.as_mut(), fitted, &arm, target, &setup, &cfg, &mut on_progress)
+                    sweep::sweep(
+                        e.as_mut(),
+                        fitted,
+                        &arm,
+                        target,
+                        &setup,
+                        &cfg,
+                        &mut on_progress,
+                    )
                 }
             };
             bar.finish_and_clear();
