@@ -2,7 +2,9 @@
 //!
 //! 1. **Warm starts**: the interpolant at the ball's centre ([`super::interp`]) and the
 //!    styles of the [`QueryOptions::nearest`] nearest hit balls, unblended.
-//! 2. **Polish** each on the exact affine form of the query's own situation (its `y0`,
+//! 2. **Polish** each (first the most natural hit from the start itself, whose
+//!    restoration phase moves the least to a hit; only when that is not confirmed, the
+//!    sweep's Gauss-Newton hit and the most natural hit from there) on the exact affine form of the query's own situation (its `y0`,
 //!    `g`, `tau`: the map's cached form when the situation is the map's, else built for
 //!    the query, [`crate::rollout::affine`]): Gauss-Newton on the miss
 //!    ([`crate::sweep::polish::polish_ball`]), then the most natural hit
@@ -110,6 +112,17 @@ type Forms<'a> = (
     Option<rollout::AffineRollout>,
 );
 
+/// Which polish a start gets.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum How {
+    /// The most natural hit from the start.
+    Start,
+    /// Gauss-Newton, then the most natural hit from its hit.
+    GaussNewton,
+    /// Both.
+    Both,
+}
+
 /// A polished candidate: its style and the polish's naturalness (`INFINITY`: infeasible).
 struct Polished {
     style: Vec<f64>,
@@ -139,6 +152,7 @@ impl StyleMap {
         forms: &Forms<'_>,
         starts: &[Vec<f64>],
         opts: &QueryOptions,
+        how: How,
     ) -> Result<(Vec<Polished>, usize)> {
         let (aff, vel) = (forms.0.as_ref(), forms.1.as_ref());
         let win = window(ball, setup);
@@ -156,6 +170,34 @@ impl StyleMap {
                 }
                 None => win,
             };
+            let hp = HitProblem {
+                positions: aff,
+                velocities: vel,
+                arm: self.arm(),
+                ball,
+                window: win,
+                stats: self.stats(),
+            };
+            let mut natural = |from: &[f64], out: &mut Vec<Polished>| -> Result<()> {
+                let nat = natural_hit::most_natural_hit(&hp, from, &opts.hit)?;
+                evaluations += nat.evaluations;
+                if nat.feasible {
+                    out.push(Polished {
+                        style: nat.style,
+                        key: nat.naturalness,
+                    });
+                }
+                Ok(())
+            };
+            // The most natural hit from the start itself: its restoration phase moves
+            // the least, in whitened units, to a hit.
+            if how != How::GaussNewton {
+                natural(s, &mut out)?;
+            }
+            if how == How::Start {
+                continue;
+            }
+            // From the Gauss-Newton hit (the sweep's polish).
             let gn = polish_ball(
                 aff,
                 self.arm(),
@@ -165,34 +207,14 @@ impl StyleMap {
                 self.stats(),
                 &opts.gauss_newton,
             )?;
+            if gn.x.iter().all(|v| v.is_finite()) {
+                natural(&gn.x, &mut out)?;
+                out.push(Polished {
+                    style: gn.x,
+                    key: f64::INFINITY,
+                });
+            }
             evaluations += gn.evaluations;
-            if !gn.x.iter().all(|v| v.is_finite()) {
-                continue;
-            }
-            let hp = HitProblem {
-                positions: aff,
-                velocities: vel,
-                arm: self.arm(),
-                ball,
-                window: win,
-                stats: self.stats(),
-            };
-            // The most natural hit from the warm start itself (its restoration phase
-            // moves the least, in whitened units, to a hit) and from the Gauss-Newton hit.
-            for from in [s.as_slice(), gn.x.as_slice()] {
-                let nat = natural_hit::most_natural_hit(&hp, from, &opts.hit)?;
-                evaluations += nat.evaluations;
-                if nat.feasible {
-                    out.push(Polished {
-                        style: nat.style,
-                        key: nat.naturalness,
-                    });
-                }
-            }
-            out.push(Polished {
-                style: gn.x,
-                key: f64::INFINITY,
-            });
         }
         out.sort_by(|a, b| a.key.total_cmp(&b.key));
         Ok((out, evaluations))
@@ -250,15 +272,18 @@ impl StyleMap {
         let mut measured: Vec<(StyleReport, Option<Motion>)> = Vec::new();
         let mut evals = 0;
         'starts: for st in &starts {
-            let (cands, e) =
-                self.polish_all(ball, setup, &forms, std::slice::from_ref(st), opts)?;
-            evals += e;
-            for c in cands {
-                let (m, motion) = measure::reference(model, arm, target, setup, stats, &c.style);
-                let met = m.met;
-                measured.push((report(c.style, m, STAGE_MAP), motion));
-                if met {
-                    break 'starts;
+            for how in [How::Start, How::GaussNewton] {
+                let (cands, e) =
+                    self.polish_all(ball, setup, &forms, std::slice::from_ref(st), opts, how)?;
+                evals += e;
+                for c in cands {
+                    let (m, motion) =
+                        measure::reference(model, arm, target, setup, stats, &c.style);
+                    let met = m.met;
+                    measured.push((report(c.style, m, STAGE_MAP), motion));
+                    if met {
+                        break 'starts;
+                    }
                 }
             }
         }
@@ -289,7 +314,7 @@ impl StyleMap {
                         .collect(),
                 );
             }
-            let (cands, evals) = self.polish_all(ball, setup, &forms, &local, opts)?;
+            let (cands, evals) = self.polish_all(ball, setup, &forms, &local, opts, How::Both)?;
             for c in cands {
                 let (m, motion) = measure::reference(model, arm, target, setup, stats, &c.style);
                 measured.push((report(c.style, m, STAGE_LOCAL), motion));

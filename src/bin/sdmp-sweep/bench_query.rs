@@ -93,27 +93,50 @@ pub fn run(map_path: Option<&Path>, json: Option<&Path>) -> Result<ExitCode> {
     let opts = QueryOptions::default();
     let setup = m.setup().clone();
     let (mut times, mut met, mut stages) = (Vec::new(), 0usize, std::collections::BTreeMap::new());
+    let (mut map_times, mut nat) = (Vec::new(), Vec::new());
     pool.install(|| -> Result<()> {
         m.query(&targets[0], &setup, &opts)?;
         for t in &targets {
             let t0 = Instant::now();
             let r = m.query(t, &setup, &opts)?;
-            times.push(t0.elapsed().as_secs_f64());
+            let dt = t0.elapsed().as_secs_f64();
+            times.push(dt);
             met += r.met as usize;
+            if r.met {
+                nat.push(r.best.measures.naturalness);
+            }
+            if r.best.stage == map::query::STAGE_MAP {
+                map_times.push(dt);
+            }
             *stages.entry(r.best.stage.clone()).or_insert(0usize) += 1;
         }
         Ok(())
     })?;
-    let mut sorted = times.clone();
-    sorted.sort_by(f64::total_cmp);
-    let q = |p: f64| sorted[((sorted.len() - 1) as f64 * p).round() as usize];
-    let (p50, p99, max) = (q(0.5), q(0.99), q(1.0));
+    let quantile = |v: &[f64], p: f64| {
+        let mut s = v.to_vec();
+        s.sort_by(f64::total_cmp);
+        s.get(((s.len().max(1) - 1) as f64 * p).round() as usize)
+            .copied()
+            .unwrap_or(f64::NAN)
+    };
+    let (p50, p99, max) = (
+        quantile(&times, 0.5),
+        quantile(&times, 0.99),
+        quantile(&times, 1.0),
+    );
     println!(
         "query: {QUERIES} held-out balls, one core: p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms, mean {:.3} ms; met {met}/{QUERIES}; answered by {stages:?}",
         p50 * 1e3,
         p99 * 1e3,
         max * 1e3,
         times.iter().sum::<f64>() / times.len() as f64 * 1e3
+    );
+    println!(
+        "  the {} answered by stage map: p50 {:.3} ms, p99 {:.3} ms; median naturalness of the met answers {:.3}",
+        map_times.len(),
+        quantile(&map_times, 0.5) * 1e3,
+        quantile(&map_times, 0.99) * 1e3,
+        quantile(&nat, 0.5)
     );
     if let Some(j) = json {
         let v = serde_json::json!({
