@@ -168,6 +168,13 @@ fn fuzz_target() {
 }
 
 #[test]
+fn fuzz_map() {
+    fuzz("map", "json", |p, _| {
+        sdmp::map::StyleMap::load(p).map(|_| ())
+    });
+}
+
+#[test]
 fn fuzz_urdf() {
     fuzz("urdf", "urdf", |_, bytes| {
         let text = String::from_utf8_lossy(bytes);

@@ -23,6 +23,7 @@
 //!   are distinct, below `points`, and belong to the shard (`index % count == shard`).
 //! * `style: null` (with `naturalness: null`) records "no hit": the full sweep found no
 //!   style that meets that ball.
+//! * `situation.duration / situation.dt <= MAX_STEPS`.
 //! * The model is validated by the model reader, the arm is rebuilt from its URDF text.
 //!   `situation` is in the model's own DoF order.
 //! * `shard` is absent in a whole map; a part written with `--shard K/N` carries it, and
@@ -35,6 +36,9 @@ use crate::{Error, Result};
 
 /// Map file format version.
 pub const MAP_FORMAT_VERSION: u32 = 1;
+/// Most steps (`duration / dt`) of a map's situation (a bound on the memory of its
+/// affine form).
+pub const MAX_STEPS: usize = 100_000;
 /// The `kind` key's value.
 pub const MAP_KIND: &str = "sdmp-style-map";
 
@@ -298,6 +302,16 @@ impl MapFile {
                     format!("must be a finite number > 0, got {v}"),
                 ));
             }
+        }
+        if s.duration / s.dt > MAX_STEPS as f64 {
+            return Err(Error::parse(
+                path,
+                Some("field \"situation.duration\"".into()),
+                format!(
+                    "{} s at dt {} s is more than {MAX_STEPS} steps",
+                    s.duration, s.dt
+                ),
+            ));
         }
         self.build
             .ball_box

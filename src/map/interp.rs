@@ -18,13 +18,16 @@
 //!
 //! Both answer only a *warm start*: the query ([`super::query`]) polishes it on the exact
 //! affine form, so the interpolant has to land in the right basin, not on the answer.
-//! Which is better was measured on held-out balls (`tests/map.rs`,
-//! `interpolants_on_held_out_balls`, BENCHMARKS.md "Style map"): **kNN is the default**.
-//! The most natural hit is not a smooth function of the ball everywhere: where the most
-//! natural branch changes (a ball reachable by two distinct swings) the styles jump, and
-//! RBF, being global, blends the two branches into a style between them that belongs to
-//! neither, and rings near the jump; kNN's weights are local, so a blend mixes only
-//! neighbours, and the query also tries the nearest ball's own style unblended.
+//! Which is better was measured on 200 held-out balls (a 256-ball map of the built-in
+//! swing set over its manifest's hitting region; `sdmp-sweep bench --workload query`,
+//! BENCHMARKS.md "Style map"): the two are a tie on what matters, the same 187/200 met
+//! with the same answering stage and latency (p50 1.83 vs 1.82 ms), median naturalness
+//! 1.288 (kNN) vs 1.298 (RBF). **kNN is the default**: it is as good, needs no solve at
+//! load, and is local. The most natural hit is not a smooth function of the ball
+//! everywhere (where the most natural branch changes the styles jump); RBF, being
+//! global, blends branches and rings near a jump, kNN mixes only neighbours, and the
+//! query also tries the nearest balls' own styles unblended, which is why the choice
+//! matters little once the polish runs.
 
 // Index loops over the style components and the 3 axes read like the equations.
 #![allow(clippy::needless_range_loop)]
