@@ -70,6 +70,8 @@ impl From<&RolloutSetup> for SetupReport {
 /// the default settings; the arm is `arm_file` (chain `base -> tip`), else the built-in arm.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Inputs {
+    /// The style map (`--map`): it holds the model and the arm.
+    pub map_file: Option<String>,
     /// The model file (`--model`).
     pub model_file: Option<String>,
     /// The demonstrations the model was learned from (`--demos` or a built-in set).

@@ -9,11 +9,13 @@
 //! 101: input errors are typed errors, not panics.
 
 mod bench;
+mod bench_query;
 mod bench_validate;
 mod common;
 mod eval;
 mod learn;
 mod limits;
+mod map;
 mod output;
 mod rollout;
 mod style;
@@ -58,6 +60,8 @@ enum Command {
     Sweep(sweep::Args),
     /// Write a self-contained 3-D page (HTML) of a sweep's result.
     View(view::Args),
+    /// Build a style map (ball position -> most natural hitting style) offline, or merge its shards.
+    Map(map::Args),
 }
 
 fn main() -> ExitCode {
@@ -78,6 +82,7 @@ fn main() -> ExitCode {
         Some(Command::Bench(a)) => bench::run(a),
         Some(Command::Sweep(a)) => sweep::run(a),
         Some(Command::View(a)) => view::run(a),
+        Some(Command::Map(a)) => map::run(a),
         None => sweep::run(cli.sweep),
     };
     match result {

@@ -19,6 +19,7 @@ use sdmp::engine::RolloutSetup;
 use sdmp::io;
 use sdmp::io::view::ViewTarget;
 use sdmp::learn::{self, LearnConfig};
+use sdmp::map::{MapFile, StyleMap};
 use sdmp::measure::{self, Motion};
 use sdmp::model::Model;
 use sdmp::rollout::Trajectory;
@@ -169,7 +170,8 @@ fn numbers(v: &Value, what: &str) -> Result<Vec<f64>> {
         })
 }
 
-/// Where the model comes from: `(is_file, path)`.
+/// Where the model comes from: `(is_file, path)`; a style map counts as a model file
+/// (see [`load_model`]).
 fn model_source(entry: &Value, over: &Overrides) -> Result<(bool, PathBuf)> {
     if let Some(p) = &over.model {
         return Ok((true, p.clone()));
@@ -178,6 +180,9 @@ fn model_source(entry: &Value, over: &Overrides) -> Result<(bool, PathBuf)> {
         return Ok((false, p.clone()));
     }
     let inputs = &entry["inputs"];
+    if let Some(p) = strings(&inputs["map_file"]) {
+        return existing_map(&p, over).map(|p| (true, p));
+    }
     let (is_file, p) = match (strings(&inputs["model_file"]), strings(&inputs["demos"])) {
         (Some(p), _) => (true, p),
         (None, Some(p)) => (false, p),
@@ -232,6 +237,10 @@ fn arm_of(entry: &Value, over: &Overrides) -> Result<(Arm, String)> {
             ))
         };
     }
+    if let Some(p) = strings(&inputs["map_file"]) {
+        let m = StyleMap::load(existing_map(&p, over)?)?;
+        return Ok((m.arm().clone(), m.file().arm.label.clone()));
+    }
     match strings(&inputs["arm_file"]) {
         None => ArmArgs::default().load_or_builtin(),
         Some(p) => {
@@ -254,8 +263,27 @@ fn arm_of(entry: &Value, over: &Overrides) -> Result<(Arm, String)> {
     }
 }
 
+/// The style map a result records (`--map`), if it is still there.
+fn existing_map(p: &str, over: &Overrides) -> Result<PathBuf> {
+    let path = PathBuf::from(p);
+    if path.exists() {
+        Ok(path)
+    } else {
+        Err(Error::invalid(
+            "view",
+            format!(
+                "the style map {p} that {} records is gone; give `sdmp-sweep view {} --model FILE --arm URDF`",
+                over.result, over.result
+            ),
+        ))
+    }
+}
+
+/// The model of a model file, of a style map (which embeds it), or learned from demos.
 fn load_model(is_file: bool, path: &Path) -> Result<Model> {
-    if is_file {
+    if is_file && MapFile::load(path).is_ok() {
+        Ok(StyleMap::load(path)?.model().clone())
+    } else if is_file {
         Model::load(path)
     } else {
         let demos = io::demos::load(path)?;
