@@ -34,31 +34,7 @@ use crate::IntoPy;
 /// Label of a dict target in error messages (the place of a file name).
 const DICT_LABEL: &str = "<target dict>";
 
-/// A model fitted to an arm's joints (the CLI's `Fitted`, `src/bin/sdmp-sweep/common.rs`).
-struct Fitted {
-    fitted: sdmp::model::Model,
-    order: Option<Vec<usize>>,
-}
-
-impl Fitted {
-    fn new(model: &sdmp::model::Model, arm: &sdmp::arm::Arm) -> Result<Fitted> {
-        let order = arm.joint_order(&model.dof_names)?;
-        let fitted = match &order {
-            Some(o) => model.with_dof_order(o)?,
-            None => model.clone(),
-        };
-        Ok(Fitted { fitted, order })
-    }
-
-    fn setup(&self, situation: &Situation) -> RolloutSetup {
-        let mut s = situation.setup();
-        if let Some(o) = &self.order {
-            s.y0 = o.iter().map(|&i| s.y0[i]).collect();
-            s.goal = o.iter().map(|&i| s.goal[i]).collect();
-        }
-        s
-    }
-}
+use sdmp::sweep::Fitted;
 
 /// The target entries of a dict (or list of dicts), a `str`/`PathLike` path, or JSON text
 /// passed as a path that does not exist is still a path: OSError.

@@ -76,12 +76,8 @@ pub fn build(input: &BuildInput<'_>, progress: &(dyn Fn(usize, usize) + Sync)) -
             format!("must be a finite number > 0 (m), got {}", spec.radius),
         ));
     }
-    let order = input.arm.joint_order(&input.model.dof_names)?;
-    let fitted = match &order {
-        Some(o) => input.model.with_dof_order(o)?,
-        None => input.model.clone(),
-    };
-    let setup = super::fit_setup(&input.situation, order.as_deref());
+    let crate::sweep::Fitted { fitted, order } = crate::sweep::Fitted::new(input.model, input.arm)?;
+    let setup = crate::sweep::permute_setup(input.situation.setup(), order.as_deref());
     let cfg = SweepConfig {
         samples: spec.samples,
         rounds: spec.rounds,

@@ -43,6 +43,7 @@ use crate::model::Model;
 use crate::rollout::{self, AffineRollout};
 use crate::sweep::region::{Region, DEFAULT_GROWTH};
 use crate::sweep::situation::{Situation, SituationSources};
+use crate::sweep::{permute_setup, Fitted};
 use crate::task::Naturalness;
 use crate::{Error, Result};
 use interp::Interpolant;
@@ -92,12 +93,8 @@ impl StyleMap {
                 got: arm.dof(),
             });
         }
-        let order = arm.joint_order(&file.model.dof_names)?;
-        let fitted = match &order {
-            Some(o) => file.model.with_dof_order(o)?,
-            None => file.model.clone(),
-        };
-        let setup = fit_setup(&situation_of(&file), order.as_deref());
+        let Fitted { fitted, order } = Fitted::new(&file.model, &arm)?;
+        let setup = permute_setup(situation_of(&file).setup(), order.as_deref());
         let stats = Naturalness::from_styles(&fitted.styles)?;
         let flat: Vec<f64> = fitted.styles.iter().flatten().copied().collect();
         let region = Region::from_styles(&flat, fitted.n_styles(), DEFAULT_GROWTH)?;
@@ -155,7 +152,7 @@ impl StyleMap {
 
     /// A situation's setup (model DoF order) in the arm's joint order.
     pub fn setup_for(&self, situation: &Situation) -> RolloutSetup {
-        fit_setup(situation, self.order.as_deref())
+        permute_setup(situation.setup(), self.order.as_deref())
     }
 
     /// The style statistics of the demonstrations.
@@ -190,16 +187,6 @@ fn situation_of(file: &MapFile) -> Situation {
             duration: FROM_MAP.into(),
         },
     }
-}
-
-/// `situation.setup()` with start and goal permuted to the fitted DoF order.
-fn fit_setup(situation: &Situation, order: Option<&[usize]>) -> RolloutSetup {
-    let mut s = situation.setup();
-    if let Some(o) = order {
-        s.y0 = o.iter().map(|&i| s.y0[i]).collect();
-        s.goal = o.iter().map(|&i| s.goal[i]).collect();
-    }
-    s
 }
 
 /// Whether two arms are the same chain: the same joint names and limits, and the same

@@ -31,6 +31,7 @@
 pub mod cem;
 pub mod config;
 pub mod cover;
+pub mod fitted;
 pub mod lowdisc;
 pub mod natural;
 pub mod natural_hit;
@@ -51,6 +52,7 @@ pub use config::{
     default_setup, SweepConfig, DEFAULT_COVER_TOL, DEFAULT_MIN_SAMPLES, DEFAULT_SAMPLES,
     UNREACHABLE_SAMPLES,
 };
+pub use fitted::{permute_setup, Fitted};
 pub use reach::{reach_bound, unreachable_reason};
 pub use report::{Inputs, SetupReport, StageReport, StyleReport, SweepResult, FORMAT_VERSION};
 pub use scorer::Progress;

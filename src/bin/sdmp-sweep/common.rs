@@ -5,9 +5,7 @@
 use std::path::PathBuf;
 
 use sdmp::arm::Arm;
-use sdmp::engine::RolloutSetup;
-use sdmp::model::Model;
-use sdmp::sweep::situation::{Situation, SituationSpec};
+use sdmp::sweep::situation::SituationSpec;
 use sdmp::{Error, Result};
 
 /// The situation flags: where the motion starts and ends and how long it takes.
@@ -95,37 +93,7 @@ impl ArmArgs {
     }
 }
 
-/// A model fitted to an arm: `fitted` drives the arm's joints in their order; `order`
-/// (`None`: the identity) maps them back to the user's model (`fitted` DoF `a` is the
-/// user's DoF `order[a]`).
-pub struct Fitted {
-    /// The model with its DoFs in the arm's joint order.
-    pub fitted: Model,
-    /// See the type docs.
-    pub order: Option<Vec<usize>>,
-}
-
-impl Fitted {
-    /// Matches `model`'s DoF names to `arm`'s joints ([`Arm::joint_order`]).
-    pub fn new(model: &Model, arm: &Arm) -> Result<Fitted> {
-        let order = arm.joint_order(&model.dof_names)?;
-        let fitted = match &order {
-            Some(o) => model.with_dof_order(o)?,
-            None => model.clone(),
-        };
-        Ok(Fitted { fitted, order })
-    }
-
-    /// A situation's setup (user DoF order) in the fitted model's order.
-    pub fn setup(&self, situation: &Situation) -> RolloutSetup {
-        let mut s = situation.setup();
-        if let Some(o) = &self.order {
-            s.y0 = o.iter().map(|&i| s.y0[i]).collect();
-            s.goal = o.iter().map(|&i| s.goal[i]).collect();
-        }
-        s
-    }
-}
+pub use sdmp::sweep::Fitted;
 
 /// Which engine rolls the styles out.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
