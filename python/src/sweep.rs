@@ -21,7 +21,7 @@ use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
-use sdmp::engine::{self, BackendChoice, RolloutSetup};
+use sdmp::engine::{self, BackendChoice};
 use sdmp::io;
 use sdmp::sweep::situation::{Situation, SituationSpec};
 use sdmp::sweep::{self as sw, SetupReport, SweepConfig, SweepResult};
