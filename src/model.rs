@@ -138,8 +138,14 @@ impl Model {
     pub fn basis_forcing(&self, x: f64, out: &mut [f64]) {
         let n = self.n_kernels();
         let mut feat = vec![0.0; n];
-        self.kernels.features(x, &mut feat);
-        self.basis_from_features(&feat, out);
+        self.basis_forcing_with(x, &mut feat, out);
+    }
+
+    /// [`Model::basis_forcing`] with a caller's scratch of `N` features (no allocation:
+    /// for per-step use).
+    pub fn basis_forcing_with(&self, x: f64, feat: &mut [f64], out: &mut [f64]) {
+        self.kernels.features(x, feat);
+        self.basis_from_features(feat, out);
     }
 
     /// Like [`Model::basis_forcing`] with precomputed features `x psi_i / sum psi`.
@@ -154,8 +160,13 @@ impl Model {
     pub fn basis_forcing_dx(&self, x: f64, out: &mut [f64]) {
         let n = self.n_kernels();
         let mut feat = vec![0.0; n];
-        self.kernels.features_dx(x, &mut feat);
-        self.basis_from_features(&feat, out);
+        self.basis_forcing_dx_with(x, &mut feat, out);
+    }
+
+    /// [`Model::basis_forcing_dx`] with a caller's scratch of `N` features.
+    pub fn basis_forcing_dx_with(&self, x: f64, feat: &mut [f64], out: &mut [f64]) {
+        self.kernels.features_dx(x, feat);
+        self.basis_from_features(feat, out);
     }
 
     /// Start, goal, style, tau and duration of demonstration `k` (0-based).

@@ -313,14 +313,19 @@ pub fn rollout(model: &Model, spec: &RolloutSpec) -> Result<Trajectory> {
 
     let mut basis = vec![0.0; dn * jn];
     let mut dbasis = vec![0.0; dn * jn];
+    let mut feat = vec![0.0; model.n_kernels()];
     let mut s = vec![0.0; jn];
     let mut ds = vec![0.0; jn];
     // forcing and its time derivative at sample k
     let mut forcing = |k: usize, f: &mut [f64], df: &mut [f64]| {
         let t = k as f64 * spec.dt;
         let x = model.constants.phase(t, tau);
-        model.basis_forcing(x, &mut basis);
-        model.basis_forcing_dx(x, &mut dbasis);
+        model.basis_forcing_with(x, &mut feat, &mut basis);
+        // df/dt enters only the paper form's acceleration (the acceleration form's is
+        // f itself): skip its kernel pass there.
+        if !acceleration_form {
+            model.basis_forcing_dx_with(x, &mut feat, &mut dbasis);
+        }
         spec.style.at(t, &mut s, &mut ds);
         let xdot = -ax * x / tau;
         for d in 0..dn {

@@ -156,6 +156,8 @@ struct Eval {
     miss: f64,
     k: usize,
     tip: [f64; 3],
+    /// The limit margin when it is negative; when it is not, a value `>= 0` (a lower
+    /// bound of it): only its sign and its negative part are used.
     margin: f64,
     /// Velocity constraint values (with safety), empty without a constraint.
     g: Vec<f64>,
@@ -185,38 +187,64 @@ impl HitProblem<'_> {
         c.violations(measure::tip_velocity(self.arm, &q, &qd), c.safety())
     }
 
-    fn eval(&self, u: &[f64]) -> Eval {
+    /// The exact evaluation at whitened style `u`. `bounds` ([`LimitBounds`]) decides the
+    /// limit margin's sign in `O(D J)`; only when it cannot, every sample is computed.
+    fn eval(&self, u: &[f64], bounds: &LimitBounds) -> Eval {
         let s = self.stats.unwhiten(u);
         let a = self.positions;
-        let dn = a.dofs;
-        let mut q = vec![0.0; dn];
-        let c = self.ball.position;
-        let (k0, k1) = self.window;
-        let mut best = (f64::INFINITY, k0, [f64::NAN; 3]);
-        let mut margin = f64::INFINITY;
-        for k in 0..=a.steps {
-            self.q_at(a, k, &s, &mut q);
-            margin = margin.min(crate::arm::limit_margin(self.arm.limits(), &q));
-            if k < k0 || k > k1 {
-                continue;
-            }
-            let p = self.arm.fk(&q).tip;
-            let d2 = (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2);
-            if d2 < best.0 {
-                best = (d2, k, p);
-            }
+        let (dn, jn) = (a.dofs, a.styles);
+        // q = base + gain s, row by row over the flat `[k][d]` layout (as `q_at` does).
+        let rows = |k0: usize, k1: usize| -> Vec<f64> {
+            a.base[k0 * dn..(k1 + 1) * dn]
+                .iter()
+                .zip(a.gain[k0 * dn * jn..(k1 + 1) * dn * jn].chunks_exact(jn))
+                .map(|(b, g)| b + g.iter().zip(&s).map(|(x, y)| x * y).sum::<f64>())
+                .collect()
+        };
+        let mut margin = bounds.margin_lower_bound(&s, self.arm.limits());
+        // Far above round-off, so a bound that says "inside" is never wrong about the sign.
+        if !(margin > 1e-9) {
+            margin = rows(0, a.steps)
+                .chunks_exact(dn)
+                .map(|q| crate::arm::limit_margin(self.arm.limits(), q))
+                .fold(f64::INFINITY, f64::min);
         }
         if margin.is_nan() {
             margin = f64::NEG_INFINITY;
         }
-        let g = self.velocity_g(best.1, &s);
+        let (k0, k1) = self.window;
+        let qs = rows(k0, k1);
+        let (k, d2, tip) = closest_sample(
+            self.arm,
+            &self.lever_bounds(),
+            &qs,
+            k0,
+            self.ball.position,
+            self.window,
+        );
+        let g = self.velocity_g(k, &s);
         Eval {
-            miss: best.0.sqrt(),
-            k: best.1,
-            tip: best.2,
+            miss: d2.sqrt(),
+            k,
+            tip,
             margin,
             g,
         }
+    }
+
+    /// `R_i`, a bound of the tip's distance from joint `i`'s axis in any posture: the
+    /// sum of the link offsets `|F_m.trans|` from joint `i` to the tip (every joint of a
+    /// z-form chain is revolute), so `|d tip / d q_i| <= R_i` everywhere.
+    fn lever_bounds(&self) -> Vec<f64> {
+        let f = &self.arm.zchain().fixed;
+        let mut r = vec![0.0; f.len() - 1];
+        let mut acc = 0.0;
+        for i in (0..r.len()).rev() {
+            let t = f[i + 1].trans;
+            acc += (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+            r[i] = acc;
+        }
+        r
     }
 
     fn feasible(&self, e: &Eval, r_ok: f64) -> bool {
@@ -269,7 +297,8 @@ pub fn most_natural_hit(p: &HitProblem<'_>, start: &[f64], opts: &HitOptions) ->
 
     let u0 = p.stats.whiten(start);
     let mut u = u0.clone();
-    let mut cur = p.eval(&u);
+    let bounds = LimitBounds::new(a);
+    let mut cur = p.eval(&u, &bounds);
     let mut evaluations = 1;
     let mut best: Option<Vec<f64>> = p.feasible(&cur, r_ok).then(|| u.clone());
     let mut trust = opts.initial_trust;
@@ -328,9 +357,9 @@ pub fn most_natural_hit(p: &HitProblem<'_>, start: &[f64], opts: &HitOptions) ->
             let mut up = u.clone();
             for j in 0..jn {
                 up[j] = u[j] + h;
-                let gp = p.eval(&up).g;
+                let gp = p.eval(&up, &bounds).g;
                 up[j] = u[j] - h;
-                let gm = p.eval(&up).g;
+                let gm = p.eval(&up, &bounds).g;
                 up[j] = u[j];
                 evaluations += 2;
                 for (i, gr) in grads.iter_mut().enumerate() {
@@ -374,7 +403,7 @@ pub fn most_natural_hit(p: &HitProblem<'_>, start: &[f64], opts: &HitOptions) ->
         let mut alpha = 1.0;
         for _ in 0..=opts.backtracks {
             let ut: Vec<f64> = u.iter().zip(&d).map(|(x, y)| x + alpha * y).collect();
-            let e = p.eval(&ut);
+            let e = p.eval(&ut, &bounds);
             evaluations += 1;
             let ok = p.feasible(&e, r_ok);
             let better = if cur_ok {
@@ -419,6 +448,129 @@ pub fn most_natural_hit(p: &HitProblem<'_>, start: &[f64], opts: &HitOptions) ->
     })
 }
 
+/// Per-DoF extremes of the affine positions over all samples, for a bound of the limit
+/// margin: `min_k q_kd(s) >= min_k base_kd + sum_j s_j (s_j >= 0 ? min_k gain_kdj :
+/// max_k gain_kdj)`, and likewise from above.
+struct LimitBounds {
+    /// `[d]`: `(min_k base_kd, max_k base_kd)`.
+    base: Vec<(f64, f64)>,
+    /// `[d][j]`: `(min_k gain_kdj, max_k gain_kdj)`.
+    gain: Vec<(f64, f64)>,
+    styles: usize,
+}
+
+impl LimitBounds {
+    fn new(a: &AffineRollout) -> LimitBounds {
+        let (dn, jn) = (a.dofs, a.styles);
+        let mut base = vec![(f64::INFINITY, f64::NEG_INFINITY); dn];
+        let mut gain = vec![(f64::INFINITY, f64::NEG_INFINITY); dn * jn];
+        for k in 0..=a.steps {
+            for d in 0..dn {
+                let v = a.base[k * dn + d];
+                base[d] = (base[d].0.min(v), base[d].1.max(v));
+                for j in 0..jn {
+                    let g = a.gain[(k * dn + d) * jn + j];
+                    let m = &mut gain[d * jn + j];
+                    *m = (m.0.min(g), m.1.max(g));
+                }
+            }
+        }
+        LimitBounds {
+            base,
+            gain,
+            styles: jn,
+        }
+    }
+
+    /// A lower bound of the limit margin of style `s` (NaN when it cannot tell).
+    fn margin_lower_bound(&self, s: &[f64], limits: &[(f64, f64)]) -> f64 {
+        let jn = self.styles;
+        let mut m = f64::INFINITY;
+        for (d, &(lo, hi)) in limits.iter().enumerate() {
+            let (mut qmin, mut qmax) = self.base[d];
+            for (j, &sj) in s.iter().enumerate() {
+                let (gmin, gmax) = self.gain[d * jn + j];
+                if sj >= 0.0 {
+                    qmin += sj * gmin;
+                    qmax += sj * gmax;
+                } else {
+                    qmin += sj * gmax;
+                    qmax += sj * gmin;
+                }
+            }
+            m = m.min(qmin - lo).min(hi - qmax);
+        }
+        m
+    }
+}
+
+/// Anchor spacing of [`closest_sample`]: FK at every `ANCHOR_STRIDE`-th sample first.
+const ANCHOR_STRIDE: usize = 8;
+
+/// The sample `k` in `window` (inclusive) whose tip is nearest `c`: `(k, |tip_k - c|^2,
+/// tip_k)`, the first such `k` on ties, exactly as FK at every sample would give, with
+/// FK at far fewer. FK runs at every [`ANCHOR_STRIDE`]-th sample (and the window's last);
+/// a sample `k` between anchors `j` is skipped when its lower bound
+/// `max_j (|tip_j - c| - sum_i R_i |q_ki - q_ji|)` (the tip moves at most `R_i` per radian
+/// of joint `i`, `lever`) exceeds the best distance found so far, since then
+/// `|tip_k - c| >` that best. `qs` holds `[k - first][d]` for the samples from `first`
+/// (at most `window.0`) to at least `window.1`.
+fn closest_sample(
+    arm: &Arm,
+    lever: &[f64],
+    qs: &[f64],
+    first: usize,
+    c: [f64; 3],
+    window: (usize, usize),
+) -> (usize, f64, [f64; 3]) {
+    let dn = lever.len();
+    let (k0, k1) = window;
+    let q = |k: usize| &qs[(k - first) * dn..(k - first + 1) * dn];
+    let dist2 = |k: usize| {
+        let p = arm.fk(q(k)).tip;
+        (
+            (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2),
+            p,
+        )
+    };
+    // (d2, k, tip), ordered by (d2, k): the first k on ties, as a plain scan.
+    let mut best = (f64::INFINITY, k0, [f64::NAN; 3]);
+    let take = |best: &mut (f64, usize, [f64; 3]), k: usize, d2: f64, p: [f64; 3]| {
+        if d2 < best.0 || (d2 == best.0 && k < best.1) {
+            *best = (d2, k, p);
+        }
+    };
+    let anchors: Vec<usize> = (k0..=k1)
+        .step_by(ANCHOR_STRIDE)
+        .chain((k1 > k0 && (k1 - k0) % ANCHOR_STRIDE != 0).then_some(k1))
+        .collect();
+    let mut anchor_dist = Vec::with_capacity(anchors.len());
+    for &k in &anchors {
+        let (d2, p) = dist2(k);
+        take(&mut best, k, d2, p);
+        anchor_dist.push(d2.sqrt());
+    }
+    let bound = |k: usize, j: usize, dj: f64| {
+        let (qk, qj) = (q(k), q(j));
+        dj - (0..dn)
+            .map(|i| lever[i] * (qk[i] - qj[i]).abs())
+            .sum::<f64>()
+    };
+    for w in 0..anchors.len().saturating_sub(1) {
+        let (ja, jb) = (anchors[w], anchors[w + 1]);
+        for k in ja + 1..jb {
+            let lb = bound(k, ja, anchor_dist[w]).max(bound(k, jb, anchor_dist[w + 1]));
+            // A relative margin far above round-off keeps the skip exact; NaN never skips.
+            if lb > best.0.sqrt() * (1.0 + 1e-9) + 1e-12 {
+                continue;
+            }
+            let (d2, p) = dist2(k);
+            take(&mut best, k, d2, p);
+        }
+    }
+    (best.1, best.0, best.2)
+}
+
 /// The point of `{w : rows_i . w <= b_i}` nearest to the origin, by Hildreth's dual
 /// coordinate ascent: `w = -sum_i lambda_i rows_i`, `lambda >= 0`, each sweep updating
 /// `lambda_i <- max(0, lambda_i + (rows_i . w - b_i) / |rows_i|^2)`. Stops after `sweeps`
@@ -459,6 +611,70 @@ pub fn project_origin(rows: &[Vec<f64>], b: &[f64], sweeps: usize, tol: f64) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The pruned scan returns exactly what FK at every sample gives (the same sample,
+    /// the same bits), on a smooth path that passes the ball and on random postures.
+    #[test]
+    fn closest_sample_equals_the_full_scan() {
+        let arm = Arm::builtin();
+        let dn = arm.dof();
+        let lever = {
+            let f = &arm.zchain().fixed;
+            let mut r = vec![0.0; dn];
+            let mut acc = 0.0;
+            for i in (0..dn).rev() {
+                let t = f[i + 1].trans;
+                acc += (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+                r[i] = acc;
+            }
+            r
+        };
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for case in 0..200 {
+            let steps = 300;
+            let smooth = case % 2 == 0;
+            let (a, b): (Vec<f64>, Vec<f64>) = (
+                (0..dn).map(|_| rnd() * 2.0 - 1.0).collect(),
+                (0..dn).map(|_| rnd() * 2.0 - 1.0).collect(),
+            );
+            let mut qs = vec![0.0; (steps + 1) * dn];
+            for k in 0..=steps {
+                for d in 0..dn {
+                    qs[k * dn + d] = if smooth {
+                        let t = k as f64 / steps as f64;
+                        a[d] + (b[d] - a[d]) * t + 0.3 * (6.0 * t + d as f64).sin()
+                    } else {
+                        rnd() * 3.0 - 1.5
+                    };
+                }
+            }
+            let mid = arm.fk(&qs[150 * dn..151 * dn]).tip;
+            let c = [mid[0] + 0.005, mid[1] - 0.003, mid[2] + 0.002];
+            let k0 = (rnd() * 100.0) as usize;
+            let k1 = (k0 + 1 + (rnd() * 199.0) as usize).min(steps);
+            let mut full = (f64::INFINITY, k0, [f64::NAN; 3]);
+            for k in k0..=k1 {
+                let p = arm.fk(&qs[k * dn..(k + 1) * dn]).tip;
+                let d2 = (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2);
+                if d2 < full.0 {
+                    full = (d2, k, p);
+                }
+            }
+            let got = closest_sample(&arm, &lever, &qs, 0, c, (k0, k1));
+            assert_eq!(
+                (got.0, got.1.to_bits()),
+                (full.1, full.0.to_bits()),
+                "case {case}"
+            );
+            assert_eq!(got.2, full.2, "case {case}");
+        }
+    }
 
     #[test]
     fn projection_onto_a_half_plane_and_a_corner() {
