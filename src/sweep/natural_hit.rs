@@ -203,7 +203,7 @@ impl HitProblem<'_> {
         };
         let mut margin = bounds.margin_lower_bound(&s, self.arm.limits());
         // Far above round-off, so a bound that says "inside" is never wrong about the sign.
-        if !(margin > 1e-9) {
+        if margin.is_nan() || margin <= 1e-9 {
             margin = rows(0, a.steps)
                 .chunks_exact(dn)
                 .map(|q| crate::arm::limit_margin(self.arm.limits(), q))
