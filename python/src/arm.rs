@@ -17,6 +17,8 @@ pub struct Arm {
     pub(crate) inner: sdmp::arm::Arm,
     /// How the CLI labels it in `result.json` (`arm`).
     pub(crate) label: String,
+    /// The URDF document it was read from (a style map embeds it).
+    pub(crate) urdf: String,
 }
 
 #[pymethods]
@@ -27,6 +29,9 @@ impl Arm {
     #[pyo3(signature = (path, base=None, tip=None))]
     fn from_urdf(path: std::path::PathBuf, base: Option<&str>, tip: Option<&str>) -> PyResult<Arm> {
         let inner = sdmp::arm::Arm::from_urdf_file(&path, base, tip).py()?;
+        let urdf = std::fs::read_to_string(&path)
+            .map_err(|e| sdmp::Error::io(&path, e))
+            .py()?;
         let label = if base.is_some() || tip.is_some() {
             format!(
                 "{} ({} -> {})",
@@ -37,7 +42,7 @@ impl Arm {
         } else {
             path.display().to_string()
         };
-        Ok(Arm { inner, label })
+        Ok(Arm { inner, label, urdf })
     }
 
     /// The built-in 4-DoF arm (`examples/arm4.urdf`), the CLI's default.
@@ -45,7 +50,11 @@ impl Arm {
     fn builtin() -> Arm {
         let inner = sdmp::arm::Arm::builtin();
         let label = format!("built-in {} (examples/arm4.urdf)", inner.name());
-        Arm { inner, label }
+        Arm {
+            inner,
+            label,
+            urdf: sdmp::arm::BUILTIN_URDF.to_string(),
+        }
     }
 
     /// The joint names, in chain order.

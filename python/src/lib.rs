@@ -12,6 +12,7 @@ use pyo3::prelude::*;
 
 mod arm;
 mod demos;
+mod map;
 mod model;
 mod sweep;
 
@@ -53,6 +54,7 @@ fn _sdmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<model::Model>()?;
     m.add_class::<model::Rollout>()?;
     m.add_class::<arm::Arm>()?;
+    m.add_class::<map::StyleMap>()?;
     m.add_function(wrap_pyfunction!(demos::load_demos, m)?)?;
     m.add_function(wrap_pyfunction!(model::learn, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;

@@ -38,7 +38,7 @@ use sdmp::sweep::Fitted;
 
 /// The target entries of a dict (or list of dicts), a `str`/`PathLike` path, or JSON text
 /// passed as a path that does not exist is still a path: OSError.
-fn entries(
+pub(crate) fn entries(
     py: Python<'_>,
     target: &Bound<'_, PyAny>,
 ) -> PyResult<(Vec<io::target::Entry>, String)> {
@@ -61,7 +61,7 @@ fn entries(
     Ok((e, path.display().to_string()))
 }
 
-fn backend_choice(name: &str) -> Result<BackendChoice> {
+pub(crate) fn backend_choice(name: &str) -> Result<BackendChoice> {
     match name.to_ascii_lowercase().as_str() {
         "auto" => Ok(BackendChoice::Auto),
         "cpu" => Ok(BackendChoice::Cpu),
@@ -119,7 +119,7 @@ fn run(
 }
 
 /// The result JSON of one target as a Python dict, with the best motion's arrays.
-fn to_dict<'py>(
+pub(crate) fn to_dict<'py>(
     py: Python<'py>,
     r: &SweepResult,
     index: usize,

@@ -51,7 +51,8 @@ def test_sweep_dict_target_and_samples(tmp_path, swing):
     cli = cli_sweep(tmp_path, ROOT / "examples/ball.json", "--seed", 5, "--samples", 4096)
     py = sdmp.sweep(swing, sdmp.Arm.builtin(), target, backend="cpu", samples=4096, seed=5)
     np.testing.assert_allclose(py["best"]["style"], cli["best"]["style"], rtol=0, atol=1e-9)
-    assert py["stages"][0]["rollouts"] == cli["stages"][0]["rollouts"] == 4096
+    # the cover scores the 15 demonstrations' own styles with its 4096 samples (a warm start)
+    assert py["stages"][0]["rollouts"] == cli["stages"][0]["rollouts"] == 4096 + 15
     # the best motion comes back as arrays, consistent with the reported miss
     tr = py["best"]["trajectory"]
     t, q, qd, tip = tr["t"], tr["q"], tr["qd"], tr["tip"]
