@@ -64,3 +64,19 @@ def test_readme_example_runs(monkeypatch, tmp_path):
     if not stubbed:
         assert (ROOT / "best.png").is_file()
         os.remove(ROOT / "best.png")
+
+
+def test_readme_style_map_example_runs(monkeypatch, tmp_path):
+    """The README's second Python block (the style map) runs after the first one."""
+    section = (ROOT / "README.md").read_text().split("\n## Python\n", 1)[1].split("\n## ", 1)[0]
+    blocks = re.findall(r"```python\n(.*?)```", section, re.S)
+    assert len(blocks) >= 2, "the README's Python section lost its style-map example"
+    stub_matplotlib(monkeypatch)
+    monkeypatch.chdir(ROOT)
+    ns = {}
+    exec(compile(blocks[0], "README.md (Python example)", "exec"), ns)
+    monkeypatch.chdir(tmp_path)  # the example writes map.json
+    exec(compile(blocks[1], "README.md (style-map example)", "exec"), ns)
+    hit = ns["hit"]
+    assert hit["met"] is True and hit["best"]["stage"] == "map"
+    assert (tmp_path / "map.json").is_file()
