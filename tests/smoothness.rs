@@ -212,3 +212,64 @@ fn learn_report(set: &str, without: Option<usize>) -> (Demonstrations, Model, le
     let (model, report) = learn::learn(&demos, &LearnConfig::default()).unwrap();
     (demos, model, report)
 }
+
+/// A keyframed style change faster than the primitive's response time costs acceleration
+/// (the brief's "50 ms style change peaks at 215 rad/s^2"): measured, and warned about by
+/// `sdmp-sweep rollout`; spread over several response times it is not.
+#[test]
+fn fast_style_changes_are_measured_and_warned_about() {
+    let (_, model, _) = learned("swing");
+    let (a, b) = (model.styles[0].clone(), model.styles[14].clone());
+    let base = RolloutSpec::for_demo(&model, 0).unwrap();
+    let change = |w: f64| {
+        let sp = RolloutSpec {
+            style: rollout::StyleSchedule::Keyframes(vec![
+                rollout::Keyframe {
+                    time: 0.2,
+                    style: a.clone(),
+                },
+                rollout::Keyframe {
+                    time: 0.2 + w,
+                    style: b.clone(),
+                },
+            ]),
+            ..base.clone()
+        };
+        rollout::style_change(&model, &sp).unwrap().unwrap()
+    };
+    let fast = change(0.05);
+    let slow = change(0.3);
+    assert!((fast.shortest_change - 0.05).abs() < 1e-12);
+    // Over 50 ms the peak is several times the styles' own (4.3x measured); over 0.3 s
+    // (five response times) it is within 1.5x of them (1.1x measured).
+    assert!(fast.ratio() > 3.0, "{fast:?}");
+    assert!(slow.ratio() < 1.5, "{slow:?}");
+    assert!(
+        fast.shortest_change < fast.response_time
+            && slow.shortest_change > 4.0 * slow.response_time
+    );
+
+    let dir = tempfile::tempdir().unwrap();
+    let m = dir.path().join("swing.json");
+    model.save(&m).unwrap();
+    let fmt = |s: &[f64]| {
+        s.iter()
+            .map(|v| format!("{v:.9}"))
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let run = |w: f64| {
+        let o = crate::common::bin()
+            .args(["rollout", "--model"])
+            .arg(&m)
+            .args(["--out", "-"])
+            .arg(format!("--keyframe=0.2:{}", fmt(&a)))
+            .arg(format!("--keyframe={}:{}", 0.2 + w, fmt(&b)))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).to_string()
+    };
+    assert!(run(0.05).contains("warning: the style schedule peaks at"));
+    assert!(!run(0.3).contains("warning"));
+}

@@ -32,10 +32,12 @@
 
 mod affine;
 pub mod batch;
+pub mod style_change;
 mod table;
 pub mod twin;
 
 pub use affine::{affine, final_affine, AffineRollout, FinalAffine};
+pub use style_change::{style_change, StyleChange};
 pub use table::PhaseTable;
 pub use twin::{rollout_f32, twin_positions};
 

@@ -220,6 +220,10 @@ fn produced_by(info: &BackendInfo) -> String {
     )
 }
 
+/// A keyframed rollout whose peak acceleration exceeds its keyframes' styles' by this
+/// factor gets a warning.
+const SPIKE_RATIO: f64 = 1.5;
+
 /// Runs `sdmp-sweep rollout`.
 pub fn run(a: Args) -> Result<ExitCode> {
     crate::output::check_output(
@@ -252,6 +256,19 @@ pub fn run(a: Args) -> Result<ExitCode> {
             }
         }
     };
+    if let Some(c) = sdmp::rollout::style_change(&model, &sp)? {
+        // A style change faster than the primitive can follow: say what it costs.
+        if c.ratio() > SPIKE_RATIO {
+            eprintln!(
+                "warning: the style schedule peaks at {:.0} rad/s^2, {:.1}x the {:.0} rad/s^2 of its keyframes' styles held constant: a change over {:.3} s is fast against the primitive's response time 2 tau / alpha_z = {:.3} s; spread the change over several response times for a smooth motion",
+                c.peak,
+                c.ratio(),
+                c.constant_peak,
+                c.shortest_change,
+                c.response_time
+            );
+        }
+    }
     let extra = match a.arm.load()? {
         None => None,
         Some((arm, _)) => {
