@@ -235,7 +235,10 @@ fn fast_style_changes_are_measured_and_warned_about() {
             ]),
             ..base.clone()
         };
-        rollout::style_change(&model, &sp).unwrap().unwrap()
+        let scheduled = rollout::rollout(&model, &sp).unwrap();
+        rollout::style_change(&model, &sp, &scheduled)
+            .unwrap()
+            .unwrap()
     };
     let fast = change(0.05);
     let slow = change(0.3);

@@ -8,7 +8,7 @@
 //! follows the blended styles smoothly. [`style_change`] measures it: the peak `|ydd|` of
 //! the scheduled rollout against the peak of the constant-style rollouts at the keyframes.
 
-use super::{rollout, RolloutSpec, StyleSchedule};
+use super::{rollout, RolloutSpec, StyleSchedule, Trajectory};
 use crate::model::Model;
 use crate::Result;
 
@@ -37,16 +37,20 @@ fn peak(acc: &[f64]) -> f64 {
     acc.iter().fold(0.0f64, |m, v| m.max(v.abs()))
 }
 
-/// The acceleration cost of `spec`'s schedule (`None` for a constant style or a single
-/// keyframe): `1 + 1 + keyframes` f64 rollouts.
-pub fn style_change(model: &Model, spec: &RolloutSpec) -> Result<Option<StyleChange>> {
+/// The acceleration cost of `spec`'s schedule, given its rollout `scheduled` (`None` for
+/// a constant style or a single keyframe): one f64 rollout per keyframe.
+pub fn style_change(
+    model: &Model,
+    spec: &RolloutSpec,
+    scheduled: &Trajectory,
+) -> Result<Option<StyleChange>> {
     let StyleSchedule::Keyframes(frames) = &spec.style else {
         return Ok(None);
     };
     if frames.len() < 2 {
         return Ok(None);
     }
-    let scheduled = peak(&rollout(model, spec)?.accelerations);
+    let scheduled = peak(&scheduled.accelerations);
     let mut constant_peak = 0.0f64;
     for f in frames {
         let sp = RolloutSpec {

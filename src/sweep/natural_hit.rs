@@ -216,7 +216,7 @@ impl HitProblem<'_> {
         let qs = rows(k0, k1);
         let (k, d2, tip) = closest_sample(
             self.arm,
-            &self.lever_bounds(),
+            &bounds.lever,
             &qs,
             k0,
             self.ball.position,
@@ -230,21 +230,6 @@ impl HitProblem<'_> {
             margin,
             g,
         }
-    }
-
-    /// `R_i`, a bound of the tip's distance from joint `i`'s axis in any posture: the
-    /// sum of the link offsets `|F_m.trans|` from joint `i` to the tip (every joint of a
-    /// z-form chain is revolute), so `|d tip / d q_i| <= R_i` everywhere.
-    fn lever_bounds(&self) -> Vec<f64> {
-        let f = &self.arm.zchain().fixed;
-        let mut r = vec![0.0; f.len() - 1];
-        let mut acc = 0.0;
-        for i in (0..r.len()).rev() {
-            let t = f[i + 1].trans;
-            acc += (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
-            r[i] = acc;
-        }
-        r
     }
 
     fn feasible(&self, e: &Eval, r_ok: f64) -> bool {
@@ -297,7 +282,7 @@ pub fn most_natural_hit(p: &HitProblem<'_>, start: &[f64], opts: &HitOptions) ->
 
     let u0 = p.stats.whiten(start);
     let mut u = u0.clone();
-    let bounds = LimitBounds::new(a);
+    let bounds = LimitBounds::new(a, p.arm);
     let mut cur = p.eval(&u, &bounds);
     let mut evaluations = 1;
     let mut best: Option<Vec<f64>> = p.feasible(&cur, r_ok).then(|| u.clone());
@@ -457,10 +442,12 @@ struct LimitBounds {
     /// `[d][j]`: `(min_k gain_kdj, max_k gain_kdj)`.
     gain: Vec<(f64, f64)>,
     styles: usize,
+    /// The arm's [`lever_bounds`], for [`closest_sample`].
+    lever: Vec<f64>,
 }
 
 impl LimitBounds {
-    fn new(a: &AffineRollout) -> LimitBounds {
+    fn new(a: &AffineRollout, arm: &Arm) -> LimitBounds {
         let (dn, jn) = (a.dofs, a.styles);
         let mut base = vec![(f64::INFINITY, f64::NEG_INFINITY); dn];
         let mut gain = vec![(f64::INFINITY, f64::NEG_INFINITY); dn * jn];
@@ -479,6 +466,7 @@ impl LimitBounds {
             base,
             gain,
             styles: jn,
+            lever: lever_bounds(arm),
         }
     }
 
@@ -502,6 +490,21 @@ impl LimitBounds {
         }
         m
     }
+}
+
+/// `R_i`, a bound of the tip's distance from joint `i`'s axis in any posture: the sum of
+/// the link offsets `|F_m.trans|` from joint `i` to the tip (every joint of a z-form chain
+/// is revolute), so `|d tip / d q_i| <= R_i` everywhere.
+fn lever_bounds(arm: &Arm) -> Vec<f64> {
+    let f = &arm.zchain().fixed;
+    let mut r = vec![0.0; f.len() - 1];
+    let mut acc = 0.0;
+    for i in (0..r.len()).rev() {
+        let t = f[i + 1].trans;
+        acc += (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+        r[i] = acc;
+    }
+    r
 }
 
 /// Anchor spacing of [`closest_sample`]: FK at every `ANCHOR_STRIDE`-th sample first.
@@ -618,17 +621,7 @@ mod tests {
     fn closest_sample_equals_the_full_scan() {
         let arm = Arm::builtin();
         let dn = arm.dof();
-        let lever = {
-            let f = &arm.zchain().fixed;
-            let mut r = vec![0.0; dn];
-            let mut acc = 0.0;
-            for i in (0..dn).rev() {
-                let t = f[i + 1].trans;
-                acc += (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
-                r[i] = acc;
-            }
-            r
-        };
+        let lever = lever_bounds(&arm);
         let mut seed = 12345u64;
         let mut rnd = || {
             seed = seed

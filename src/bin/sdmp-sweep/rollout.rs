@@ -256,7 +256,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
             }
         }
     };
-    if let Some(c) = sdmp::rollout::style_change(&model, &sp)? {
+    if let Some(c) = sdmp::rollout::style_change(&model, &sp, &traj)? {
         // A style change faster than the primitive can follow: say what it costs.
         if c.ratio() > SPIKE_RATIO {
             eprintln!(

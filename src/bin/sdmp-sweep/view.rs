@@ -281,8 +281,8 @@ fn existing_map(p: &str, over: &Overrides) -> Result<PathBuf> {
 
 /// The model of a model file, of a style map (which embeds it), or learned from demos.
 fn load_model(is_file: bool, path: &Path) -> Result<Model> {
-    if is_file && MapFile::load(path).is_ok() {
-        Ok(StyleMap::load(path)?.model().clone())
+    if let (true, Ok(map)) = (is_file, MapFile::load(path)) {
+        Ok(map.model)
     } else if is_file {
         Model::load(path)
     } else {
