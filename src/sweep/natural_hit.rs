@@ -495,7 +495,7 @@ impl LimitBounds {
 /// `R_i`, a bound of the tip's distance from joint `i`'s axis in any posture: the sum of
 /// the link offsets `|F_m.trans|` from joint `i` to the tip (every joint of a z-form chain
 /// is revolute), so `|d tip / d q_i| <= R_i` everywhere.
-fn lever_bounds(arm: &Arm) -> Vec<f64> {
+pub(crate) fn lever_bounds(arm: &Arm) -> Vec<f64> {
     let f = &arm.zchain().fixed;
     let mut r = vec![0.0; f.len() - 1];
     let mut acc = 0.0;
@@ -518,7 +518,7 @@ const ANCHOR_STRIDE: usize = 8;
 /// of joint `i`, `lever`) exceeds the best distance found so far, since then
 /// `|tip_k - c| >` that best. `qs` holds `[k - first][d]` for the samples from `first`
 /// (at most `window.0`) to at least `window.1`.
-fn closest_sample(
+pub(crate) fn closest_sample(
     arm: &Arm,
     lever: &[f64],
     qs: &[f64],
