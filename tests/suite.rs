@@ -28,6 +28,7 @@ mod map;
 mod natural_hit;
 mod pinned_best;
 mod rollout;
+mod shared;
 mod smoothness;
 mod strikes;
 mod strikes_loo;

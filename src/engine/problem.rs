@@ -253,23 +253,8 @@ impl Problem {
                         format!("{} (expected >= 0)", b.radius),
                     ));
                 }
-                if let Some((t0, t1)) = b.window {
-                    if !(t0.is_finite() && t1.is_finite() && t0 <= t1) {
-                        return Err(Error::invalid(
-                            "ball window",
-                            format!("[{t0}, {t1}] (expected finite t0 <= t1)"),
-                        ));
-                    }
-                    // samples with t0 <= k dt <= t1 (a tiny slack so that k dt == t0 counts)
-                    let eps = 1e-9 * setup.dt;
-                    let lo = ((t0 - eps) / setup.dt).ceil().max(0.0);
-                    let hi = ((t1 + eps) / setup.dt).floor().min(setup.steps as f64);
-                    if hi < lo {
-                        k_window = (1, 0); // empty: no sample scored, measure = +inf
-                    } else {
-                        k_window = (lo as u32, hi as u32);
-                    }
-                }
+                let (k0, k1) = ball_window(&setup, b.window)?;
+                k_window = (k0 as u32, k1 as u32);
             }
             Objective::Obstacle(o) => {
                 if chain.is_none() {
@@ -480,5 +465,29 @@ impl<'a> Batch<'a> {
             goals: None,
             taus: None,
         }
+    }
+}
+
+/// The samples `(k0, k1)` (inclusive) a ball with time `window` `[t0, t1]` (s) scores
+/// under `setup`: those with `t0 <= k dt <= t1` (a slack of `1e-9 dt`, so that
+/// `k dt == t0` counts); no window: every sample; an empty window: `(1, 0)` (no sample
+/// scored, measure `+inf`). An invalid window (non-finite, `t0 > t1`) is an error.
+pub fn ball_window(setup: &RolloutSetup, window: Option<(f64, f64)>) -> Result<(usize, usize)> {
+    let Some((t0, t1)) = window else {
+        return Ok((0, setup.steps));
+    };
+    if !(t0.is_finite() && t1.is_finite() && t0 <= t1) {
+        return Err(Error::invalid(
+            "ball window",
+            format!("[{t0}, {t1}] (expected finite t0 <= t1)"),
+        ));
+    }
+    let eps = 1e-9 * setup.dt;
+    let lo = ((t0 - eps) / setup.dt).ceil().max(0.0);
+    let hi = ((t1 + eps) / setup.dt).floor().min(setup.steps as f64);
+    if hi < lo {
+        Ok((1, 0))
+    } else {
+        Ok((lo as usize, hi as usize))
     }
 }

@@ -44,6 +44,7 @@ pub mod region;
 pub mod report;
 pub mod rng;
 pub mod scorer;
+pub mod shared;
 pub mod situation;
 
 use std::time::Instant;

@@ -28,6 +28,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
 use sdmp::arm::Arm;
 use sdmp::engine::{self, Engine};
 use sdmp::io;
@@ -86,6 +87,16 @@ pub struct Args {
     /// Which engine rolls the styles out.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
+    /// How ball targets are searched: `sweep` (cover, refine and polish per target on the
+    /// engine), `shared` (one cover table per situation shared by every ball, then the
+    /// polish per ball on all cores: `sdmp::sweep::shared`), `auto` (`shared` for two or
+    /// more balls unless `--backend gpu`, else `sweep`). Obstacles always use the sweep.
+    #[arg(long, value_enum, default_value_t = Search::Auto)]
+    pub search: Search,
+    /// Styles in the shared cover table (default: --min-samples, or --samples when that
+    /// is smaller).
+    #[arg(long, value_name = "N")]
+    pub shared_samples: Option<usize>,
     /// Result JSON (`-`: stdout); a name ending in `.jsonl` gets one line per finished target.
     #[arg(long, value_name = "FILE", default_value = "result.json")]
     pub out: PathBuf,
@@ -120,6 +131,21 @@ pub struct Args {
     #[arg(long)]
     pub quiet: bool,
 }
+
+/// How ball targets are searched (`--search`).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Search {
+    /// `shared` for two or more balls unless `--backend gpu`, else `sweep`.
+    #[default]
+    Auto,
+    /// Cover, refine and polish per target on the engine.
+    Sweep,
+    /// One cover table per situation, shared by every ball.
+    Shared,
+}
+
+/// Ball targets answered together from one shared cover table per situation.
+const SHARED_BLOCK: usize = 256;
 
 /// A model ready to sweep with, and how it was obtained.
 struct Source {
@@ -162,6 +188,134 @@ impl Source {
             demo_motions: None,
         })
     }
+}
+
+/// One block of ball targets for the shared search (`--search shared`).
+struct SharedBlock<'a> {
+    src: &'a Source,
+    arm: &'a Arm,
+    targets: &'a [Target],
+    situated: &'a [(io::target::Entry, String)],
+    flags: &'a sweep::SituationSpec,
+    done: &'a [bool],
+    cfg: &'a SweepConfig,
+    samples: usize,
+    show: bool,
+}
+
+impl SharedBlock<'_> {
+    /// Answers the next [`SHARED_BLOCK`] ball targets from `from` on that are not done
+    /// yet, in parallel, from the cover table of each one's situation (built once, kept
+    /// in `tables`), into `pre`. A target whose situation or table fails gets the error.
+    fn fill(
+        &self,
+        from: usize,
+        tables: &mut Vec<sweep::shared::SharedCover>,
+        pre: &mut [Option<Result<SweepResult>>],
+    ) {
+        let mut jobs: Vec<(usize, Result<usize>)> = Vec::new();
+        for ti in from..self.targets.len() {
+            if jobs.len() >= SHARED_BLOCK {
+                break;
+            }
+            if self.done[ti] || pre[ti].is_some() || !matches!(self.targets[ti], Target::Ball(_)) {
+                continue;
+            }
+            let (entry, field) = &self.situated[ti];
+            let table = (|| -> Result<usize> {
+                let situation = Situation::default_for(&self.src.user)?
+                    .resolve(Some((&entry.situation, field)), self.flags)?;
+                let setup = self.src.fit.setup(&situation);
+                if let Some(i) = tables.iter().position(|t| *t.setup() == setup) {
+                    return Ok(i);
+                }
+                let vel = self
+                    .targets
+                    .iter()
+                    .any(|t| matches!(t, Target::Ball(b) if b.hit_velocity.is_some()));
+                tables.push(sweep::shared::SharedCover::new(
+                    &self.src.fit.fitted,
+                    self.arm,
+                    &setup,
+                    self.cfg,
+                    self.samples,
+                    vel,
+                )?);
+                Ok(tables.len() - 1)
+            })();
+            jobs.push((ti, table));
+        }
+        let bar = if self.show {
+            ProgressBar::with_draw_target(Some(jobs.len() as u64), ProgressDrawTarget::stderr())
+        } else {
+            ProgressBar::hidden()
+        };
+        if let Ok(style) =
+            ProgressStyle::with_template("{prefix} shared [{bar:30}] {pos}/{len} targets")
+        {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        bar.set_prefix(format!(
+            "targets {}-{}/{}",
+            from + 1,
+            jobs.last().map_or(from, |j| j.0) + 1,
+            self.targets.len()
+        ));
+        let tables: &[sweep::shared::SharedCover] = tables;
+        let model = &self.src.fit.fitted;
+        let answers: Vec<(usize, Result<SweepResult>)> = jobs
+            .into_par_iter()
+            .map(|(ti, table)| {
+                let r = table
+                    .and_then(|i| tables[i].sweep(model, self.arm, &self.targets[ti], self.cfg));
+                bar.inc(1);
+                (ti, r)
+            })
+            .collect();
+        bar.finish_and_clear();
+        for (ti, r) in answers {
+            pre[ti] = Some(r);
+        }
+    }
+}
+
+/// The model source of `target`: the one given for every target, else the built-in set
+/// of the target's kind (learned on first use).
+fn source_for<'a>(
+    fixed: &'a mut Option<Source>,
+    builtin: &'a mut HashMap<&'static str, Source>,
+    arm: &Arm,
+    target: &Target,
+) -> Result<&'a mut Source> {
+    Ok(match fixed.as_mut() {
+        Some(s) => s,
+        None => {
+            let kind = if matches!(target, Target::Ball(_)) {
+                "swing"
+            } else {
+                "reach"
+            };
+            if !builtin.contains_key(kind) {
+                let dir = builtin_demos(kind)?;
+                let model = learn_from(&dir)?;
+                builtin.insert(
+                    kind,
+                    Source::new(
+                        model,
+                        &arm,
+                        format!("learned from the built-in `{kind}` set ({})", dir.display()),
+                        sweep::Inputs {
+                            demos: Some(absolute(&dir)),
+                            ..Default::default()
+                        },
+                    )?,
+                );
+            }
+            builtin
+                .get_mut(kind)
+                .ok_or_else(|| Error::invalid("demonstrations", "built-in set missing"))?
+        }
+    })
 }
 
 fn learn_from(path: &Path) -> Result<Model> {
@@ -288,12 +442,36 @@ pub fn run(args: Args) -> Result<ExitCode> {
     };
     let mut builtin: HashMap<&'static str, Source> = HashMap::new();
     // With a map the engine is only needed for a fallback sweep: made on first use.
-    let (mut eng, note): (Option<Box<dyn Engine>>, Option<String>) = if style_map.is_some() {
-        (None, None)
-    } else {
-        let (e, n) = engine::select_backend(args.backend.into())?;
-        (Some(e), n)
-    };
+    let n_balls = targets
+        .iter()
+        .filter(|t| matches!(t, Target::Ball(_)))
+        .count();
+    let shared = style_map.is_none()
+        && match args.search {
+            Search::Shared => true,
+            Search::Sweep => false,
+            Search::Auto => n_balls >= 2 && args.backend != BackendChoice::Gpu,
+        };
+    let shared_samples =
+        args.shared_samples
+            .unwrap_or(if cfg.min_samples > 0 && cfg.min_samples < cfg.samples {
+                cfg.min_samples
+            } else {
+                cfg.samples
+            });
+    if shared && (shared_samples == 0 || shared_samples > sweep::config::MAX_SAMPLES) {
+        return Err(Error::invalid(
+            "--shared-samples",
+            format!("must be in 1..=2^24 (16777216), got {shared_samples}"),
+        ));
+    }
+    let (mut eng, note): (Option<Box<dyn Engine>>, Option<String>) =
+        if style_map.is_some() || (shared && n_balls == targets.len()) {
+            (None, None)
+        } else {
+            let (e, n) = engine::select_backend(args.backend.into())?;
+            (Some(e), n)
+        };
     let show = !args.quiet && std::io::stderr().is_terminal();
     if let (Some(n), false) = (&note, args.quiet) {
         eprintln!("{n}");
@@ -302,48 +480,39 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let interrupted = crate::output::interrupt_flag();
     let mut stopped = false;
     let n_targets = targets.len();
+    // `--resume`: each record is used once, in target order.
+    let done: Vec<bool> = targets.iter().map(|t| results.already_done(t)).collect();
+    // Results of the shared search, computed a block of balls at a time.
+    let mut pre: Vec<Option<Result<SweepResult>>> = (0..n_targets).map(|_| None).collect();
+    let mut tables: Vec<sweep::shared::SharedCover> = Vec::new();
     for (ti, target) in targets.iter().enumerate() {
         if interrupted.load(std::sync::atomic::Ordering::Relaxed) {
             stopped = true;
             break;
         }
-        if results.already_done(target) {
+        if done[ti] {
             continue;
+        }
+        if shared && pre[ti].is_none() && matches!(target, Target::Ball(_)) {
+            // A source that fails is reported by the target's own search below.
+            if let Ok(src) = source_for(&mut fixed, &mut builtin, &arm, target) {
+                let block = SharedBlock {
+                    src,
+                    arm: &arm,
+                    targets: &targets,
+                    situated: &situated,
+                    flags: &flags,
+                    done: &done,
+                    cfg: &cfg,
+                    samples: shared_samples,
+                    show,
+                };
+                block.fill(ti, &mut tables, &mut pre);
+            }
         }
         let mut kept: Option<SweepResult> = None;
         let failure: Option<Error> = (|| -> Result<()> {
-            let src: &mut Source = match fixed.as_mut() {
-                Some(s) => s,
-                None => {
-                    let kind = if matches!(target, Target::Ball(_)) {
-                        "swing"
-                    } else {
-                        "reach"
-                    };
-                    if !builtin.contains_key(kind) {
-                        let dir = builtin_demos(kind)?;
-                        let model = learn_from(&dir)?;
-                        builtin.insert(
-                            kind,
-                            Source::new(
-                                model,
-                                &arm,
-                                format!(
-                                    "learned from the built-in `{kind}` set ({})",
-                                    dir.display()
-                                ),
-                                sweep::Inputs {
-                                    demos: Some(absolute(&dir)),
-                                    ..Default::default()
-                                },
-                            )?,
-                        );
-                    }
-                    builtin
-                        .get_mut(kind)
-                        .ok_or_else(|| Error::invalid("demonstrations", "built-in set missing"))?
-                }
-            };
+            let src: &mut Source = source_for(&mut fixed, &mut builtin, &arm, target)?;
             let (entry, field) = &situated[ti];
             let base = match &style_map {
                 Some(m) => m.situation(),
@@ -393,10 +562,14 @@ pub fn run(args: Args) -> Result<ExitCode> {
                         }
                     }
                 }
+                None if pre[ti].is_some() => pre[ti]
+                    .take()
+                    .unwrap_or_else(|| Err(Error::invalid("--search", "no shared result"))),
                 None => {
-                    let e = eng
-                        .as_mut()
-                        .ok_or_else(|| Error::invalid("--backend", "no engine"))?;
+                    let e = match &mut eng {
+                        Some(e) => e,
+                        None => eng.insert(engine::select_backend(args.backend.into())?.0),
+                    };
                     let fitted = &src.fit.fitted;
                     sweep::sweep(
                         e.as_mut(),

@@ -1,0 +1,534 @@
+//! The shared search: many ball targets under one situation share one cover table, so a
+//! ball costs a scan of the table and a polish, not tens of thousands of rollouts.
+//!
+//! At a fixed start `y0`, goal `g` and `tau` the rollout is exactly affine in the style,
+//! `q_k(s) = base_k + gain_k s` ([`crate::rollout::affine`]). The cover styles are the same
+//! for every ball (the same Owen-scrambled Sobol points over the same region as the
+//! sweep's cover, [`super::cover`], plus the demonstrations' own styles), so their tips are
+//! computed once per situation, on the f64 path, and kept as f32:
+//!
+//! ```text
+//! table (once):  tip_ik   = FK(q_k(s_i))                     i < N styles, k <= T samples
+//!                margin_i = min_k min_d min(q_kd - lo_d, hi_d - q_kd)
+//!                n_i      = |L^-1 (s_i - mu)|                 (naturalness)
+//! per ball c:    miss_i   = min_{k in window} |tip_ik - c|
+//!                cost_i   = miss_i + W_LIMIT max(0, -margin_i) + W_NAT n_i   (objective::cost)
+//!                near_i   = n_i + miss_i / NEAR_SCALE
+//! ```
+//!
+//! The search per ball, from the scan:
+//!
+//! 1. the cheapest style by `cost_i` (the sweep's best cover style) is polished by
+//!    Gauss-Newton ([`super::polish::polish_ball`]): the closest approach, reported when
+//!    nothing hits; from that hit the most natural hit
+//!    ([`super::natural_hit::most_natural_hit`]);
+//! 2. from each of the `K` best distinct styles by `near_i` (natural styles that pass
+//!    near the ball, within the joint limits) the most natural hit directly: its
+//!    restoration phase moves the style onto the hit set by the smallest whitened step,
+//!    then along it towards the demonstrations' mean. This takes the place of the sweep's
+//!    refine stage (cross-entropy draws scored by the engine) and finds more natural hits:
+//!    on 100 balls over the swing set's hitting region, the same 93 met as the sweep, with
+//!    median naturalness 1.14 against the sweep's 1.94, none more than 10 % less natural
+//!    (BENCHMARKS.md);
+//! 3. every candidate is measured and ranked on the f64 reference path ([`super::rank`]),
+//!    so the reported measures are exact as in the sweep.
+//!
+//! One ball never depends on another: its answer is the same whatever else the run holds.
+//!
+//! Cost per ball: `N (w + 1)` squared distances for a window of `w + 1` samples (about
+//! 1.2 M for `N = 4096`, `T = 300`, vectorised), then `K + 1` searches; the table costs
+//! `N (T + 1)` f64 FK evaluations, once per situation. The sweep's stages per ball are
+//! `shared-cover` (the table's styles scored by the scan) and `polish`.
+
+// Index loops over small fixed dimensions (DoFs, style components) read like the
+// equations they implement.
+#![allow(clippy::needless_range_loop)]
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use super::cem::{self, Candidate};
+use super::lowdisc::Sobol;
+use super::natural_hit::{self, HitOptions, HitProblem};
+use super::objective::{W_LIMIT, W_NAT};
+use super::polish::polish_ball;
+use super::rank;
+use super::region::Region;
+use super::report::{SetupReport, StageReport, SweepResult, FORMAT_VERSION};
+use super::{unreachable_reason, SweepConfig};
+use crate::arm::Arm;
+use crate::engine::{BackendInfo, RolloutSetup};
+use crate::model::Model;
+use crate::rollout::{self, AffineRollout};
+use crate::task::{Ball, Naturalness, Target};
+use crate::{Error, Result};
+
+/// Miss that weighs as much as one unit of naturalness in the second set of starts, m.
+pub const NEAR_SCALE: f64 = 0.01;
+
+/// The stage name of the table scan.
+pub const STAGE_SHARED: &str = "shared-cover";
+
+/// The polish starts of one ball ([`SharedCover::starts`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Starts {
+    /// The cheapest style by `cost_i` (the first on ties), if any is finite.
+    pub best: Option<Candidate>,
+    /// The `K` best distinct styles by `near_i` (within the limits).
+    pub near: Vec<Candidate>,
+    /// `cost_i` of `best` (`+inf` when none).
+    pub best_cost: f64,
+}
+
+/// The cover table of one situation (see the module docs).
+pub struct SharedCover {
+    setup: RolloutSetup,
+    positions: AffineRollout,
+    velocities: Option<AffineRollout>,
+    region: Region,
+    stats: Naturalness,
+    /// J.
+    styles_dim: usize,
+    /// `[i][j]`, the f32 values the engines would see, widened.
+    styles: Vec<f64>,
+    nat: Vec<f64>,
+    margin: Vec<f64>,
+    /// Samples per style, `T + 1`.
+    samples: usize,
+    /// `[i][k]` per axis.
+    tip_x: Vec<f32>,
+    tip_y: Vec<f32>,
+    tip_z: Vec<f32>,
+    /// Seconds the table took.
+    seconds: f64,
+}
+
+impl std::fmt::Debug for SharedCover {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SharedCover")
+            .field("styles", &self.len())
+            .field("samples", &self.samples)
+            .field("setup", &self.setup)
+            .finish_non_exhaustive()
+    }
+}
+
+impl SharedCover {
+    /// The table for `model` (DoFs in the arm's order) on `arm` under `setup`: the first
+    /// `samples` cover styles of `cfg`'s seed and region, then (with `cfg.warm_start`) the
+    /// demonstrations' styles. `with_velocity` also builds the affine joint velocities
+    /// (needed by balls with a hit-velocity constraint; built on first need otherwise).
+    pub fn new(
+        model: &Model,
+        arm: &Arm,
+        setup: &RolloutSetup,
+        cfg: &SweepConfig,
+        samples: usize,
+        with_velocity: bool,
+    ) -> Result<SharedCover> {
+        cfg.validate()?;
+        let t = Instant::now();
+        if arm.dof() != model.dofs() {
+            return Err(Error::Dimension {
+                what: "arm joints (must equal the model's DoFs)".into(),
+                expected: model.dofs(),
+                got: arm.dof(),
+            });
+        }
+        if samples == 0 || samples > cfg.samples.max(1) {
+            return Err(Error::invalid(
+                "shared cover samples",
+                format!("must be in 1..={}, got {samples}", cfg.samples),
+            ));
+        }
+        let j = model.n_styles();
+        let demo_styles: Vec<f64> = model.styles.iter().flatten().copied().collect();
+        let region = Region::from_styles(&demo_styles, j, cfg.growth)?;
+        let stats = Naturalness::from_styles(&model.styles)?;
+        let positions = rollout::affine(
+            model,
+            &setup.y0,
+            &setup.goal,
+            setup.tau,
+            setup.dt,
+            setup.steps,
+        )?;
+        let velocities = if with_velocity {
+            Some(natural_hit::affine_velocities(model, setup)?)
+        } else {
+            None
+        };
+        let sobol = Sobol::new(j, cfg.seed)?;
+        let n_warm = if cfg.warm_start {
+            model.styles.len()
+        } else {
+            0
+        };
+        let n = samples + n_warm;
+        let mut styles = vec![0.0; n * j];
+        {
+            let (mut u, mut s) = (vec![0.0; j], vec![0.0; j]);
+            for i in 0..samples {
+                sobol.point(i as u32, &mut u);
+                region.map_unit(&u, &mut s);
+                for k in 0..j {
+                    styles[i * j + k] = s[k] as f32 as f64;
+                }
+            }
+            for (m, st) in model.styles.iter().take(n_warm).enumerate() {
+                for k in 0..j {
+                    styles[(samples + m) * j + k] = st[k] as f32 as f64;
+                }
+            }
+        }
+        let nat: Vec<f64> = styles.chunks_exact(j).map(|s| stats.distance(s)).collect();
+        let ns = setup.steps + 1;
+        let dn = positions.dofs;
+        let limits = arm.limits();
+        // Per style: (margin, tips [axis][k]).
+        let rows: Vec<(f64, Vec<f32>)> = styles
+            .par_chunks_exact(j)
+            .map(|s| {
+                let mut q = vec![0.0; dn];
+                let mut tips = vec![0f32; 3 * ns];
+                let mut margin = f64::INFINITY;
+                for k in 0..ns {
+                    for d in 0..dn {
+                        let g = &positions.gain[(k * dn + d) * j..(k * dn + d + 1) * j];
+                        q[d] = positions.base[k * dn + d]
+                            + g.iter().zip(s).map(|(a, b)| a * b).sum::<f64>();
+                    }
+                    let m = crate::arm::limit_margin(limits, &q);
+                    margin = if m.is_nan() { f64::NAN } else { margin.min(m) };
+                    let p = arm.fk(&q).tip;
+                    tips[k] = p[0] as f32;
+                    tips[ns + k] = p[1] as f32;
+                    tips[2 * ns + k] = p[2] as f32;
+                }
+                (margin, tips)
+            })
+            .collect();
+        let mut tip_x = Vec::with_capacity(n * ns);
+        let mut tip_y = Vec::with_capacity(n * ns);
+        let mut tip_z = Vec::with_capacity(n * ns);
+        let mut margin = Vec::with_capacity(n);
+        for (m, tips) in rows {
+            margin.push(m);
+            tip_x.extend_from_slice(&tips[..ns]);
+            tip_y.extend_from_slice(&tips[ns..2 * ns]);
+            tip_z.extend_from_slice(&tips[2 * ns..]);
+        }
+        Ok(SharedCover {
+            setup: setup.clone(),
+            positions,
+            velocities,
+            region,
+            stats,
+            styles_dim: j,
+            styles,
+            nat,
+            margin,
+            samples: ns,
+            tip_x,
+            tip_y,
+            tip_z,
+            seconds: t.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// Styles in the table (cover and demonstrations).
+    pub fn len(&self) -> usize {
+        self.nat.len()
+    }
+
+    /// Whether the table holds no style.
+    pub fn is_empty(&self) -> bool {
+        self.nat.is_empty()
+    }
+
+    /// Style `i` of the table (the first ones the cover's Sobol points, then the
+    /// demonstrations'). Panics when `i >= len()`.
+    pub fn style(&self, i: usize) -> &[f64] {
+        &self.styles[i * self.styles_dim..(i + 1) * self.styles_dim]
+    }
+
+    /// The situation the table was built for.
+    pub fn setup(&self) -> &RolloutSetup {
+        &self.setup
+    }
+
+    /// Seconds the table took to build.
+    pub fn build_seconds(&self) -> f64 {
+        self.seconds
+    }
+
+    /// The search region (the sweep's).
+    pub fn region(&self) -> &Region {
+        &self.region
+    }
+
+    /// `miss_i` of every style for a ball at `c` over the samples `window` (inclusive; an
+    /// empty window gives `+inf`), into `out`.
+    pub fn misses(&self, c: [f64; 3], window: (usize, usize), out: &mut Vec<f64>) {
+        out.clear();
+        let ns = self.samples;
+        let (k0, k1) = (window.0, window.1.min(ns - 1));
+        if k0 > k1 {
+            out.resize(self.len(), f64::INFINITY);
+            return;
+        }
+        let c = [c[0] as f32, c[1] as f32, c[2] as f32];
+        const L: usize = 8;
+        for i in 0..self.len() {
+            let r = i * ns + k0..i * ns + k1 + 1;
+            let (x, y, z) = (
+                &self.tip_x[r.clone()],
+                &self.tip_y[r.clone()],
+                &self.tip_z[r],
+            );
+            // eight independent running minima (vectorised), then the tail
+            let mut best = [f32::INFINITY; L];
+            let mut xs = x.chunks_exact(L);
+            let mut ys = y.chunks_exact(L);
+            let mut zs = z.chunks_exact(L);
+            for ((xc, yc), zc) in (&mut xs).zip(&mut ys).zip(&mut zs) {
+                for l in 0..L {
+                    let (dx, dy, dz) = (xc[l] - c[0], yc[l] - c[1], zc[l] - c[2]);
+                    let d2 = dx * dx + dy * dy + dz * dz;
+                    best[l] = if d2 < best[l] { d2 } else { best[l] };
+                }
+            }
+            let mut b = f32::INFINITY;
+            for ((xv, yv), zv) in xs
+                .remainder()
+                .iter()
+                .zip(ys.remainder())
+                .zip(zs.remainder())
+            {
+                let (dx, dy, dz) = (xv - c[0], yv - c[1], zv - c[2]);
+                let d2 = dx * dx + dy * dy + dz * dz;
+                b = if d2 < b { d2 } else { b };
+            }
+            for v in best {
+                b = if v < b { v } else { b };
+            }
+            out.push((b as f64).sqrt());
+        }
+    }
+
+    /// The polish starts for a ball (see the module docs).
+    pub fn starts(&self, ball: &Ball, window: (usize, usize), cfg: &SweepConfig) -> Starts {
+        let mut miss = Vec::new();
+        self.misses(ball.position, window, &mut miss);
+        let j = self.styles_dim;
+        let cost: Vec<f64> = (0..self.len())
+            .map(|i| {
+                let lim = (-self.margin[i]).max(0.0);
+                let c = miss[i] + W_LIMIT * lim + W_NAT * self.nat[i];
+                if c.is_nan() {
+                    f64::INFINITY
+                } else {
+                    c
+                }
+            })
+            .collect();
+        let near: Vec<f64> = (0..self.len())
+            .map(|i| {
+                if cost[i].is_finite() && self.margin[i] >= 0.0 {
+                    self.nat[i] + miss[i] / NEAR_SCALE
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect();
+        // the cheapest, first by index on ties (as the cover's tie-break)
+        let best = (0..self.len())
+            .filter(|&i| cost[i].is_finite())
+            .min_by(|&a, &b| cost[a].total_cmp(&cost[b]).then(a.cmp(&b)));
+        let style = |i: usize| self.styles[i * j..(i + 1) * j].to_vec();
+        let near = cem::select_distinct(
+            &self.styles,
+            &near,
+            &self.region,
+            cfg.top,
+            cfg.cem.min_distance,
+        )
+        .into_iter()
+        .map(|i| Candidate {
+            style: style(i),
+            cost: cost[i],
+        })
+        .collect();
+        Starts {
+            best_cost: best.map_or(f64::INFINITY, |i| cost[i]),
+            best: best.map(|i| Candidate {
+                style: style(i),
+                cost: cost[i],
+            }),
+            near,
+        }
+    }
+
+    /// Searches the most natural style that hits `target` (a ball) under the table's
+    /// situation; `model` and `arm` must be the ones the table was built with. The
+    /// result's `model` and `arm` labels are left empty for the caller.
+    pub fn sweep(
+        &self,
+        model: &Model,
+        arm: &Arm,
+        target: &Target,
+        cfg: &SweepConfig,
+    ) -> Result<SweepResult> {
+        let t_all = Instant::now();
+        let Target::Ball(ball) = target else {
+            return Err(Error::invalid(
+                "target",
+                "the shared search answers ball targets; an obstacle needs the sweep",
+            ));
+        };
+        if model.n_styles() != self.styles_dim || arm.dof() != self.positions.dofs {
+            return Err(Error::Dimension {
+                what: "model/arm of the shared cover".into(),
+                expected: self.styles_dim,
+                got: model.n_styles(),
+            });
+        }
+        let setup = &self.setup;
+        let window = crate::engine::problem::ball_window(setup, ball.window)?;
+        let reason = unreachable_reason(arm, target, setup);
+        let t = Instant::now();
+        let starts = self.starts(ball, window, cfg);
+        let best_cost = starts.best_cost;
+        let cover = StageReport {
+            name: STAGE_SHARED.into(),
+            rollouts: self.len(),
+            seconds: t.elapsed().as_secs_f64(),
+            best_cost,
+        };
+        let t = Instant::now();
+        let vel_owned;
+        let velocities = match (&self.velocities, ball.hit_velocity) {
+            (Some(v), _) => Some(v),
+            (None, Some(_)) => {
+                vel_owned = natural_hit::affine_velocities(model, setup)?;
+                Some(&vel_owned)
+            }
+            (None, None) => None,
+        };
+        let mut pool: Vec<(Vec<f64>, &'static str)> = Vec::new();
+        let mut evaluations = 0;
+        let hit_opts = HitOptions::default();
+        let hp = HitProblem {
+            positions: &self.positions,
+            velocities,
+            arm,
+            ball,
+            window,
+            stats: &self.stats,
+        };
+        let scored = window.0 <= window.1;
+        if let Some(m) = &starts.best {
+            pool.push((m.style.clone(), STAGE_SHARED));
+            if scored && m.cost.is_finite() {
+                // The closest approach (reported when nothing hits), and its most natural hit.
+                let rep = polish_ball(
+                    &self.positions,
+                    arm,
+                    ball.position,
+                    window,
+                    &m.style,
+                    &self.stats,
+                    &cfg.gauss_newton,
+                )?;
+                evaluations += rep.evaluations;
+                if rep.x.iter().all(|v| v.is_finite()) {
+                    let nat = natural_hit::most_natural_hit(&hp, &rep.x, &hit_opts)?;
+                    evaluations += nat.evaluations;
+                    pool.push((rep.x, "polish"));
+                    if nat.feasible {
+                        pool.push((nat.style, "polish"));
+                    }
+                }
+            }
+        }
+        for m in starts.near.iter().filter(|_| scored) {
+            // A natural style that passes near the ball: the SQP's restoration phase moves
+            // it onto the hit set by the smallest whitened step, then along it.
+            let nat = natural_hit::most_natural_hit(&hp, &m.style, &hit_opts)?;
+            evaluations += nat.evaluations;
+            if nat.feasible {
+                pool.push((nat.style, "polish"));
+            }
+        }
+        if pool.is_empty() {
+            // Nothing finite anywhere: report the first style so that something is.
+            pool.push((self.styles[..self.styles_dim].to_vec(), STAGE_SHARED));
+        }
+        let ranked = rank::rank(model, arm, target, setup, &self.stats, pool);
+        let (top, best_motion) =
+            rank::distinct_top(ranked, &self.region, cfg.top, cfg.cem.min_distance);
+        let best = top[0].clone();
+        let polish = StageReport {
+            name: "polish".into(),
+            rollouts: evaluations,
+            seconds: t.elapsed().as_secs_f64(),
+            best_cost: rank::rank_key(target, &best.measures).1,
+        };
+        let naturalness_demos = self.stats.demo_range(&model.styles);
+        Ok(SweepResult {
+            naturalness_outside_demos: naturalness_demos.outside(best.measures.naturalness),
+            naturalness_demos,
+            format_version: FORMAT_VERSION,
+            target: target.clone(),
+            met: best.measures.met,
+            reachable: reason.is_none(),
+            unreachable_reason: reason,
+            best,
+            best_motion,
+            top,
+            rollouts: cover.rollouts + polish.rollouts,
+            stages: vec![cover, polish],
+            seconds: t_all.elapsed().as_secs_f64(),
+            backend: BackendInfo {
+                backend: "cpu".into(),
+                adapter: format!(
+                    "shared cover table ({} styles x {} samples, f64 affine form; built once in {:.3} s)",
+                    self.len(),
+                    self.samples,
+                    self.seconds
+                ),
+                device_type: "Cpu".into(),
+            },
+            seed: cfg.seed,
+            samples: self.len() - if cfg.warm_start { model.styles.len() } else { 0 },
+            rounds: 0,
+            region: self.region.clone(),
+            setup: SetupReport::from(setup),
+            model: String::new(),
+            arm: String::new(),
+            situation: None,
+            inputs: None,
+        })
+    }
+}
+
+/// Answers many ball targets that share `setup`, in parallel over the targets on all
+/// cores, from one [`SharedCover`] of `samples` styles; results in target order.
+pub fn sweep_balls(
+    model: &Model,
+    arm: &Arm,
+    targets: &[Target],
+    setup: &RolloutSetup,
+    cfg: &SweepConfig,
+    samples: usize,
+) -> Result<Vec<Result<SweepResult>>> {
+    let vel = targets
+        .iter()
+        .any(|t| matches!(t, Target::Ball(b) if b.hit_velocity.is_some()));
+    let table = SharedCover::new(model, arm, setup, cfg, samples, vel)?;
+    Ok(targets
+        .par_iter()
+        .map(|t| table.sweep(model, arm, t, cfg))
+        .collect())
+}
