@@ -11,7 +11,9 @@ use std::path::PathBuf;
 use pyo3::prelude::*;
 use pyo3::types::PyList;
 
-use sdmp::map::{self, ArmSource, BallBox, BuildInput, BuildSpec, InterpolantKind, QueryOptions};
+use sdmp::map::{
+    self, ArmSource, BallBox, BuildInput, BuildSpec, InterpolantKind, LazyEngine, QueryOptions,
+};
 use sdmp::sweep::situation::{Situation, SituationSpec};
 use sdmp::sweep::{SetupReport, SweepConfig, SweepResult};
 use sdmp::task::Target;
@@ -218,34 +220,26 @@ impl StyleMap {
         let m = &self.inner;
         let opts = QueryOptions::default();
         let cfg = SweepConfig::default();
-        let mut eng: Option<Box<dyn engine::Engine>> = None;
         let mut note = None;
         let mut out = Vec::with_capacity(entries.len());
+        let mut eng = LazyEngine::new(|| {
+            let (e, n) = engine::select_backend(choice)?;
+            note = n;
+            Ok(e)
+        });
         for e in entries {
             let field = format!("{source}: {}", e.field);
             let situation = m.situation().resolve(Some((&e.situation, &field)), flags)?;
             let setup = m.setup_for(&situation);
-            let first = match &e.target {
-                Target::Ball(_) => Some(m.query(&e.target, &setup, &opts)?),
-                Target::Obstacle(_) => None,
-            };
-            let mut res = match first {
-                Some(r) if r.met || !fallback => r,
-                None if !fallback => return Err(Error::invalid(
+            let mut res = match (&e.target, fallback) {
+                (_, true) => {
+                    m.query_or_sweep_lazy(&e.target, &setup, &opts, &mut eng, &cfg, &mut |_| {})?
+                }
+                (Target::Ball(_), false) => m.query(&e.target, &setup, &opts)?,
+                (Target::Obstacle(_), false) => return Err(Error::invalid(
                     "target",
                     "a style map answers ball targets; an obstacle needs fallback=True (the sweep)",
                 )),
-                first => {
-                    let e_ = match &mut eng {
-                        Some(e) => e,
-                        None => {
-                            let (e, n) = engine::select_backend(choice)?;
-                            note = n;
-                            eng.insert(e)
-                        }
-                    };
-                    m.fall_back(first, &e.target, &setup, e_.as_mut(), &cfg, &mut |_| {})?
-                }
             };
             res.model = self.label.clone();
             res.arm = m.file().arm.label.clone();
@@ -257,6 +251,7 @@ impl StyleMap {
             }
             out.push(res);
         }
+        drop(eng);
         Ok((out, note))
     }
 }

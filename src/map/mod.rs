@@ -35,7 +35,7 @@ pub use file::{
     ArmSource, BallBox, BuildSpec, InterpolantKind, MapBall, MapFile, MapSituation, Shard,
     MAP_FORMAT_VERSION,
 };
-pub use query::QueryOptions;
+pub use query::{LazyEngine, QueryOptions};
 
 use crate::arm::Arm;
 use crate::engine::RolloutSetup;

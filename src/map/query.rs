@@ -20,7 +20,8 @@
 //!    and [`QueryOptions::local_samples`] scrambled-Sobol styles in a box of
 //!    [`QueryOptions::local_width`] region widths around the warm start; every candidate
 //!    confirmed, ranked like the sweep ([`crate::sweep::rank`]).
-//! 5. Else, in [`StyleMap::query_or_sweep`], the **full sweep**; its stages follow the
+//! 5. Else, in [`StyleMap::query_or_sweep`] (or [`StyleMap::query_or_sweep_lazy`], whose
+//!    engine is made on the first fallback), the **full sweep**; its stages follow the
 //!    map's in the result, and the better answer (the sweep's ranking) is reported.
 //!
 //! Only ball targets have a map; an obstacle goes straight to the sweep.
@@ -112,6 +113,39 @@ type Forms<'a> = (
     Option<rollout::AffineRollout>,
 );
 
+/// An engine for the fallback sweep, made by `make` on first use and kept for the next
+/// ([`StyleMap::query_or_sweep_lazy`]): a query the map answers never opens a backend.
+pub struct LazyEngine<'a> {
+    engine: Option<Box<dyn Engine>>,
+    make: Box<dyn FnMut() -> Result<Box<dyn Engine>> + 'a>,
+}
+
+impl<'a> LazyEngine<'a> {
+    /// An engine that `make` will create when first needed.
+    pub fn new(make: impl FnMut() -> Result<Box<dyn Engine>> + 'a) -> LazyEngine<'a> {
+        LazyEngine {
+            engine: None,
+            make: Box::new(make),
+        }
+    }
+
+    /// The engine, made now if it was not yet (a failed `make` is retried next time).
+    pub fn get(&mut self) -> Result<&mut dyn Engine> {
+        if self.engine.is_none() {
+            self.engine = Some((self.make)()?);
+        }
+        match self.engine.as_deref_mut() {
+            Some(e) => Ok(e),
+            None => Err(Error::invalid("fallback engine", "was not made")),
+        }
+    }
+
+    /// Whether the engine has been made.
+    pub fn is_made(&self) -> bool {
+        self.engine.is_some()
+    }
+}
+
 /// Which polish a start gets.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum How {
@@ -161,11 +195,12 @@ impl StyleMap {
         if win.0 > win.1 {
             return Ok((out, 0));
         }
-        let mut q = vec![0.0; aff.dofs];
+        let mut qs = Vec::new();
+        let lever = natural_hit::lever_bounds(self.arm());
         for s in starts {
             let win = match opts.polish_window {
                 Some(w) => {
-                    let k = closest_sample(aff, self.arm(), ball.position, win, s, &mut q);
+                    let k = closest_sample(aff, self.arm(), &lever, ball.position, win, s, &mut qs);
                     (k.saturating_sub(w).max(win.0), (k + w).min(win.1))
                 }
                 None => win,
@@ -371,17 +406,49 @@ impl StyleMap {
         cfg: &SweepConfig,
         progress: &mut dyn FnMut(Progress<'_>),
     ) -> Result<SweepResult> {
-        let first = match target {
+        match self.query_first(target, setup, opts)? {
+            Ok(met) => Ok(met),
+            Err(first) => self.fall_back(first, target, setup, engine, cfg, progress),
+        }
+    }
+
+    /// [`StyleMap::query_or_sweep`] with an engine made only when a target needs the
+    /// sweep ([`LazyEngine`]: made on the first fallback, kept for the next), as the
+    /// CLI's `--map` loop and the Python binding answer target after target.
+    pub fn query_or_sweep_lazy(
+        &self,
+        target: &Target,
+        setup: &RolloutSetup,
+        opts: &QueryOptions,
+        engine: &mut LazyEngine<'_>,
+        cfg: &SweepConfig,
+        progress: &mut dyn FnMut(Progress<'_>),
+    ) -> Result<SweepResult> {
+        match self.query_first(target, setup, opts)? {
+            Ok(met) => Ok(met),
+            Err(first) => self.fall_back(first, target, setup, engine.get()?, cfg, progress),
+        }
+    }
+
+    /// The query's answer when it meets the target (`Ok`), else what the fallback starts
+    /// from (`Err`: the unmet query, `None` for an obstacle, which has no map).
+    fn query_first(
+        &self,
+        target: &Target,
+        setup: &RolloutSetup,
+        opts: &QueryOptions,
+    ) -> Result<std::result::Result<SweepResult, Option<SweepResult>>> {
+        Ok(match target {
             Target::Ball(_) => {
                 let r = self.query(target, setup, opts)?;
                 if r.met {
-                    return Ok(r);
+                    Ok(r)
+                } else {
+                    Err(Some(r))
                 }
-                Some(r)
             }
-            Target::Obstacle(_) => None,
-        };
-        self.fall_back(first, target, setup, engine, cfg, progress)
+            Target::Obstacle(_) => Err(None),
+        })
     }
 
     /// The full sweep after a query `first` that did not meet the target (`None`: no
@@ -426,29 +493,30 @@ impl StyleMap {
     }
 }
 
-/// The sample in `[k0, k1]` where the tip of style `s` comes closest to `c`.
+/// The sample in `[k0, k1]` where the tip of style `s` comes closest to `c` (the first on
+/// ties), [`natural_hit::closest_sample`] on the postures `qs` (resized here).
 fn closest_sample(
     aff: &rollout::AffineRollout,
     arm: &crate::arm::Arm,
+    lever: &[f64],
     c: [f64; 3],
     (k0, k1): (usize, usize),
     s: &[f64],
-    q: &mut [f64],
+    qs: &mut Vec<f64>,
 ) -> usize {
     let (dn, jn) = (aff.dofs, aff.styles);
-    let mut best = (f64::INFINITY, k0);
-    for k in k0..=k1.min(aff.steps) {
-        for (d, qd) in q.iter_mut().enumerate() {
-            let g = &aff.gain[(k * dn + d) * jn..(k * dn + d + 1) * jn];
-            *qd = aff.base[k * dn + d] + g.iter().zip(s).map(|(a, b)| a * b).sum::<f64>();
-        }
-        let p = arm.fk(q).tip;
-        let d2 = (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2);
-        if d2 < best.0 {
-            best = (d2, k);
-        }
+    let k1 = k1.min(aff.steps);
+    if k0 > k1 {
+        return k0;
     }
-    best.1
+    qs.clear();
+    qs.extend(
+        aff.base[k0 * dn..(k1 + 1) * dn]
+            .iter()
+            .zip(aff.gain[k0 * dn * jn..(k1 + 1) * dn * jn].chunks_exact(jn))
+            .map(|(b, g)| b + g.iter().zip(s).map(|(a, b)| a * b).sum::<f64>()),
+    );
+    natural_hit::closest_sample(arm, lever, qs, k0, c, (k0, k1)).0
 }
 
 fn report(style: Vec<f64>, measures: Measures, stage: &str) -> StyleReport {
@@ -496,5 +564,33 @@ fn stage(
         rollouts,
         seconds: t.elapsed().as_secs_f64(),
         best_cost,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The engine is made on the first `get` only, kept after it, and a failed make is
+    /// an error (and retried), not a panic.
+    #[test]
+    fn lazy_engine_is_made_once_on_first_use() {
+        let mut made = 0;
+        let mut fail = true;
+        let mut lazy = LazyEngine::new(|| {
+            if std::mem::replace(&mut fail, false) {
+                return Err(Error::invalid("backend", "not yet"));
+            }
+            made += 1;
+            Ok(Box::new(crate::engine::cpu::CpuEngine::new()) as Box<dyn Engine>)
+        });
+        assert!(!lazy.is_made());
+        assert!(lazy.get().is_err());
+        assert!(!lazy.is_made());
+        lazy.get().unwrap();
+        lazy.get().unwrap();
+        assert!(lazy.is_made());
+        drop(lazy);
+        assert_eq!(made, 1);
     }
 }

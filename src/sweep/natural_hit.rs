@@ -188,7 +188,8 @@ impl HitProblem<'_> {
     }
 
     /// The exact evaluation at whitened style `u`. `bounds` ([`LimitBounds`]) decides the
-    /// limit margin's sign in `O(D J)`; only when it cannot, every sample is computed.
+    /// limit margin's sign in `O(D J)`; only when it cannot, the blocks whose own bound
+    /// cannot either are computed sample by sample.
     fn eval(&self, u: &[f64], bounds: &LimitBounds) -> Eval {
         let s = self.stats.unwhiten(u);
         let a = self.positions;
@@ -201,13 +202,27 @@ impl HitProblem<'_> {
                 .map(|(b, g)| b + g.iter().zip(&s).map(|(x, y)| x * y).sum::<f64>())
                 .collect()
         };
-        let mut margin = bounds.margin_lower_bound(&s, self.arm.limits());
+        let limits = self.arm.limits();
+        let mut margin = bounds.all.margin_lower_bound(&s, limits);
         // Far above round-off, so a bound that says "inside" is never wrong about the sign.
-        if margin.is_nan() || margin <= 1e-9 {
-            margin = rows(0, a.steps)
-                .chunks_exact(dn)
-                .map(|q| crate::arm::limit_margin(self.arm.limits(), q))
-                .fold(f64::INFINITY, f64::min);
+        let clear = |m: f64| m > 1e-9;
+        if !clear(margin) {
+            // Block by block: a block whose bound clears contributes its (positive) bound,
+            // the others their exact margin, so a negative minimum is the exact one.
+            margin = f64::INFINITY;
+            for (b, ext) in bounds.blocks.iter().enumerate() {
+                let lb = ext.margin_lower_bound(&s, limits);
+                let m = if clear(lb) {
+                    lb
+                } else {
+                    let r = bounds.block(b);
+                    rows(*r.start(), *r.end())
+                        .chunks_exact(dn)
+                        .map(|q| crate::arm::limit_margin(limits, q))
+                        .fold(f64::INFINITY, f64::min)
+                };
+                margin = margin.min(m);
+            }
         }
         if margin.is_nan() {
             margin = f64::NEG_INFINITY;
@@ -319,18 +334,39 @@ pub fn most_natural_hit(p: &HitProblem<'_>, start: &[f64], opts: &HitOptions) ->
             rows.push(row);
             rhs.push(r_aim - cur.miss);
         }
+        // The limit rows, in sample order: a block (and DoF) whose bounds keep every
+        // posture more than the band (plus far above round-off) inside both limits has
+        // none, the others are computed sample by sample.
         let limits = p.arm.limits();
-        for k in 0..=a.steps {
-            p.q_at(a, k, &s, &mut q);
-            for d in 0..dn {
-                let (lo, hi) = limits[d];
-                if q[d] - lo < opts.limit_band {
-                    rows.push(dq_du(k, d).iter().map(|v| -v).collect());
-                    rhs.push(q[d] - lo);
+        let band = opts.limit_band;
+        let all_clear = bounds.all.margin_lower_bound(&s, limits) > band + 1e-9;
+        if !all_clear {
+            let mut near = vec![false; dn];
+            for (b, ext) in bounds.blocks.iter().enumerate() {
+                for (d, nd) in near.iter_mut().enumerate() {
+                    let (lo, hi) = limits[d];
+                    let (qmin, qmax) = ext.range(d, &s);
+                    *nd = !(qmin - lo > band + 1e-9 && hi - qmax > band + 1e-9);
                 }
-                if hi - q[d] < opts.limit_band {
-                    rows.push(dq_du(k, d));
-                    rhs.push(hi - q[d]);
+                if !near.contains(&true) {
+                    continue;
+                }
+                for k in bounds.block(b) {
+                    p.q_at(a, k, &s, &mut q);
+                    for d in 0..dn {
+                        if !near[d] {
+                            continue;
+                        }
+                        let (lo, hi) = limits[d];
+                        if q[d] - lo < band {
+                            rows.push(dq_du(k, d).iter().map(|v| -v).collect());
+                            rhs.push(q[d] - lo);
+                        }
+                        if hi - q[d] < band {
+                            rows.push(dq_du(k, d));
+                            rhs.push(hi - q[d]);
+                        }
+                    }
                 }
             }
         }
@@ -435,23 +471,39 @@ pub fn most_natural_hit(p: &HitProblem<'_>, start: &[f64], opts: &HitOptions) ->
 
 /// Per-DoF extremes of the affine positions over all samples, for a bound of the limit
 /// margin: `min_k q_kd(s) >= min_k base_kd + sum_j s_j (s_j >= 0 ? min_k gain_kdj :
-/// max_k gain_kdj)`, and likewise from above.
+/// max_k gain_kdj)`, and likewise from above. The same extremes over each block of
+/// [`LIMIT_BLOCK`] consecutive samples bound each block's postures more tightly, so that
+/// only the blocks near a limit are computed sample by sample.
 struct LimitBounds {
+    /// Over all samples.
+    all: Extremes,
+    /// Block `b` holds the samples `b * LIMIT_BLOCK ..= min((b + 1) * LIMIT_BLOCK - 1,
+    /// steps)`.
+    blocks: Vec<Extremes>,
+    steps: usize,
+    /// The arm's [`lever_bounds`], for [`closest_sample`].
+    lever: Vec<f64>,
+}
+
+/// Samples per block of [`LimitBounds`].
+const LIMIT_BLOCK: usize = 16;
+
+/// Per-DoF extremes of the affine positions over a range of samples.
+struct Extremes {
     /// `[d]`: `(min_k base_kd, max_k base_kd)`.
     base: Vec<(f64, f64)>,
     /// `[d][j]`: `(min_k gain_kdj, max_k gain_kdj)`.
     gain: Vec<(f64, f64)>,
     styles: usize,
-    /// The arm's [`lever_bounds`], for [`closest_sample`].
-    lever: Vec<f64>,
 }
 
-impl LimitBounds {
-    fn new(a: &AffineRollout, arm: &Arm) -> LimitBounds {
+impl Extremes {
+    /// The extremes over the samples `k0..=k1`.
+    fn new(a: &AffineRollout, k0: usize, k1: usize) -> Extremes {
         let (dn, jn) = (a.dofs, a.styles);
         let mut base = vec![(f64::INFINITY, f64::NEG_INFINITY); dn];
         let mut gain = vec![(f64::INFINITY, f64::NEG_INFINITY); dn * jn];
-        for k in 0..=a.steps {
+        for k in k0..=k1 {
             for d in 0..dn {
                 let v = a.base[k * dn + d];
                 base[d] = (base[d].0.min(v), base[d].1.max(v));
@@ -462,33 +514,59 @@ impl LimitBounds {
                 }
             }
         }
-        LimitBounds {
+        Extremes {
             base,
             gain,
             styles: jn,
+        }
+    }
+
+    /// Bounds `(lo, hi)` of `q_kd(s)` over the range's samples.
+    fn range(&self, d: usize, s: &[f64]) -> (f64, f64) {
+        let jn = self.styles;
+        let (mut qmin, mut qmax) = self.base[d];
+        for (j, &sj) in s.iter().enumerate() {
+            let (gmin, gmax) = self.gain[d * jn + j];
+            if sj >= 0.0 {
+                qmin += sj * gmin;
+                qmax += sj * gmax;
+            } else {
+                qmin += sj * gmax;
+                qmax += sj * gmin;
+            }
+        }
+        (qmin, qmax)
+    }
+
+    /// A lower bound of the limit margin of style `s` over the range (NaN components are
+    /// passed over by `min`).
+    fn margin_lower_bound(&self, s: &[f64], limits: &[(f64, f64)]) -> f64 {
+        let mut m = f64::INFINITY;
+        for (d, &(lo, hi)) in limits.iter().enumerate() {
+            let (qmin, qmax) = self.range(d, s);
+            m = m.min(qmin - lo).min(hi - qmax);
+        }
+        m
+    }
+}
+
+impl LimitBounds {
+    fn new(a: &AffineRollout, arm: &Arm) -> LimitBounds {
+        let blocks = (0..=a.steps)
+            .step_by(LIMIT_BLOCK)
+            .map(|k0| Extremes::new(a, k0, (k0 + LIMIT_BLOCK - 1).min(a.steps)))
+            .collect();
+        LimitBounds {
+            all: Extremes::new(a, 0, a.steps),
+            blocks,
+            steps: a.steps,
             lever: lever_bounds(arm),
         }
     }
 
-    /// A lower bound of the limit margin of style `s` (NaN when it cannot tell).
-    fn margin_lower_bound(&self, s: &[f64], limits: &[(f64, f64)]) -> f64 {
-        let jn = self.styles;
-        let mut m = f64::INFINITY;
-        for (d, &(lo, hi)) in limits.iter().enumerate() {
-            let (mut qmin, mut qmax) = self.base[d];
-            for (j, &sj) in s.iter().enumerate() {
-                let (gmin, gmax) = self.gain[d * jn + j];
-                if sj >= 0.0 {
-                    qmin += sj * gmin;
-                    qmax += sj * gmax;
-                } else {
-                    qmin += sj * gmax;
-                    qmax += sj * gmin;
-                }
-            }
-            m = m.min(qmin - lo).min(hi - qmax);
-        }
-        m
+    /// The samples of block `b`.
+    fn block(&self, b: usize) -> std::ops::RangeInclusive<usize> {
+        b * LIMIT_BLOCK..=((b + 1) * LIMIT_BLOCK - 1).min(self.steps)
     }
 }
 
@@ -579,6 +657,10 @@ pub(crate) fn closest_sample(
 /// `lambda_i <- max(0, lambda_i + (rows_i . w - b_i) / |rows_i|^2)`. Stops after `sweeps`
 /// or when no `lambda_i` moved by more than `tol`. On an infeasible set it returns the
 /// last iterate (the caller checks the point).
+///
+/// A row that is a signed unit vector `+-e_j` (the trust region's) reads and moves only
+/// `w_j`: the same bits as the full dot product and update while `w` is finite (the
+/// other terms are exact zeros), so it takes the short path only then.
 pub fn project_origin(rows: &[Vec<f64>], b: &[f64], sweeps: usize, tol: f64) -> Vec<f64> {
     let n = rows.first().map_or(0, |r| r.len());
     let mut w = vec![0.0; n];
@@ -587,18 +669,34 @@ pub fn project_origin(rows: &[Vec<f64>], b: &[f64], sweeps: usize, tol: f64) -> 
         .iter()
         .map(|r| r.iter().map(|v| v * v).sum::<f64>())
         .collect();
+    let unit: Vec<Option<(usize, bool)>> = rows.iter().map(|r| unit_axis(r)).collect();
+    // `w` is finite while every applied step is (the rows of finite `|row|^2` are).
+    let mut finite = true;
     for _ in 0..sweeps {
         let mut moved = 0.0f64;
         for (i, row) in rows.iter().enumerate() {
             if sq[i].is_nan() || sq[i] <= 0.0 {
                 continue;
             }
-            let viol = row.iter().zip(&w).map(|(x, y)| x * y).sum::<f64>() - b[i];
+            let axis = unit[i].filter(|_| finite);
+            let dot = match axis {
+                Some((j, true)) => w[j],
+                Some((j, false)) => -w[j],
+                None => row.iter().zip(&w).map(|(x, y)| x * y).sum::<f64>(),
+            };
+            let viol = dot - b[i];
             let new = (lambda[i] + viol / sq[i]).max(0.0);
             let dl = new - lambda[i];
             if dl != 0.0 {
-                for (wj, rj) in w.iter_mut().zip(row) {
-                    *wj -= dl * rj;
+                match axis {
+                    Some((j, true)) if dl.is_finite() => w[j] -= dl,
+                    Some((j, false)) if dl.is_finite() => w[j] += dl,
+                    _ => {
+                        for (wj, rj) in w.iter_mut().zip(row) {
+                            *wj -= dl * rj;
+                        }
+                        finite &= dl.is_finite() && sq[i].is_finite();
+                    }
                 }
                 lambda[i] = new;
                 moved = moved.max(dl.abs() * sq[i].sqrt());
@@ -609,6 +707,22 @@ pub fn project_origin(rows: &[Vec<f64>], b: &[f64], sweeps: usize, tol: f64) -> 
         }
     }
     w
+}
+
+/// `Some((j, positive))` when `row` is `e_j` (`positive`) or `-e_j`: one entry `+-1`, the
+/// others zeros.
+fn unit_axis(row: &[f64]) -> Option<(usize, bool)> {
+    let mut axis = None;
+    for (j, &v) in row.iter().enumerate() {
+        if v == 0.0 {
+            continue;
+        }
+        if axis.is_some() || (v != 1.0 && v != -1.0) {
+            return None;
+        }
+        axis = Some((j, v == 1.0));
+    }
+    axis
 }
 
 #[cfg(test)]
@@ -666,6 +780,75 @@ mod tests {
                 "case {case}"
             );
             assert_eq!(got.2, full.2, "case {case}");
+        }
+    }
+
+    /// Hildreth exactly as before the unit-row short path: every row's full dot product
+    /// and update.
+    fn project_origin_full(rows: &[Vec<f64>], b: &[f64], sweeps: usize, tol: f64) -> Vec<f64> {
+        let n = rows.first().map_or(0, |r| r.len());
+        let mut w = vec![0.0; n];
+        let mut lambda = vec![0.0; rows.len()];
+        let sq: Vec<f64> = rows
+            .iter()
+            .map(|r| r.iter().map(|v| v * v).sum::<f64>())
+            .collect();
+        for _ in 0..sweeps {
+            let mut moved = 0.0f64;
+            for (i, row) in rows.iter().enumerate() {
+                if sq[i].is_nan() || sq[i] <= 0.0 {
+                    continue;
+                }
+                let viol = row.iter().zip(&w).map(|(x, y)| x * y).sum::<f64>() - b[i];
+                let new = (lambda[i] + viol / sq[i]).max(0.0);
+                let dl = new - lambda[i];
+                if dl != 0.0 {
+                    for (wj, rj) in w.iter_mut().zip(row) {
+                        *wj -= dl * rj;
+                    }
+                    lambda[i] = new;
+                    moved = moved.max(dl.abs() * sq[i].sqrt());
+                }
+            }
+            if moved <= tol {
+                break;
+            }
+        }
+        w
+    }
+
+    /// The unit rows' short path gives the full path's bits: random dense rows (a miss
+    /// row, limit rows) with the trust box's `+-e_j` rows, as the SQP builds them.
+    #[test]
+    fn project_origin_unit_rows_match_the_full_update_bit_for_bit() {
+        let mut seed = 987654321u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for case in 0..300 {
+            let n = 1 + case % 5;
+            let (mut rows, mut b) = (Vec::new(), Vec::new());
+            for _ in 0..(case % 4) + 1 {
+                rows.push((0..n).map(|_| rnd() * 2.0 - 1.0).collect::<Vec<f64>>());
+                b.push(rnd() * 2.0 - 1.5);
+            }
+            let trust = 0.01 + rnd();
+            for j in 0..n {
+                let mut e = vec![0.0; n];
+                e[j] = 1.0;
+                rows.push(e.clone());
+                b.push(trust);
+                e[j] = -1.0;
+                rows.push(e);
+                b.push(trust);
+            }
+            let got = project_origin(&rows, &b, 400, 1e-12);
+            let want = project_origin_full(&rows, &b, 400, 1e-12);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&got), bits(&want), "case {case}");
         }
     }
 

@@ -294,6 +294,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
         let (e, n) = engine::select_backend(args.backend.into())?;
         (Some(e), n)
     };
+    let choice: engine::BackendChoice = args.backend.into();
+    let mut lazy = sdmp::map::LazyEngine::new(move || Ok(engine::select_backend(choice)?.0));
     let show = !args.quiet && std::io::stderr().is_terminal();
     if let (Some(n), false) = (&note, args.quiet) {
         eprintln!("{n}");
@@ -376,23 +378,14 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 bar.set_position(p.done as u64);
             };
             let swept = match &style_map {
-                Some(m) => {
-                    let opts = sdmp::map::QueryOptions::default();
-                    let first = match target {
-                        Target::Ball(_) => Some(m.query(target, &setup, &opts)?),
-                        Target::Obstacle(_) => None,
-                    };
-                    match first {
-                        Some(r) if r.met => Ok(r),
-                        first => {
-                            let e = match &mut eng {
-                                Some(e) => e,
-                                None => eng.insert(engine::select_backend(args.backend.into())?.0),
-                            };
-                            m.fall_back(first, target, &setup, e.as_mut(), &cfg, &mut on_progress)
-                        }
-                    }
-                }
+                Some(m) => m.query_or_sweep_lazy(
+                    target,
+                    &setup,
+                    &sdmp::map::QueryOptions::default(),
+                    &mut lazy,
+                    &cfg,
+                    &mut on_progress,
+                ),
                 None => {
                     let e = eng
                         .as_mut()
