@@ -27,11 +27,11 @@ use crate::common;
 const POINTS: u32 = 24;
 const SAMPLES: usize = 1024;
 
-fn swing_dir() -> PathBuf {
+pub(crate) fn swing_dir() -> PathBuf {
     common::root().join("examples/demos/swing")
 }
 
-fn model() -> &'static Model {
+pub(crate) fn model() -> &'static Model {
     static M: OnceLock<Model> = OnceLock::new();
     M.get_or_init(|| {
         let demos = io::demos::load(swing_dir()).unwrap();
@@ -40,14 +40,18 @@ fn model() -> &'static Model {
 }
 
 /// The manifest's hitting region.
-fn hitting_box() -> BallBox {
+pub(crate) fn hitting_box() -> BallBox {
     BallBox {
         min: [0.3454, -0.4925, -0.3123],
         max: [0.4191, -0.1908, -0.0249],
     }
 }
 
-fn input(shard: Option<Shard>, points: u32, kind: InterpolantKind) -> BuildInput<'static> {
+pub(crate) fn input(
+    shard: Option<Shard>,
+    points: u32,
+    kind: InterpolantKind,
+) -> BuildInput<'static> {
     static ARM: OnceLock<Arm> = OnceLock::new();
     let arm = ARM.get_or_init(Arm::builtin);
     BuildInput {
@@ -67,6 +71,7 @@ fn input(shard: Option<Shard>, points: u32, kind: InterpolantKind) -> BuildInput
             radius: 0.01,
             samples: SAMPLES,
             rounds: 1,
+            grow: None,
         },
         interpolant: kind,
         shard,
@@ -96,7 +101,7 @@ fn held_out(n: usize) -> Vec<[f64; 3]> {
         .collect()
 }
 
-fn ball(p: [f64; 3]) -> Target {
+pub(crate) fn ball(p: [f64; 3]) -> Target {
     Target::Ball(Ball {
         position: p,
         radius: 0.01,
@@ -132,8 +137,8 @@ fn the_reader_rejects_bad_files_with_the_field() {
     let f = small_map();
     let p = Path::new("m.json");
     let err = |text: String| MapFile::from_json(&text, p).unwrap_err().to_string();
-    let e = err(edit(f, |v| v["format_version"] = 2.into()));
-    assert!(e.contains("version 2"), "{e}");
+    let e = err(edit(f, |v| v["format_version"] = 3.into()));
+    assert!(e.contains("version 3"), "{e}");
     let e = err(edit(f, |v| v["kind"] = "model".into()));
     assert!(e.contains("style map"), "{e}");
     let e = err(edit(f, |v| {
@@ -317,12 +322,12 @@ fn three_shards_merge_to_the_one_process_map() {
     for p in &parts {
         assert_eq!(p.balls.len(), 4);
     }
-    let merged = map::shard::merge(parts.clone()).unwrap();
+    let merged = map::shard::merge(parts.clone(), &|_, _| {}).unwrap();
     assert_eq!(merged.to_json().unwrap(), whole.to_json().unwrap());
     // Missing and duplicated parts are errors.
-    assert!(map::shard::merge(parts[..2].to_vec()).is_err());
+    assert!(map::shard::merge(parts[..2].to_vec(), &|_, _| {}).is_err());
     let dup = vec![parts[0].clone(), parts[0].clone(), parts[1].clone()];
-    assert!(map::shard::merge(dup).is_err());
+    assert!(map::shard::merge(dup, &|_, _| {}).is_err());
     assert!(Shard::parse("3/3").is_err() && Shard::parse("1/0").is_err());
     assert_eq!(Shard::parse("1/3").unwrap(), Shard { index: 1, count: 3 });
 }

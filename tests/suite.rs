@@ -25,6 +25,7 @@ mod io_demos;
 mod lasa;
 mod learn;
 mod map;
+mod map_grow;
 mod natural_hit;
 mod pinned_best;
 mod rollout;

@@ -107,6 +107,7 @@ impl StyleMap {
                 radius: radius.unwrap_or(map::build::DEFAULT_MAP_RADIUS),
                 samples: samples.unwrap_or(map::build::DEFAULT_MAP_SAMPLES),
                 rounds: rounds.unwrap_or(map::build::DEFAULT_MAP_ROUNDS),
+                grow: None,
             },
             interpolant,
             shard: None,

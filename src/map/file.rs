@@ -3,16 +3,18 @@
 //!
 //! ```json
 //! {
-//!   "format_version": 1,
+//!   "format_version": 2,
 //!   "kind": "sdmp-style-map",
 //!   "model": { ...the learned model, its own format... },
 //!   "arm": {"urdf": "<robot ...>", "base": "base_link", "tip": "racket", "label": "examples/arm4.urdf"},
 //!   "situation": {"start": [..D], "goal": [..D], "duration": 0.74, "tau": 0.59, "dt": 0.0025},
 //!   "build": {"box": {"min": [x, y, z], "max": [x, y, z]}, "points": 256, "seed": 1,
-//!             "radius": 0.01, "samples": 4096, "rounds": 1},
+//!             "radius": 0.01, "samples": 4096, "rounds": 1,
+//!             "grow": {"distance": 0.04, "spacing": 0.029}},
 //!   "interpolant": "knn",
 //!   "shard": {"index": 0, "count": 3},
-//!   "balls": [{"index": 0, "position": [x, y, z], "style": [..J], "naturalness": 0.8}, ...]
+//!   "balls": [{"index": 0, "position": [x, y, z], "style": [..J], "naturalness": 0.8}, ...],
+//!   "grown": [{"cell": [i, j, k], "position": [x, y, z], "style": [..J], "naturalness": 1.1}, ...]
 //! }
 //! ```
 //!
@@ -28,14 +30,23 @@
 //!   `situation` is in the model's own DoF order.
 //! * `shard` is absent in a whole map; a part written with `--shard K/N` carries it, and
 //!   [`super::shard::merge`] joins the parts.
+//! * `build.grow` (optional) asks for growth past the box ([`super::grow`]); `grown` holds
+//!   the grown hits (only hits), ordered by ring then cell, each in the grown region, at
+//!   its cell's centre (to 1e-9 m), and next to a hit of the ring inside it
+//!   ([`super::grow::check_grown`]). A shard part holds no `grown` (the merge grows); a
+//!   map without `build.grow` holds none either.
+//! * **Versions**: 2 added `build.grow` and `grown`; version 1 files (neither key) are
+//!   read as maps without growth and written back as version 2.
 
 use std::path::Path;
 
 use crate::model::Model;
 use crate::{Error, Result};
 
-/// Map file format version.
-pub const MAP_FORMAT_VERSION: u32 = 1;
+/// Map file format version (written; [`MAP_FORMAT_VERSIONS_READ`] are read).
+pub const MAP_FORMAT_VERSION: u32 = 2;
+/// The versions this build reads (1: before growth, [`super::grow`]).
+pub const MAP_FORMAT_VERSIONS_READ: [u32; 2] = [1, 2];
 /// Most steps (`duration / dt`) of a map's situation (a bound on the memory of its
 /// affine form).
 pub const MAX_STEPS: usize = 100_000;
@@ -125,6 +136,43 @@ pub struct BuildSpec {
     pub samples: usize,
     /// Refine rounds of every ball's sweep.
     pub rounds: usize,
+    /// Growth past the box where it hits (absent: none; [`super::grow`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grow: Option<GrowSpec>,
+}
+
+/// Growth of a map past its box ([`super::grow`]).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GrowSpec {
+    /// Furthest a grown ball's centre lies outside the box, m (`L`).
+    pub distance: f64,
+    /// Largest cell size of the growth lattice, m.
+    pub spacing: f64,
+}
+
+impl GrowSpec {
+    /// The default spacing for `points` balls in `b`: their mean spacing,
+    /// `(volume / points)^(1/3)`, so the grown balls are as dense as the box's.
+    pub fn default_spacing(b: &BallBox, points: u32) -> f64 {
+        let v: f64 = (0..3).map(|a| b.max[a] - b.min[a]).product();
+        (v / points.max(1) as f64).cbrt()
+    }
+}
+
+/// A ball grown past the box: its lattice cell, centre and most natural hitting style
+/// (grown balls are hits only).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GrownBall {
+    /// Cell of the growth lattice ([`super::grow::Lattice`]).
+    pub cell: [i32; 3],
+    /// Centre, m (the cell's).
+    pub position: [f64; 3],
+    /// The most natural style that meets it.
+    pub style: Vec<f64>,
+    /// That style's naturalness.
+    pub naturalness: f64,
 }
 
 /// Which interpolant a map answers with ([`super::interp`]).
@@ -209,6 +257,9 @@ pub struct MapFile {
     pub shard: Option<Shard>,
     /// The balls, by increasing index.
     pub balls: Vec<MapBall>,
+    /// The hits grown past the box (empty: none grown; [`super::grow`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub grown: Vec<GrownBall>,
 }
 
 fn finite(path: &Path, field: &str, v: &[f64]) -> Result<()> {
@@ -253,13 +304,13 @@ impl MapFile {
                 format!("missing or not \"{MAP_KIND}\"; is this an sdmp style map?"),
             ));
         }
-        match value.get("format_version").and_then(|v| v.as_u64()) {
-            Some(v) if v == MAP_FORMAT_VERSION as u64 => {}
+        let version = match value.get("format_version").and_then(|v| v.as_u64()) {
+            Some(v) if MAP_FORMAT_VERSIONS_READ.iter().any(|&r| r as u64 == v) => v,
             Some(v) => {
                 return Err(Error::parse(
                     path,
                     Some("field \"format_version\"".into()),
-                    format!("unsupported map format version {v} (this build reads version {MAP_FORMAT_VERSION})"),
+                    format!("unsupported map format version {v} (this build reads versions {MAP_FORMAT_VERSIONS_READ:?})"),
                 ))
             }
             None => {
@@ -268,6 +319,23 @@ impl MapFile {
                     Some("field \"format_version\"".into()),
                     "missing or not an integer",
                 ))
+            }
+        };
+        if version == 1 {
+            let grow = value.get("build").and_then(|b| b.get("grow")).is_some();
+            if grow || value.get("grown").is_some() {
+                return Err(Error::parse(
+                    path,
+                    Some(
+                        if grow {
+                            "field \"build.grow\""
+                        } else {
+                            "field \"grown\""
+                        }
+                        .into(),
+                    ),
+                    "not in format version 1 (growth came with version 2)",
+                ));
             }
         }
         // The embedded model goes through the model reader (its version, its checks).
@@ -279,6 +347,7 @@ impl MapFile {
         let mut file: MapFile =
             serde_json::from_value(value).map_err(|e| Error::parse(path, None, e.to_string()))?;
         file.model = model;
+        file.format_version = MAP_FORMAT_VERSION;
         file.validate(path)?;
         Ok(file)
     }
@@ -372,7 +441,48 @@ impl MapFile {
                 }
             }
         }
-        Ok(())
+        self.validate_grown(path)
+    }
+
+    fn validate_grown(&self, path: &Path) -> Result<()> {
+        let b = &self.build.ball_box;
+        let Some(g) = &self.build.grow else {
+            if self.grown.is_empty() {
+                return Ok(());
+            }
+            return Err(Error::parse(
+                path,
+                Some("field \"grown\"".into()),
+                "grown balls in a map built without build.grow",
+            ));
+        };
+        super::grow::check_spec(b, g, "grow")
+            .map_err(|e| Error::parse(path, Some("field \"build.grow\"".into()), e.to_string()))?;
+        if self.shard.is_some() && !self.grown.is_empty() {
+            return Err(Error::parse(
+                path,
+                Some("field \"grown\"".into()),
+                "a shard part holds no grown balls (map merge grows the merged map)",
+            ));
+        }
+        let j = self.model.n_styles();
+        for (i, gb) in self.grown.iter().enumerate() {
+            let field = format!("grown[{i}]");
+            finite(path, &format!("{field}.position"), &gb.position)?;
+            len(path, &format!("{field}.style"), &gb.style, j)?;
+            finite(path, &format!("{field}.naturalness"), &[gb.naturalness])?;
+        }
+        super::grow::check_grown(b, g, &self.balls, &self.grown)
+            .map_err(|(i, m)| Error::parse(path, Some(format!("field \"grown[{i}]\"")), m))
+    }
+
+    /// Every hit, box balls first (by index) then grown balls: position and style.
+    pub fn hits(&self) -> impl Iterator<Item = ([f64; 3], &[f64])> + '_ {
+        let boxed = self
+            .balls
+            .iter()
+            .filter_map(|b| b.style.as_deref().map(|s| (b.position, s)));
+        boxed.chain(self.grown.iter().map(|g| (g.position, g.style.as_slice())))
     }
 
     /// Writes the map as JSON (compact: maps hold thousands of balls), atomically.

@@ -34,7 +34,9 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::file::{InterpolantKind, MapBall};
+use super::file::InterpolantKind;
+#[cfg(test)]
+use super::file::MapBall;
 use crate::{Error, Result};
 
 /// Neighbours of the kNN interpolant.
@@ -60,14 +62,25 @@ fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
 }
 
 impl Interpolant {
-    /// Fits `kind` on the balls that have a style (`dims` style components).
-    pub fn fit(kind: InterpolantKind, balls: &[MapBall], dims: usize) -> Result<Interpolant> {
-        let hits: Vec<&MapBall> = balls.iter().filter(|b| b.style.is_some()).collect();
-        let points: Vec<[f64; 3]> = hits.iter().map(|b| b.position).collect();
-        let styles: Vec<f64> = hits
-            .iter()
-            .flat_map(|b| b.style.iter().flatten().copied())
-            .collect();
+    /// Fits `kind` on the hits (position and style, `dims` style components each: a
+    /// map's box balls that hit and its grown balls, [`super::MapFile::hits`]).
+    pub fn fit<'a>(
+        kind: InterpolantKind,
+        hits: impl IntoIterator<Item = ([f64; 3], &'a [f64])>,
+        dims: usize,
+    ) -> Result<Interpolant> {
+        let (mut points, mut styles) = (Vec::new(), Vec::new());
+        for (p, s) in hits {
+            if s.len() != dims {
+                return Err(Error::Dimension {
+                    what: "map style".into(),
+                    expected: dims,
+                    got: s.len(),
+                });
+            }
+            points.push(p);
+            styles.extend_from_slice(s);
+        }
         let n = points.len();
         let mut rbf = Vec::new();
         if kind == InterpolantKind::Rbf && n >= 4 {
@@ -186,6 +199,12 @@ impl Interpolant {
 mod tests {
     use super::*;
 
+    fn hits(balls: &[MapBall]) -> impl Iterator<Item = ([f64; 3], &[f64])> {
+        balls
+            .iter()
+            .filter_map(|b| b.style.as_deref().map(|s| (b.position, s)))
+    }
+
     fn ball(i: u32, p: [f64; 3], s: f64) -> MapBall {
         MapBall {
             index: i,
@@ -213,12 +232,12 @@ mod tests {
             .enumerate()
             .map(|(i, p)| ball(i as u32, *p, f(*p)))
             .collect();
-        let rbf = Interpolant::fit(InterpolantKind::Rbf, &balls, 2).unwrap();
+        let rbf = Interpolant::fit(InterpolantKind::Rbf, hits(&balls), 2).unwrap();
         let x = [0.4, 0.2, 0.9];
         let s = rbf.eval(x).unwrap();
         assert!((s[0] - f(x)).abs() < 1e-9, "{s:?}");
         assert!((s[1] - 2.0 * f(x)).abs() < 1e-9, "{s:?}");
-        let knn = Interpolant::fit(InterpolantKind::Knn, &balls, 2).unwrap();
+        let knn = Interpolant::fit(InterpolantKind::Knn, hits(&balls), 2).unwrap();
         let s = knn.eval(pts[5]).unwrap();
         assert!((s[0] - f(pts[5])).abs() < 1e-6, "{s:?}");
         let mut near = Vec::new();
@@ -234,7 +253,7 @@ mod tests {
             style: None,
             naturalness: None,
         };
-        let k = Interpolant::fit(InterpolantKind::Knn, &[b], 2).unwrap();
+        let k = Interpolant::fit(InterpolantKind::Knn, hits(&[b]), 2).unwrap();
         assert!(k.is_empty() && k.eval([0.0; 3]).is_none());
     }
 }

@@ -18,12 +18,19 @@
 //! polished the same way), then, in [`StyleMap::query_or_sweep`], the full sweep. The
 //! result says which stage answered (`best.stage`: `map`, `map-local`, or the sweep's).
 //!
+//! With `build.grow` the map goes on past its box where it hits ([`grow`]: rings of
+//! lattice cells outside the box, next to hit balls near its faces, each solved with the
+//! same per-ball rule and kept only when it hits), so a ball just outside the box gets a
+//! near warm start.
+//!
 //! Modules: [`file`] (the versioned JSON format and its validation), [`build`] (sweeping
-//! the balls, all cores), [`interp`] (kNN or RBF), [`query`], [`shard`] (`--shard K/N`
-//! parts and merging them).
+//! the balls, all cores; the one per-ball rule, [`build::BallSolver`]), [`grow`] (past
+//! the box), [`interp`] (kNN or RBF), [`query`], [`shard`] (`--shard K/N` parts and
+//! merging them).
 
 pub mod build;
 pub mod file;
+pub mod grow;
 pub mod interp;
 pub mod query;
 pub mod shard;
@@ -32,8 +39,8 @@ use std::path::Path;
 
 pub use build::{build, BuildInput};
 pub use file::{
-    ArmSource, BallBox, BuildSpec, InterpolantKind, MapBall, MapFile, MapSituation, Shard,
-    MAP_FORMAT_VERSION,
+    ArmSource, BallBox, BuildSpec, GrowSpec, GrownBall, InterpolantKind, MapBall, MapFile,
+    MapSituation, Shard, MAP_FORMAT_VERSION,
 };
 pub use query::QueryOptions;
 
@@ -106,7 +113,7 @@ impl StyleMap {
             setup.dt,
             setup.steps,
         )?;
-        let interp = Interpolant::fit(file.interpolant, &file.balls, fitted.n_styles())?;
+        let interp = Interpolant::fit(file.interpolant, file.hits(), fitted.n_styles())?;
         Ok(StyleMap {
             file,
             arm,
@@ -160,7 +167,7 @@ impl StyleMap {
         &self.stats
     }
 
-    /// The hit balls (those with a style).
+    /// The hit balls (those with a style, grown ones included).
     pub fn hits(&self) -> usize {
         self.interp.len()
     }
@@ -172,7 +179,7 @@ impl StyleMap {
 }
 
 /// The situation stored in a map file.
-fn situation_of(file: &MapFile) -> Situation {
+pub(crate) fn situation_of(file: &MapFile) -> Situation {
     let s = &file.situation;
     Situation {
         dof_names: file.model.dof_names.clone(),

@@ -6,12 +6,19 @@
 //! settings, interpolant) and be the `N` distinct parts of one build; the merged map
 //! holds every ball by increasing index and no `shard` key, the same file one process
 //! writes (a ball's answer depends only on its index, [`super::build`]).
+//!
+//! Growth past the box ([`super::grow`], `build.grow`) depends on the hits of every part
+//! (the ring next to the box grows from the box's hit balls near its faces, whichever
+//! part swept them), so parts do not grow: the merge grows the merged map
+//! ([`super::build::grow_file`], all cores) and gives the grown balls one process gives.
 
 use super::file::MapFile;
 use crate::{Error, Result};
 
-/// Merges the parts of one sharded build (any order).
-pub fn merge(parts: Vec<MapFile>) -> Result<MapFile> {
+/// Merges the parts of one sharded build (any order), then grows the merged map past its
+/// box when the build asks for it (`progress(done, total)` over the grown balls, as in
+/// [`super::grow::grow`]; not called without growth).
+pub fn merge(parts: Vec<MapFile>, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<MapFile> {
     let Some(first) = parts.first() else {
         return Err(Error::invalid("map merge", "no parts given"));
     };
@@ -57,6 +64,12 @@ pub fn merge(parts: Vec<MapFile>) -> Result<MapFile> {
                 format!("shard {}/{count} is given twice", s.index),
             ));
         }
+        if !part.grown.is_empty() {
+            return Err(Error::invalid(
+                "map merge",
+                format!("part {} holds grown balls (parts do not grow)", p + 1),
+            ));
+        }
         let same = part.model == first.model
             && part.arm == first.arm
             && part.situation == first.situation
@@ -76,5 +89,6 @@ pub fn merge(parts: Vec<MapFile>) -> Result<MapFile> {
     merged.shard = None;
     merged.balls = parts.into_iter().flat_map(|p| p.balls).collect();
     merged.balls.sort_by_key(|b| b.index);
+    super::build::grow_file(&mut merged, progress)?;
     Ok(merged)
 }

@@ -110,6 +110,10 @@ pub struct Args {
     /// `--workload query`: the style map to query (default: a small one built in-process).
     #[arg(long, value_name = "FILE")]
     pub map: Option<PathBuf>,
+    /// `--workload query`: draw the held-out balls just outside the map's box instead, in
+    /// the box grown by M metres on every side (those inside the box itself dropped).
+    #[arg(long, value_name = "M")]
+    pub query_outside: Option<f64>,
 }
 
 /// One line of results.
@@ -371,7 +375,11 @@ fn check_args(args: &Args) -> Result<()> {
 /// Runs `sdmp-sweep bench`.
 pub fn run(args: Args) -> Result<ExitCode> {
     if args.workload == BenchWorkload::Query {
-        return crate::bench_query::run(args.map.as_deref(), args.json.as_deref());
+        return crate::bench_query::run(
+            args.map.as_deref(),
+            args.query_outside,
+            args.json.as_deref(),
+        );
     }
     check_args(&args)?;
     if let Some(j) = &args.json {

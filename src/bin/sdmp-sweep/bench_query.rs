@@ -3,7 +3,9 @@
 //! search when needed), in process, on one core.
 //!
 //! The queries are 200 held-out balls: points of a scrambled Sobol set (seed 991, not the
-//! map's) in the map's box, radius the map's. Each is timed alone (after one untimed
+//! map's) in the map's box, radius the map's. With `--query-outside M` the Sobol set
+//! fills the box grown by `M` metres on every side and the points inside the box itself
+//! are skipped: balls just outside the map's box (where `map --grow` helps). Each is timed alone (after one untimed
 //! warm-up query); the p50, p99 and max, the fraction met and which stage answered are
 //! printed. Without `--map` a small map (64 balls of the built-in swing set over its
 //! manifest's hitting region, 1024 cover samples per ball) is built first, untimed.
@@ -50,6 +52,7 @@ fn builtin_map() -> Result<StyleMap> {
             radius: 0.01,
             samples: 1024,
             rounds: 1,
+            grow: None,
         },
         interpolant: InterpolantKind::Knn,
         shard: None,
@@ -59,16 +62,25 @@ fn builtin_map() -> Result<StyleMap> {
 }
 
 /// Runs the query benchmark.
-pub fn run(map_path: Option<&Path>, json: Option<&Path>) -> Result<ExitCode> {
+pub fn run(map_path: Option<&Path>, outside: Option<f64>, json: Option<&Path>) -> Result<ExitCode> {
+    if let Some(m) = outside {
+        if !(m.is_finite() && m > 0.0) {
+            return Err(Error::invalid(
+                "--query-outside",
+                format!("must be a finite number > 0 (m), got {m}"),
+            ));
+        }
+    }
     let t = Instant::now();
     let m = match map_path {
         Some(p) => StyleMap::load(p)?,
         None => builtin_map()?,
     };
     println!(
-        "map: {} ({} balls, {} hit); {:.2} s to load or build",
+        "map: {} ({} balls + {} grown, {} hit); {:.2} s to load or build",
         map_path.map_or("built in process".into(), |p| p.display().to_string()),
         m.file().balls.len(),
+        m.file().grown.len(),
         m.hits(),
         t.elapsed().as_secs_f64()
     );
@@ -76,14 +88,24 @@ pub fn run(map_path: Option<&Path>, json: Option<&Path>) -> Result<ExitCode> {
         .num_threads(1)
         .build()
         .map_err(|e| Error::invalid("thread pool", e.to_string()))?;
-    let b = m.file().build.ball_box;
+    let inner = m.file().build.ball_box;
+    let grown = outside.unwrap_or(0.0);
+    let b = BallBox {
+        min: inner.min.map(|v| v - grown),
+        max: inner.max.map(|v| v + grown),
+    };
     let sobol = Sobol::new(3, 991)?;
-    let targets: Vec<Target> = (0..QUERIES as u32)
+    let targets: Vec<Target> = (0..u32::MAX)
         .map(|i| {
             let mut u = [0.0; 3];
             sobol.point(i, &mut u);
+            b.at(&u)
+        })
+        .filter(|p| outside.is_none() || !inner.contains(*p))
+        .take(QUERIES)
+        .map(|position| {
             Target::Ball(Ball {
-                position: b.at(&u),
+                position,
                 radius: m.file().build.radius,
                 window: None,
                 hit_velocity: None,
@@ -125,7 +147,8 @@ pub fn run(map_path: Option<&Path>, json: Option<&Path>) -> Result<ExitCode> {
         quantile(&times, 1.0),
     );
     println!(
-        "query: {QUERIES} held-out balls, one core: p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms, mean {:.3} ms; met {met}/{QUERIES}; answered by {stages:?}",
+        "query: {QUERIES} held-out balls{}, one core: p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms, mean {:.3} ms; met {met}/{QUERIES}; answered by {stages:?}",
+        outside.map_or(String::new(), |m| format!(" within {m} m outside the box")),
         p50 * 1e3,
         p99 * 1e3,
         max * 1e3,
@@ -140,7 +163,7 @@ pub fn run(map_path: Option<&Path>, json: Option<&Path>) -> Result<ExitCode> {
     );
     if let Some(j) = json {
         let v = serde_json::json!({
-            "workload": "query", "queries": QUERIES, "p50_s": p50, "p99_s": p99, "max_s": max,
+            "workload": "query", "queries": QUERIES, "outside_m": outside, "p50_s": p50, "p99_s": p99, "max_s": max,
             "met": met, "stages": stages,
         });
         io::atomic::write_bytes(j, format!("{v}\n").as_bytes())?;

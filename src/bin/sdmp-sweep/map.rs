@@ -3,14 +3,16 @@
 //!
 //! ```text
 //! sdmp-sweep map [--demos DIR | --model M] [--arm URDF] [--box x0,y0,z0,x1,y1,z1] [--points N]
-//!                [--start ...] [--goal ...] [--duration ...] [--shard K/N] --out map.json
+//!                [--start ...] [--goal ...] [--duration ...] [--grow L] [--grow-spacing H]
+//!                [--shard K/N] --out map.json
 //! sdmp-sweep map merge part-0.json part-1.json ... --out map.json
 //! ```
 //!
 //! The default box is the demonstration folder's `manifest.json` `hitting_region`, else
 //! the box of its demos' `ball` points; with `--model` (no folder) `--box` is needed.
-//! Without `--demos` and `--model`: the built-in swing set. Exit 0 on success, 1 on bad
-//! input.
+//! Without `--demos` and `--model`: the built-in swing set. `--grow L` (metres) grows the
+//! map past its box where it hits ([`sdmp::map::grow`]); a sharded build records it and
+//! `map merge` grows the merged map. Exit 0 on success, 1 on bad input.
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -22,7 +24,9 @@ use sdmp::arm::BUILTIN_URDF;
 use sdmp::io;
 use sdmp::learn::{self, LearnConfig};
 use sdmp::map::build::{DEFAULT_MAP_RADIUS, DEFAULT_MAP_ROUNDS, DEFAULT_MAP_SAMPLES};
-use sdmp::map::{self, ArmSource, BallBox, BuildInput, BuildSpec, InterpolantKind, MapFile, Shard};
+use sdmp::map::{
+    self, ArmSource, BallBox, BuildInput, BuildSpec, GrowSpec, InterpolantKind, MapFile, Shard,
+};
 use sdmp::model::Model;
 use sdmp::sweep::situation::Situation;
 use sdmp::{Error, Result};
@@ -81,6 +85,14 @@ pub struct Args {
     /// The interpolant queries use.
     #[arg(long, value_enum, default_value_t = InterpChoice::Knn)]
     pub interpolant: InterpChoice,
+    /// Grow the map past its box where it hits, up to L metres out (0: no growth): rings
+    /// of lattice cells next to the hit balls near the box's faces, kept where they hit.
+    #[arg(long, value_name = "L", default_value_t = DEFAULT_GROW)]
+    pub grow: f64,
+    /// Cell size of the growth lattice, m (default: the box balls' mean spacing,
+    /// (box volume / points)^(1/3)).
+    #[arg(long, value_name = "H")]
+    pub grow_spacing: Option<f64>,
     /// Build only part K of N (balls i with i % N == K); join the parts with `map merge`.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
@@ -91,6 +103,9 @@ pub struct Args {
     #[arg(long)]
     pub quiet: bool,
 }
+
+/// Default `--grow`, m.
+pub const DEFAULT_GROW: f64 = 0.0;
 
 /// Subcommands of `sdmp-sweep map`.
 #[derive(clap::Subcommand, Debug)]
@@ -241,6 +256,24 @@ pub fn run(args: Args) -> Result<ExitCode> {
         label: arm_label,
     };
     let situation = Situation::default_for(&model)?.resolve(None, &args.situation.spec()?)?;
+    if !(args.grow.is_finite() && args.grow >= 0.0) {
+        return Err(Error::invalid(
+            "--grow",
+            format!("must be a finite number >= 0 (m), got {}", args.grow),
+        ));
+    }
+    if args.grow_spacing.is_some() && args.grow == 0.0 {
+        return Err(Error::invalid(
+            "--grow-spacing",
+            "needs --grow L with L > 0",
+        ));
+    }
+    let grow = (args.grow > 0.0).then(|| GrowSpec {
+        distance: args.grow,
+        spacing: args
+            .grow_spacing
+            .unwrap_or_else(|| GrowSpec::default_spacing(&ball_box, args.points)),
+    });
     let input = BuildInput {
         model: &model,
         arm: &arm,
@@ -253,6 +286,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
             radius: args.radius,
             samples: args.samples,
             rounds: args.rounds,
+            grow,
         },
         interpolant: match args.interpolant {
             InterpChoice::Knn => InterpolantKind::Knn,
@@ -277,8 +311,18 @@ pub fn run(args: Args) -> Result<ExitCode> {
     file.save(&args.out)?;
     if !args.quiet {
         let hits = file.balls.iter().filter(|b| b.style.is_some()).count();
+        let grown = match (grow, shard) {
+            (None, _) => String::new(),
+            (Some(g), Some(_)) => format!("; growth ({} m) left to map merge", g.distance),
+            (Some(g), None) => format!(
+                "; {} hits grown up to {} m past the box (cells of {:.4} m)",
+                file.grown.len(),
+                g.distance,
+                g.spacing
+            ),
+        };
         eprintln!(
-            "map: {} balls{} ({hits} hit, {} no hit) in [{:?}, {:?}], model {model_label}, radius {} m; {:.1} s; wrote {}",
+            "map: {} balls{} ({hits} hit, {} no hit) in [{:?}, {:?}]{grown}, model {model_label}, radius {} m; {:.1} s; wrote {}",
             file.balls.len(),
             shard.map(|s| format!(" (shard {}/{})", s.index, s.count)).unwrap_or_default(),
             file.balls.len() - hits,
@@ -300,12 +344,34 @@ fn merge(args: MergeArgs) -> Result<ExitCode> {
         .iter()
         .map(MapFile::load)
         .collect::<Result<Vec<MapFile>>>()?;
-    let merged = map::shard::merge(parts)?;
+    let t0 = Instant::now();
+    let bar = if std::io::stderr().is_terminal() {
+        ProgressBar::with_draw_target(Some(1), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    if let Ok(style) = ProgressStyle::with_template("grow [{bar:30}] {pos}/{len} balls {eta}") {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    let merged = map::shard::merge(parts, &|done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    })?;
+    bar.finish_and_clear();
     merged.save(&args.out)?;
+    let grown = match merged.build.grow {
+        Some(g) => format!(
+            ", {} hits grown up to {} m past the box",
+            merged.grown.len(),
+            g.distance
+        ),
+        None => String::new(),
+    };
     eprintln!(
-        "merged {} parts: {} balls; wrote {}",
+        "merged {} parts: {} balls{grown}; {:.1} s; wrote {}",
         args.parts.len(),
         merged.balls.len(),
+        t0.elapsed().as_secs_f64(),
         args.out.display()
     );
     Ok(ExitCode::SUCCESS)
