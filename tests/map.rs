@@ -465,3 +465,44 @@ fn cli_builds_merges_and_answers_with_the_map() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// A ball no motion meets goes map -> map-local -> the full search, which for a ball is
+/// the shared search (its cover table built once and kept in the map): no engine needed.
+#[test]
+fn an_unhittable_ball_falls_back_to_the_shared_search() {
+    let m = loaded();
+    let t = ball([0.0, 0.0, -0.05]);
+    let r = m
+        .query_or_sweep(
+            &t,
+            &m.setup().clone(),
+            &QueryOptions::default(),
+            &mut CpuEngine::new(),
+            &SweepConfig::default(),
+            &mut |_| {},
+        )
+        .unwrap();
+    assert!(!r.met);
+    let names: Vec<&str> = r.stages.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            STAGE_MAP,
+            STAGE_LOCAL,
+            sweep::shared::STAGE_SHARED,
+            "polish"
+        ]
+    );
+    // The second fallback reuses the table (same situation and settings).
+    let again = m
+        .query_or_sweep(
+            &t,
+            &m.setup().clone(),
+            &QueryOptions::default(),
+            &mut CpuEngine::new(),
+            &SweepConfig::default(),
+            &mut |_| {},
+        )
+        .unwrap();
+    assert_eq!(again.best.style, r.best.style);
+}

@@ -15,7 +15,7 @@
 //! affine form of its own situation. When the polish does not meet the target, a small
 //! local search follows (the warm start's neighbourhood: the nearest map balls' styles,
 //! the demonstrations' styles and a scrambled Sobol box around the warm start, each
-//! polished the same way), then, in [`StyleMap::query_or_sweep`], the full sweep. The
+//! polished the same way), then, in [`StyleMap::query_or_sweep`], the full search (a ball: [`crate::sweep::shared`]). The
 //! result says which stage answered (`best.stage`: `map`, `map-local`, or the sweep's).
 //!
 //! With `build.grow` the map goes on past its box where it hits ([`grow`]: rings of
@@ -74,6 +74,8 @@ pub struct StyleMap {
     /// The affine form of the map's own situation.
     affine: AffineRollout,
     interp: Interpolant,
+    /// Cover tables of the shared search, for the fallbacks.
+    shared: query::SharedTables,
 }
 
 impl StyleMap {
@@ -124,6 +126,7 @@ impl StyleMap {
             region,
             affine,
             interp,
+            shared: query::SharedTables::default(),
         })
     }
 

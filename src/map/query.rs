@@ -21,12 +21,17 @@
 //!    [`QueryOptions::local_width`] region widths around the warm start; every candidate
 //!    confirmed, ranked like the sweep ([`crate::sweep::rank`]).
 //! 5. Else, in [`StyleMap::query_or_sweep`] (or [`StyleMap::query_or_sweep_lazy`], whose
-//!    engine is made on the first fallback), the **full sweep**; its stages follow the
-//!    map's in the result, and the better answer (the sweep's ranking) is reported.
+//!    engine is made on the first fallback), the **full search** of style space: for a
+//!    ball the shared search ([`crate::sweep::shared`]: the sweep's cover region as one
+//!    table, built once per situation and kept in the map, then Gauss-Newton and the most
+//!    natural hit from the natural styles nearest the ball), for an obstacle the sweep;
+//!    its stages follow the map's in the result, and the better answer (the sweep's
+//!    ranking) is reported.
 //!
 //! Only ball targets have a map; an obstacle goes straight to the sweep.
 
 use std::borrow::Cow;
+use std::sync::Arc;
 use std::time::Instant;
 
 use super::StyleMap;
@@ -37,6 +42,7 @@ use crate::sweep::lowdisc::Sobol;
 use crate::sweep::natural_hit::{self, HitOptions, HitProblem};
 use crate::sweep::polish::{polish_ball, GaussNewtonOptions};
 use crate::sweep::report::{SetupReport, StageReport, StyleReport, SweepResult, FORMAT_VERSION};
+use crate::sweep::shared::SharedCover;
 use crate::sweep::{self, objective, rank, Progress, SweepConfig};
 use crate::task::{Ball, Target};
 use crate::{Error, Result};
@@ -396,7 +402,7 @@ impl StyleMap {
     }
 
     /// [`StyleMap::query`], then, when it does not meet the target (or the target is an
-    /// obstacle), [`StyleMap::fall_back`] to the full sweep on `engine` with `cfg`.
+    /// obstacle), [`StyleMap::fall_back`] to the full search (`engine` for an obstacle).
     pub fn query_or_sweep(
         &self,
         target: &Target,
@@ -426,6 +432,10 @@ impl StyleMap {
     ) -> Result<SweepResult> {
         match self.query_first(target, setup, opts)? {
             Ok(met) => Ok(met),
+            // A ball falls back to the shared search, which needs no engine.
+            Err(first) if matches!(target, Target::Ball(_)) => {
+                self.fall_back_shared(first, target, setup, cfg)
+            }
             Err(first) => self.fall_back(first, target, setup, engine.get()?, cfg, progress),
         }
     }
@@ -451,9 +461,11 @@ impl StyleMap {
         })
     }
 
-    /// The full sweep after a query `first` that did not meet the target (`None`: no
-    /// query, e.g. an obstacle). The sweep's stages follow the query's; the better of the
-    /// two answers (the sweep's ranking) is reported.
+    /// The full search of style space after a query `first` that did not meet the target
+    /// (`None`: no query, e.g. an obstacle): for a ball the shared search
+    /// ([`crate::sweep::shared`], its cover table built once per situation and kept in the
+    /// map), for an obstacle the sweep on `engine`. Its stages follow the query's; the
+    /// better of the two answers (the sweep's ranking) is reported.
     pub fn fall_back(
         &self,
         first: Option<SweepResult>,
@@ -463,8 +475,11 @@ impl StyleMap {
         cfg: &SweepConfig,
         progress: &mut dyn FnMut(Progress<'_>),
     ) -> Result<SweepResult> {
+        if matches!(target, Target::Ball(_)) {
+            return self.fall_back_shared(first, target, setup, cfg);
+        }
         let t = Instant::now();
-        let mut full = sweep::sweep(
+        let full = sweep::sweep(
             engine,
             self.fitted_model(),
             self.arm(),
@@ -473,6 +488,43 @@ impl StyleMap {
             cfg,
             progress,
         )?;
+        Ok(with_first(first, full, target, t))
+    }
+
+    /// [`StyleMap::fall_back`] for a ball: the shared search from the cover table of
+    /// `setup` under `cfg` (`cfg.min_samples` styles, or `cfg.samples` when smaller).
+    fn fall_back_shared(
+        &self,
+        first: Option<SweepResult>,
+        target: &Target,
+        setup: &RolloutSetup,
+        cfg: &SweepConfig,
+    ) -> Result<SweepResult> {
+        let t = Instant::now();
+        let table = self.shared.get(setup, cfg, || {
+            let samples = if cfg.min_samples > 0 && cfg.min_samples < cfg.samples {
+                cfg.min_samples
+            } else {
+                cfg.samples
+            };
+            let vel = matches!(target, Target::Ball(b) if b.hit_velocity.is_some());
+            SharedCover::new(self.fitted_model(), self.arm(), setup, cfg, samples, vel)
+        })?;
+        let full = table.sweep(self.fitted_model(), self.arm(), target, cfg)?;
+        Ok(with_first(first, full, target, t))
+    }
+}
+
+/// The fallback's answer `full` (started at `t`) after the query `first`: the stages
+/// follow the query's, and the better of the two answers (the sweep's ranking) is
+/// reported.
+fn with_first(
+    first: Option<SweepResult>,
+    mut full: SweepResult,
+    target: &Target,
+    t: Instant,
+) -> SweepResult {
+    {
         if let Some(q) = first {
             let better = rank::rank_key(target, &q.best.measures)
                 < rank::rank_key(target, &full.best.measures);
@@ -489,7 +541,44 @@ impl StyleMap {
                 full.naturalness_outside_demos = q.naturalness_outside_demos;
             }
         }
-        Ok(full)
+        full
+    }
+}
+
+/// The shared search's cover tables a map has built for its fallbacks, one per
+/// (situation, settings), kept for the next fallback.
+#[derive(Default)]
+pub struct SharedTables(std::sync::Mutex<Vec<(RolloutSetup, SweepConfig, Arc<SharedCover>)>>);
+
+impl SharedTables {
+    /// The table for `setup` and `cfg`, made by `make` on first need.
+    fn get(
+        &self,
+        setup: &RolloutSetup,
+        cfg: &SweepConfig,
+        make: impl FnOnce() -> Result<SharedCover>,
+    ) -> Result<Arc<SharedCover>> {
+        let mut v = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, _, t)) = v.iter().find(|(s, c, _)| s == setup && c == cfg) {
+            return Ok(t.clone());
+        }
+        let t = Arc::new(make()?);
+        v.push((setup.clone(), cfg.clone(), t.clone()));
+        Ok(t)
+    }
+}
+
+impl Clone for SharedTables {
+    fn clone(&self) -> Self {
+        let v = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        SharedTables(std::sync::Mutex::new(v.clone()))
+    }
+}
+
+impl std::fmt::Debug for SharedTables {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let n = self.0.lock().map_or(0, |v| v.len());
+        write!(f, "SharedTables({n})")
     }
 }
 

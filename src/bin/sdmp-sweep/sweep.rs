@@ -214,6 +214,8 @@ impl SharedBlock<'_> {
         pre: &mut [Option<Result<SweepResult>>],
     ) {
         let mut jobs: Vec<(usize, Result<usize>)> = Vec::new();
+        // indices into four parallel slices (targets, situated, done, pre)
+        #[allow(clippy::needless_range_loop)]
         for ti in from..self.targets.len() {
             if jobs.len() >= SHARED_BLOCK {
                 break;
@@ -302,7 +304,7 @@ fn source_for<'a>(
                     kind,
                     Source::new(
                         model,
-                        &arm,
+                        arm,
                         format!("learned from the built-in `{kind}` set ({})", dir.display()),
                         sweep::Inputs {
                             demos: Some(absolute(&dir)),
