@@ -472,8 +472,8 @@ fn cli_builds_merges_and_answers_with_the_map() {
 fn an_unhittable_ball_falls_back_to_the_shared_search() {
     let m = loaded();
     let t = ball([0.0, 0.0, -0.05]);
-    let r = m
-        .query_or_sweep(
+    let answer = || {
+        m.query_or_sweep(
             &t,
             &m.setup().clone(),
             &QueryOptions::default(),
@@ -481,7 +481,9 @@ fn an_unhittable_ball_falls_back_to_the_shared_search() {
             &SweepConfig::default(),
             &mut |_| {},
         )
-        .unwrap();
+        .unwrap()
+    };
+    let r = answer();
     assert!(!r.met);
     let names: Vec<&str> = r.stages.iter().map(|s| s.name.as_str()).collect();
     assert_eq!(
@@ -494,15 +496,5 @@ fn an_unhittable_ball_falls_back_to_the_shared_search() {
         ]
     );
     // The second fallback reuses the table (same situation and settings).
-    let again = m
-        .query_or_sweep(
-            &t,
-            &m.setup().clone(),
-            &QueryOptions::default(),
-            &mut CpuEngine::new(),
-            &SweepConfig::default(),
-            &mut |_| {},
-        )
-        .unwrap();
-    assert_eq!(again.best.style, r.best.style);
+    assert_eq!(answer().best.style, r.best.style);
 }

@@ -77,8 +77,6 @@ pub struct Starts {
     pub best: Option<Candidate>,
     /// The `K` best distinct styles by `near_i` (within the limits).
     pub near: Vec<Candidate>,
-    /// `cost_i` of `best` (`+inf` when none).
-    pub best_cost: f64,
 }
 
 /// The cover table of one situation (see the module docs).
@@ -361,7 +359,6 @@ impl SharedCover {
         })
         .collect();
         Starts {
-            best_cost: best.map_or(f64::INFINITY, |i| cost[i]),
             best: best.map(|i| Candidate {
                 style: style(i),
                 cost: cost[i],
@@ -399,7 +396,7 @@ impl SharedCover {
         let reason = unreachable_reason(arm, target, setup);
         let t = Instant::now();
         let starts = self.starts(ball, window, cfg);
-        let best_cost = starts.best_cost;
+        let best_cost = starts.best.as_ref().map_or(f64::INFINITY, |c| c.cost);
         let cover = StageReport {
             name: STAGE_SHARED.into(),
             rollouts: self.len(),
