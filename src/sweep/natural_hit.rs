@@ -134,6 +134,15 @@ pub fn affine_velocities(model: &Model, setup: &RolloutSetup) -> Result<AffineRo
     })
 }
 
+/// `q_k(s) = base_k + gain_k s` of the affine form `a` at sample `k`, into `q` (`D` values).
+pub(crate) fn affine_q(a: &AffineRollout, k: usize, s: &[f64], q: &mut [f64]) {
+    let (dn, jn) = (a.dofs, a.styles);
+    for d in 0..dn {
+        let g = &a.gain[(k * dn + d) * jn..(k * dn + d + 1) * jn];
+        q[d] = a.base[k * dn + d] + g.iter().zip(s).map(|(x, y)| x * y).sum::<f64>();
+    }
+}
+
 /// The problem of one ball: the affine positions (and velocities), the arm, the ball,
 /// the sample window `[k0, k1]` and the style statistics.
 pub struct HitProblem<'a> {
@@ -165,11 +174,7 @@ struct Eval {
 
 impl HitProblem<'_> {
     fn q_at(&self, a: &AffineRollout, k: usize, s: &[f64], q: &mut [f64]) {
-        let (dn, jn) = (a.dofs, a.styles);
-        for d in 0..dn {
-            let g = &a.gain[(k * dn + d) * jn..(k * dn + d + 1) * jn];
-            q[d] = a.base[k * dn + d] + g.iter().zip(s).map(|(x, y)| x * y).sum::<f64>();
-        }
+        affine_q(a, k, s, q);
     }
 
     fn constraint(&self) -> Option<HitVelocity> {
@@ -227,16 +232,9 @@ impl HitProblem<'_> {
         if margin.is_nan() {
             margin = f64::NEG_INFINITY;
         }
-        let (k0, k1) = self.window;
-        let qs = rows(k0, k1);
-        let (k, d2, tip) = closest_sample(
-            self.arm,
-            &bounds.lever,
-            &qs,
-            k0,
-            self.ball.position,
-            self.window,
-        );
+        let mut qs = Vec::new();
+        let (k, d2, tip) =
+            bounds.closest(self.arm, a, &s, self.ball.position, self.window, &mut qs);
         let g = self.velocity_g(k, &s);
         Eval {
             miss: d2.sqrt(),
@@ -474,7 +472,7 @@ pub fn most_natural_hit(p: &HitProblem<'_>, start: &[f64], opts: &HitOptions) ->
 /// max_k gain_kdj)`, and likewise from above. The same extremes over each block of
 /// [`LIMIT_BLOCK`] consecutive samples bound each block's postures more tightly, so that
 /// only the blocks near a limit are computed sample by sample.
-struct LimitBounds {
+pub(crate) struct LimitBounds {
     /// Over all samples.
     all: Extremes,
     /// Block `b` holds the samples `b * LIMIT_BLOCK ..= min((b + 1) * LIMIT_BLOCK - 1,
@@ -551,7 +549,7 @@ impl Extremes {
 }
 
 impl LimitBounds {
-    fn new(a: &AffineRollout, arm: &Arm) -> LimitBounds {
+    pub(crate) fn new(a: &AffineRollout, arm: &Arm) -> LimitBounds {
         let blocks = (0..=a.steps)
             .step_by(LIMIT_BLOCK)
             .map(|k0| Extremes::new(a, k0, (k0 + LIMIT_BLOCK - 1).min(a.steps)))
@@ -567,6 +565,68 @@ impl LimitBounds {
     /// The samples of block `b`.
     fn block(&self, b: usize) -> std::ops::RangeInclusive<usize> {
         b * LIMIT_BLOCK..=((b + 1) * LIMIT_BLOCK - 1).min(self.steps)
+    }
+
+    /// [`closest_sample`] of the affine positions `a` (the form these bounds were made
+    /// from) at style `s`: exactly what FK at every sample of `window` gives, computing
+    /// postures only where they can matter. Each block's middle sample `j` is FK'd; the
+    /// block's extremes bound every posture in it, so `|tip_k - c| >= |tip_j - c| -
+    /// sum_i R_i max(qmax_i - q_ji, q_ji - qmin_i)` for all its samples `k`, and a block
+    /// whose bound exceeds the best distance so far is skipped whole. The others (nearest
+    /// bound first) are scanned as [`closest_sample`] does. `qs` is scratch.
+    pub(crate) fn closest(
+        &self,
+        arm: &Arm,
+        a: &AffineRollout,
+        s: &[f64],
+        c: [f64; 3],
+        window: (usize, usize),
+        qs: &mut Vec<f64>,
+    ) -> (usize, f64, [f64; 3]) {
+        let dn = a.dofs;
+        let (k0, k1) = (window.0, window.1.min(self.steps));
+        let mut best = (f64::INFINITY, window.0, [f64::NAN; 3]);
+        if k0 > k1 {
+            return (best.1, best.0, best.2);
+        }
+        let (b0, b1) = (k0 / LIMIT_BLOCK, k1 / LIMIT_BLOCK);
+        let span = |b: usize| {
+            (
+                (b * LIMIT_BLOCK).max(k0),
+                ((b + 1) * LIMIT_BLOCK - 1).min(k1),
+            )
+        };
+        qs.clear();
+        qs.resize(dn, 0.0);
+        let mut lbs: Vec<(f64, usize)> = Vec::with_capacity(b1 - b0 + 1);
+        for b in b0..=b1 {
+            let (r0, r1) = span(b);
+            let j = r0 + (r1 - r0) / 2;
+            affine_q(a, j, s, qs);
+            let (d2, p) = tip_dist2(arm, qs, c);
+            take_sample(&mut best, j, d2, p);
+            let ext = &self.blocks[b];
+            let mut reach = 0.0;
+            for d in 0..dn {
+                let (lo, hi) = ext.range(d, s);
+                reach += self.lever[d] * (hi - qs[d]).max(qs[d] - lo).max(0.0);
+            }
+            lbs.push((d2.sqrt() - reach, b));
+        }
+        lbs.sort_by(|x, y| x.0.total_cmp(&y.0));
+        for (lb, b) in lbs {
+            // As in `closest_sample`: a margin far above round-off; NaN never skips.
+            if lb > best.0.sqrt() * (1.0 + 1e-9) + 1e-12 {
+                continue;
+            }
+            let (r0, r1) = span(b);
+            qs.resize((r1 - r0 + 1) * dn, 0.0);
+            for k in r0..=r1 {
+                affine_q(a, k, s, &mut qs[(k - r0) * dn..(k - r0 + 1) * dn]);
+            }
+            scan_samples(arm, &self.lever, qs, r0, c, (r0, r1), &mut best);
+        }
+        (best.1, best.0, best.2)
     }
 }
 
@@ -604,32 +664,57 @@ pub(crate) fn closest_sample(
     c: [f64; 3],
     window: (usize, usize),
 ) -> (usize, f64, [f64; 3]) {
+    let mut best = (f64::INFINITY, window.0, [f64::NAN; 3]);
+    scan_samples(arm, lever, qs, first, c, window, &mut best);
+    (best.1, best.0, best.2)
+}
+
+/// `best` (ordered by `(d2, k)`) lowered to the nearest sample of `window`, if nearer.
+fn take_sample(best: &mut (f64, usize, [f64; 3]), k: usize, d2: f64, p: [f64; 3]) {
+    if d2 < best.0 || (d2 == best.0 && k < best.1) {
+        *best = (d2, k, p);
+    }
+}
+
+/// `|tip(q) - c|^2` and the tip.
+fn tip_dist2(arm: &Arm, q: &[f64], c: [f64; 3]) -> (f64, [f64; 3]) {
+    let p = arm.fk(q).tip;
+    (
+        (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2),
+        p,
+    )
+}
+
+/// The anchored scan of [`closest_sample`] over `window`, lowering `best` `(d2, k, tip)`
+/// (which may already hold a sample from elsewhere: the skips prune against it). The
+/// anchors are FK'd first, then the gaps between them.
+fn scan_samples(
+    arm: &Arm,
+    lever: &[f64],
+    qs: &[f64],
+    first: usize,
+    c: [f64; 3],
+    window: (usize, usize),
+    best: &mut (f64, usize, [f64; 3]),
+) {
     let dn = lever.len();
     let (k0, k1) = window;
     let q = |k: usize| &qs[(k - first) * dn..(k - first + 1) * dn];
-    let dist2 = |k: usize| {
-        let p = arm.fk(q(k)).tip;
-        (
-            (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2),
-            p,
-        )
-    };
-    // (d2, k, tip), ordered by (d2, k): the first k on ties, as a plain scan.
-    let mut best = (f64::INFINITY, k0, [f64::NAN; 3]);
-    let take = |best: &mut (f64, usize, [f64; 3]), k: usize, d2: f64, p: [f64; 3]| {
-        if d2 < best.0 || (d2 == best.0 && k < best.1) {
-            *best = (d2, k, p);
+    let next = |k: usize| {
+        if k >= k1 {
+            None
+        } else {
+            Some((k + ANCHOR_STRIDE).min(k1))
         }
     };
-    let anchors: Vec<usize> = (k0..=k1)
-        .step_by(ANCHOR_STRIDE)
-        .chain((k1 > k0 && (k1 - k0) % ANCHOR_STRIDE != 0).then_some(k1))
-        .collect();
-    let mut anchor_dist = Vec::with_capacity(anchors.len());
-    for &k in &anchors {
-        let (d2, p) = dist2(k);
-        take(&mut best, k, d2, p);
-        anchor_dist.push(d2.sqrt());
+    // (anchor, its distance); a block of `LIMIT_BLOCK` samples has at most 3 anchors.
+    let mut anchors: Vec<(usize, f64)> = Vec::with_capacity(4);
+    let mut k = Some(k0);
+    while let Some(j) = k {
+        let (d2, p) = tip_dist2(arm, q(j), c);
+        take_sample(best, j, d2, p);
+        anchors.push((j, d2.sqrt()));
+        k = next(j);
     }
     let bound = |k: usize, j: usize, dj: f64| {
         let (qk, qj) = (q(k), q(j));
@@ -637,19 +722,18 @@ pub(crate) fn closest_sample(
             .map(|i| lever[i] * (qk[i] - qj[i]).abs())
             .sum::<f64>()
     };
-    for w in 0..anchors.len().saturating_sub(1) {
-        let (ja, jb) = (anchors[w], anchors[w + 1]);
+    for w in anchors.windows(2) {
+        let ((ja, da), (jb, db)) = (w[0], w[1]);
         for k in ja + 1..jb {
-            let lb = bound(k, ja, anchor_dist[w]).max(bound(k, jb, anchor_dist[w + 1]));
+            let lb = bound(k, ja, da).max(bound(k, jb, db));
             // A relative margin far above round-off keeps the skip exact; NaN never skips.
             if lb > best.0.sqrt() * (1.0 + 1e-9) + 1e-12 {
                 continue;
             }
-            let (d2, p) = dist2(k);
-            take(&mut best, k, d2, p);
+            let (d2, p) = tip_dist2(arm, q(k), c);
+            take_sample(best, k, d2, p);
         }
     }
-    (best.1, best.0, best.2)
 }
 
 /// The point of `{w : rows_i . w <= b_i}` nearest to the origin, by Hildreth's dual
@@ -780,6 +864,87 @@ mod tests {
                 "case {case}"
             );
             assert_eq!(got.2, full.2, "case {case}");
+        }
+    }
+
+    /// The block-pruned scan of the affine form returns exactly what FK at every sample
+    /// gives (the same sample, the same bits), over random styles and windows, balls on
+    /// the path and off it, and a non-finite style.
+    #[test]
+    fn affine_closest_equals_the_full_scan() {
+        let arm = Arm::builtin();
+        let (dn, jn, steps) = (arm.dof(), 3, 300);
+        let mut seed = 987u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut base, mut gain) = (
+            vec![0.0; (steps + 1) * dn],
+            vec![0.0; (steps + 1) * dn * jn],
+        );
+        let phase: Vec<f64> = (0..dn * (jn + 1)).map(|_| rnd() * 6.0).collect();
+        for k in 0..=steps {
+            let t = k as f64 / steps as f64;
+            for d in 0..dn {
+                base[k * dn + d] = 1.2 * (3.0 * t + phase[d]).sin();
+                for j in 0..jn {
+                    gain[(k * dn + d) * jn + j] =
+                        0.4 * t * (5.0 * t + phase[dn + d * jn + j]).cos();
+                }
+            }
+        }
+        let a = AffineRollout {
+            dofs: dn,
+            styles: jn,
+            steps,
+            dt: 0.0025,
+            base,
+            gain,
+        };
+        let bounds = LimitBounds::new(&a, &arm);
+        let mut qs = Vec::new();
+        let mut q = vec![0.0; dn];
+        for case in 0..300 {
+            let mut s: Vec<f64> = (0..jn).map(|_| rnd() * 4.0 - 2.0).collect();
+            if case == 299 {
+                s[1] = f64::NAN;
+            }
+            let k0 = (rnd() * 150.0) as usize;
+            let k1 = if case % 3 == 0 {
+                k0
+            } else {
+                (k0 + (rnd() * 200.0) as usize).min(steps + 5)
+            };
+            // a ball near the path at a random sample, or anywhere
+            let km = k0 + (rnd() * (k1.min(steps) - k0) as f64) as usize;
+            affine_q(&a, km.min(steps), &s, &mut q);
+            let p = arm.fk(&q).tip;
+            let off = if case % 2 == 0 { 0.01 } else { 0.5 };
+            let c = [
+                p[0] + off * (rnd() - 0.5),
+                p[1] + off * (rnd() - 0.5),
+                p[2] + off,
+            ];
+            let mut full = (f64::INFINITY, k0, [f64::NAN; 3]);
+            for k in k0..=k1.min(steps) {
+                affine_q(&a, k, &s, &mut q);
+                let (d2, p) = tip_dist2(&arm, &q, c);
+                take_sample(&mut full, k, d2, p);
+            }
+            let got = bounds.closest(&arm, &a, &s, c, (k0, k1), &mut qs);
+            assert_eq!(
+                (got.0, got.1.to_bits()),
+                (full.1, full.0.to_bits()),
+                "case {case}"
+            );
+            assert_eq!(
+                got.2.map(f64::to_bits),
+                full.2.map(f64::to_bits),
+                "case {case}"
+            );
         }
     }
 

@@ -364,20 +364,13 @@ pub fn polish_ball(
     let mut q = vec![0.0; dn];
     let mut s = vec![0.0; jn];
     let mut js = vec![0.0; 3 * jn];
-    // The window's postures `[k - k0][d]`, and the lever-arm bounds that let the closest
-    // sample skip FK where a sample is provably farther (the same sample as FK everywhere).
-    let mut qs = vec![0.0; (k1 - k0 + 1) * dn];
-    let lever = natural_hit::lever_bounds(arm);
+    // The lever-arm and per-block bounds that let the closest sample skip postures and FK
+    // where a sample is provably farther (the same sample as FK everywhere).
+    let mut qs = Vec::new();
+    let bounds = natural_hit::LimitBounds::new(aff, arm);
     let mut rep = gauss_newton(&u0, opts, |u, r, jac| {
         stats.unwhiten_into(u, &mut s);
-        for (qk, (b, g)) in qs.iter_mut().zip(
-            aff.base[k0 * dn..(k1 + 1) * dn]
-                .iter()
-                .zip(aff.gain[k0 * dn * jn..(k1 + 1) * dn * jn].chunks_exact(jn)),
-        ) {
-            *qk = b + g.iter().zip(&s).map(|(a, b)| a * b).sum::<f64>();
-        }
-        let (k, d2, tip) = natural_hit::closest_sample(arm, &lever, &qs, k0, c, (k0, k1));
+        let (k, d2, tip) = bounds.closest(arm, aff, &s, c, (k0, k1), &mut qs);
         // No sample nearer than infinity (a non-finite style): the origin, as before.
         let p = if d2 < f64::INFINITY { tip } else { [0.0; 3] };
         for d in 0..dn {
