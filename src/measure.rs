@@ -69,6 +69,17 @@ impl Motion {
 
 /// The f64 reference rollout of a constant `style` under `setup` (no arm).
 pub fn trajectory(model: &Model, setup: &RolloutSetup, style: &[f64]) -> Result<Trajectory> {
+    trajectory_with(model, setup, style, None)
+}
+
+/// [`trajectory`] with the situation's basis table (the same trajectory; see
+/// [`rollout::rollout_with`]).
+pub fn trajectory_with(
+    model: &Model,
+    setup: &RolloutSetup,
+    style: &[f64],
+    table: Option<&rollout::ReferenceBasis>,
+) -> Result<Trajectory> {
     let spec = RolloutSpec {
         style: StyleSchedule::Constant(style.to_vec()),
         y0: setup.y0.clone(),
@@ -77,7 +88,7 @@ pub fn trajectory(model: &Model, setup: &RolloutSetup, style: &[f64]) -> Result<
         dt: setup.dt,
         duration: setup.steps as f64 * setup.dt,
     };
-    rollout::rollout(model, &spec)
+    rollout::rollout_with(model, &spec, table)
 }
 
 /// Rolls `style` out on the f64 reference path and computes the elbow and tip.
@@ -282,7 +293,23 @@ pub fn reference(
     stats: &Naturalness,
     style: &[f64],
 ) -> (Measures, Option<Motion>) {
-    let motion = motion(model, arm, setup, style).ok();
+    reference_with(model, arm, target, setup, stats, style, None)
+}
+
+/// [`reference()`] with the situation's basis table (the same measures and motion; see
+/// [`rollout::rollout_with`]).
+pub fn reference_with(
+    model: &Model,
+    arm: &Arm,
+    target: &Target,
+    setup: &RolloutSetup,
+    stats: &Naturalness,
+    style: &[f64],
+    table: Option<&rollout::ReferenceBasis>,
+) -> (Measures, Option<Motion>) {
+    let motion = trajectory_with(model, setup, style, table)
+        .ok()
+        .map(|t| Motion::of_trajectory(arm, t));
     let m = Measures::of_motion(motion.as_ref(), arm, target, stats.distance(style));
     (m, motion)
 }

@@ -292,9 +292,73 @@ impl Trajectory {
     }
 }
 
+/// The style-independent part of the f64 reference rollout at one `(tau, dt, steps)`: the
+/// basis forcing `B_dj(x_k)` and its phase derivative at every sample, exactly as
+/// [`rollout`] evaluates them (the same f64 values), so that many rollouts of one
+/// situation skip the kernel passes ([`rollout_with`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferenceBasis {
+    tau: f64,
+    dt: f64,
+    /// `[k][d][j]`, `k = 0..=steps`.
+    basis: Vec<f64>,
+    /// `[k][d][j]`; empty in the acceleration form (which does not use it).
+    dbasis: Vec<f64>,
+    /// Samples held, `steps + 1`.
+    samples: usize,
+}
+
+impl ReferenceBasis {
+    /// The table of `model` for `tau`, `dt` and `steps` steps.
+    pub fn new(model: &Model, tau: f64, dt: f64, steps: usize) -> ReferenceBasis {
+        let (dn, jn) = (model.dofs(), model.n_styles());
+        let acceleration_form = model.constants.form == DmpForm::Acceleration;
+        let n = steps + 1;
+        let mut basis = vec![0.0; n * dn * jn];
+        let mut dbasis = if acceleration_form {
+            Vec::new()
+        } else {
+            vec![0.0; n * dn * jn]
+        };
+        let mut feat = vec![0.0; model.n_kernels()];
+        for k in 0..n {
+            let x = model.constants.phase(k as f64 * dt, tau);
+            let r = k * dn * jn..(k + 1) * dn * jn;
+            model.basis_forcing_with(x, &mut feat, &mut basis[r.clone()]);
+            if !acceleration_form {
+                model.basis_forcing_dx_with(x, &mut feat, &mut dbasis[r]);
+            }
+        }
+        ReferenceBasis {
+            tau,
+            dt,
+            basis,
+            dbasis,
+            samples: n,
+        }
+    }
+
+    /// Whether the table serves `spec` (the same `tau` and `dt`, enough samples).
+    pub fn serves(&self, spec: &RolloutSpec) -> bool {
+        self.tau == spec.tau && self.dt == spec.dt && spec.steps() < self.samples
+    }
+}
+
 /// The f64 reference rollout (see module docs).
 pub fn rollout(model: &Model, spec: &RolloutSpec) -> Result<Trajectory> {
+    rollout_with(model, spec, None)
+}
+
+/// [`rollout`], reading the basis forcing from `table` when it serves `spec`
+/// ([`ReferenceBasis::serves`]): the same trajectory, bit for bit, without the kernel
+/// passes.
+pub fn rollout_with(
+    model: &Model,
+    spec: &RolloutSpec,
+    table: Option<&ReferenceBasis>,
+) -> Result<Trajectory> {
     spec.validate(model)?;
+    let table = table.filter(|t| t.serves(spec));
     let (dn, jn) = (model.dofs(), model.n_styles());
     let steps = spec.steps();
     let c = model.constants.step(spec.tau, spec.dt)?;
@@ -322,11 +386,19 @@ pub fn rollout(model: &Model, spec: &RolloutSpec) -> Result<Trajectory> {
     let mut forcing = |k: usize, f: &mut [f64], df: &mut [f64]| {
         let t = k as f64 * spec.dt;
         let x = model.constants.phase(t, tau);
-        model.basis_forcing_with(x, &mut feat, &mut basis);
-        // df/dt enters only the paper form's acceleration (the acceleration form's is
-        // f itself): skip its kernel pass there.
-        if !acceleration_form {
-            model.basis_forcing_dx_with(x, &mut feat, &mut dbasis);
+        if let Some(tb) = table {
+            let r = k * dn * jn..(k + 1) * dn * jn;
+            basis.copy_from_slice(&tb.basis[r.clone()]);
+            if !acceleration_form {
+                dbasis.copy_from_slice(&tb.dbasis[r]);
+            }
+        } else {
+            model.basis_forcing_with(x, &mut feat, &mut basis);
+            // df/dt enters only the paper form's acceleration (the acceleration form's
+            // is f itself): skip its kernel pass there.
+            if !acceleration_form {
+                model.basis_forcing_dx_with(x, &mut feat, &mut dbasis);
+            }
         }
         spec.style.at(t, &mut s, &mut ds);
         let xdot = -ax * x / tau;

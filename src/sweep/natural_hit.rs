@@ -569,7 +569,7 @@ impl LimitBounds {
 
     /// [`closest_sample`] of the affine positions `a` (the form these bounds were made
     /// from) at style `s`: exactly what FK at every sample of `window` gives, computing
-    /// postures only where they can matter. Each block's middle sample `j` is FK'd; the
+    /// postures only where they can matter. Each block's sample `j = r0 + ANCHOR_STRIDE` (one of its scan's anchors) is FK'd; the
     /// block's extremes bound every posture in it, so `|tip_k - c| >= |tip_j - c| -
     /// sum_i R_i max(qmax_i - q_ji, q_ji - qmin_i)` for all its samples `k`, and a block
     /// whose bound exceeds the best distance so far is skipped whole. The others (nearest
@@ -598,10 +598,11 @@ impl LimitBounds {
         };
         qs.clear();
         qs.resize(dn, 0.0);
-        let mut lbs: Vec<(f64, usize)> = Vec::with_capacity(b1 - b0 + 1);
+        let mut lbs: Vec<(f64, usize, usize, f64)> = Vec::with_capacity(b1 - b0 + 1);
         for b in b0..=b1 {
             let (r0, r1) = span(b);
-            let j = r0 + (r1 - r0) / 2;
+            // one of the block scan's own anchors (`r0 + ANCHOR_STRIDE`, or its last)
+            let j = (r0 + ANCHOR_STRIDE).min(r1);
             affine_q(a, j, s, qs);
             let (d2, p) = tip_dist2(arm, qs, c);
             take_sample(&mut best, j, d2, p);
@@ -611,10 +612,10 @@ impl LimitBounds {
                 let (lo, hi) = ext.range(d, s);
                 reach += self.lever[d] * (hi - qs[d]).max(qs[d] - lo).max(0.0);
             }
-            lbs.push((d2.sqrt() - reach, b));
+            lbs.push((d2.sqrt() - reach, b, j, d2.sqrt()));
         }
         lbs.sort_by(|x, y| x.0.total_cmp(&y.0));
-        for (lb, b) in lbs {
+        for (lb, b, j, dj) in lbs {
             // As in `closest_sample`: a margin far above round-off; NaN never skips.
             if lb > best.0.sqrt() * (1.0 + 1e-9) + 1e-12 {
                 continue;
@@ -624,7 +625,16 @@ impl LimitBounds {
             for k in r0..=r1 {
                 affine_q(a, k, s, &mut qs[(k - r0) * dn..(k - r0 + 1) * dn]);
             }
-            scan_samples(arm, &self.lever, qs, r0, c, (r0, r1), &mut best);
+            scan_samples(
+                arm,
+                &self.lever,
+                qs,
+                r0,
+                c,
+                (r0, r1),
+                Some((j, dj)),
+                &mut best,
+            );
         }
         (best.1, best.0, best.2)
     }
@@ -665,7 +675,7 @@ pub(crate) fn closest_sample(
     window: (usize, usize),
 ) -> (usize, f64, [f64; 3]) {
     let mut best = (f64::INFINITY, window.0, [f64::NAN; 3]);
-    scan_samples(arm, lever, qs, first, c, window, &mut best);
+    scan_samples(arm, lever, qs, first, c, window, None, &mut best);
     (best.1, best.0, best.2)
 }
 
@@ -695,6 +705,7 @@ fn scan_samples(
     first: usize,
     c: [f64; 3],
     window: (usize, usize),
+    known: Option<(usize, f64)>,
     best: &mut (f64, usize, [f64; 3]),
 ) {
     let dn = lever.len();
@@ -711,9 +722,15 @@ fn scan_samples(
     let mut anchors: Vec<(usize, f64)> = Vec::with_capacity(4);
     let mut k = Some(k0);
     while let Some(j) = k {
-        let (d2, p) = tip_dist2(arm, q(j), c);
-        take_sample(best, j, d2, p);
-        anchors.push((j, d2.sqrt()));
+        match known {
+            // already FK'd and taken by the caller
+            Some((kj, dj)) if kj == j => anchors.push((j, dj)),
+            _ => {
+                let (d2, p) = tip_dist2(arm, q(j), c);
+                take_sample(best, j, d2, p);
+                anchors.push((j, d2.sqrt()));
+            }
+        }
         k = next(j);
     }
     let bound = |k: usize, j: usize, dj: f64| {

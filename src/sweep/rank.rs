@@ -41,10 +41,25 @@ pub fn rank(
     stats: &Naturalness,
     pool: Vec<(Vec<f64>, &'static str)>,
 ) -> Vec<Measured> {
+    rank_with(model, arm, target, setup, stats, pool, None)
+}
+
+/// [`rank`] with the situation's basis table (the same ranking; see
+/// [`crate::rollout::rollout_with`]).
+pub fn rank_with(
+    model: &Model,
+    arm: &Arm,
+    target: &Target,
+    setup: &RolloutSetup,
+    stats: &Naturalness,
+    pool: Vec<(Vec<f64>, &'static str)>,
+    table: Option<&crate::rollout::ReferenceBasis>,
+) -> Vec<Measured> {
     let mut measured: Vec<Measured> = pool
         .into_iter()
         .map(|(style, stage)| {
-            let (measures, motion) = measure::reference(model, arm, target, setup, stats, &style);
+            let (measures, motion) =
+                measure::reference_with(model, arm, target, setup, stats, &style, table);
             let report = StyleReport {
                 style,
                 measures,

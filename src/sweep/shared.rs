@@ -84,6 +84,8 @@ pub struct SharedCover {
     setup: RolloutSetup,
     positions: AffineRollout,
     velocities: Option<AffineRollout>,
+    /// The f64 reference rollout's basis forcing for the situation (for the ranking).
+    basis: rollout::ReferenceBasis,
     region: Region,
     stats: Naturalness,
     /// J.
@@ -218,6 +220,7 @@ impl SharedCover {
             tip_z.extend_from_slice(&tips[2 * ns..]);
         }
         Ok(SharedCover {
+            basis: rollout::ReferenceBasis::new(model, setup.tau, setup.dt, setup.steps),
             setup: setup.clone(),
             positions,
             velocities,
@@ -462,7 +465,15 @@ impl SharedCover {
             // Nothing finite anywhere: report the first style so that something is.
             pool.push((self.styles[..self.styles_dim].to_vec(), STAGE_SHARED));
         }
-        let ranked = rank::rank(model, arm, target, setup, &self.stats, pool);
+        let ranked = rank::rank_with(
+            model,
+            arm,
+            target,
+            setup,
+            &self.stats,
+            pool,
+            Some(&self.basis),
+        );
         let (top, best_motion) =
             rank::distinct_top(ranked, &self.region, cfg.top, cfg.cem.min_distance);
         let best = top[0].clone();
