@@ -497,4 +497,23 @@ fn an_unhittable_ball_falls_back_to_the_shared_search() {
     );
     // The second fallback reuses the table (same situation and settings).
     assert_eq!(answer().best.style, r.best.style);
+    // The CLI's parallel blocks: the query, the table prepared, then the ball's fallback
+    // give the same answer.
+    let setup = m.setup().clone();
+    let cfg = SweepConfig::default();
+    let first = m.query(&t, &setup, &QueryOptions::default()).unwrap();
+    m.prepare_fallback(&setup, &cfg).unwrap();
+    let two = m.fall_back_ball(first, &t, &setup, &cfg).unwrap();
+    assert_eq!(two.best.style, r.best.style);
+    assert_eq!(two.best.measures, r.best.measures);
+    assert_eq!(two.stages.len(), r.stages.len());
+    // An obstacle has no shared search.
+    let obstacle = Target::Obstacle(sdmp::task::Obstacle {
+        height: -0.3,
+        floor: -0.75,
+        footprint_min: [0.29, -0.26],
+        footprint_max: [0.41, -0.10],
+        margin: 0.03,
+    });
+    assert!(m.fall_back_ball(two, &obstacle, &setup, &cfg).is_err());
 }

@@ -11,7 +11,8 @@ use sdmp::learn::{
 use sdmp::model::Model;
 use sdmp::rollout::batch::{self, BatchObserver, FinalState, GoalSpec, LANES};
 use sdmp::rollout::{
-    affine, rollout, rollout_f32, Keyframe, PhaseTable, RolloutSpec, StyleSchedule,
+    affine, rollout, rollout_f32, rollout_with, Keyframe, PhaseTable, ReferenceBasis, RolloutSpec,
+    StyleSchedule,
 };
 
 /// Synthetic demos: D DoFs, 6 demos of different amplitude, phase and duration.
@@ -402,4 +403,36 @@ fn batch_and_spec_reject_bad_input() {
     let mut sp = spec_for(&model, &model.styles[0]);
     sp.goal = vec![0.0];
     assert!(rollout_f32(&model, &sp).is_err());
+}
+
+/// The tabulated basis forcing ([`ReferenceBasis`]) gives the reference rollout bit for
+/// bit in both DMP forms; a table of another `tau` or `dt`, or with too few samples, is not
+/// used (the rollout is still the plain one).
+#[test]
+fn reference_basis_gives_the_same_rollout_bitwise() {
+    for form in [sdmp::dmp::DmpForm::Paper, sdmp::dmp::DmpForm::Acceleration] {
+        let mut m = model_with(3, ForcingScale::GoalOffset);
+        m.constants.form = form;
+        let spec = spec_for(&m, &[0.3, -0.2, 0.1]);
+        let plain = rollout(&m, &spec).unwrap();
+        let served = ReferenceBasis::new(&m, spec.tau, spec.dt, spec.steps());
+        assert!(served.serves(&spec));
+        assert_eq!(
+            rollout_with(&m, &spec, Some(&served)).unwrap(),
+            plain,
+            "{form:?}"
+        );
+        for other in [
+            ReferenceBasis::new(&m, spec.tau * 1.01, spec.dt, spec.steps()),
+            ReferenceBasis::new(&m, spec.tau, spec.dt * 0.5, 2 * spec.steps()),
+            ReferenceBasis::new(&m, spec.tau, spec.dt, spec.steps() - 1),
+        ] {
+            assert!(!other.serves(&spec));
+            assert_eq!(
+                rollout_with(&m, &spec, Some(&other)).unwrap(),
+                plain,
+                "{form:?}"
+            );
+        }
+    }
 }

@@ -73,6 +73,9 @@ pub struct StyleMap {
     region: Region,
     /// The affine form of the map's own situation.
     affine: AffineRollout,
+    /// The f64 reference rollout's basis forcing at the map's `tau` and `dt` (for the
+    /// confirmations; a query at another `tau` computes its own).
+    basis: rollout::ReferenceBasis,
     interp: Interpolant,
     /// Cover tables of the shared search, for the fallbacks.
     shared: query::SharedTables,
@@ -116,7 +119,9 @@ impl StyleMap {
             setup.steps,
         )?;
         let interp = Interpolant::fit(file.interpolant, file.hits(), fitted.n_styles())?;
+        let basis = rollout::ReferenceBasis::new(&fitted, setup.tau, setup.dt, setup.steps);
         Ok(StyleMap {
+            basis,
             file,
             arm,
             fitted,

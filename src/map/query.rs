@@ -318,8 +318,15 @@ impl StyleMap {
                     self.polish_all(ball, setup, &forms, std::slice::from_ref(st), opts, how)?;
                 evals += e;
                 for c in cands {
-                    let (m, motion) =
-                        measure::reference(model, arm, target, setup, stats, &c.style);
+                    let (m, motion) = measure::reference_with(
+                        model,
+                        arm,
+                        target,
+                        setup,
+                        stats,
+                        &c.style,
+                        Some(&self.basis),
+                    );
                     let met = m.met;
                     measured.push((report(c.style, m, STAGE_MAP), motion));
                     if met {
@@ -357,7 +364,15 @@ impl StyleMap {
             }
             let (cands, evals) = self.polish_all(ball, setup, &forms, &local, opts, How::Both)?;
             for c in cands {
-                let (m, motion) = measure::reference(model, arm, target, setup, stats, &c.style);
+                let (m, motion) = measure::reference_with(
+                    model,
+                    arm,
+                    target,
+                    setup,
+                    stats,
+                    &c.style,
+                    Some(&self.basis),
+                );
                 measured.push((report(c.style, m, STAGE_LOCAL), motion));
             }
             sort_ranked(target, &mut measured);
@@ -369,7 +384,15 @@ impl StyleMap {
                 // No warm start at all (an empty map) and no local search: the
                 // demonstrations' mean style, measured, as the honest "not met".
                 let s = stats.mean().to_vec();
-                let (m, motion) = measure::reference(model, arm, target, setup, stats, &s);
+                let (m, motion) = measure::reference_with(
+                    model,
+                    arm,
+                    target,
+                    setup,
+                    stats,
+                    &s,
+                    Some(&self.basis),
+                );
                 (report(s, m, STAGE_MAP), motion)
             }
         };
@@ -440,6 +463,50 @@ impl StyleMap {
         }
     }
 
+    /// Builds the shared search's cover table for `setup` under `cfg` now, if the map has
+    /// none yet. Callers that answer many balls in parallel call it before a parallel
+    /// [`StyleMap::fall_back_ball`], so that the table (built with all cores) is never
+    /// made while other tasks wait on it.
+    pub fn prepare_fallback(&self, setup: &RolloutSetup, cfg: &SweepConfig) -> Result<()> {
+        self.shared_table(setup, cfg, false).map(|_| ())
+    }
+
+    /// The fallback of a ball whose query `first` ([`StyleMap::query`]) did not meet it:
+    /// the shared search, as [`StyleMap::query_or_sweep_lazy`] does (so `query` then this
+    /// gives the same answer). Answering balls in parallel, call
+    /// [`StyleMap::prepare_fallback`] first.
+    pub fn fall_back_ball(
+        &self,
+        first: SweepResult,
+        target: &Target,
+        setup: &RolloutSetup,
+        cfg: &SweepConfig,
+    ) -> Result<SweepResult> {
+        if !matches!(target, Target::Ball(_)) {
+            return Err(Error::invalid(
+                "map fallback",
+                "the shared search answers ball targets; an obstacle needs the sweep",
+            ));
+        }
+        self.fall_back_shared(Some(first), target, setup, cfg)
+    }
+
+    fn shared_table(
+        &self,
+        setup: &RolloutSetup,
+        cfg: &SweepConfig,
+        vel: bool,
+    ) -> Result<Arc<SharedCover>> {
+        self.shared.get(setup, cfg, || {
+            let samples = if cfg.min_samples > 0 && cfg.min_samples < cfg.samples {
+                cfg.min_samples
+            } else {
+                cfg.samples
+            };
+            SharedCover::new(self.fitted_model(), self.arm(), setup, cfg, samples, vel)
+        })
+    }
+
     /// The query's answer when it meets the target (`Ok`), else what the fallback starts
     /// from (`Err`: the unmet query, `None` for an obstacle, which has no map).
     fn query_first(
@@ -501,15 +568,8 @@ impl StyleMap {
         cfg: &SweepConfig,
     ) -> Result<SweepResult> {
         let t = Instant::now();
-        let table = self.shared.get(setup, cfg, || {
-            let samples = if cfg.min_samples > 0 && cfg.min_samples < cfg.samples {
-                cfg.min_samples
-            } else {
-                cfg.samples
-            };
-            let vel = matches!(target, Target::Ball(b) if b.hit_velocity.is_some());
-            SharedCover::new(self.fitted_model(), self.arm(), setup, cfg, samples, vel)
-        })?;
+        let vel = matches!(target, Target::Ball(b) if b.hit_velocity.is_some());
+        let table = self.shared_table(setup, cfg, vel)?;
         let full = table.sweep(self.fitted_model(), self.arm(), target, cfg)?;
         Ok(with_first(first, full, target, t))
     }

@@ -281,6 +281,104 @@ impl SharedBlock<'_> {
     }
 }
 
+/// One block of ball targets answered from a style map (`--map`) in parallel.
+struct MapBlock<'a> {
+    map: &'a sdmp::map::StyleMap,
+    src: &'a Source,
+    targets: &'a [Target],
+    situated: &'a [(io::target::Entry, String)],
+    flags: &'a sweep::SituationSpec,
+    done: &'a [bool],
+    cfg: &'a SweepConfig,
+    show: bool,
+}
+
+impl MapBlock<'_> {
+    /// Answers the next [`SHARED_BLOCK`] ball targets from `from` on that are not done
+    /// yet, into `pre`, as [`sdmp::map::StyleMap::query_or_sweep_lazy`] answers each (the
+    /// same answers): every query in parallel, then the shared search's table of each
+    /// situation that a query left unmet (built once, with all cores), then those
+    /// fallbacks in parallel.
+    fn fill(&self, from: usize, pre: &mut [Option<Result<SweepResult>>]) {
+        let mut jobs: Vec<(usize, Result<sdmp::engine::RolloutSetup>)> = Vec::new();
+        #[allow(clippy::needless_range_loop)]
+        for ti in from..self.targets.len() {
+            if jobs.len() >= SHARED_BLOCK {
+                break;
+            }
+            if self.done[ti] || pre[ti].is_some() || !matches!(self.targets[ti], Target::Ball(_)) {
+                continue;
+            }
+            let (entry, field) = &self.situated[ti];
+            let setup = self
+                .map
+                .situation()
+                .resolve(Some((&entry.situation, field)), self.flags)
+                .map(|situation| self.src.fit.setup(&situation));
+            jobs.push((ti, setup));
+        }
+        let bar = if self.show {
+            ProgressBar::with_draw_target(Some(jobs.len() as u64), ProgressDrawTarget::stderr())
+        } else {
+            ProgressBar::hidden()
+        };
+        if let Ok(style) =
+            ProgressStyle::with_template("{prefix} map [{bar:30}] {pos}/{len} targets")
+        {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        bar.set_prefix(format!(
+            "targets {}-{}/{}",
+            from + 1,
+            jobs.last().map_or(from, |j| j.0) + 1,
+            self.targets.len()
+        ));
+        let opts = sdmp::map::QueryOptions::default();
+        let first: Vec<(
+            usize,
+            Result<sdmp::engine::RolloutSetup>,
+            Result<SweepResult>,
+        )> = jobs
+            .into_par_iter()
+            .map(|(ti, setup)| {
+                let r = match &setup {
+                    Ok(s) => self.map.query(&self.targets[ti], s, &opts),
+                    Err(e) => Err(Error::invalid("situation", e.to_string())),
+                };
+                if r.as_ref().is_ok_and(|r| r.met) {
+                    bar.inc(1);
+                }
+                (ti, setup, r)
+            })
+            .collect();
+        let mut fallbacks = Vec::new();
+        for (ti, setup, r) in first {
+            match (setup, r) {
+                (Ok(setup), Ok(r)) if !r.met => match self.map.prepare_fallback(&setup, self.cfg) {
+                    Ok(()) => fallbacks.push((ti, setup, r)),
+                    Err(e) => pre[ti] = Some(Err(e)),
+                },
+                (Err(e), _) => pre[ti] = Some(Err(e)),
+                (Ok(_), r) => pre[ti] = Some(r),
+            }
+        }
+        let answers: Vec<(usize, Result<SweepResult>)> = fallbacks
+            .into_par_iter()
+            .map(|(ti, setup, r)| {
+                let a = self
+                    .map
+                    .fall_back_ball(r, &self.targets[ti], &setup, self.cfg);
+                bar.inc(1);
+                (ti, a)
+            })
+            .collect();
+        bar.finish_and_clear();
+        for (ti, r) in answers {
+            pre[ti] = Some(r);
+        }
+    }
+}
+
 /// The model source of `target`: the one given for every target, else the built-in set
 /// of the target's kind (learned on first use).
 fn source_for<'a>(
@@ -514,6 +612,21 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 block.fill(ti, &mut tables, &mut pre);
             }
         }
+        if let (Some(m), None, Target::Ball(_)) = (&style_map, &pre[ti], target) {
+            if let Ok(src) = source_for(&mut fixed, &mut builtin, &arm, target) {
+                let block = MapBlock {
+                    map: m,
+                    src,
+                    targets: &targets,
+                    situated: &situated,
+                    flags: &flags,
+                    done: &done,
+                    cfg: &cfg,
+                    show,
+                };
+                block.fill(ti, &mut pre);
+            }
+        }
         let mut kept: Option<SweepResult> = None;
         let failure: Option<Error> = (|| -> Result<()> {
             let src: &mut Source = source_for(&mut fixed, &mut builtin, &arm, target)?;
@@ -549,6 +662,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 bar.set_position(p.done as u64);
             };
             let swept = match &style_map {
+                Some(_) if pre[ti].is_some() => pre[ti]
+                    .take()
+                    .unwrap_or_else(|| Err(Error::invalid("--map", "no map result"))),
                 Some(m) => m.query_or_sweep_lazy(
                     target,
                     &setup,
