@@ -698,6 +698,8 @@ fn tip_dist2(arm: &Arm, q: &[f64], c: [f64; 3]) -> (f64, [f64; 3]) {
 /// The anchored scan of [`closest_sample`] over `window`, lowering `best` `(d2, k, tip)`
 /// (which may already hold a sample from elsewhere: the skips prune against it). The
 /// anchors are FK'd first, then the gaps between them.
+// A private kernel of two callers; its arguments are the scan's state, not options.
+#[allow(clippy::too_many_arguments)]
 fn scan_samples(
     arm: &Arm,
     lever: &[f64],
