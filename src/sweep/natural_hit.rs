@@ -39,7 +39,9 @@
 //! 4. backtracks `d, d/2, d/4, ...` on the exact (affine, f64) evaluation: a step is
 //!    accepted when it is feasible (`miss <= 0.9 r`, margin `>= 0`, velocity met) and more
 //!    natural, or, while the current point is infeasible, when it reduces the violation.
-//!    An accepted full step doubles `Delta`; no accepted step quarters it.
+//!    An accepted full step doubles `Delta`; when no step is accepted, `Delta` drops
+//!    below the shortest one tried (`|d|_inf / 2^(backtracks + 1)`), so that the next
+//!    iteration tries new lengths instead of the ones that just failed.
 //!
 //! It stops after [`HitOptions::iterations`], when `Delta` falls below
 //! [`HitOptions::min_trust`], or when the step is negligible; it returns the most natural
@@ -449,7 +451,10 @@ pub fn most_natural_hit(p: &HitProblem<'_>, start: &[f64], opts: &HitOptions) ->
                     best = Some(u.clone());
                 }
             }
-            None => trust = 0.25 * trust.min(dmax),
+            // Every step down to `dmax / 2^backtracks` failed: the next trust region lies
+            // below the shortest of them (`alpha` is already halved past it), rather than
+            // trying those lengths again.
+            None => trust = alpha * dmax,
         }
     }
     let feasible = best.is_some();
