@@ -46,8 +46,22 @@ pub fn replace_with(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Res
     done
 }
 
-/// Writes `bytes` to `path` atomically (or to standard output for `-`).
+/// Writes `bytes` to `path` atomically (or to standard output for `-`), synced to disk
+/// before the rename.
 pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_with(path, bytes, true)
+}
+
+/// [`write_bytes`] without the sync to disk: still never half-written when the process is
+/// interrupted (the rename), but a power cut soon after may lose it. For the outputs a
+/// run writes per target (trajectory CSVs, exports), where a sync each costs more than
+/// the target's answer (about 5 ms against 1-3 ms for a map query); the run's record
+/// (`result.json`, written with [`write_bytes`]) says which targets were answered.
+pub fn write_bytes_unsynced(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_with(path, bytes, false)
+}
+
+fn write_with(path: &Path, bytes: &[u8], sync: bool) -> Result<()> {
     if is_stdout(path) {
         let mut out = std::io::stdout().lock();
         return out
@@ -58,7 +72,7 @@ pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<()> {
     replace_with(path, |tmp| {
         let mut f = std::fs::File::create(tmp).map_err(|e| Error::io(path, e))?;
         f.write_all(bytes)
-            .and_then(|()| f.sync_all())
+            .and_then(|()| if sync { f.sync_all() } else { Ok(()) })
             .map_err(|e| Error::io(path, e))
     })
 }

@@ -305,7 +305,7 @@ pub fn to_json(jt: &JointTrajectory) -> Result<String> {
 
 /// Writes [`to_json`] to `path` atomically ([`crate::io::atomic`]; `-` writes to stdout).
 pub fn write_json(path: impl AsRef<Path>, jt: &JointTrajectory) -> Result<()> {
-    crate::io::atomic::write_bytes(path.as_ref(), to_json(jt)?.as_bytes())
+    crate::io::atomic::write_bytes_unsynced(path.as_ref(), to_json(jt)?.as_bytes())
 }
 
 /// Reads an export back (what [`write_json`] wrote), checking every point has one value

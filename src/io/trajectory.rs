@@ -33,9 +33,10 @@ pub fn write_csv(
     extra: Option<&ExtraColumns>,
 ) -> Result<()> {
     let path = path.as_ref();
-    let mut buf = Vec::new();
+    let cols = 1 + 3 * traj.dofs() + extra.map_or(0, |x| x.names.len());
+    let mut buf = Vec::with_capacity(traj.len() * cols * 20 + 256);
     write_to(&mut buf, traj, extra)?;
-    crate::io::atomic::write_bytes(path, &buf)
+    crate::io::atomic::write_bytes_unsynced(path, &buf)
 }
 
 /// Writes the CSV text to any writer.
@@ -71,25 +72,27 @@ pub fn write_to(
         header.extend(x.names.iter().cloned());
     }
     writeln!(out, "{}", header.join(",")).map_err(io)?;
+    // One buffer for every line, numbers written into it in place (no allocation per
+    // number), in `Display`'s shortest round-trip form.
+    let w = extra.map_or(0, |x| x.names.len());
+    let mut line = String::with_capacity(24 * (1 + 3 * d + w));
     for k in 0..n {
-        let mut line = format!("{}", traj.t[k]);
+        use std::fmt::Write as _;
+        line.clear();
+        let fmt = |e: std::fmt::Error| Error::invalid("trajectory csv", e.to_string());
+        write!(line, "{}", traj.t[k]).map_err(fmt)?;
+        let extra_row = extra.map_or(&[][..], |x| &x.values[k * w..(k + 1) * w]);
         for v in traj
             .position(k)
             .iter()
             .chain(&traj.velocities[k * d..(k + 1) * d])
             .chain(&traj.accelerations[k * d..(k + 1) * d])
+            .chain(extra_row)
         {
-            line.push(',');
-            line.push_str(&v.to_string());
+            write!(line, ",{v}").map_err(fmt)?;
         }
-        if let Some(x) = extra {
-            let w = x.names.len();
-            for v in &x.values[k * w..(k + 1) * w] {
-                line.push(',');
-                line.push_str(&v.to_string());
-            }
-        }
-        writeln!(out, "{line}").map_err(io)?;
+        line.push('\n');
+        out.write_all(line.as_bytes()).map_err(io)?;
     }
     Ok(())
 }
