@@ -190,6 +190,43 @@ impl Source {
     }
 }
 
+/// The next [`SHARED_BLOCK`] ball targets from `from` on that are neither done (`--resume`)
+/// nor answered yet (`pre`), in target order.
+fn next_block(
+    targets: &[Target],
+    done: &[bool],
+    pre: &[Option<Result<SweepResult>>],
+    from: usize,
+) -> Vec<usize> {
+    (from..targets.len())
+        .filter(|&ti| !done[ti] && pre[ti].is_none() && matches!(targets[ti], Target::Ball(_)))
+        .take(SHARED_BLOCK)
+        .collect()
+}
+
+/// The progress bar of a block of `len` targets, `first..=last` of `total` (hidden
+/// unless `show`).
+fn block_bar(
+    show: bool,
+    what: &str,
+    first: usize,
+    last: usize,
+    total: usize,
+    len: usize,
+) -> ProgressBar {
+    let bar = if show {
+        ProgressBar::with_draw_target(Some(len as u64), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    let template = format!("{{prefix}} {what} [{{bar:30}}] {{pos}}/{{len}} targets");
+    if let Ok(style) = ProgressStyle::with_template(&template) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_prefix(format!("targets {}-{}/{total}", first + 1, last + 1));
+    bar
+}
+
 /// One block of ball targets for the shared search (`--search shared`).
 struct SharedBlock<'a> {
     src: &'a Source,
@@ -214,15 +251,7 @@ impl SharedBlock<'_> {
         pre: &mut [Option<Result<SweepResult>>],
     ) {
         let mut jobs: Vec<(usize, Result<usize>)> = Vec::new();
-        // indices into four parallel slices (targets, situated, done, pre)
-        #[allow(clippy::needless_range_loop)]
-        for ti in from..self.targets.len() {
-            if jobs.len() >= SHARED_BLOCK {
-                break;
-            }
-            if self.done[ti] || pre[ti].is_some() || !matches!(self.targets[ti], Target::Ball(_)) {
-                continue;
-            }
+        for ti in next_block(self.targets, self.done, pre, from) {
             let (entry, field) = &self.situated[ti];
             let table = (|| -> Result<usize> {
                 let situation = Situation::default_for(&self.src.user)?
@@ -247,22 +276,15 @@ impl SharedBlock<'_> {
             })();
             jobs.push((ti, table));
         }
-        let bar = if self.show {
-            ProgressBar::with_draw_target(Some(jobs.len() as u64), ProgressDrawTarget::stderr())
-        } else {
-            ProgressBar::hidden()
-        };
-        if let Ok(style) =
-            ProgressStyle::with_template("{prefix} shared [{bar:30}] {pos}/{len} targets")
-        {
-            bar.set_style(style.progress_chars("=> "));
-        }
-        bar.set_prefix(format!(
-            "targets {}-{}/{}",
-            from + 1,
-            jobs.last().map_or(from, |j| j.0) + 1,
-            self.targets.len()
-        ));
+        let last = jobs.last().map_or(from, |j| j.0);
+        let bar = block_bar(
+            self.show,
+            "shared",
+            from,
+            last,
+            self.targets.len(),
+            jobs.len(),
+        );
         let tables: &[sweep::shared::SharedCover] = tables;
         let model = &self.src.fit.fitted;
         let answers: Vec<(usize, Result<SweepResult>)> = jobs
@@ -301,14 +323,7 @@ impl MapBlock<'_> {
     /// fallbacks in parallel.
     fn fill(&self, from: usize, pre: &mut [Option<Result<SweepResult>>]) {
         let mut jobs: Vec<(usize, Result<sdmp::engine::RolloutSetup>)> = Vec::new();
-        #[allow(clippy::needless_range_loop)]
-        for ti in from..self.targets.len() {
-            if jobs.len() >= SHARED_BLOCK {
-                break;
-            }
-            if self.done[ti] || pre[ti].is_some() || !matches!(self.targets[ti], Target::Ball(_)) {
-                continue;
-            }
+        for ti in next_block(self.targets, self.done, pre, from) {
             let (entry, field) = &self.situated[ti];
             let setup = self
                 .map
@@ -317,22 +332,8 @@ impl MapBlock<'_> {
                 .map(|situation| self.src.fit.setup(&situation));
             jobs.push((ti, setup));
         }
-        let bar = if self.show {
-            ProgressBar::with_draw_target(Some(jobs.len() as u64), ProgressDrawTarget::stderr())
-        } else {
-            ProgressBar::hidden()
-        };
-        if let Ok(style) =
-            ProgressStyle::with_template("{prefix} map [{bar:30}] {pos}/{len} targets")
-        {
-            bar.set_style(style.progress_chars("=> "));
-        }
-        bar.set_prefix(format!(
-            "targets {}-{}/{}",
-            from + 1,
-            jobs.last().map_or(from, |j| j.0) + 1,
-            self.targets.len()
-        ));
+        let last = jobs.last().map_or(from, |j| j.0);
+        let bar = block_bar(self.show, "map", from, last, self.targets.len(), jobs.len());
         let opts = sdmp::map::QueryOptions::default();
         let first: Vec<(
             usize,
