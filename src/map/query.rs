@@ -298,6 +298,10 @@ impl StyleMap {
             None => None,
         };
         let forms: Forms<'_> = (aff, vel);
+        // The f64 confirmation of a candidate (the map's basis table when it serves).
+        let confirm = |style: &[f64]| {
+            measure::reference_with(model, arm, target, setup, stats, style, Some(&self.basis))
+        };
         let mut stages = Vec::new();
         let mut starts: Vec<Vec<f64>> = Vec::new();
         let warm = self.warm_start(ball.position);
@@ -318,15 +322,7 @@ impl StyleMap {
                     self.polish_all(ball, setup, &forms, std::slice::from_ref(st), opts, how)?;
                 evals += e;
                 for c in cands {
-                    let (m, motion) = measure::reference_with(
-                        model,
-                        arm,
-                        target,
-                        setup,
-                        stats,
-                        &c.style,
-                        Some(&self.basis),
-                    );
+                    let (m, motion) = confirm(&c.style);
                     let met = m.met;
                     measured.push((report(c.style, m, STAGE_MAP), motion));
                     if met {
@@ -364,15 +360,7 @@ impl StyleMap {
             }
             let (cands, evals) = self.polish_all(ball, setup, &forms, &local, opts, How::Both)?;
             for c in cands {
-                let (m, motion) = measure::reference_with(
-                    model,
-                    arm,
-                    target,
-                    setup,
-                    stats,
-                    &c.style,
-                    Some(&self.basis),
-                );
+                let (m, motion) = confirm(&c.style);
                 measured.push((report(c.style, m, STAGE_LOCAL), motion));
             }
             sort_ranked(target, &mut measured);
@@ -384,15 +372,7 @@ impl StyleMap {
                 // No warm start at all (an empty map) and no local search: the
                 // demonstrations' mean style, measured, as the honest "not met".
                 let s = stats.mean().to_vec();
-                let (m, motion) = measure::reference_with(
-                    model,
-                    arm,
-                    target,
-                    setup,
-                    stats,
-                    &s,
-                    Some(&self.basis),
-                );
+                let (m, motion) = confirm(&s);
                 (report(s, m, STAGE_MAP), motion)
             }
         };
