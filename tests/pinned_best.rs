@@ -92,20 +92,23 @@ fn many_targets_best_styles_are_pinned() {
 //   0.22949808202592015] (naturalness 1.2401, now 1.2344), targets.json ball
 //   [0.26119076228275845, -0.09310916567487015, -0.05359495185638662]; the obstacle is
 //   unchanged. Exit codes unchanged (below).
+// * most-natural-hit SQP on the miss cone (issue 10, 2026-12-18): the miss is linearised
+//   as the cone |P (e + G d)| <= r with the direction of travel projected out, and the
+//   search aims at 0.895 r once converged at 0.85 r, so it converges in a few steps to a
+//   slightly more natural point of the same mode: ball [0.25322240332977236,
+//   -0.24407177328347746, 0.22674911985931184] (naturalness 1.2344, now 1.2307),
+//   targets.json ball [0.26108874126479975, -0.09413408961069084, -0.05028442176666832];
+//   the obstacle and the exit codes are unchanged.
 const BALL_CODE: i32 = 0;
-const BALL: &[&[f64]] = &[&[
-    0.25322240332977236,
-    -0.24407177328347746,
-    0.22674911985931184,
-]];
+const BALL: &[&[f64]] = &[&[0.2533626262495788, -0.246138429212939, 0.22378516589110964]];
 const OBSTACLE_CODE: i32 = 0;
 const OBSTACLE: &[&[f64]] = &[&[0.2581808567047119, 0.0030507470946758986]];
 const TARGETS_CODE: i32 = 0;
 const TARGETS: &[&[f64]] = &[
     &[
-        0.26108874126479975,
-        -0.09413408961069084,
-        -0.05028442176666832,
+        0.26105406901483613,
+        -0.09362751094526955,
+        -0.04942749929109439,
     ],
     &[0.2581808567047119, 0.0030507470946758986],
 ];

@@ -40,7 +40,7 @@ use crate::measure::{self, Measures, Motion};
 use crate::rollout;
 use crate::sweep::lowdisc::Sobol;
 use crate::sweep::natural_hit::{self, HitOptions, HitProblem};
-use crate::sweep::polish::{polish_ball, GaussNewtonOptions};
+use crate::sweep::polish::{polish_ball_in, GaussNewtonOptions};
 use crate::sweep::report::{SetupReport, StageReport, StyleReport, SweepResult, FORMAT_VERSION};
 use crate::sweep::shared::SharedCover;
 use crate::sweep::{self, objective, rank, Progress, SweepConfig};
@@ -203,6 +203,7 @@ impl StyleMap {
         }
         let mut qs = Vec::new();
         let lever = natural_hit::lever_bounds(self.arm());
+        let bounds = natural_hit::LimitBounds::new(aff, self.arm());
         for s in starts {
             let win = match opts.polish_window {
                 Some(w) => {
@@ -220,7 +221,7 @@ impl StyleMap {
                 stats: self.stats(),
             };
             let mut natural = |from: &[f64], out: &mut Vec<Polished>| -> Result<()> {
-                let nat = natural_hit::most_natural_hit(&hp, from, &opts.hit)?;
+                let nat = natural_hit::most_natural_hit_in(&hp, &bounds, from, &opts.hit)?;
                 evaluations += nat.evaluations;
                 if nat.feasible {
                     out.push(Polished {
@@ -239,9 +240,10 @@ impl StyleMap {
                 continue;
             }
             // From the Gauss-Newton hit (the sweep's polish).
-            let gn = polish_ball(
+            let gn = polish_ball_in(
                 aff,
                 self.arm(),
+                &bounds,
                 ball.position,
                 win,
                 s,

@@ -25,23 +25,45 @@
 //!
 //! 1. evaluates the closest sample `k*` in the ball's window, the miss, the limit margin
 //!    of every sample and the tip velocity `v = J_pos(q_k*) qdot_k*`;
-//! 2. linearises: the miss `miss + (p - c)^T / miss  J_pos gain_k* L d` (exact
-//!    gradient at fixed `k*`), the joint limits (exactly linear: `gain_kd L d`, the rows
-//!    of samples within [`HitOptions::limit_band`] of a limit) and the velocity rows
-//!    (central differences over [`HitOptions::velocity_step`] in `u`, re-evaluating `k*`:
-//!    the velocity at the closest sample jumps when `k*` moves, and a finite step follows
+//! 2. linearises the miss as a **cone**. With `e = tip_k* - c` and `G = J_pos(q_k*)
+//!    gain_k* L` (`3 x J`), the tip at fixed `k*` is `e + G d` to first order. The closest
+//!    approach is free to slide along the path, so the direction of travel `t` at `k*`
+//!    (from the neighbouring samples through the Jacobian) is projected out, `P = I -
+//!    t t^T`, and the hit set is the cone `|P (e + G d)| <= r_aim`: a cylinder of radius
+//!    `r` around the curve of styles whose path passes through the ball's centre. A single
+//!    tangent row of the miss instead is a half-space that a step along it leaves the
+//!    thin cylinder (a few hundredths of a whitened unit across for a 1 cm ball) after a
+//!    short way, so the search crept along it, often for all 40 iterations; the cone
+//!    lets it take the long steps. At the window's
+//!    edge (no sliding) the cone is not projected; while restoring (the current point
+//!    misses) the miss is the tangent row `(p - c)^T / miss J_pos gain_k* L d`, the
+//!    steepest way in. The joint limits are exactly linear (`gain_kd L d`, the rows of
+//!    samples within [`HitOptions::limit_band`] of a limit), and the velocity rows are
+//!    central differences over [`HitOptions::velocity_step`] in `u`, re-evaluating `k*`
+//!    (the velocity at the closest sample jumps when `k*` moves, and a finite step follows
 //!    the trend);
-//! 3. solves the small QP `min |u + d|^2 s.t. A d <= b, |d_j| <= Delta` (Hildreth's dual
-//!    coordinate ascent, [`project_origin`]), aiming at [`HitOptions::aim`] `r` so that a
-//!    full step lands inside the accepted radius despite the curvature; while the current
-//!    point is infeasible (a velocity constraint the Gauss-Newton hit misses), the
-//!    restoration QP `min |d|^2` on the same rows instead;
+//! 3. solves `min |u + d|^2` (while restoring `min |d|^2`) over the cone and the rows: the
+//!    cone alone in closed form up to one scalar (`cone_step`: Newton on the
+//!    multiplier in the eigenbasis of `G G^T`); when that step breaks a row, Hildreth's
+//!    dual coordinate ascent ([`project_origin`]) on the rows and Kelley's tangent cuts of
+//!    the cone ([`HitOptions::cuts`] at most). The trust region `Delta` then caps the
+//!    step's largest component by scaling it (the scaled step stays in the convex
+//!    linearised set and still lowers `|u|`). It aims at [`HitOptions::aim`] `r` so that a
+//!    full step lands inside the accepted radius despite the curvature; once converged
+//!    there, at [`HitOptions::final_aim`] `r`;
 //! 4. backtracks `d, d/2, d/4, ...` on the exact (affine, f64) evaluation: a step is
 //!    accepted when it is feasible (`miss <= 0.9 r`, margin `>= 0`, velocity met) and more
 //!    natural, or, while the current point is infeasible, when it reduces the violation.
 //!    An accepted full step doubles `Delta`; when no step is accepted, `Delta` drops
 //!    below the shortest one tried (`|d|_inf / 2^(backtracks + 1)`), so that the next
 //!    iteration tries new lengths instead of the ones that just failed.
+//!
+//! It is converged when a feasible point's model step would lower `|u|` by no more than
+//! [`HitOptions::tolerance`]; a restoration whose accepted step lowers the violation by
+//! less than 0.01 % has stalled (a local minimum of the miss away from the ball) and
+//! stops. On the 1000 balls of `examples/ball_targets.rs` this takes 16.5 affine
+//! evaluations per search instead of about 70 with the tangent row, and the answers are
+//! as natural or more (BENCHMARKS.md).
 //!
 //! It stops after [`HitOptions::iterations`], when `Delta` falls below
 //! [`HitOptions::min_trust`], or when the step is negligible; it returns the most natural
@@ -71,6 +93,10 @@ pub struct HitOptions {
     /// The QP's target miss, as a fraction of the radius (below the accepted
     /// `1 - SAFETY_FRACTION`).
     pub aim: f64,
+    /// Once converged at `aim`, the search goes on aiming here (just inside the accepted
+    /// `1 - SAFETY_FRACTION`), where the model is accurate enough to use the last of
+    /// the radius.
+    pub final_aim: f64,
     /// Initial trust region `Delta` (whitened units, per component).
     pub initial_trust: f64,
     /// Stop when `Delta` falls below this.
@@ -81,6 +107,11 @@ pub struct HitOptions {
     pub limit_band: f64,
     /// Step of the central differences of the velocity rows (whitened units).
     pub velocity_step: f64,
+    /// Most tangent cuts of the miss cone per iteration (0: the miss is one linear row).
+    pub cuts: usize,
+    /// Stop when a feasible point's model step would lower the naturalness by no more
+    /// than this.
+    pub tolerance: f64,
 }
 
 impl Default for HitOptions {
@@ -88,11 +119,14 @@ impl Default for HitOptions {
         HitOptions {
             iterations: 40,
             aim: 0.85,
+            final_aim: 0.895,
             initial_trust: 1.0,
             min_trust: 1e-6,
             backtracks: 6,
             limit_band: 0.3,
             velocity_step: 0.02,
+            cuts: 8,
+            tolerance: 1e-4,
         }
     }
 }
@@ -266,6 +300,18 @@ impl HitProblem<'_> {
 
 /// The most natural hit from the style `start` (see the module docs).
 pub fn most_natural_hit(p: &HitProblem<'_>, start: &[f64], opts: &HitOptions) -> Result<HitReport> {
+    most_natural_hit_in(p, &LimitBounds::new(p.positions, p.arm), start, opts)
+}
+
+/// [`most_natural_hit`] with the bounds of `p.positions` built once by the caller (the
+/// same answer, bit for bit; several searches on one form share them).
+pub fn most_natural_hit_in(
+    p: &HitProblem<'_>,
+    bounds: &LimitBounds,
+    start: &[f64],
+    opts: &HitOptions,
+) -> Result<HitReport> {
+    bounds.check(p.positions)?;
     let a = p.positions;
     let (dn, jn) = (a.dofs, a.styles);
     if start.len() != jn || p.stats.dim() != jn {
@@ -287,18 +333,18 @@ pub fn most_natural_hit(p: &HitProblem<'_>, start: &[f64], opts: &HitOptions) ->
     let window = (p.window.0, p.window.1.min(a.steps));
     let p = &HitProblem { window, ..*p };
     let r = p.ball.radius;
-    let (r_ok, r_aim) = (
+    let (r_ok, mut r_aim) = (
         r * (1.0 - SAFETY_FRACTION),
         r * opts.aim.min(1.0 - SAFETY_FRACTION),
     );
+    let r_final = r * opts.final_aim.min(1.0 - SAFETY_FRACTION);
     // Columns of L: ds/du.
     let lm = p.stats.cholesky_l();
     let norm = |u: &[f64]| u.iter().map(|v| v * v).sum::<f64>().sqrt();
 
     let u0 = p.stats.whiten(start);
     let mut u = u0.clone();
-    let bounds = LimitBounds::new(a, p.arm);
-    let mut cur = p.eval(&u, &bounds);
+    let mut cur = p.eval(&u, bounds);
     let mut evaluations = 1;
     let mut best: Option<Vec<f64>> = p.feasible(&cur, r_ok).then(|| u.clone());
     let mut trust = opts.initial_trust;
@@ -319,20 +365,66 @@ pub fn most_natural_hit(p: &HitProblem<'_>, start: &[f64], opts: &HitOptions) ->
                 .map(|c| (c..jn).map(|m| g[m] * lm[(m, c)]).sum())
                 .collect()
         };
+        // The miss, linearised at k*: `e + G d` with `e = tip - c` and `G = J_pos
+        // (d q_k* / d u)`. As a cone `|P (e + G d)| <= r_aim` (see the module docs); with
+        // `cuts == 0`, as the one tangent row of `|e + G d|` at `d = 0`.
+        let mut cone: Option<([f64; 3], Vec<[f64; 3]>)> = None;
         if cur.miss > 1e-12 && cur.miss.is_finite() {
             p.q_at(a, cur.k, &s, &mut q);
             let jp = p.arm.position_jacobian(&q);
             let c = p.ball.position;
-            let w: Vec<f64> = (0..3).map(|i| (cur.tip[i] - c[i]) / cur.miss).collect();
-            let mut row = vec![0.0; jn];
-            for d in 0..dn {
-                let wd: f64 = (0..3).map(|i| w[i] * jp[(i, d)]).sum();
-                for (rv, g) in row.iter_mut().zip(dq_du(cur.k, d)) {
-                    *rv += wd * g;
-                }
+            let mut e = [0.0; 3];
+            for i in 0..3 {
+                e[i] = cur.tip[i] - c[i];
             }
-            rows.push(row);
-            rhs.push(r_aim - cur.miss);
+            let dq: Vec<Vec<f64>> = (0..dn).map(|d| dq_du(cur.k, d)).collect();
+            let mut gcols: Vec<[f64; 3]> = (0..jn)
+                .map(|j| {
+                    let mut col = [0.0; 3];
+                    for i in 0..3 {
+                        col[i] = (0..dn).map(|d| jp[(i, d)] * dq[d][j]).sum();
+                    }
+                    col
+                })
+                .collect();
+            if opts.cuts == 0 || !cur_ok {
+                let row: Vec<f64> = gcols
+                    .iter()
+                    .map(|g| (e[0] * g[0] + e[1] * g[1] + e[2] * g[2]) / cur.miss)
+                    .collect();
+                rows.push(row);
+                rhs.push(r_aim - cur.miss);
+            } else {
+                // With k* inside the window, the closest approach slides along the
+                // path: the tip's direction of travel there (the neighbouring samples
+                // through the Jacobian) is projected out. At the window's edge the cone
+                // stays at the fixed sample k*.
+                let mut dir = None;
+                if cur.k > window.0 && cur.k < window.1 {
+                    let (mut qa, mut qb) = (vec![0.0; dn], vec![0.0; dn]);
+                    p.q_at(a, cur.k - 1, &s, &mut qa);
+                    p.q_at(a, cur.k + 1, &s, &mut qb);
+                    let mut v = [0.0; 3];
+                    for i in 0..3 {
+                        v[i] = (0..dn).map(|d| jp[(i, d)] * (qb[d] - qa[d])).sum();
+                    }
+                    let vn = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+                    if vn.is_finite() && vn > 0.0 {
+                        dir = Some([v[0] / vn, v[1] / vn, v[2] / vn]);
+                    }
+                }
+                if let Some(t) = dir {
+                    let project = |x: &mut [f64; 3]| {
+                        let along = x[0] * t[0] + x[1] * t[1] + x[2] * t[2];
+                        for i in 0..3 {
+                            x[i] -= along * t[i];
+                        }
+                    };
+                    project(&mut e);
+                    gcols.iter_mut().for_each(project);
+                }
+                cone = Some((e, gcols));
+            }
         }
         // The limit rows, in sample order: a block (and DoF) whose bounds keep every
         // posture more than the band (plus far above round-off) inside both limits has
@@ -378,9 +470,9 @@ pub fn most_natural_hit(p: &HitProblem<'_>, start: &[f64], opts: &HitOptions) ->
             let mut up = u.clone();
             for j in 0..jn {
                 up[j] = u[j] + h;
-                let gp = p.eval(&up, &bounds).g;
+                let gp = p.eval(&up, bounds).g;
                 up[j] = u[j] - h;
-                let gm = p.eval(&up, &bounds).g;
+                let gm = p.eval(&up, bounds).g;
                 up[j] = u[j];
                 evaluations += 2;
                 for (i, gr) in grads.iter_mut().enumerate() {
@@ -394,37 +486,93 @@ pub fn most_natural_hit(p: &HitProblem<'_>, start: &[f64], opts: &HitOptions) ->
                 rhs.push(-g - aim);
             }
         }
-        for j in 0..jn {
-            let mut e = vec![0.0; jn];
-            e[j] = 1.0;
-            rows.push(e.clone());
-            rhs.push(trust);
-            e[j] = -1.0;
-            rows.push(e);
-            rhs.push(trust);
-        }
-        let d: Vec<f64> = if cur_ok {
-            // In w = u + d: rows . w <= rhs + rows . u; project the origin.
-            let shifted: Vec<f64> = rows
-                .iter()
-                .zip(&rhs)
-                .map(|(row, b)| b + row.iter().zip(&u).map(|(x, y)| x * y).sum::<f64>())
-                .collect();
-            let w = project_origin(&rows, &shifted, 400, 1e-12);
-            w.iter().zip(&u).map(|(a, b)| a - b).collect()
-        } else {
-            // Restoration: the smallest step onto the linearised feasible set.
-            project_origin(&rows, &rhs, 400, 1e-12)
+        let solve = |rows: &[Vec<f64>], rhs: &[f64]| -> Vec<f64> {
+            if cur_ok {
+                // In w = u + d: rows . w <= rhs + rows . u; project the origin.
+                let shifted: Vec<f64> = rows
+                    .iter()
+                    .zip(rhs)
+                    .map(|(row, b)| b + row.iter().zip(&u).map(|(x, y)| x * y).sum::<f64>())
+                    .collect();
+                let w = project_origin(rows, &shifted, 400, 1e-12);
+                w.iter().zip(&u).map(|(a, b)| a - b).collect()
+            } else {
+                // Restoration: the smallest step onto the linearised feasible set.
+                project_origin(rows, rhs, 400, 1e-12)
+            }
         };
+        // The centre the step is drawn towards: the origin in `u` (`d = -u`) while
+        // feasible, the current point (`d = 0`) while restoring.
+        let centre: Vec<f64> = if cur_ok { u.clone() } else { vec![0.0; jn] };
+        let violated = |d: &[f64]| {
+            rows.iter()
+                .zip(&rhs)
+                .any(|(row, b)| row.iter().zip(d).map(|(x, y)| x * y).sum::<f64>() > b + 1e-12)
+        };
+        let mut d = match &cone {
+            Some((pe, gcols)) => cone_step(&centre, *pe, gcols, r_aim),
+            None => centre.iter().map(|v| -v).collect(),
+        };
+        if violated(&d) {
+            // Linear rows bind: Hildreth's projection with Kelley's cuts of the cone,
+            // the first at the cone's own optimum, the next wherever the predicted
+            // projected miss `|pe + G d|` is still beyond the aim.
+            let predicted = |d: &[f64], first: bool| -> Option<[f64; 3]> {
+                let (pe, gcols) = cone.as_ref()?;
+                let mut m = *pe;
+                for (g, dj) in gcols.iter().zip(d) {
+                    for i in 0..3 {
+                        m[i] += g[i] * dj;
+                    }
+                }
+                let mn = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt();
+                (mn.is_finite() && mn > 0.0 && (first || mn > r_aim * (1.0 + 1e-3))).then_some(m)
+            };
+            for cut in 0..=opts.cuts {
+                if let (Some(m), Some((pe, gcols))) = (predicted(&d, cut == 0), &cone) {
+                    let mn = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt();
+                    let n = [m[0] / mn, m[1] / mn, m[2] / mn];
+                    rows.push(
+                        gcols
+                            .iter()
+                            .map(|g| n[0] * g[0] + n[1] * g[1] + n[2] * g[2])
+                            .collect(),
+                    );
+                    rhs.push(r_aim - (n[0] * pe[0] + n[1] * pe[1] + n[2] * pe[2]));
+                } else if cut > 0 {
+                    break;
+                }
+                d = solve(&rows, &rhs);
+            }
+        }
+        // The trust region caps the step's largest component; the shortened step stays
+        // inside the (convex) linearised feasible set wherever the current point is, and
+        // lowers the model's naturalness.
+        let dm = d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if dm > trust {
+            d.iter_mut().for_each(|v| *v *= trust / dm);
+        }
         let dmax = d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         if dmax.is_nan() || dmax <= 1e-10 {
             break;
+        }
+        // Converged: the model's own optimum is no more natural than this by the
+        // tolerance (the sampled miss wobbles by round-off-sized steps below it).
+        if cur_ok {
+            let ud: Vec<f64> = u.iter().zip(&d).map(|(x, y)| x + y).collect();
+            if norm(&u) - norm(&ud) <= opts.tolerance {
+                if r_aim < r_final {
+                    r_aim = r_final;
+                    continue;
+                }
+                break;
+            }
         }
         let mut accepted = None;
         let mut alpha = 1.0;
         for _ in 0..=opts.backtracks {
             let ut: Vec<f64> = u.iter().zip(&d).map(|(x, y)| x + alpha * y).collect();
-            let e = p.eval(&ut, &bounds);
+            let e = p.eval(&ut, bounds);
             evaluations += 1;
             let ok = p.feasible(&e, r_ok);
             let better = if cur_ok {
@@ -440,8 +588,17 @@ pub fn most_natural_hit(p: &HitProblem<'_>, start: &[f64], opts: &HitOptions) ->
         }
         match accepted {
             Some((ut, e, alpha)) => {
+                // Restoration that stalls (a local minimum of the miss away from the
+                // ball: nothing near this start hits) stops rather than crawl.
+                let stalled = !cur_ok
+                    && !p.feasible(&e, r_ok)
+                    && p.violation(&cur, r_ok) - p.violation(&e, r_ok)
+                        < 1e-4 * p.violation(&cur, r_ok);
                 u = ut;
                 cur = e;
+                if stalled {
+                    break;
+                }
                 if alpha == 1.0 {
                     trust = (trust * 2.0).min(4.0 * opts.initial_trust);
                 } else {
@@ -472,12 +629,77 @@ pub fn most_natural_hit(p: &HitProblem<'_>, start: &[f64], opts: &HitOptions) ->
     })
 }
 
+/// `min |c + d|^2  s.t.  |pe + G d| <= rho`, `G` given by its columns (`3 x J`): the
+/// point nearest `-c` of the linearised miss cone. While the unconstrained `d = -c`
+/// misses, the optimum is `d = -c - lambda G^T m` with `m = (I + lambda G G^T)^-1 b`,
+/// `b = pe - G c`, and `lambda > 0` the root of `|m(lambda)| = rho`, found by Newton on
+/// `1/|m| - 1/rho` (concave in `lambda`, so the iterates rise monotonically to it) in the
+/// eigenbasis of `G G^T`. When no `lambda` reaches `rho` (a part of `b` that no style
+/// moves), the step stops at `lambda <= 1e12`.
+fn cone_step(c: &[f64], pe: [f64; 3], gcols: &[[f64; 3]], rho: f64) -> Vec<f64> {
+    let mut b = nalgebra::Vector3::from(pe);
+    let mut gm = nalgebra::Matrix3::zeros();
+    for (g, cj) in gcols.iter().zip(c) {
+        let g = nalgebra::Vector3::from(*g);
+        b -= g * *cj;
+        gm += g * g.transpose();
+    }
+    let free: Vec<f64> = c.iter().map(|v| -v).collect();
+    if b.norm() <= rho || b.norm().is_nan() {
+        return free;
+    }
+    let eig = nalgebra::SymmetricEigen::new(gm);
+    let mu = eig.eigenvalues;
+    let beta = eig.eigenvectors.transpose() * b;
+    let mut lam = 0.0f64;
+    for _ in 0..50 {
+        let (mut n2, mut dn2) = (0.0, 0.0);
+        for i in 0..3 {
+            let den = 1.0 + lam * mu[i].max(0.0);
+            n2 += beta[i] * beta[i] / (den * den);
+            dn2 += -2.0 * beta[i] * beta[i] * mu[i].max(0.0) / (den * den * den);
+        }
+        let nm = n2.sqrt();
+        if (nm - rho).abs() <= 1e-10 * rho {
+            break;
+        }
+        // phi = 1/|m| - 1/rho, phi' = -(d|m|/dlambda) / |m|^2, d|m|/dlambda = dn2 / (2|m|).
+        let phi = 1.0 / nm - 1.0 / rho;
+        let dphi = -dn2 / (2.0 * nm * n2);
+        if dphi.is_nan() || dphi <= 0.0 {
+            break;
+        }
+        let next = (lam - phi / dphi).clamp(0.0, 1e12);
+        if next == lam {
+            break;
+        }
+        lam = next;
+    }
+    let mut m = nalgebra::Vector3::zeros();
+    for i in 0..3 {
+        m += eig.eigenvectors.column(i) * (beta[i] / (1.0 + lam * mu[i].max(0.0)));
+    }
+    if !m.iter().all(|v| v.is_finite()) {
+        return free;
+    }
+    free.iter()
+        .zip(gcols)
+        .map(|(f, g)| f - lam * (g[0] * m[0] + g[1] * m[1] + g[2] * m[2]))
+        .collect()
+}
+
 /// Per-DoF extremes of the affine positions over all samples, for a bound of the limit
 /// margin: `min_k q_kd(s) >= min_k base_kd + sum_j s_j (s_j >= 0 ? min_k gain_kdj :
 /// max_k gain_kdj)`, and likewise from above. The same extremes over each block of
 /// [`LIMIT_BLOCK`] consecutive samples bound each block's postures more tightly, so that
-/// only the blocks near a limit are computed sample by sample.
-pub(crate) struct LimitBounds {
+/// only the blocks near a limit are computed sample by sample; with the arm's lever
+/// bounds they also bound each block's tip distance (the closest-sample scan).
+///
+/// They depend on the affine form and the arm only: build them once per form
+/// ([`LimitBounds::new`]) and pass them to every search on it
+/// ([`most_natural_hit_in`], [`super::polish::polish_ball_in`]). A search given the bounds
+/// of another form refuses them ([`LimitBounds::check`]).
+pub struct LimitBounds {
     /// Over all samples.
     all: Extremes,
     /// Block `b` holds the samples `b * LIMIT_BLOCK ..= min((b + 1) * LIMIT_BLOCK - 1,
@@ -486,6 +708,8 @@ pub(crate) struct LimitBounds {
     steps: usize,
     /// The arm's [`lever_bounds`], for [`closest_sample`].
     lever: Vec<f64>,
+    /// The form's shape and corner values, to tell its bounds from another form's.
+    fingerprint: (usize, usize, [f64; 4]),
 }
 
 /// Samples per block of [`LimitBounds`].
@@ -554,16 +778,69 @@ impl Extremes {
 }
 
 impl LimitBounds {
-    pub(crate) fn new(a: &AffineRollout, arm: &Arm) -> LimitBounds {
-        let blocks = (0..=a.steps)
+    /// The bounds of the affine positions `a` on `arm`.
+    pub fn new(a: &AffineRollout, arm: &Arm) -> LimitBounds {
+        let blocks: Vec<Extremes> = (0..=a.steps)
             .step_by(LIMIT_BLOCK)
             .map(|k0| Extremes::new(a, k0, (k0 + LIMIT_BLOCK - 1).min(a.steps)))
             .collect();
+        // The extremes over all samples are those of the blocks' (min and max are exact).
+        let mut all = Extremes {
+            base: vec![(f64::INFINITY, f64::NEG_INFINITY); a.dofs],
+            gain: vec![(f64::INFINITY, f64::NEG_INFINITY); a.dofs * a.styles],
+            styles: a.styles,
+        };
+        for b in &blocks {
+            for (m, v) in all.base.iter_mut().zip(&b.base) {
+                *m = (m.0.min(v.0), m.1.max(v.1));
+            }
+            for (m, v) in all.gain.iter_mut().zip(&b.gain) {
+                *m = (m.0.min(v.0), m.1.max(v.1));
+            }
+        }
         LimitBounds {
-            all: Extremes::new(a, 0, a.steps),
+            all,
             blocks,
             steps: a.steps,
             lever: lever_bounds(arm),
+            fingerprint: Self::fingerprint_of(a),
+        }
+    }
+
+    fn fingerprint_of(a: &AffineRollout) -> (usize, usize, [f64; 4]) {
+        let corner = |v: &[f64], last: bool| {
+            let x = if last { v.last() } else { v.first() };
+            x.copied().unwrap_or(0.0)
+        };
+        (
+            a.steps,
+            a.dofs * 1000 + a.styles,
+            [
+                corner(&a.base, false),
+                corner(&a.base, true),
+                corner(&a.gain, false),
+                corner(&a.gain, true),
+            ],
+        )
+    }
+
+    /// Whether these bounds were built from `a`'s shape and values (compared by shape and
+    /// corner values, bit for bit): an error naming the mismatch otherwise.
+    pub fn check(&self, a: &AffineRollout) -> Result<()> {
+        let f = Self::fingerprint_of(a);
+        let same = f.0 == self.fingerprint.0
+            && f.1 == self.fingerprint.1
+            && f.2
+                .iter()
+                .zip(&self.fingerprint.2)
+                .all(|(x, y)| x.to_bits() == y.to_bits());
+        if same {
+            Ok(())
+        } else {
+            Err(Error::invalid(
+                "limit bounds",
+                "were built for another affine form",
+            ))
         }
     }
 
@@ -1073,6 +1350,151 @@ mod tests {
         assert!(
             (w[0] - 1.0).abs() < 1e-6 && (w[1] - 1.0).abs() < 1e-6,
             "{w:?}"
+        );
+    }
+
+    /// The cone step is the optimum of `min |c + d|^2 s.t. |pe + G d| <= rho`: it meets
+    /// the KKT conditions (on the cone's surface, `c + d = -lambda G^T m` with
+    /// `lambda >= 0`), is no worse than Hildreth's projection on 60 Kelley cuts, and
+    /// returns `-c` when that already lies inside. Random full-rank, rank-2 (projected)
+    /// and rank-1 (parallel columns) `G`.
+    #[test]
+    fn the_cone_step_is_the_cones_optimum() {
+        let mut seed = 24680u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let (mut active, mut inside) = (0, 0);
+        for case in 0..300 {
+            let jn = 2 + case % 5;
+            let mut gcols: Vec<[f64; 3]> = (0..jn)
+                .map(|_| [0.05 * rnd(), 0.05 * rnd(), 0.05 * rnd()])
+                .collect();
+            match case % 3 {
+                // the plane normal to a direction of travel projected out
+                1 => {
+                    let t = [0.6, 0.0, 0.8];
+                    for g in gcols.iter_mut() {
+                        let along = g[0] * t[0] + g[2] * t[2];
+                        g[0] -= along * t[0];
+                        g[2] -= along * t[2];
+                    }
+                }
+                // every column along one direction
+                2 => {
+                    let g0 = gcols[0];
+                    for g in gcols.iter_mut() {
+                        let f = rnd();
+                        *g = [g0[0] * f, g0[1] * f, g0[2] * f];
+                    }
+                }
+                _ => {}
+            }
+            let rho = 0.005 + 0.005 * rnd().abs();
+            // Every seventh: the unconstrained point already inside.
+            let (cs, ps) = if case % 7 == 0 {
+                (0.01, 0.5 * rho)
+            } else {
+                (3.0, 0.02)
+            };
+            let c: Vec<f64> = (0..jn).map(|_| cs * rnd()).collect();
+            let pe = [ps * rnd(), ps * rnd(), ps * rnd()];
+            let d = cone_step(&c, pe, &gcols, rho);
+            let image = |d: &[f64]| -> [f64; 3] {
+                let mut m = pe;
+                for (g, dj) in gcols.iter().zip(d) {
+                    for i in 0..3 {
+                        m[i] += g[i] * dj;
+                    }
+                }
+                m
+            };
+            let len = |m: [f64; 3]| (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt();
+            let free: Vec<f64> = c.iter().map(|v| -v).collect();
+            if len(image(&free)) <= rho {
+                assert_eq!(d, free, "case {case}");
+                inside += 1;
+                continue;
+            }
+            let m = image(&d);
+            let gtm: Vec<f64> = gcols
+                .iter()
+                .map(|g| g[0] * m[0] + g[1] * m[1] + g[2] * m[2])
+                .collect();
+            let cd: Vec<f64> = c.iter().zip(&d).map(|(a, b)| a + b).collect();
+            let g2: f64 = gtm.iter().map(|v| v * v).sum();
+            let lam = -cd.iter().zip(&gtm).map(|(a, b)| a * b).sum::<f64>() / g2;
+            let resid = cd
+                .iter()
+                .zip(&gtm)
+                .map(|(a, b)| (a + lam * b).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            let obj = |d: &[f64]| c.iter().zip(d).map(|(a, b)| (a + b).powi(2)).sum::<f64>();
+            // Hildreth on Kelley's cuts: an outer approximation, so its optimum is no
+            // worse than the cone's; once its point is (nearly) inside, not better.
+            let (mut rows, mut rhs) = (Vec::new(), Vec::new());
+            let mut dh = free.clone();
+            for _ in 0..60 {
+                let mh = image(&dh);
+                let mn = len(mh);
+                if mn <= rho * (1.0 + 1e-9) {
+                    break;
+                }
+                let n = [mh[0] / mn, mh[1] / mn, mh[2] / mn];
+                rows.push(
+                    gcols
+                        .iter()
+                        .map(|g| n[0] * g[0] + n[1] * g[1] + n[2] * g[2])
+                        .collect::<Vec<f64>>(),
+                );
+                rhs.push(rho - (n[0] * pe[0] + n[1] * pe[1] + n[2] * pe[2]));
+                let shifted: Vec<f64> = rows
+                    .iter()
+                    .zip(&rhs)
+                    .map(|(row, b): (&Vec<f64>, &f64)| {
+                        b - row.iter().zip(&c).map(|(x, y)| x * y).sum::<f64>()
+                    })
+                    .collect();
+                let w = project_origin(&rows, &shifted, 5_000, 1e-15);
+                dh = w.iter().zip(&c).map(|(a, b)| a - b).collect();
+            }
+            if (len(m) - rho).abs() <= 1e-8 * rho {
+                // Reached the surface: KKT.
+                assert!(
+                    lam >= -1e-9 * (1.0 + lam.abs()),
+                    "case {case}: lambda {lam}"
+                );
+                assert!(
+                    resid <= 1e-7 * (1.0 + cd.iter().map(|v| v.abs()).sum::<f64>()),
+                    "case {case}: stationarity residual {resid}"
+                );
+                if len(image(&dh)) <= rho * (1.0 + 1e-6) {
+                    assert!(
+                        obj(&d) <= obj(&dh) * (1.0 + 1e-5) + 1e-12,
+                        "case {case}: {} vs Hildreth {}",
+                        obj(&d),
+                        obj(&dh)
+                    );
+                }
+                active += 1;
+            } else {
+                // The cone is out of reach (rank-deficient G): the step moves as far in
+                // as the cap on lambda allows, and is finite.
+                assert!(
+                    case % 3 != 0 || jn < 3,
+                    "case {case}: a G of rank 3 missed the surface"
+                );
+                assert!(d.iter().all(|v| v.is_finite()), "case {case}");
+                assert!(len(m) <= len(image(&free)), "case {case}");
+            }
+        }
+        assert!(
+            active > 90 && inside > 20,
+            "active {active}, inside {inside}"
         );
     }
 }

@@ -238,6 +238,7 @@ pub fn polish(
                 None => None,
             };
             let hit_opts = HitOptions::default();
+            let bounds = natural_hit::LimitBounds::new(&aff, arm);
             for (idx, m) in modes.iter().enumerate() {
                 progress(Progress {
                     stage: "polish",
@@ -248,9 +249,10 @@ pub fn polish(
                 if !m.cost.is_finite() || k0 > k1 {
                     continue;
                 }
-                let rep = polish_ball(
+                let rep = polish_ball_in(
                     &aff,
                     arm,
+                    &bounds,
                     b.position,
                     (k0 as usize, k1 as usize),
                     &m.style,
@@ -267,7 +269,7 @@ pub fn polish(
                         window: (k0 as usize, k1 as usize),
                         stats: &run.stats,
                     };
-                    let nat = natural_hit::most_natural_hit(&hp, &rep.x, &hit_opts)?;
+                    let nat = natural_hit::most_natural_hit_in(&hp, &bounds, &rep.x, &hit_opts)?;
                     rollouts += nat.evaluations;
                     pool.push((rep.x, "polish"));
                     if nat.feasible {
@@ -333,6 +335,24 @@ pub fn polish_ball(
     stats: &Naturalness,
     opts: &GaussNewtonOptions,
 ) -> Result<GaussNewtonReport> {
+    let bounds = natural_hit::LimitBounds::new(aff, arm);
+    polish_ball_in(aff, arm, &bounds, c, window, start, stats, opts)
+}
+
+/// [`polish_ball`] with the bounds of `aff` built once by the caller
+/// ([`natural_hit::LimitBounds`]; the same answer, bit for bit).
+#[allow(clippy::too_many_arguments)]
+pub fn polish_ball_in(
+    aff: &rollout::AffineRollout,
+    arm: &Arm,
+    bounds: &natural_hit::LimitBounds,
+    c: [f64; 3],
+    window: (usize, usize),
+    start: &[f64],
+    stats: &Naturalness,
+    opts: &GaussNewtonOptions,
+) -> Result<GaussNewtonReport> {
+    bounds.check(aff)?;
     let (dn, jn) = (aff.dofs, aff.styles);
     let (k0, k1) = (window.0, window.1.min(aff.steps));
     if k0 > k1 {
@@ -367,7 +387,6 @@ pub fn polish_ball(
     // The lever-arm and per-block bounds that let the closest sample skip postures and FK
     // where a sample is provably farther (the same sample as FK everywhere).
     let mut qs = Vec::new();
-    let bounds = natural_hit::LimitBounds::new(aff, arm);
     let mut rep = gauss_newton(&u0, opts, |u, r, jac| {
         stats.unwhiten_into(u, &mut s);
         let (k, d2, tip) = bounds.closest(arm, aff, &s, c, (k0, k1), &mut qs);

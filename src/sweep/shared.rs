@@ -48,11 +48,11 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::cem::{self, Candidate};
+use super::cem::Candidate;
 use super::lowdisc::Sobol;
 use super::natural_hit::{self, HitOptions, HitProblem};
 use super::objective::{W_LIMIT, W_NAT};
-use super::polish::polish_ball;
+use super::polish::polish_ball_in;
 use super::rank;
 use super::region::Region;
 use super::report::{SetupReport, StageReport, SweepResult, FORMAT_VERSION};
@@ -70,6 +70,60 @@ pub const NEAR_SCALE: f64 = 0.01;
 /// The stage name of the table scan.
 pub const STAGE_SHARED: &str = "shared-cover";
 
+/// Samples per tip box of the table ([`SharedCover::starts`]' lower bounds).
+const TIP_BLOCK: usize = 16;
+
+/// Indices in increasing order of an exact key (ties by index), from lower bounds of it:
+/// a min-heap of `(key, index, exact)`; a popped bound is replaced by its exact key, a
+/// popped exact key is next, since every other entry's key is a lower bound of its own
+/// exact one. Non-finite keys are left out.
+struct LazyOrder {
+    heap: std::collections::BinaryHeap<std::cmp::Reverse<(Key, usize, bool)>>,
+}
+
+/// An f64 ordered by `total_cmp` (the keys here are never NaN).
+#[derive(Clone, Copy, PartialEq)]
+struct Key(f64);
+
+impl Eq for Key {}
+
+impl PartialOrd for Key {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Key {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
+}
+
+impl LazyOrder {
+    fn new(bounds: impl Iterator<Item = (f64, usize)>) -> LazyOrder {
+        LazyOrder {
+            heap: bounds
+                .filter(|(k, _)| k.is_finite())
+                .map(|(k, i)| std::cmp::Reverse((Key(k), i, false)))
+                .collect(),
+        }
+    }
+
+    /// The next index, `exact(i)` giving index `i`'s exact key (never below its bound).
+    fn next(&mut self, mut exact: impl FnMut(usize) -> f64) -> Option<usize> {
+        while let Some(std::cmp::Reverse((_, i, is_exact))) = self.heap.pop() {
+            if is_exact {
+                return Some(i);
+            }
+            let k = exact(i);
+            if k.is_finite() {
+                self.heap.push(std::cmp::Reverse((Key(k), i, true)));
+            }
+        }
+        None
+    }
+}
+
 /// The polish starts of one ball ([`SharedCover::starts`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Starts {
@@ -83,6 +137,8 @@ pub struct Starts {
 pub struct SharedCover {
     setup: RolloutSetup,
     positions: AffineRollout,
+    /// `positions`' bounds on the table's arm, shared by every ball's searches.
+    bounds: natural_hit::LimitBounds,
     velocities: Option<AffineRollout>,
     /// The f64 reference rollout's basis forcing for the situation (for the ranking).
     basis: rollout::ReferenceBasis,
@@ -100,6 +156,10 @@ pub struct SharedCover {
     tip_x: Vec<f32>,
     tip_y: Vec<f32>,
     tip_z: Vec<f32>,
+    /// `[a][b][i]`: the box of style `i`'s tips over block `b` ([`TIP_BLOCK`] samples),
+    /// `a` = lo_x, lo_y, lo_z, hi_x, hi_y, hi_z (block-major, so a ball's bound runs over
+    /// the styles in SIMD lanes), for a lower bound of its miss.
+    boxes: [Vec<f32>; 6],
     /// Seconds the table took.
     seconds: f64,
 }
@@ -219,7 +279,27 @@ impl SharedCover {
             tip_y.extend_from_slice(&tips[ns..2 * ns]);
             tip_z.extend_from_slice(&tips[2 * ns..]);
         }
+        let blocks = ns.div_ceil(TIP_BLOCK);
+        let mut boxes: [Vec<f32>; 6] = std::array::from_fn(|_| vec![0.0; blocks * n]);
+        for b in 0..blocks {
+            for i in 0..n {
+                let r = i * ns + b * TIP_BLOCK..i * ns + ((b + 1) * TIP_BLOCK).min(ns);
+                // f32::min/max pass over NaN: the box holds the finite tips, and a block
+                // with none is empty (lo = +inf), farther than anything.
+                for (a, axis) in [&tip_x, &tip_y, &tip_z].into_iter().enumerate() {
+                    let (lo, hi) = axis[r.clone()]
+                        .iter()
+                        .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
+                            (lo.min(v), hi.max(v))
+                        });
+                    boxes[a][b * n + i] = lo;
+                    boxes[3 + a][b * n + i] = hi;
+                }
+            }
+        }
         Ok(SharedCover {
+            bounds: natural_hit::LimitBounds::new(&positions, arm),
+            boxes,
             basis: rollout::ReferenceBasis::new(model, setup.tau, setup.dt, setup.steps),
             setup: setup.clone(),
             positions,
@@ -280,91 +360,154 @@ impl SharedCover {
             return;
         }
         let c = [c[0] as f32, c[1] as f32, c[2] as f32];
+        out.extend((0..self.len()).map(|i| self.miss_of(i, c, k0, k1)));
+    }
+
+    /// `miss_i` over the samples `k0..=k1` (inside the table), the f32 scan.
+    fn miss_of(&self, i: usize, c: [f32; 3], k0: usize, k1: usize) -> f64 {
         const L: usize = 8;
-        for i in 0..self.len() {
-            let r = i * ns + k0..i * ns + k1 + 1;
-            let (x, y, z) = (
-                &self.tip_x[r.clone()],
-                &self.tip_y[r.clone()],
-                &self.tip_z[r],
-            );
-            // eight independent running minima (vectorised), then the tail
-            let mut best = [f32::INFINITY; L];
-            let mut xs = x.chunks_exact(L);
-            let mut ys = y.chunks_exact(L);
-            let mut zs = z.chunks_exact(L);
-            for ((xc, yc), zc) in (&mut xs).zip(&mut ys).zip(&mut zs) {
-                for l in 0..L {
-                    let (dx, dy, dz) = (xc[l] - c[0], yc[l] - c[1], zc[l] - c[2]);
-                    let d2 = dx * dx + dy * dy + dz * dz;
-                    best[l] = if d2 < best[l] { d2 } else { best[l] };
-                }
-            }
-            let mut b = f32::INFINITY;
-            for ((xv, yv), zv) in xs
-                .remainder()
-                .iter()
-                .zip(ys.remainder())
-                .zip(zs.remainder())
-            {
-                let (dx, dy, dz) = (xv - c[0], yv - c[1], zv - c[2]);
+        let ns = self.samples;
+        let r = i * ns + k0..i * ns + k1 + 1;
+        let (x, y, z) = (
+            &self.tip_x[r.clone()],
+            &self.tip_y[r.clone()],
+            &self.tip_z[r],
+        );
+        // eight independent running minima (vectorised), then the tail
+        let mut best = [f32::INFINITY; L];
+        let mut xs = x.chunks_exact(L);
+        let mut ys = y.chunks_exact(L);
+        let mut zs = z.chunks_exact(L);
+        for ((xc, yc), zc) in (&mut xs).zip(&mut ys).zip(&mut zs) {
+            for l in 0..L {
+                let (dx, dy, dz) = (xc[l] - c[0], yc[l] - c[1], zc[l] - c[2]);
                 let d2 = dx * dx + dy * dy + dz * dz;
-                b = if d2 < b { d2 } else { b };
+                best[l] = if d2 < best[l] { d2 } else { best[l] };
             }
-            for v in best {
-                b = if v < b { v } else { b };
-            }
-            out.push((b as f64).sqrt());
         }
+        let mut b = f32::INFINITY;
+        for ((xv, yv), zv) in xs
+            .remainder()
+            .iter()
+            .zip(ys.remainder())
+            .zip(zs.remainder())
+        {
+            let (dx, dy, dz) = (xv - c[0], yv - c[1], zv - c[2]);
+            let d2 = dx * dx + dy * dy + dz * dz;
+            b = if d2 < b { d2 } else { b };
+        }
+        for v in best {
+            b = if v < b { v } else { b };
+        }
+        (b as f64).sqrt()
+    }
+
+    /// Lower bounds of [`Self::miss_of`] for every style, from the boxes of the blocks
+    /// that hold `k0..=k1`: per axis the gap `max(lo - c, c - hi, 0)` is, in the same f32
+    /// arithmetic, no larger than any tip's `|x - c|` in the box (rounding is monotone),
+    /// and so is the sum of squares.
+    fn miss_lower_bounds(&self, c: [f32; 3], k0: usize, k1: usize) -> Vec<f64> {
+        let n = self.len();
+        let mut best = vec![f32::INFINITY; n];
+        for b in k0 / TIP_BLOCK..=k1 / TIP_BLOCK {
+            let r = b * n..(b + 1) * n;
+            let [lx, ly, lz, hx, hy, hz] = &self.boxes;
+            let rows = lx[r.clone()]
+                .iter()
+                .zip(&ly[r.clone()])
+                .zip(&lz[r.clone()])
+                .zip(&hx[r.clone()])
+                .zip(&hy[r.clone()])
+                .zip(&hz[r]);
+            for (m, (((((lx, ly), lz), hx), hy), hz)) in best.iter_mut().zip(rows) {
+                let dx = (lx - c[0]).max(c[0] - hx).max(0.0);
+                let dy = (ly - c[1]).max(c[1] - hy).max(0.0);
+                let dz = (lz - c[2]).max(c[2] - hz).max(0.0);
+                let d2 = dx * dx + dy * dy + dz * dz;
+                *m = if d2 < *m { d2 } else { *m };
+            }
+        }
+        best.into_iter().map(|b| (b as f64).sqrt()).collect()
     }
 
     /// The polish starts for a ball (see the module docs).
+    ///
+    /// The same as scoring every style ([`Self::misses`]) and sorting, but lazily: each
+    /// style's miss is first bounded from below by its tip boxes, and the exact scan runs
+    /// only for the styles that reach the front of the order (a min-heap of bounds and
+    /// exact values, ties by index), so most of the table is never scanned.
     pub fn starts(&self, ball: &Ball, window: (usize, usize), cfg: &SweepConfig) -> Starts {
-        let mut miss = Vec::new();
-        self.misses(ball.position, window, &mut miss);
+        let ns = self.samples;
+        let (k0, k1) = (window.0, window.1.min(ns - 1));
+        if k0 > k1 {
+            return Starts {
+                best: None,
+                near: Vec::new(),
+            };
+        }
+        let p = ball.position;
+        let c = [p[0] as f32, p[1] as f32, p[2] as f32];
+        let n = self.len();
+        let cost_of = |i: usize, miss: f64| {
+            let lim = (-self.margin[i]).max(0.0);
+            let v = miss + W_LIMIT * lim + W_NAT * self.nat[i];
+            if v.is_nan() {
+                f64::INFINITY
+            } else {
+                v
+            }
+        };
+        let near_of = |i: usize, miss: f64| {
+            if cost_of(i, miss).is_finite() && self.margin[i] >= 0.0 {
+                let v = self.nat[i] + miss / NEAR_SCALE;
+                if v.is_nan() {
+                    f64::INFINITY
+                } else {
+                    v
+                }
+            } else {
+                f64::INFINITY
+            }
+        };
+        let bound = self.miss_lower_bounds(c, k0, k1);
+        // NaN: not scanned yet (an exact miss is never NaN).
+        let mut exact = vec![f64::NAN; n];
+        let mut miss = |i: usize| {
+            if exact[i].is_nan() {
+                exact[i] = self.miss_of(i, c, k0, k1);
+            }
+            exact[i]
+        };
+        // Both keys grow with the miss, so a bound of the miss bounds them.
+        let best =
+            LazyOrder::new((0..n).map(|i| (cost_of(i, bound[i]), i))).next(|i| cost_of(i, miss(i)));
         let j = self.styles_dim;
-        let cost: Vec<f64> = (0..self.len())
-            .map(|i| {
-                let lim = (-self.margin[i]).max(0.0);
-                let c = miss[i] + W_LIMIT * lim + W_NAT * self.nat[i];
-                if c.is_nan() {
-                    f64::INFINITY
-                } else {
-                    c
-                }
+        let style = |i: usize| &self.styles[i * j..(i + 1) * j];
+        let mut order = LazyOrder::new((0..n).map(|i| (near_of(i, bound[i]), i)));
+        let mut kept: Vec<usize> = Vec::with_capacity(cfg.top);
+        while kept.len() < cfg.top {
+            let Some(i) = order.next(|i| near_of(i, miss(i))) else {
+                break;
+            };
+            // the greedy rule of super::cem::select_distinct
+            if kept
+                .iter()
+                .all(|&k| self.region.distance(style(i), style(k)) >= cfg.cem.min_distance)
+            {
+                kept.push(i);
+            }
+        }
+        let near = kept
+            .into_iter()
+            .map(|i| Candidate {
+                style: style(i).to_vec(),
+                cost: cost_of(i, miss(i)),
             })
             .collect();
-        let near: Vec<f64> = (0..self.len())
-            .map(|i| {
-                if cost[i].is_finite() && self.margin[i] >= 0.0 {
-                    self.nat[i] + miss[i] / NEAR_SCALE
-                } else {
-                    f64::INFINITY
-                }
-            })
-            .collect();
-        // the cheapest, first by index on ties (as the cover's tie-break)
-        let best = (0..self.len())
-            .filter(|&i| cost[i].is_finite())
-            .min_by(|&a, &b| cost[a].total_cmp(&cost[b]).then(a.cmp(&b)));
-        let style = |i: usize| self.styles[i * j..(i + 1) * j].to_vec();
-        let near = cem::select_distinct(
-            &self.styles,
-            &near,
-            &self.region,
-            cfg.top,
-            cfg.cem.min_distance,
-        )
-        .into_iter()
-        .map(|i| Candidate {
-            style: style(i),
-            cost: cost[i],
-        })
-        .collect();
         Starts {
             best: best.map(|i| Candidate {
-                style: style(i),
-                cost: cost[i],
+                style: style(i).to_vec(),
+                cost: cost_of(i, miss(i)),
             }),
             near,
         }
@@ -432,9 +575,10 @@ impl SharedCover {
             pool.push((m.style.clone(), STAGE_SHARED));
             if scored && m.cost.is_finite() {
                 // The closest approach (reported when nothing hits), and its most natural hit.
-                let rep = polish_ball(
+                let rep = polish_ball_in(
                     &self.positions,
                     arm,
+                    &self.bounds,
                     ball.position,
                     window,
                     &m.style,
@@ -443,7 +587,8 @@ impl SharedCover {
                 )?;
                 evaluations += rep.evaluations;
                 if rep.x.iter().all(|v| v.is_finite()) {
-                    let nat = natural_hit::most_natural_hit(&hp, &rep.x, &hit_opts)?;
+                    let nat =
+                        natural_hit::most_natural_hit_in(&hp, &self.bounds, &rep.x, &hit_opts)?;
                     evaluations += nat.evaluations;
                     pool.push((rep.x, "polish"));
                     if nat.feasible {
@@ -455,7 +600,7 @@ impl SharedCover {
         for m in starts.near.iter().filter(|_| scored) {
             // A natural style that passes near the ball: the SQP's restoration phase moves
             // it onto the hit set by the smallest whitened step, then along it.
-            let nat = natural_hit::most_natural_hit(&hp, &m.style, &hit_opts)?;
+            let nat = natural_hit::most_natural_hit_in(&hp, &self.bounds, &m.style, &hit_opts)?;
             evaluations += nat.evaluations;
             if nat.feasible {
                 pool.push((nat.style, "polish"));
@@ -539,4 +684,121 @@ pub fn sweep_balls(
         .par_iter()
         .map(|t| table.sweep(model, arm, t, cfg))
         .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The starts as the module docs define them: every style scored, sorted, and the
+    /// distinct ones picked by `cem::select_distinct`.
+    fn starts_by_full_scan(
+        t: &SharedCover,
+        ball: &Ball,
+        window: (usize, usize),
+        cfg: &SweepConfig,
+    ) -> Starts {
+        let mut miss = Vec::new();
+        t.misses(ball.position, window, &mut miss);
+        let j = t.styles_dim;
+        let cost: Vec<f64> = (0..t.len())
+            .map(|i| {
+                let c = miss[i] + W_LIMIT * (-t.margin[i]).max(0.0) + W_NAT * t.nat[i];
+                if c.is_nan() {
+                    f64::INFINITY
+                } else {
+                    c
+                }
+            })
+            .collect();
+        let near: Vec<f64> = (0..t.len())
+            .map(|i| {
+                if cost[i].is_finite() && t.margin[i] >= 0.0 {
+                    t.nat[i] + miss[i] / NEAR_SCALE
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect();
+        let best = (0..t.len())
+            .filter(|&i| cost[i].is_finite())
+            .min_by(|&a, &b| cost[a].total_cmp(&cost[b]).then(a.cmp(&b)));
+        let cand = |i: usize| Candidate {
+            style: t.styles[i * j..(i + 1) * j].to_vec(),
+            cost: cost[i],
+        };
+        Starts {
+            best: best.map(cand),
+            near: super::super::cem::select_distinct(
+                &t.styles,
+                &near,
+                &t.region,
+                cfg.top,
+                cfg.cem.min_distance,
+            )
+            .into_iter()
+            .map(cand)
+            .collect(),
+        }
+    }
+
+    /// The lazy starts (tip-box bounds, exact scans only at the front of the order) are
+    /// exactly the full scan's: balls on, near and far from the paths, windows that cut
+    /// blocks, one sample, an empty window, and a table with a NaN tip.
+    #[test]
+    fn lazy_starts_equal_the_full_scan() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let demos = crate::io::demos::load(root.join("examples/demos/swing")).unwrap();
+        let model = crate::learn::learn(&demos, &crate::learn::LearnConfig::default())
+            .unwrap()
+            .0;
+        let arm = Arm::builtin();
+        let setup = super::super::default_setup(&model).unwrap();
+        let cfg = SweepConfig::default();
+        let mut table = SharedCover::new(&model, &arm, &setup, &cfg, 1024, false).unwrap();
+        let ns = table.samples;
+        let windows = [(0, ns - 1), (37, 250), (100, 100), (130, 171), (5, 4)];
+        let mut seed = 4242u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut checked = 0;
+        for round in 0..2 {
+            if round == 1 {
+                // A NaN tip inside style 3's path and a NaN naturalness: skipped as the
+                // full scan skips them.
+                table.tip_y[3 * ns + 120] = f32::NAN;
+                table.nat[7] = f64::NAN;
+            }
+            for b in 0..40 {
+                // Tips of table styles (a hit), jittered by up to 5 cm, and far balls.
+                let i = (rnd() * table.len() as f64) as usize % table.len();
+                let k = (rnd() * ns as f64) as usize % ns;
+                let spread = if b % 5 == 4 { 0.5 } else { 0.05 * rnd() };
+                let position = [
+                    table.tip_x[i * ns + k] as f64 + spread * (rnd() - 0.5),
+                    table.tip_y[i * ns + k] as f64 + spread * (rnd() - 0.5),
+                    table.tip_z[i * ns + k] as f64 + spread * (rnd() - 0.5),
+                ];
+                let ball = Ball {
+                    position,
+                    radius: 0.01,
+                    window: None,
+                    hit_velocity: None,
+                };
+                let window = windows[b % windows.len()];
+                let want = starts_by_full_scan(&table, &ball, window, &cfg);
+                assert_eq!(
+                    table.starts(&ball, window, &cfg),
+                    want,
+                    "ball {b} round {round}"
+                );
+                checked += usize::from(want.best.is_some());
+            }
+        }
+        assert!(checked > 50, "{checked}");
+    }
 }
