@@ -428,12 +428,27 @@ pub fn most_natural_hit_in(
         }
         // The limit rows, in sample order: a block (and DoF) whose bounds keep every
         // posture more than the band (plus far above round-off) inside both limits has
-        // none, the others are computed sample by sample.
+        // none, the others are computed sample by sample. Of the samples within the band
+        // only those where the margin to that limit is a local minimum along the path
+        // get a row: their neighbours' rows are nearly parallel (the path is smooth),
+        // add little to the linearised set, and slow Hildreth's projection down by
+        // orders of magnitude; the exact evaluation still checks every sample.
         let limits = p.arm.limits();
         let band = opts.limit_band;
         let all_clear = bounds.all.margin_lower_bound(&s, limits) > band + 1e-9;
         if !all_clear {
             let mut near = vec![false; dn];
+            // Postures of the samples looked at, computed once each.
+            let mut posture: Vec<Option<Vec<f64>>> = vec![None; a.steps + 1];
+            let at = |k: usize, posture: &mut Vec<Option<Vec<f64>>>| -> Vec<f64> {
+                posture[k]
+                    .get_or_insert_with(|| {
+                        let mut q = vec![0.0; dn];
+                        p.q_at(a, k, &s, &mut q);
+                        q
+                    })
+                    .clone()
+            };
             for (b, ext) in bounds.blocks.iter().enumerate() {
                 for (d, nd) in near.iter_mut().enumerate() {
                     let (lo, hi) = limits[d];
@@ -444,19 +459,27 @@ pub fn most_natural_hit_in(
                     continue;
                 }
                 for k in bounds.block(b) {
-                    p.q_at(a, k, &s, &mut q);
+                    let qk = at(k, &mut posture);
+                    let prev = (k > 0).then(|| at(k - 1, &mut posture));
+                    let next = (k < a.steps).then(|| at(k + 1, &mut posture));
+                    // Whether `m(q_k)` is no larger than at the neighbouring samples.
+                    let local_min = |m: &dyn Fn(&[f64]) -> f64| {
+                        let mk = m(&qk);
+                        prev.as_ref().is_none_or(|q| mk <= m(q))
+                            && next.as_ref().is_none_or(|q| mk <= m(q))
+                    };
                     for d in 0..dn {
                         if !near[d] {
                             continue;
                         }
                         let (lo, hi) = limits[d];
-                        if q[d] - lo < band {
+                        if qk[d] - lo < band && local_min(&|q: &[f64]| q[d] - lo) {
                             rows.push(dq_du(k, d).iter().map(|v| -v).collect());
-                            rhs.push(q[d] - lo);
+                            rhs.push(qk[d] - lo);
                         }
-                        if hi - q[d] < band {
+                        if hi - qk[d] < band && local_min(&|q: &[f64]| hi - q[d]) {
                             rows.push(dq_du(k, d));
-                            rhs.push(hi - q[d]);
+                            rhs.push(hi - qk[d]);
                         }
                     }
                 }
