@@ -35,8 +35,10 @@
 //!
 //! One ball never depends on another: its answer is the same whatever else the run holds.
 //!
-//! Cost per ball: `N (w + 1)` squared distances for a window of `w + 1` samples (about
-//! 1.2 M for `N = 4096`, `T = 300`, vectorised), then `K + 1` searches; the table costs
+//! Cost per ball: `N ceil((w + 1) / 16)` box distances for a window of `w + 1` samples
+//! (one per style and 16-sample block, vectorised over the styles), the exact
+//! `w + 1` squared distances only for the styles that reach the front of the order
+//! ([`SharedCover::starts`]), then `K + 1` searches; the table costs
 //! `N (T + 1)` f64 FK evaluations, once per situation. The sweep's stages per ball are
 //! `shared-cover` (the table's styles scored by the scan) and `polish`.
 
