@@ -420,6 +420,9 @@ fn jsonl_streams_and_resume_skips_what_is_done() {
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
 }
 
+/// The per-target sweep (`--search sweep`, about 0.1 s a ball here), so that 200 balls
+/// are still running when the signal comes: the shared search answers them in about a
+/// second since the miss cone (2026-12-18), before the 1.5 s the test waits.
 #[cfg(unix)]
 #[test]
 fn ctrl_c_writes_what_is_done_and_exits_130() {
@@ -444,6 +447,8 @@ fn ctrl_c_writes_what_is_done_and_exits_130() {
             p(&out),
             "--backend",
             "cpu",
+            "--search",
+            "sweep",
             "--samples",
             "16384",
             "--rounds",
