@@ -388,10 +388,7 @@ pub fn most_natural_hit_in(
                 })
                 .collect();
             if opts.cuts == 0 || !cur_ok {
-                let row: Vec<f64> = gcols
-                    .iter()
-                    .map(|g| (e[0] * g[0] + e[1] * g[1] + e[2] * g[2]) / cur.miss)
-                    .collect();
+                let row: Vec<f64> = gcols.iter().map(|g| dot3(&e, g) / cur.miss).collect();
                 rows.push(row);
                 rhs.push(r_aim - cur.miss);
             } else {
@@ -408,14 +405,14 @@ pub fn most_natural_hit_in(
                     for i in 0..3 {
                         v[i] = (0..dn).map(|d| jp[(i, d)] * (qb[d] - qa[d])).sum();
                     }
-                    let vn = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+                    let vn = dot3(&v, &v).sqrt();
                     if vn.is_finite() && vn > 0.0 {
                         dir = Some([v[0] / vn, v[1] / vn, v[2] / vn]);
                     }
                 }
                 if let Some(t) = dir {
                     let project = |x: &mut [f64; 3]| {
-                        let along = x[0] * t[0] + x[1] * t[1] + x[2] * t[2];
+                        let along = dot3(x, &t);
                         for i in 0..3 {
                             x[i] -= along * t[i];
                         }
@@ -540,7 +537,7 @@ pub fn most_natural_hit_in(
             // Linear rows bind: Hildreth's projection with Kelley's cuts of the cone,
             // the first at the cone's own optimum, the next wherever the predicted
             // projected miss `|pe + G d|` is still beyond the aim.
-            let predicted = |d: &[f64], first: bool| -> Option<[f64; 3]> {
+            let predicted = |d: &[f64], first: bool| -> Option<([f64; 3], f64)> {
                 let (pe, gcols) = cone.as_ref()?;
                 let mut m = *pe;
                 for (g, dj) in gcols.iter().zip(d) {
@@ -548,20 +545,15 @@ pub fn most_natural_hit_in(
                         m[i] += g[i] * dj;
                     }
                 }
-                let mn = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt();
-                (mn.is_finite() && mn > 0.0 && (first || mn > r_aim * (1.0 + 1e-3))).then_some(m)
+                let mn = dot3(&m, &m).sqrt();
+                (mn.is_finite() && mn > 0.0 && (first || mn > r_aim * (1.0 + 1e-3)))
+                    .then_some((m, mn))
             };
             for cut in 0..=opts.cuts {
-                if let (Some(m), Some((pe, gcols))) = (predicted(&d, cut == 0), &cone) {
-                    let mn = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt();
+                if let (Some((m, mn)), Some((pe, gcols))) = (predicted(&d, cut == 0), &cone) {
                     let n = [m[0] / mn, m[1] / mn, m[2] / mn];
-                    rows.push(
-                        gcols
-                            .iter()
-                            .map(|g| n[0] * g[0] + n[1] * g[1] + n[2] * g[2])
-                            .collect(),
-                    );
-                    rhs.push(r_aim - (n[0] * pe[0] + n[1] * pe[1] + n[2] * pe[2]));
+                    rows.push(gcols.iter().map(|g| dot3(&n, g)).collect());
+                    rhs.push(r_aim - dot3(&n, pe));
                 } else if cut > 0 {
                     break;
                 }
@@ -652,6 +644,11 @@ pub fn most_natural_hit_in(
     })
 }
 
+/// `a . b` of 3-vectors.
+fn dot3(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
 /// `min |c + d|^2  s.t.  |pe + G d| <= rho`, `G` given by its columns (`3 x J`): the
 /// point nearest `-c` of the linearised miss cone. While the unconstrained `d = -c`
 /// misses, the optimum is `d = -c - lambda G^T m` with `m = (I + lambda G G^T)^-1 b`,
@@ -707,7 +704,7 @@ fn cone_step(c: &[f64], pe: [f64; 3], gcols: &[[f64; 3]], rho: f64) -> Vec<f64> 
     }
     free.iter()
         .zip(gcols)
-        .map(|(f, g)| f - lam * (g[0] * m[0] + g[1] * m[1] + g[2] * m[2]))
+        .map(|(f, g)| f - lam * dot3(g, &[m[0], m[1], m[2]]))
         .collect()
 }
 
