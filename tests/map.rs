@@ -517,3 +517,35 @@ fn an_unhittable_ball_falls_back_to_the_shared_search() {
     });
     assert!(m.fall_back_ball(two, &obstacle, &setup, &cfg).is_err());
 }
+
+/// No map answer is absurd: on 200 held-out balls every ball the map meets is met about
+/// as naturally as the shared search of all style space meets it. (Before the
+/// plausibility rule of `map::query`, Gauss-Newton from a warm start stalled beside the
+/// ball answered hits hundreds of sigma out where the shared search found 3 sigma.)
+/// The bound `3 n + 1` leaves room for the map's local optima; an absurd answer is far
+/// past it.
+#[test]
+fn map_answers_are_about_as_natural_as_the_shared_search() {
+    let m = loaded();
+    let setup = m.setup().clone();
+    let cfg = SweepConfig::default();
+    m.prepare_fallback(&setup, &cfg).unwrap();
+    let mut met = 0;
+    for p in held_out(200) {
+        let t = ball(p);
+        let q = m.query(&t, &setup, &QueryOptions::default()).unwrap();
+        if !q.met {
+            continue;
+        }
+        met += 1;
+        let n = q.best.measures.naturalness;
+        let all = m.fall_back_ball(q, &t, &setup, &cfg).unwrap();
+        let best = all.best.measures.naturalness;
+        assert!(all.met && best <= n, "{p:?}: {best} vs {n}");
+        assert!(
+            n <= 3.0 * best + 1.0,
+            "{p:?}: the map answers naturalness {n}, the shared search {best}"
+        );
+    }
+    assert!(met >= 180, "the map met only {met} of 200");
+}

@@ -50,7 +50,7 @@ use crate::model::Model;
 use crate::rollout::{self, AffineRollout};
 use crate::sweep::region::{Region, DEFAULT_GROWTH};
 use crate::sweep::situation::{Situation, SituationSources};
-use crate::sweep::{permute_setup, Fitted};
+use crate::sweep::{natural_hit, permute_setup, Fitted};
 use crate::task::Naturalness;
 use crate::{Error, Result};
 use interp::Interpolant;
@@ -73,6 +73,8 @@ pub struct StyleMap {
     region: Region,
     /// The affine form of the map's own situation.
     affine: AffineRollout,
+    /// The limit and closest-sample bounds of `affine`.
+    bounds: natural_hit::LimitBounds,
     /// The f64 reference rollout's basis forcing at the map's `tau` and `dt` (for the
     /// confirmations; a query at another `tau` computes its own).
     basis: rollout::ReferenceBasis,
@@ -118,6 +120,7 @@ impl StyleMap {
             setup.dt,
             setup.steps,
         )?;
+        let bounds = natural_hit::LimitBounds::new(&affine, &arm);
         let interp = Interpolant::fit(file.interpolant, file.hits(), fitted.n_styles())?;
         let basis = rollout::ReferenceBasis::new(&fitted, setup.tau, setup.dt, setup.steps);
         Ok(StyleMap {
@@ -130,6 +133,7 @@ impl StyleMap {
             stats,
             region,
             affine,
+            bounds,
             interp,
             shared: query::SharedTables::default(),
         })

@@ -13,9 +13,12 @@
 //!    [`QueryOptions::polish_window`] of the start's closest sample.
 //! 3. **Confirm** on the f64 reference path ([`crate::measure::reference`]), start by start
 //!    (the interpolant first), each start's candidates in the order
-//!    of the polish's naturalness, feasible first, until one meets the target: stage
-//!    `map`.
-//! 4. Else a **local search** (stage `map-local`): the same polish from the
+//!    of the polish's naturalness, feasible first, until one meets the target with a
+//!    plausible naturalness, at most `2 n_start + 2` for a start of naturalness
+//!    `n_start`: stage `map`. (Gauss-Newton from a start whose restoration stalls beside
+//!    the ball can jump to a hit hundreds of sigma out; such a hit is kept, but the next
+//!    starts are tried first.) The restorations are capped at [`RESTORATION`] iterations.
+//! 4. Else (no hit, or only implausible ones) a **local search** (stage `map-local`): the same polish from the
 //!    [`QueryOptions::local_nearest`] nearest hit balls, the demonstrations' own styles
 //!    and [`QueryOptions::local_samples`] scrambled-Sobol styles in a box of
 //!    [`QueryOptions::local_width`] region widths around the warm start; every candidate
@@ -58,6 +61,12 @@ pub const STAGE_LOCAL: &str = "map-local";
 /// so a hit found there is a hit (the f64 confirmation measures the whole window).
 pub const POLISH_WINDOW: usize = 40;
 
+/// Default restoration cap of a query's most-natural-hit searches
+/// ([`HitOptions::restoration`]): a warm start still infeasible after 15 iterations is
+/// given up for the next (on the swing set's held-out balls every restoration that
+/// succeeded took at most 11; those past 15 crawled to the 40-iteration cap and failed).
+pub const RESTORATION: usize = 15;
+
 /// Settings of a query.
 #[derive(Debug, Clone, PartialEq)]
 pub struct QueryOptions {
@@ -90,7 +99,10 @@ impl Default for QueryOptions {
             local_width: 0.15,
             polish_window: Some(POLISH_WINDOW),
             gauss_newton: GaussNewtonOptions::default(),
-            hit: HitOptions::default(),
+            hit: HitOptions {
+                restoration: RESTORATION,
+                ..HitOptions::default()
+            },
         }
     }
 }
@@ -201,13 +213,22 @@ impl StyleMap {
         if win.0 > win.1 {
             return Ok((out, 0));
         }
-        let mut qs = Vec::new();
-        let lever = natural_hit::lever_bounds(self.arm());
-        let bounds = natural_hit::LimitBounds::new(aff, self.arm());
+        // The map's own form has its bounds made at load.
+        let own;
+        let bounds = match forms.0 {
+            Cow::Borrowed(_) => &self.bounds,
+            Cow::Owned(_) => {
+                own = natural_hit::LimitBounds::new(aff, self.arm());
+                &own
+            }
+        };
         for s in starts {
             let win = match opts.polish_window {
                 Some(w) => {
-                    let k = closest_sample(aff, self.arm(), &lever, ball.position, win, s, &mut qs);
+                    let mut memo = natural_hit::ClosestMemo::default();
+                    let k = bounds
+                        .closest(self.arm(), aff, s, ball.position, win, &mut memo)
+                        .0;
                     (k.saturating_sub(w).max(win.0), (k + w).min(win.1))
                 }
                 None => win,
@@ -221,7 +242,7 @@ impl StyleMap {
                 stats: self.stats(),
             };
             let mut natural = |from: &[f64], out: &mut Vec<Polished>| -> Result<()> {
-                let nat = natural_hit::most_natural_hit_in(&hp, &bounds, from, &opts.hit)?;
+                let nat = natural_hit::most_natural_hit_in(&hp, bounds, from, &opts.hit)?;
                 evaluations += nat.evaluations;
                 if nat.feasible {
                     out.push(Polished {
@@ -243,7 +264,7 @@ impl StyleMap {
             let gn = polish_ball_in(
                 aff,
                 self.arm(),
-                &bounds,
+                bounds,
                 ball.position,
                 win,
                 s,
@@ -318,16 +339,22 @@ impl StyleMap {
         let t = Instant::now();
         let mut measured: Vec<(StyleReport, Option<Motion>)> = Vec::new();
         let mut evals = 0;
+        let mut answered = false;
         'starts: for st in &starts {
+            // A hit far less natural than its start (Gauss-Newton's jump from a start
+            // stuck beside the ball can land hundreds of sigma out) is kept, but the
+            // next starts are tried before it is answered.
+            let plausible = 2.0 * stats.distance(st) + 2.0;
             for how in [How::Start, How::GaussNewton] {
                 let (cands, e) =
                     self.polish_all(ball, setup, &forms, std::slice::from_ref(st), opts, how)?;
                 evals += e;
                 for c in cands {
                     let (m, motion) = confirm(&c.style);
-                    let met = m.met;
+                    let done = m.met && m.naturalness <= plausible;
                     measured.push((report(c.style, m, STAGE_MAP), motion));
-                    if met {
+                    if done {
+                        answered = true;
                         break 'starts;
                     }
                 }
@@ -335,8 +362,8 @@ impl StyleMap {
         }
         sort_ranked(target, &mut measured);
         stages.push(stage(STAGE_MAP, evals, t, target, measured.first()));
-        let met = measured.first().is_some_and(|m| m.0.measures.met);
-        if !met && opts.local {
+        // Only implausible hits (or none): the local search may find a natural one.
+        if !answered && opts.local {
             let t = Instant::now();
             let mut local: Vec<Vec<f64>> = Vec::new();
             self.interp
@@ -622,32 +649,6 @@ impl std::fmt::Debug for SharedTables {
         let n = self.0.lock().map_or(0, |v| v.len());
         write!(f, "SharedTables({n})")
     }
-}
-
-/// The sample in `[k0, k1]` where the tip of style `s` comes closest to `c` (the first on
-/// ties), [`natural_hit::closest_sample`] on the postures `qs` (resized here).
-fn closest_sample(
-    aff: &rollout::AffineRollout,
-    arm: &crate::arm::Arm,
-    lever: &[f64],
-    c: [f64; 3],
-    (k0, k1): (usize, usize),
-    s: &[f64],
-    qs: &mut Vec<f64>,
-) -> usize {
-    let (dn, jn) = (aff.dofs, aff.styles);
-    let k1 = k1.min(aff.steps);
-    if k0 > k1 {
-        return k0;
-    }
-    qs.clear();
-    qs.extend(
-        aff.base[k0 * dn..(k1 + 1) * dn]
-            .iter()
-            .zip(aff.gain[k0 * dn * jn..(k1 + 1) * dn * jn].chunks_exact(jn))
-            .map(|(b, g)| b + g.iter().zip(s).map(|(a, b)| a * b).sum::<f64>()),
-    );
-    natural_hit::closest_sample(arm, lever, qs, k0, c, (k0, k1)).0
 }
 
 fn report(style: Vec<f64>, measures: Measures, stage: &str) -> StyleReport {

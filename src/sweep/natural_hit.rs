@@ -112,6 +112,16 @@ pub struct HitOptions {
     /// Stop when a feasible point's model step would lower the naturalness by no more
     /// than this.
     pub tolerance: f64,
+    /// Most iterations of the restoration phase: a start still infeasible after these is
+    /// given up (most restorations that succeed take a few; the others can crawl along
+    /// a local minimum of the miss just outside the ball). The default is `iterations`,
+    /// no cap of its own; a map query, which has other starts to try, caps it at 15.
+    #[serde(default = "default_restoration")]
+    pub restoration: usize,
+}
+
+fn default_restoration() -> usize {
+    40
 }
 
 impl Default for HitOptions {
@@ -127,6 +137,7 @@ impl Default for HitOptions {
             velocity_step: 0.02,
             cuts: 8,
             tolerance: 1e-4,
+            restoration: default_restoration(),
         }
     }
 }
@@ -230,8 +241,9 @@ impl HitProblem<'_> {
 
     /// The exact evaluation at whitened style `u`. `bounds` ([`LimitBounds`]) decides the
     /// limit margin's sign in `O(D J)`; only when it cannot, the blocks whose own bound
-    /// cannot either are computed sample by sample.
-    fn eval(&self, u: &[f64], bounds: &LimitBounds) -> Eval {
+    /// cannot either are computed sample by sample. `memo` carries the closest sample's
+    /// bounds from the search's last evaluation ([`LimitBounds::closest`]).
+    fn eval(&self, u: &[f64], bounds: &LimitBounds, memo: &mut ClosestMemo) -> Eval {
         let s = self.stats.unwhiten(u);
         let a = self.positions;
         let (dn, jn) = (a.dofs, a.styles);
@@ -268,9 +280,7 @@ impl HitProblem<'_> {
         if margin.is_nan() {
             margin = f64::NEG_INFINITY;
         }
-        let mut qs = Vec::new();
-        let (k, d2, tip) =
-            bounds.closest(self.arm, a, &s, self.ball.position, self.window, &mut qs);
+        let (k, d2, tip) = bounds.closest(self.arm, a, &s, self.ball.position, self.window, memo);
         let g = self.velocity_g(k, &s);
         Eval {
             miss: d2.sqrt(),
@@ -344,13 +354,14 @@ pub fn most_natural_hit_in(
 
     let u0 = p.stats.whiten(start);
     let mut u = u0.clone();
-    let mut cur = p.eval(&u, bounds);
+    let mut memo = ClosestMemo::default();
+    let mut cur = p.eval(&u, bounds, &mut memo);
     let mut evaluations = 1;
     let mut best: Option<Vec<f64>> = p.feasible(&cur, r_ok).then(|| u.clone());
     let mut trust = opts.initial_trust;
     let mut q = vec![0.0; dn];
-    for _ in 0..opts.iterations {
-        if trust < opts.min_trust {
+    for it in 0..opts.iterations {
+        if trust < opts.min_trust || (best.is_none() && it >= opts.restoration) {
             break;
         }
         let cur_ok = p.feasible(&cur, r_ok);
@@ -490,9 +501,9 @@ pub fn most_natural_hit_in(
             let mut up = u.clone();
             for j in 0..jn {
                 up[j] = u[j] + h;
-                let gp = p.eval(&up, bounds).g;
+                let gp = p.eval(&up, bounds, &mut memo).g;
                 up[j] = u[j] - h;
-                let gm = p.eval(&up, bounds).g;
+                let gm = p.eval(&up, bounds, &mut memo).g;
                 up[j] = u[j];
                 evaluations += 2;
                 for (i, gr) in grads.iter_mut().enumerate() {
@@ -587,7 +598,7 @@ pub fn most_natural_hit_in(
         let mut alpha = 1.0;
         for _ in 0..=opts.backtracks {
             let ut: Vec<f64> = u.iter().zip(&d).map(|(x, y)| x + alpha * y).collect();
-            let e = p.eval(&ut, bounds);
+            let e = p.eval(&ut, bounds, &mut memo);
             evaluations += 1;
             let ok = p.feasible(&e, r_ok);
             let better = if cur_ok {
@@ -719,6 +730,7 @@ fn cone_step(c: &[f64], pe: [f64; 3], gcols: &[[f64; 3]], rho: f64) -> Vec<f64> 
 /// ([`LimitBounds::new`]) and pass them to every search on it
 /// ([`most_natural_hit_in`], [`super::polish::polish_ball_in`]). A search given the bounds
 /// of another form refuses them ([`LimitBounds::check`]).
+#[derive(Debug, Clone)]
 pub struct LimitBounds {
     /// Over all samples.
     all: Extremes,
@@ -726,8 +738,11 @@ pub struct LimitBounds {
     /// steps)`.
     blocks: Vec<Extremes>,
     steps: usize,
-    /// The arm's [`lever_bounds`], for [`closest_sample`].
+    /// The arm's [`lever_bounds`], for the closest-sample scans.
     lever: Vec<f64>,
+    /// The form's gains style by style, `[j][k * dofs + d]`: a style step's joint moves
+    /// over a run of samples are then contiguous (vectorised) sums.
+    gain_by_style: Vec<f64>,
     /// The form's shape and corner values, to tell its bounds from another form's.
     fingerprint: (usize, usize, [f64; 4]),
 }
@@ -736,6 +751,7 @@ pub struct LimitBounds {
 const LIMIT_BLOCK: usize = 16;
 
 /// Per-DoF extremes of the affine positions over a range of samples.
+#[derive(Debug, Clone)]
 struct Extremes {
     /// `[d]`: `(min_k base_kd, max_k base_kd)`.
     base: Vec<(f64, f64)>,
@@ -818,11 +834,19 @@ impl LimitBounds {
                 *m = (m.0.min(v.0), m.1.max(v.1));
             }
         }
+        let rows = (a.steps + 1) * a.dofs;
+        let mut gain_by_style = vec![0.0; rows * a.styles];
+        for (r, g) in a.gain.chunks_exact(a.styles).enumerate() {
+            for (j, v) in g.iter().enumerate() {
+                gain_by_style[j * rows + r] = *v;
+            }
+        }
         LimitBounds {
             all,
             blocks,
             steps: a.steps,
             lever: lever_bounds(arm),
+            gain_by_style,
             fingerprint: Self::fingerprint_of(a),
         }
     }
@@ -869,13 +893,25 @@ impl LimitBounds {
         b * LIMIT_BLOCK..=((b + 1) * LIMIT_BLOCK - 1).min(self.steps)
     }
 
-    /// [`closest_sample`] of the affine positions `a` (the form these bounds were made
-    /// from) at style `s`: exactly what FK at every sample of `window` gives, computing
-    /// postures only where they can matter. Each block's sample `j = r0 + ANCHOR_STRIDE` (one of its scan's anchors) is FK'd; the
-    /// block's extremes bound every posture in it, so `|tip_k - c| >= |tip_j - c| -
-    /// sum_i R_i max(qmax_i - q_ji, q_ji - qmin_i)` for all its samples `k`, and a block
-    /// whose bound exceeds the best distance so far is skipped whole. The others (nearest
-    /// bound first) are scanned as [`closest_sample`] does. `qs` is scratch.
+    /// The sample of `window` nearest `c` (the first on ties) of the affine positions `a`
+    /// (the form these bounds were made from) at style `s`, `(k, |tip_k - c|^2, tip_k)`: exactly what FK at every sample of `window` gives, computing
+    /// postures only where they can matter.
+    ///
+    /// - **First call** (or a new ball or window): each block's sample `j = r0 +
+    ///   ANCHOR_STRIDE` (one of its scan's anchors) is FK'd; the block's extremes bound
+    ///   every posture in it, so `|tip_k - c| >= |tip_j - c| - sum_i R_i max(qmax_i -
+    ///   q_ji, q_ji - qmin_i)` for all its samples `k`, and a block whose bound exceeds
+    ///   the best distance so far is skipped whole. The others (nearest bound first) are
+    ///   scanned as [`scan_samples`] does.
+    /// - **Later calls** on the same ball and window (the steps of one search):
+    ///   `memo` holds a lower bound `l_k` of every sample's distance at the last style
+    ///   `s'` (the exact distance where it was FK'd). The tip moves at most `sum_i R_i
+    ///   |gain_ki . (s - s')|` between the two styles, so `l_k` minus that bounds the
+    ///   distance at `s`. The last nearest sample is FK'd first, then the others outward
+    ///   from it, each only when its bound is not above the best distance so far.
+    ///
+    /// Both skip a sample only when it is provably farther, so the answer is the same,
+    /// bit for bit, whatever the memo holds. A memo serves one affine form.
     pub(crate) fn closest(
         &self,
         arm: &Arm,
@@ -883,14 +919,50 @@ impl LimitBounds {
         s: &[f64],
         c: [f64; 3],
         window: (usize, usize),
-        qs: &mut Vec<f64>,
+        memo: &mut ClosestMemo,
     ) -> (usize, f64, [f64; 3]) {
-        let dn = a.dofs;
         let (k0, k1) = (window.0, window.1.min(self.steps));
-        let mut best = (f64::INFINITY, window.0, [f64::NAN; 3]);
         if k0 > k1 {
-            return (best.1, best.0, best.2);
+            memo.valid = false;
+            return (window.0, f64::INFINITY, [f64::NAN; 3]);
         }
+        let same = memo.valid
+            && memo.window == (k0, k1)
+            && memo
+                .centre
+                .iter()
+                .zip(&c)
+                .all(|(x, y)| x.to_bits() == y.to_bits())
+            && memo.style.len() == s.len();
+        let best = if same {
+            self.closest_near(arm, a, s, c, (k0, k1), memo)
+        } else {
+            memo.lb.clear();
+            memo.lb.resize(k1 - k0 + 1, f64::NEG_INFINITY);
+            self.closest_full(arm, a, s, c, (k0, k1), memo)
+        };
+        memo.valid = true;
+        memo.window = (k0, k1);
+        memo.centre = c;
+        memo.style.clear();
+        memo.style.extend_from_slice(s);
+        memo.nearest = best.1;
+        (best.1, best.0, best.2)
+    }
+
+    /// The first call of [`LimitBounds::closest`]: block bounds, then anchored scans;
+    /// leaves a lower bound of every sample's distance in `memo.lb`.
+    fn closest_full(
+        &self,
+        arm: &Arm,
+        a: &AffineRollout,
+        s: &[f64],
+        c: [f64; 3],
+        (k0, k1): (usize, usize),
+        memo: &mut ClosestMemo,
+    ) -> (f64, usize, [f64; 3]) {
+        let dn = a.dofs;
+        let mut best = (f64::INFINITY, k0, [f64::NAN; 3]);
         let (b0, b1) = (k0 / LIMIT_BLOCK, k1 / LIMIT_BLOCK);
         let span = |b: usize| {
             (
@@ -898,9 +970,11 @@ impl LimitBounds {
                 ((b + 1) * LIMIT_BLOCK - 1).min(k1),
             )
         };
+        let qs = &mut memo.qs;
         qs.clear();
         qs.resize(dn, 0.0);
-        let mut lbs: Vec<(f64, usize, usize, f64)> = Vec::with_capacity(b1 - b0 + 1);
+        let lbs = &mut memo.blocks;
+        lbs.clear();
         for b in b0..=b1 {
             let (r0, r1) = span(b);
             // one of the block scan's own anchors (`r0 + ANCHOR_STRIDE`, or its last)
@@ -917,12 +991,18 @@ impl LimitBounds {
             lbs.push((d2.sqrt() - reach, b, j, d2.sqrt()));
         }
         lbs.sort_by(|x, y| x.0.total_cmp(&y.0));
-        for (lb, b, j, dj) in lbs {
-            // As in `closest_sample`: a margin far above round-off; NaN never skips.
+        for &(lb, b, j, dj) in lbs.iter() {
+            let (r0, r1) = span(b);
+            memo.lb[j - k0] = dj;
+            // As in `scan_samples`: a margin far above round-off; NaN never skips.
             if lb > best.0.sqrt() * (1.0 + 1e-9) + 1e-12 {
+                for k in r0..=r1 {
+                    if k != j {
+                        memo.lb[k - k0] = lb;
+                    }
+                }
                 continue;
             }
-            let (r0, r1) = span(b);
             qs.resize((r1 - r0 + 1) * dn, 0.0);
             for k in r0..=r1 {
                 affine_q(a, k, s, &mut qs[(k - r0) * dn..(k - r0 + 1) * dn]);
@@ -936,10 +1016,87 @@ impl LimitBounds {
                 (r0, r1),
                 Some((j, dj)),
                 &mut best,
+                Some((&mut memo.lb, k0)),
             );
         }
-        (best.1, best.0, best.2)
+        best
     }
+
+    /// A later call of [`LimitBounds::closest`]: the memo's bounds moved to `s`, the
+    /// last nearest sample first, then outward.
+    fn closest_near(
+        &self,
+        arm: &Arm,
+        a: &AffineRollout,
+        s: &[f64],
+        c: [f64; 3],
+        (k0, k1): (usize, usize),
+        memo: &mut ClosestMemo,
+    ) -> (f64, usize, [f64; 3]) {
+        let dn = a.dofs;
+        // The joints' moves `gain_k (s - s')` over the window, style by style, then how
+        // far each sample's tip can have moved (NaN when the step is not finite, and then
+        // the bound never skips).
+        let rows = (self.steps + 1) * dn;
+        let dq = &mut memo.step;
+        dq.clear();
+        dq.resize((k1 - k0 + 1) * dn, 0.0);
+        for (j, (x, y)) in s.iter().zip(&memo.style).enumerate() {
+            let sj = x - y;
+            let g = &self.gain_by_style[j * rows + k0 * dn..j * rows + (k1 + 1) * dn];
+            for (m, gv) in dq.iter_mut().zip(g) {
+                *m += gv * sj;
+            }
+        }
+        for (lb, dqk) in memo.lb.iter_mut().zip(dq.chunks_exact(dn)) {
+            let moved: f64 = dqk.iter().zip(&self.lever).map(|(m, r)| r * m.abs()).sum();
+            *lb -= moved;
+        }
+        let mut best = (f64::INFINITY, k0, [f64::NAN; 3]);
+        let q = &mut memo.qs;
+        q.clear();
+        q.resize(dn, 0.0);
+        let mut visit = |k: usize, best: &mut (f64, usize, [f64; 3])| {
+            let lb = &mut memo.lb[k - k0];
+            // As in `scan_samples`: a margin far above round-off; NaN never skips.
+            if *lb > best.0.sqrt() * (1.0 + 1e-9) + 1e-12 {
+                return;
+            }
+            affine_q(a, k, s, q);
+            let (d2, p) = tip_dist2(arm, q, c);
+            take_sample(best, k, d2, p);
+            *lb = d2.sqrt();
+        };
+        let kb = memo.nearest.clamp(k0, k1);
+        visit(kb, &mut best);
+        for off in 1..=(kb - k0).max(k1 - kb) {
+            if kb >= k0 + off {
+                visit(kb - off, &mut best);
+            }
+            if kb + off <= k1 {
+                visit(kb + off, &mut best);
+            }
+        }
+        best
+    }
+}
+
+/// The memory of [`LimitBounds::closest`] from one call to the next within one search
+/// (one affine form, one ball): the last style, window, ball centre and nearest sample,
+/// and a lower bound of every window sample's distance at that style; plus scratch.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct ClosestMemo {
+    valid: bool,
+    window: (usize, usize),
+    centre: [f64; 3],
+    style: Vec<f64>,
+    nearest: usize,
+    /// `[k - window.0]`: a lower bound of `|tip_k - c|` at `style`.
+    lb: Vec<f64>,
+    /// Scratch: the joints' moves of a step, `[k - window.0][d]`.
+    step: Vec<f64>,
+    qs: Vec<f64>,
+    blocks: Vec<(f64, usize, usize, f64)>,
 }
 
 /// `R_i`, a bound of the tip's distance from joint `i`'s axis in any posture: the sum of
@@ -957,17 +1114,12 @@ pub(crate) fn lever_bounds(arm: &Arm) -> Vec<f64> {
     r
 }
 
-/// Anchor spacing of [`closest_sample`]: FK at every `ANCHOR_STRIDE`-th sample first.
+/// Anchor spacing of [`scan_samples`]: FK at every `ANCHOR_STRIDE`-th sample first.
 const ANCHOR_STRIDE: usize = 8;
 
-/// The sample `k` in `window` (inclusive) whose tip is nearest `c`: `(k, |tip_k - c|^2,
-/// tip_k)`, the first such `k` on ties, exactly as FK at every sample would give, with
-/// FK at far fewer. FK runs at every [`ANCHOR_STRIDE`]-th sample (and the window's last);
-/// a sample `k` between anchors `j` is skipped when its lower bound
-/// `max_j (|tip_j - c| - sum_i R_i |q_ki - q_ji|)` (the tip moves at most `R_i` per radian
-/// of joint `i`, `lever`) exceeds the best distance found so far, since then
-/// `|tip_k - c| >` that best. `qs` holds `[k - first][d]` for the samples from `first`
-/// (at most `window.0`) to at least `window.1`.
+/// [`scan_samples`] alone: the sample `k` in `window` (inclusive) whose tip is nearest
+/// `c`, `(k, |tip_k - c|^2, tip_k)`, the first such `k` on ties (the kernel's test).
+#[cfg(test)]
 pub(crate) fn closest_sample(
     arm: &Arm,
     lever: &[f64],
@@ -977,7 +1129,7 @@ pub(crate) fn closest_sample(
     window: (usize, usize),
 ) -> (usize, f64, [f64; 3]) {
     let mut best = (f64::INFINITY, window.0, [f64::NAN; 3]);
-    scan_samples(arm, lever, qs, first, c, window, None, &mut best);
+    scan_samples(arm, lever, qs, first, c, window, None, &mut best, None);
     (best.1, best.0, best.2)
 }
 
@@ -997,9 +1149,16 @@ fn tip_dist2(arm: &Arm, q: &[f64], c: [f64; 3]) -> (f64, [f64; 3]) {
     )
 }
 
-/// The anchored scan of [`closest_sample`] over `window`, lowering `best` `(d2, k, tip)`
-/// (which may already hold a sample from elsewhere: the skips prune against it). The
-/// anchors are FK'd first, then the gaps between them.
+/// The anchored scan over `window`: lowers `best` `(d2, k, tip)` (ordered by `(d2, k)`;
+/// it may already hold a sample from elsewhere, and the skips prune against it) to the
+/// sample nearest `c`, exactly as FK at every sample would, with FK at far fewer. FK runs
+/// at every [`ANCHOR_STRIDE`]-th sample (and the window's last) first; a sample `k`
+/// between anchors `j` is then skipped when its lower bound `max_j (|tip_j - c| - sum_i
+/// R_i |q_ki - q_ji|)` (the tip moves at most `R_i` per radian of joint `i`, `lever`)
+/// exceeds the best distance found so far, since then `|tip_k - c| >` that best. `qs`
+/// holds `[k - first][d]` for the samples from `first` (at most `window.0`) to at least
+/// `window.1`. `lbs` `(l, first)`, when given, receives `l[k - first]`: each FK'd
+/// sample's distance and each skipped one's bound.
 // A private kernel of two callers; its arguments are the scan's state, not options.
 #[allow(clippy::too_many_arguments)]
 fn scan_samples(
@@ -1011,8 +1170,15 @@ fn scan_samples(
     window: (usize, usize),
     known: Option<(usize, f64)>,
     best: &mut (f64, usize, [f64; 3]),
+    mut lbs: Option<(&mut [f64], usize)>,
 ) {
     let dn = lever.len();
+    // `lbs[k - first]`: the distance of each FK'd sample, the bound of each skipped one.
+    let mut record = |k: usize, v: f64| {
+        if let Some((l, first)) = lbs.as_mut() {
+            l[k - *first] = v;
+        }
+    };
     let (k0, k1) = window;
     let q = |k: usize| &qs[(k - first) * dn..(k - first + 1) * dn];
     let next = |k: usize| {
@@ -1033,6 +1199,7 @@ fn scan_samples(
                 let (d2, p) = tip_dist2(arm, q(j), c);
                 take_sample(best, j, d2, p);
                 anchors.push((j, d2.sqrt()));
+                record(j, d2.sqrt());
             }
         }
         k = next(j);
@@ -1049,10 +1216,12 @@ fn scan_samples(
             let lb = bound(k, ja, da).max(bound(k, jb, db));
             // A relative margin far above round-off keeps the skip exact; NaN never skips.
             if lb > best.0.sqrt() * (1.0 + 1e-9) + 1e-12 {
+                record(k, lb);
                 continue;
             }
             let (d2, p) = tip_dist2(arm, q(k), c);
             take_sample(best, k, d2, p);
+            record(k, d2.sqrt());
         }
     }
 }
@@ -1226,8 +1395,16 @@ mod tests {
             gain,
         };
         let bounds = LimitBounds::new(&a, &arm);
-        let mut qs = Vec::new();
         let mut q = vec![0.0; dn];
+        let full_scan = |s: &[f64], c: [f64; 3], k0: usize, k1: usize, q: &mut [f64]| {
+            let mut full = (f64::INFINITY, k0, [f64::NAN; 3]);
+            for k in k0..=k1.min(steps) {
+                affine_q(&a, k, s, q);
+                let (d2, p) = tip_dist2(&arm, q, c);
+                take_sample(&mut full, k, d2, p);
+            }
+            full
+        };
         for case in 0..300 {
             let mut s: Vec<f64> = (0..jn).map(|_| rnd() * 4.0 - 2.0).collect();
             if case == 299 {
@@ -1249,23 +1426,45 @@ mod tests {
                 p[1] + off * (rnd() - 0.5),
                 p[2] + off,
             ];
-            let mut full = (f64::INFINITY, k0, [f64::NAN; 3]);
-            for k in k0..=k1.min(steps) {
-                affine_q(&a, k, &s, &mut q);
-                let (d2, p) = tip_dist2(&arm, &q, c);
-                take_sample(&mut full, k, d2, p);
+            // A search's sequence of styles on one memo: shrinking steps (the memo's
+            // moved bounds), a large jump, a repeat, a non-finite style and back; then
+            // another window and another ball (the memo starts over).
+            let mut memo = ClosestMemo::default();
+            let mut seq = vec![s.clone()];
+            for i in 0..6 {
+                let h = 0.3 / (1 << i) as f64;
+                let last = seq.last().unwrap().clone();
+                seq.push(last.iter().map(|v| v + h * (rnd() - 0.5)).collect());
             }
-            let got = bounds.closest(&arm, &a, &s, c, (k0, k1), &mut qs);
-            assert_eq!(
-                (got.0, got.1.to_bits()),
-                (full.1, full.0.to_bits()),
-                "case {case}"
-            );
-            assert_eq!(
-                got.2.map(f64::to_bits),
-                full.2.map(f64::to_bits),
-                "case {case}"
-            );
+            seq.push(s.iter().map(|v| v + 1.5).collect());
+            seq.push(seq.last().unwrap().clone());
+            seq.push(vec![f64::INFINITY; jn]);
+            seq.push(s.clone());
+            for (i, st) in seq.iter().enumerate() {
+                let full = full_scan(st, c, k0, k1, &mut q);
+                let got = bounds.closest(&arm, &a, st, c, (k0, k1), &mut memo);
+                assert_eq!(
+                    (got.0, got.1.to_bits()),
+                    (full.1, full.0.to_bits()),
+                    "case {case} step {i}"
+                );
+                assert_eq!(
+                    got.2.map(f64::to_bits),
+                    full.2.map(f64::to_bits),
+                    "case {case} step {i}"
+                );
+            }
+            let (k0b, k1b) = (k0 / 2, (k1 + 7).min(steps));
+            let cb = [c[0] + 0.02, c[1], c[2] - 0.01];
+            for (w, cc) in [((k0b, k1b), c), ((k0b, k1b), cb)] {
+                let full = full_scan(&s, cc, w.0, w.1, &mut q);
+                let got = bounds.closest(&arm, &a, &s, cc, w, &mut memo);
+                assert_eq!(
+                    (got.0, got.1.to_bits()),
+                    (full.1, full.0.to_bits()),
+                    "case {case}"
+                );
+            }
         }
     }
 

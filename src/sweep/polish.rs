@@ -386,10 +386,10 @@ pub fn polish_ball_in(
     let mut js = vec![0.0; 3 * jn];
     // The lever-arm and per-block bounds that let the closest sample skip postures and FK
     // where a sample is provably farther (the same sample as FK everywhere).
-    let mut qs = Vec::new();
+    let mut memo = natural_hit::ClosestMemo::default();
     let mut rep = gauss_newton(&u0, opts, |u, r, jac| {
         stats.unwhiten_into(u, &mut s);
-        let (k, d2, tip) = bounds.closest(arm, aff, &s, c, (k0, k1), &mut qs);
+        let (k, d2, tip) = bounds.closest(arm, aff, &s, c, (k0, k1), &mut memo);
         // No sample nearer than infinity (a non-finite style): the origin, as before.
         let p = if d2 < f64::INFINITY { tip } else { [0.0; 3] };
         for d in 0..dn {
