@@ -898,10 +898,11 @@ fn summary(r: &SweepResult, i: usize, n: usize) {
     }
     let style: Vec<String> = r.best.style.iter().map(|v| format!("{v:.4}")).collect();
     eprintln!(
-        "  best style [{}] from {}; {} distinct candidates",
+        "  best style [{}] from {}; {} distinct candidate{}",
         style.join(", "),
         r.best.stage,
-        r.top.len()
+        r.top.len(),
+        if r.top.len() == 1 { "" } else { "s" }
     );
     let st: Vec<String> = r
         .stages
