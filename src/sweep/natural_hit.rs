@@ -994,8 +994,7 @@ impl LimitBounds {
         for &(lb, b, j, dj) in lbs.iter() {
             let (r0, r1) = span(b);
             memo.lb[j - k0] = dj;
-            // As in `scan_samples`: a margin far above round-off; NaN never skips.
-            if lb > best.0.sqrt() * (1.0 + 1e-9) + 1e-12 {
+            if farther(lb, best.0) {
                 for k in r0..=r1 {
                     if k != j {
                         memo.lb[k - k0] = lb;
@@ -1058,8 +1057,7 @@ impl LimitBounds {
         q.resize(dn, 0.0);
         let mut visit = |k: usize, best: &mut (f64, usize, [f64; 3])| {
             let lb = &mut memo.lb[k - k0];
-            // As in `scan_samples`: a margin far above round-off; NaN never skips.
-            if *lb > best.0.sqrt() * (1.0 + 1e-9) + 1e-12 {
+            if farther(*lb, best.0) {
                 return;
             }
             affine_q(a, k, s, q);
@@ -1131,6 +1129,13 @@ pub(crate) fn closest_sample(
     let mut best = (f64::INFINITY, window.0, [f64::NAN; 3]);
     scan_samples(arm, lever, qs, first, c, window, None, &mut best, None);
     (best.1, best.0, best.2)
+}
+
+/// Whether a sample whose distance is at least `lb` is provably farther than the best
+/// squared distance `best_d2`: a relative margin far above round-off keeps every skip
+/// exact, and a NaN bound never skips.
+fn farther(lb: f64, best_d2: f64) -> bool {
+    lb > best_d2.sqrt() * (1.0 + 1e-9) + 1e-12
 }
 
 /// `best` (ordered by `(d2, k)`) lowered to the nearest sample of `window`, if nearer.
@@ -1214,8 +1219,7 @@ fn scan_samples(
         let ((ja, da), (jb, db)) = (w[0], w[1]);
         for k in ja + 1..jb {
             let lb = bound(k, ja, da).max(bound(k, jb, db));
-            // A relative margin far above round-off keeps the skip exact; NaN never skips.
-            if lb > best.0.sqrt() * (1.0 + 1e-9) + 1e-12 {
+            if farther(lb, best.0) {
                 record(k, lb);
                 continue;
             }
