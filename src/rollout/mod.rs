@@ -382,6 +382,7 @@ pub fn rollout_with(
     let mut feat = vec![0.0; model.n_kernels()];
     let mut s = vec![0.0; jn];
     let mut ds = vec![0.0; jn];
+    let (mut acc_a, mut acc_b) = (vec![0.0; dn], vec![0.0; dn]);
     // forcing and its time derivative at sample k
     let mut forcing = |k: usize, f: &mut [f64], df: &mut [f64]| {
         let t = k as f64 * spec.dt;
@@ -402,14 +403,21 @@ pub fn rollout_with(
         }
         spec.style.at(t, &mut s, &mut ds);
         let xdot = -ax * x / tau;
-        for d in 0..dn {
-            let (mut a, mut b) = (0.0, 0.0);
-            for j in 0..jn {
-                a += s[j] * basis[d * jn + j];
-                b += s[j] * dbasis[d * jn + j] * xdot + ds[j] * basis[d * jn + j];
+        // `a_d = sum_j s_j B_dj`, `b_d = sum_j (s_j B'_dj xdot + s'_j B_dj)`, each summed
+        // over `j` in order from 0; the joints' sums run side by side (independent
+        // chains, the same bits as one joint after the other).
+        acc_a.fill(0.0);
+        acc_b.fill(0.0);
+        for j in 0..jn {
+            let (sj, dsj) = (s[j], ds[j]);
+            for d in 0..dn {
+                acc_a[d] += sj * basis[d * jn + j];
+                acc_b[d] += sj * dbasis[d * jn + j] * xdot + dsj * basis[d * jn + j];
             }
-            f[d] = kd[d] * a + offsets[d] * x;
-            df[d] = kd[d] * b + offsets[d] * xdot;
+        }
+        for d in 0..dn {
+            f[d] = kd[d] * acc_a[d] + offsets[d] * x;
+            df[d] = kd[d] * acc_b[d] + offsets[d] * xdot;
         }
     };
 
