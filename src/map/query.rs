@@ -43,7 +43,7 @@ use crate::measure::{self, Measures, Motion};
 use crate::rollout;
 use crate::sweep::lowdisc::Sobol;
 use crate::sweep::natural_hit::{self, HitOptions, HitProblem};
-use crate::sweep::polish::{polish_ball_in, GaussNewtonOptions};
+use crate::sweep::polish::{polish_ball_seeded, GaussNewtonOptions};
 use crate::sweep::report::{SetupReport, StageReport, StyleReport, SweepResult, FORMAT_VERSION};
 use crate::sweep::shared::SharedCover;
 use crate::sweep::{self, objective, rank, Progress, SweepConfig};
@@ -175,6 +175,21 @@ enum How {
     Both,
 }
 
+/// A warm start, with its closest-sample scan once made.
+struct Start {
+    style: Vec<f64>,
+    /// The polish window around the start's closest sample on the ball's window, and
+    /// that scan's memory, which seeds every search from the start (the same answers
+    /// with fewer postures computed: [`natural_hit::LimitBounds::closest`]).
+    scan: Option<((usize, usize), natural_hit::ClosestMemo)>,
+}
+
+impl Start {
+    fn new(style: Vec<f64>) -> Start {
+        Start { style, scan: None }
+    }
+}
+
 /// A polished candidate: its style and the polish's naturalness (`INFINITY`: infeasible).
 struct Polished {
     style: Vec<f64>,
@@ -202,7 +217,7 @@ impl StyleMap {
         ball: &Ball,
         setup: &RolloutSetup,
         forms: &Forms<'_>,
-        starts: &[Vec<f64>],
+        starts: &mut [Start],
         opts: &QueryOptions,
         how: How,
     ) -> Result<(Vec<Polished>, usize)> {
@@ -222,27 +237,33 @@ impl StyleMap {
                 &own
             }
         };
-        for s in starts {
-            let win = match opts.polish_window {
-                Some(w) => {
-                    let mut memo = natural_hit::ClosestMemo::default();
-                    let k = bounds
-                        .closest(self.arm(), aff, s, ball.position, win, &mut memo)
-                        .0;
-                    (k.saturating_sub(w).max(win.0), (k + w).min(win.1))
+        for st in starts {
+            let s = &st.style;
+            let (win, scan) = st.scan.get_or_insert_with(|| {
+                let mut memo = natural_hit::ClosestMemo::default();
+                match opts.polish_window {
+                    Some(w) => {
+                        let k = bounds
+                            .closest(self.arm(), aff, s, ball.position, win, &mut memo)
+                            .0;
+                        ((k.saturating_sub(w).max(win.0), (k + w).min(win.1)), memo)
+                    }
+                    None => (win, memo),
                 }
-                None => win,
-            };
+            });
             let hp = HitProblem {
                 positions: aff,
                 velocities: vel,
                 arm: self.arm(),
                 ball,
-                window: win,
+                window: *win,
                 stats: self.stats(),
             };
-            let mut natural = |from: &[f64], out: &mut Vec<Polished>| -> Result<()> {
-                let nat = natural_hit::most_natural_hit_in(&hp, bounds, from, &opts.hit)?;
+            let mut natural = |from: &[f64],
+                               memo: &mut natural_hit::ClosestMemo,
+                               out: &mut Vec<Polished>|
+             -> Result<()> {
+                let nat = natural_hit::most_natural_hit_seeded(&hp, bounds, from, &opts.hit, memo)?;
                 evaluations += nat.evaluations;
                 if nat.feasible {
                     out.push(Polished {
@@ -255,24 +276,27 @@ impl StyleMap {
             // The most natural hit from the start itself: its restoration phase moves
             // the least, in whitened units, to a hit.
             if how != How::GaussNewton {
-                natural(s, &mut out)?;
+                natural(s, &mut scan.clone(), &mut out)?;
             }
             if how == How::Start {
                 continue;
             }
-            // From the Gauss-Newton hit (the sweep's polish).
-            let gn = polish_ball_in(
+            // From the Gauss-Newton hit (the sweep's polish), its search seeded from
+            // Gauss-Newton's last scan.
+            let mut memo = scan.clone();
+            let gn = polish_ball_seeded(
                 aff,
                 self.arm(),
                 bounds,
                 ball.position,
-                win,
+                *win,
                 s,
                 self.stats(),
                 &opts.gauss_newton,
+                &mut memo,
             )?;
             if gn.x.iter().all(|v| v.is_finite()) {
-                natural(&gn.x, &mut out)?;
+                natural(&gn.x, &mut memo, &mut out)?;
                 out.push(Polished {
                     style: gn.x,
                     key: f64::INFINITY,
@@ -326,28 +350,31 @@ impl StyleMap {
             measure::reference_with(model, arm, target, setup, stats, style, Some(&self.basis))
         };
         let mut stages = Vec::new();
-        let mut starts: Vec<Vec<f64>> = Vec::new();
+        let mut starts: Vec<Start> = Vec::new();
         let warm = self.warm_start(ball.position);
         if let Some(w) = &warm {
-            starts.push(w.clone());
+            starts.push(Start::new(w.clone()));
         }
         let mut near = Vec::new();
         self.interp.nearest(ball.position, opts.nearest, &mut near);
-        starts.extend(near.iter().map(|&(_, i)| self.interp.style(i).to_vec()));
+        starts.extend(
+            near.iter()
+                .map(|&(_, i)| Start::new(self.interp.style(i).to_vec())),
+        );
         // Stage "map": start by start (the interpolant first), polish and confirm,
         // stop at the first that meets the target.
         let t = Instant::now();
         let mut measured: Vec<(StyleReport, Option<Motion>)> = Vec::new();
         let mut evals = 0;
         let mut answered = false;
-        'starts: for st in &starts {
+        'starts: for st in &mut starts {
             // A hit far less natural than its start (Gauss-Newton's jump from a start
             // stuck beside the ball can land hundreds of sigma out) is kept, but the
             // next starts are tried before it is answered.
-            let plausible = 2.0 * stats.distance(st) + 2.0;
+            let plausible = 2.0 * stats.distance(&st.style) + 2.0;
             for how in [How::Start, How::GaussNewton] {
                 let (cands, e) =
-                    self.polish_all(ball, setup, &forms, std::slice::from_ref(st), opts, how)?;
+                    self.polish_all(ball, setup, &forms, std::slice::from_mut(st), opts, how)?;
                 evals += e;
                 for c in cands {
                     let (m, motion) = confirm(&c.style);
@@ -365,15 +392,15 @@ impl StyleMap {
         // Only implausible hits (or none): the local search may find a natural one.
         if !answered && opts.local {
             let t = Instant::now();
-            let mut local: Vec<Vec<f64>> = Vec::new();
+            let mut local: Vec<Start> = Vec::new();
             self.interp
                 .nearest(ball.position, opts.local_nearest, &mut near);
             local.extend(
                 near.iter()
                     .skip(opts.nearest)
-                    .map(|&(_, i)| self.interp.style(i).to_vec()),
+                    .map(|&(_, i)| Start::new(self.interp.style(i).to_vec())),
             );
-            local.extend(model.styles.iter().cloned());
+            local.extend(model.styles.iter().cloned().map(Start::new));
             let centre = warm.unwrap_or_else(|| stats.mean().to_vec());
             let widths = self.region.widths();
             let j = centre.len();
@@ -381,13 +408,14 @@ impl StyleMap {
             let mut u = vec![0.0; j];
             for i in 0..opts.local_samples {
                 sobol.point(i as u32, &mut u);
-                local.push(
+                local.push(Start::new(
                     (0..j)
                         .map(|d| centre[d] + (2.0 * u[d] - 1.0) * opts.local_width * widths[d])
                         .collect(),
-                );
+                ));
             }
-            let (cands, evals) = self.polish_all(ball, setup, &forms, &local, opts, How::Both)?;
+            let (cands, evals) =
+                self.polish_all(ball, setup, &forms, &mut local, opts, How::Both)?;
             for c in cands {
                 let (m, motion) = confirm(&c.style);
                 measured.push((report(c.style, m, STAGE_LOCAL), motion));

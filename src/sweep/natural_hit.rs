@@ -73,7 +73,7 @@
 // equations they implement.
 #![allow(clippy::needless_range_loop)]
 
-use crate::arm::Arm;
+use crate::arm::{Arm, LANES};
 use crate::engine::RolloutSetup;
 use crate::measure;
 use crate::model::Model;
@@ -321,6 +321,20 @@ pub fn most_natural_hit_in(
     start: &[f64],
     opts: &HitOptions,
 ) -> Result<HitReport> {
+    most_natural_hit_seeded(p, bounds, start, opts, &mut ClosestMemo::default())
+}
+
+/// [`most_natural_hit_in`] whose closest-sample scans start from `memo` (a scan of this
+/// ball on `p.positions` at a style near `start`, on a window holding `p.window`: the
+/// same answer, bit for bit, with fewer postures computed); `memo` is left at the
+/// search's last evaluation.
+pub(crate) fn most_natural_hit_seeded(
+    p: &HitProblem<'_>,
+    bounds: &LimitBounds,
+    start: &[f64],
+    opts: &HitOptions,
+    memo: &mut ClosestMemo,
+) -> Result<HitReport> {
     bounds.check(p.positions)?;
     let a = p.positions;
     let (dn, jn) = (a.dofs, a.styles);
@@ -354,8 +368,7 @@ pub fn most_natural_hit_in(
 
     let u0 = p.stats.whiten(start);
     let mut u = u0.clone();
-    let mut memo = ClosestMemo::default();
-    let mut cur = p.eval(&u, bounds, &mut memo);
+    let mut cur = p.eval(&u, bounds, memo);
     let mut evaluations = 1;
     let mut best: Option<Vec<f64>> = p.feasible(&cur, r_ok).then(|| u.clone());
     let mut trust = opts.initial_trust;
@@ -501,9 +514,9 @@ pub fn most_natural_hit_in(
             let mut up = u.clone();
             for j in 0..jn {
                 up[j] = u[j] + h;
-                let gp = p.eval(&up, bounds, &mut memo).g;
+                let gp = p.eval(&up, bounds, memo).g;
                 up[j] = u[j] - h;
-                let gm = p.eval(&up, bounds, &mut memo).g;
+                let gm = p.eval(&up, bounds, memo).g;
                 up[j] = u[j];
                 evaluations += 2;
                 for (i, gr) in grads.iter_mut().enumerate() {
@@ -598,7 +611,7 @@ pub fn most_natural_hit_in(
         let mut alpha = 1.0;
         for _ in 0..=opts.backtracks {
             let ut: Vec<f64> = u.iter().zip(&d).map(|(x, y)| x + alpha * y).collect();
-            let e = p.eval(&ut, bounds, &mut memo);
+            let e = p.eval(&ut, bounds, memo);
             evaluations += 1;
             let ok = p.feasible(&e, r_ok);
             let better = if cur_ok {
@@ -740,12 +753,18 @@ pub struct LimitBounds {
     steps: usize,
     /// The arm's [`lever_bounds`], for the closest-sample scans.
     lever: Vec<f64>,
+    /// The arm's f32 kinematics, for the closest-sample scans' prefilter.
+    plan: crate::arm::FkPlan,
     /// The form's gains style by style, `[j][k * dofs + d]`: a style step's joint moves
     /// over a run of samples are then contiguous (vectorised) sums.
     gain_by_style: Vec<f64>,
     /// The form's shape and corner values, to tell its bounds from another form's.
     fingerprint: (usize, usize, [f64; 4]),
 }
+
+/// The joint range (radians) where the f32 prefilter of the closest-sample scans is
+/// used: the f32 sine's tested range ([`crate::arm::fk_lanes::sincos`]).
+const F32_FK_RANGE: f64 = 100.0;
 
 /// Samples per block of [`LimitBounds`].
 const LIMIT_BLOCK: usize = 16;
@@ -846,6 +865,7 @@ impl LimitBounds {
             blocks,
             steps: a.steps,
             lever: lever_bounds(arm),
+            plan: crate::arm::FkPlan::new(&arm.zchain_f32()),
             gain_by_style,
             fingerprint: Self::fingerprint_of(a),
         }
@@ -888,14 +908,32 @@ impl LimitBounds {
         }
     }
 
+    /// A bound of `|tip_f32(q) - tip(q)|`, the f32 lane FK ([`crate::arm::fk_lanes`]) of
+    /// `q` rounded to f32 against the f64 FK, for `|q_i| <= F32_FK_RANGE`: the rounding
+    /// of `q` (`2^-24 |q_i|`, moving the tip by at most `R_i` per radian) plus, per
+    /// joint, the f32 sine's and cosine's error (<= 2e-7, tested) and the rounding of
+    /// the frame products and the f32 transforms, each bounded by `2e-6` of the chain's
+    /// reach `R_0` (about 10 times what they can add up to: tested in
+    /// `f32_fk_error_bounds_the_lanes`).
+    fn f32_fk_error(&self, q: &[f64]) -> f64 {
+        let reach = self.lever.first().copied().unwrap_or(0.0);
+        let rounding: f64 = q
+            .iter()
+            .zip(&self.lever)
+            .map(|(v, r)| r * v.abs() * 1.2e-7)
+            .sum();
+        reach * (q.len() + 1) as f64 * 2e-6 + rounding + 1e-9
+    }
+
     /// The samples of block `b`.
     fn block(&self, b: usize) -> std::ops::RangeInclusive<usize> {
         b * LIMIT_BLOCK..=((b + 1) * LIMIT_BLOCK - 1).min(self.steps)
     }
 
     /// The sample of `window` nearest `c` (the first on ties) of the affine positions `a`
-    /// (the form these bounds were made from) at style `s`, `(k, |tip_k - c|^2, tip_k)`: exactly what FK at every sample of `window` gives, computing
-    /// postures only where they can matter.
+    /// (the form these bounds were made from) at style `s`, `(k, |tip_k - c|^2, tip_k)`:
+    /// exactly what FK at every sample of `window` gives, computing postures only where
+    /// they can matter.
     ///
     /// - **First call** (or a new ball or window): each block's sample `j = r0 +
     ///   ANCHOR_STRIDE` (one of its scan's anchors) is FK'd; the block's extremes bound
@@ -903,15 +941,21 @@ impl LimitBounds {
     ///   q_ji, q_ji - qmin_i)` for all its samples `k`, and a block whose bound exceeds
     ///   the best distance so far is skipped whole. The others (nearest bound first) are
     ///   scanned as [`scan_samples`] does.
-    /// - **Later calls** on the same ball and window (the steps of one search):
+    /// - **Later calls** on the same ball and window, or a window inside the memo's (the
+    ///   steps of one search, or a search seeded from a scan of a wider window):
     ///   `memo` holds a lower bound `l_k` of every sample's distance at the last style
     ///   `s'` (the exact distance where it was FK'd). The tip moves at most `sum_i R_i
     ///   |gain_ki . (s - s')|` between the two styles, so `l_k` minus that bounds the
-    ///   distance at `s`. The last nearest sample is FK'd first, then the others outward
-    ///   from it, each only when its bound is not above the best distance so far.
+    ///   distance at `s`. The last nearest sample is FK'd first; the samples whose bound
+    ///   does not rule them out against it go through the f32 lane FK
+    ///   ([`crate::arm::fk_lanes`], 16 postures at once), whose distance less
+    ///   [`LimitBounds::f32_fk_error`] bounds theirs from below; then, nearest bound first,
+    ///   f64 FK only where that bound is not above the best distance so far (typically 1
+    ///   to 3 samples a call). Postures beyond the f32 sine's range go straight to f64.
     ///
-    /// Both skip a sample only when it is provably farther, so the answer is the same,
-    /// bit for bit, whatever the memo holds. A memo serves one affine form.
+    /// All skip a sample only when it is provably farther, so the answer is the same,
+    /// bit for bit, whatever the memo holds. A memo serves one affine form, and the
+    /// bounds the arm they were made with.
     pub(crate) fn closest(
         &self,
         arm: &Arm,
@@ -927,18 +971,27 @@ impl LimitBounds {
             return (window.0, f64::INFINITY, [f64::NAN; 3]);
         }
         let same = memo.valid
-            && memo.window == (k0, k1)
+            && memo.window.0 <= k0
+            && k1 <= memo.window.1
             && memo
                 .centre
                 .iter()
                 .zip(&c)
                 .all(|(x, y)| x.to_bits() == y.to_bits())
             && memo.style.len() == s.len();
+        if same && memo.window != (k0, k1) {
+            // A sub-window of the memo's: its samples' bounds hold as they are.
+            let w0 = memo.window.0;
+            let (i0, i1) = (k0 - w0, k1 - w0 + 1);
+            memo.lb.truncate(i1);
+            memo.lb.drain(..i0);
+        }
         let best = if same {
             self.closest_near(arm, a, s, c, (k0, k1), memo)
         } else {
+            let n = k1 - k0 + 1;
             memo.lb.clear();
-            memo.lb.resize(k1 - k0 + 1, f64::NEG_INFINITY);
+            memo.lb.resize(n, f64::NEG_INFINITY);
             self.closest_full(arm, a, s, c, (k0, k1), memo)
         };
         memo.valid = true;
@@ -1035,7 +1088,7 @@ impl LimitBounds {
         let dn = a.dofs;
         // The joints' moves `gain_k (s - s')` over the window, style by style, then how
         // far each sample's tip can have moved (NaN when the step is not finite, and then
-        // the bound never skips).
+        // the bound never skips): the bounds at `s`.
         let rows = (self.steps + 1) * dn;
         let dq = &mut memo.step;
         dq.clear();
@@ -1055,25 +1108,61 @@ impl LimitBounds {
         let q = &mut memo.qs;
         q.clear();
         q.resize(dn, 0.0);
-        let mut visit = |k: usize, best: &mut (f64, usize, [f64; 3])| {
-            let lb = &mut memo.lb[k - k0];
-            if farther(*lb, best.0) {
-                return;
-            }
+        let lbs = &mut memo.lb;
+        let exact = |k: usize, best: &mut (f64, usize, [f64; 3]), q: &mut [f64]| {
             affine_q(a, k, s, q);
             let (d2, p) = tip_dist2(arm, q, c);
             take_sample(best, k, d2, p);
-            *lb = d2.sqrt();
+            d2.sqrt()
         };
+        // The last nearest sample, exactly; then the samples its distance cannot rule out.
         let kb = memo.nearest.clamp(k0, k1);
-        visit(kb, &mut best);
-        for off in 1..=(kb - k0).max(k1 - kb) {
-            if kb >= k0 + off {
-                visit(kb - off, &mut best);
+        lbs[kb - k0] = exact(kb, &mut best, q);
+        let cand = &mut memo.cand;
+        cand.clear();
+        // `farther(lb, best)`, its threshold computed once (a NaN bound never skips).
+        let far = skip_above(best.0);
+        let ruled_out = |lb: f64| lb > far;
+        cand.extend((k0..=k1).filter(|&k| k != kb && !ruled_out(lbs[k - k0])));
+        // Their tips in f32, LANES at a time: `|tip_f32 - c| - eps` bounds the distance
+        // from below (`f32_fk_error`); then FK in f64, nearest bound first, where that
+        // bound does not rule a sample out.
+        let approx = &mut memo.approx;
+        approx.clear();
+        let lanes = &mut memo.lanes;
+        lanes.clear();
+        lanes.resize(dn, [0.0f32; LANES]);
+        for chunk in cand.chunks(LANES) {
+            let mut eps = [f64::NEG_INFINITY; LANES];
+            for (l, &k) in chunk.iter().enumerate() {
+                affine_q(a, k, s, q);
+                if q.iter().all(|v| v.abs() <= F32_FK_RANGE) {
+                    eps[l] = self.f32_fk_error(q);
+                }
+                for (row, v) in lanes.iter_mut().zip(q.iter()) {
+                    row[l] = *v as f32;
+                }
             }
-            if kb + off <= k1 {
-                visit(kb + off, &mut best);
+            let (_, tip) = crate::arm::fk_lanes::fk_lanes_simd(&self.plan, lanes);
+            let t = tip.map(|w| w.to_array());
+            for (l, &k) in chunk.iter().enumerate() {
+                let lb = if eps[l].is_finite() {
+                    let d2: f64 = (0..3).map(|i| (t[i][l] as f64 - c[i]).powi(2)).sum();
+                    d2.sqrt() - eps[l]
+                } else {
+                    // outside the f32 sine's tested range (or not finite): FK in f64
+                    f64::NEG_INFINITY
+                };
+                approx.push((if lb.is_nan() { f64::NEG_INFINITY } else { lb }, k));
             }
+        }
+        approx.sort_by(|x, y| x.0.total_cmp(&y.0));
+        for &(lb, k) in approx.iter() {
+            lbs[k - k0] = if farther(lb, best.0) {
+                lb
+            } else {
+                exact(k, &mut best, q)
+            };
         }
         best
     }
@@ -1091,6 +1180,10 @@ pub(crate) struct ClosestMemo {
     nearest: usize,
     /// `[k - window.0]`: a lower bound of `|tip_k - c|` at `style`.
     lb: Vec<f64>,
+    /// Scratch: the samples a call must look at, their f32 lower bounds, their postures.
+    cand: Vec<usize>,
+    approx: Vec<(f64, usize)>,
+    lanes: Vec<[f32; LANES]>,
     /// Scratch: the joints' moves of a step, `[k - window.0][d]`.
     step: Vec<f64>,
     qs: Vec<f64>,
@@ -1135,7 +1228,12 @@ pub(crate) fn closest_sample(
 /// squared distance `best_d2`: a relative margin far above round-off keeps every skip
 /// exact, and a NaN bound never skips.
 fn farther(lb: f64, best_d2: f64) -> bool {
-    lb > best_d2.sqrt() * (1.0 + 1e-9) + 1e-12
+    lb > skip_above(best_d2)
+}
+
+/// The distance above which [`farther`] skips, for the best squared distance `best_d2`.
+fn skip_above(best_d2: f64) -> f64 {
+    best_d2.sqrt() * (1.0 + 1e-9) + 1e-12
 }
 
 /// `best` (ordered by `(d2, k)`) lowered to the nearest sample of `window`, if nearer.
@@ -1364,9 +1462,80 @@ mod tests {
     /// The block-pruned scan of the affine form returns exactly what FK at every sample
     /// gives (the same sample, the same bits), over random styles and windows, balls on
     /// the path and off it, and a non-finite style.
+    /// The built-in 4-DoF arm and the 7-DoF example arm.
+    fn test_arms() -> Vec<Arm> {
+        let urdf = include_str!("../../examples/arm7.urdf");
+        vec![
+            Arm::builtin(),
+            Arm::from_urdf_str(urdf, None, None).expect("examples/arm7.urdf"),
+        ]
+    }
+
+    /// `LimitBounds::f32_fk_error` bounds the f32 lane FK's distance from the f64 FK with
+    /// a margin of 4 (it is documented as about 10 times the error), over random
+    /// postures up to `F32_FK_RANGE`, on both example arms.
+    #[test]
+    fn f32_fk_error_bounds_the_lanes() {
+        let mut seed = 4242u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for arm in test_arms() {
+            let dn = arm.dof();
+            let a = AffineRollout {
+                dofs: dn,
+                styles: 1,
+                steps: 1,
+                dt: 0.01,
+                base: vec![0.0; 2 * dn],
+                gain: vec![0.0; 2 * dn],
+            };
+            let bounds = LimitBounds::new(&a, &arm);
+            let mut worst = 0.0f64;
+            for range in [1.0, 3.5, 20.0, F32_FK_RANGE] {
+                for _ in 0..64 {
+                    let qs: Vec<Vec<f64>> = (0..LANES)
+                        .map(|_| (0..dn).map(|_| (2.0 * rnd() - 1.0) * range).collect())
+                        .collect();
+                    let lanes: Vec<[f32; LANES]> = (0..dn)
+                        .map(|d| std::array::from_fn(|l| qs[l][d] as f32))
+                        .collect();
+                    let (_, tip) = crate::arm::fk_lanes::fk_lanes_simd(&bounds.plan, &lanes);
+                    let t = tip.map(|w| w.to_array());
+                    for (l, q) in qs.iter().enumerate() {
+                        let p = arm.fk(q).tip;
+                        let err = (0..3)
+                            .map(|i| (t[i][l] as f64 - p[i]).powi(2))
+                            .sum::<f64>()
+                            .sqrt();
+                        let eps = bounds.f32_fk_error(q);
+                        worst = worst.max(err / eps);
+                        assert!(
+                            err <= eps / 4.0,
+                            "{} DoF, range {range}: error {err:e} against the bound {eps:e}",
+                            dn
+                        );
+                    }
+                }
+            }
+            assert!(
+                worst > 0.0,
+                "the f32 FK equals the f64 FK exactly: suspicious"
+            );
+        }
+    }
+
     #[test]
     fn affine_closest_equals_the_full_scan() {
-        let arm = Arm::builtin();
+        for arm in test_arms() {
+            closest_equals_the_full_scan_on(&arm);
+        }
+    }
+
+    fn closest_equals_the_full_scan_on(arm: &Arm) {
         let (dn, jn, steps) = (arm.dof(), 3, 300);
         let mut seed = 987u64;
         let mut rnd = || {
@@ -1398,13 +1567,13 @@ mod tests {
             base,
             gain,
         };
-        let bounds = LimitBounds::new(&a, &arm);
+        let bounds = LimitBounds::new(&a, arm);
         let mut q = vec![0.0; dn];
         let full_scan = |s: &[f64], c: [f64; 3], k0: usize, k1: usize, q: &mut [f64]| {
             let mut full = (f64::INFINITY, k0, [f64::NAN; 3]);
             for k in k0..=k1.min(steps) {
                 affine_q(&a, k, s, q);
-                let (d2, p) = tip_dist2(&arm, q, c);
+                let (d2, p) = tip_dist2(arm, q, c);
                 take_sample(&mut full, k, d2, p);
             }
             full
@@ -1444,9 +1613,12 @@ mod tests {
             seq.push(seq.last().unwrap().clone());
             seq.push(vec![f64::INFINITY; jn]);
             seq.push(s.clone());
+            // postures beyond the f32 prefilter's range (FK in f64), and back
+            seq.push(s.iter().map(|v| v * 400.0 + 1.0).collect());
+            seq.push(s.clone());
             for (i, st) in seq.iter().enumerate() {
                 let full = full_scan(st, c, k0, k1, &mut q);
-                let got = bounds.closest(&arm, &a, st, c, (k0, k1), &mut memo);
+                let got = bounds.closest(arm, &a, st, c, (k0, k1), &mut memo);
                 assert_eq!(
                     (got.0, got.1.to_bits()),
                     (full.1, full.0.to_bits()),
@@ -1458,11 +1630,24 @@ mod tests {
                     "case {case} step {i}"
                 );
             }
+            // A window inside the memo's (a search seeded from a wider scan).
+            let inner = (
+                k0 + (k1.min(steps) - k0) / 4,
+                k1.min(steps) - (k1.min(steps) - k0) / 4,
+            );
+            let st: Vec<f64> = s.iter().map(|v| v + 0.01).collect();
+            let full = full_scan(&st, c, inner.0, inner.1, &mut q);
+            let got = bounds.closest(arm, &a, &st, c, inner, &mut memo);
+            assert_eq!(
+                (got.0, got.1.to_bits()),
+                (full.1, full.0.to_bits()),
+                "case {case}, inner window"
+            );
             let (k0b, k1b) = (k0 / 2, (k1 + 7).min(steps));
             let cb = [c[0] + 0.02, c[1], c[2] - 0.01];
             for (w, cc) in [((k0b, k1b), c), ((k0b, k1b), cb)] {
                 let full = full_scan(&s, cc, w.0, w.1, &mut q);
-                let got = bounds.closest(&arm, &a, &s, cc, w, &mut memo);
+                let got = bounds.closest(arm, &a, &s, cc, w, &mut memo);
                 assert_eq!(
                     (got.0, got.1.to_bits()),
                     (full.1, full.0.to_bits()),

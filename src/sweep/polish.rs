@@ -352,6 +352,34 @@ pub fn polish_ball_in(
     stats: &Naturalness,
     opts: &GaussNewtonOptions,
 ) -> Result<GaussNewtonReport> {
+    polish_ball_seeded(
+        aff,
+        arm,
+        bounds,
+        c,
+        window,
+        start,
+        stats,
+        opts,
+        &mut natural_hit::ClosestMemo::default(),
+    )
+}
+
+/// [`polish_ball_in`] whose closest-sample scans start from `memo` (a scan of this ball
+/// on `aff` at a style near `start`, on a window holding `window`: the same answer, bit
+/// for bit, with fewer postures computed); `memo` is left at the last evaluation.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn polish_ball_seeded(
+    aff: &rollout::AffineRollout,
+    arm: &Arm,
+    bounds: &natural_hit::LimitBounds,
+    c: [f64; 3],
+    window: (usize, usize),
+    start: &[f64],
+    stats: &Naturalness,
+    opts: &GaussNewtonOptions,
+    memo: &mut natural_hit::ClosestMemo,
+) -> Result<GaussNewtonReport> {
     bounds.check(aff)?;
     let (dn, jn) = (aff.dofs, aff.styles);
     let (k0, k1) = (window.0, window.1.min(aff.steps));
@@ -386,10 +414,9 @@ pub fn polish_ball_in(
     let mut js = vec![0.0; 3 * jn];
     // The lever-arm and per-block bounds that let the closest sample skip postures and FK
     // where a sample is provably farther (the same sample as FK everywhere).
-    let mut memo = natural_hit::ClosestMemo::default();
     let mut rep = gauss_newton(&u0, opts, |u, r, jac| {
         stats.unwhiten_into(u, &mut s);
-        let (k, d2, tip) = bounds.closest(arm, aff, &s, c, (k0, k1), &mut memo);
+        let (k, d2, tip) = bounds.closest(arm, aff, &s, c, (k0, k1), memo);
         // No sample nearer than infinity (a non-finite style): the origin, as before.
         let p = if d2 < f64::INFINITY { tip } else { [0.0; 3] };
         for d in 0..dn {

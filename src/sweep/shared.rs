@@ -54,7 +54,7 @@ use super::cem::Candidate;
 use super::lowdisc::Sobol;
 use super::natural_hit::{self, HitOptions, HitProblem};
 use super::objective::{W_LIMIT, W_NAT};
-use super::polish::polish_ball_in;
+use super::polish::polish_ball_seeded;
 use super::rank;
 use super::region::Region;
 use super::report::{SetupReport, StageReport, SweepResult, FORMAT_VERSION};
@@ -577,7 +577,9 @@ impl SharedCover {
             pool.push((m.style.clone(), STAGE_SHARED));
             if scored && m.cost.is_finite() {
                 // The closest approach (reported when nothing hits), and its most natural hit.
-                let rep = polish_ball_in(
+                // (the most natural hit's closest-sample scans seeded from Gauss-Newton's)
+                let mut memo = natural_hit::ClosestMemo::default();
+                let rep = polish_ball_seeded(
                     &self.positions,
                     arm,
                     &self.bounds,
@@ -586,11 +588,17 @@ impl SharedCover {
                     &m.style,
                     &self.stats,
                     &cfg.gauss_newton,
+                    &mut memo,
                 )?;
                 evaluations += rep.evaluations;
                 if rep.x.iter().all(|v| v.is_finite()) {
-                    let nat =
-                        natural_hit::most_natural_hit_in(&hp, &self.bounds, &rep.x, &hit_opts)?;
+                    let nat = natural_hit::most_natural_hit_seeded(
+                        &hp,
+                        &self.bounds,
+                        &rep.x,
+                        &hit_opts,
+                        &mut memo,
+                    )?;
                     evaluations += nat.evaluations;
                     pool.push((rep.x, "polish"));
                     if nat.feasible {
