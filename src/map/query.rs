@@ -10,7 +10,10 @@
 //!    ([`crate::sweep::polish::polish_ball`]), then the most natural hit
 //!    ([`crate::sweep::natural_hit::most_natural_hit`]: `min |u|` s.t. `miss <= 0.9 r`,
 //!    limits, velocity), exactly the sweep's polish, on the samples within
-//!    [`QueryOptions::polish_window`] of the start's closest sample.
+//!    [`QueryOptions::polish_window`] of the start's closest sample. The start's
+//!    closest-sample scan seeds the searches from it, and Gauss-Newton's last scan the
+//!    most natural hit after it (the same answers with fewer postures computed:
+//!    [`natural_hit::LimitBounds::closest`]).
 //! 3. **Confirm** on the f64 reference path ([`crate::measure::reference`]), start by start
 //!    (the interpolant first), each start's candidates in the order
 //!    of the polish's naturalness, feasible first, until one meets the target with a
