@@ -1,6 +1,6 @@
 //! The f32 copy of a z-form chain, and the structure of its fixed transforms.
 //!
-//! The lane FK ([`super::fk_lanes`]) and the shader read the chain in f32. Most URDF
+//! The lane FK ([`super::fk_lanes`](mod@super::fk_lanes)) and the shader read the chain in f32. Most URDF
 //! chains have axis-aligned joints, so their fixed rotations `F.R` are signed
 //! permutations and their offsets `F.p` lie on one axis or are zero. [`FkPlan`] finds
 //! this structure once per chain:

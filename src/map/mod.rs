@@ -1,4 +1,4 @@
-//! The style map: online hitting. A map is built offline ([`build`]) by sweeping a
+//! The style map: online hitting. A map is built offline ([`build`](mod@build)) by sweeping a
 //! low-discrepancy set of balls through a box and storing, per ball, its most natural
 //! hitting style (the full sweep's rule, [`crate::sweep`]) or "no hit"; a query
 //! ([`StyleMap::query`]) then answers a new ball in about a millisecond:
@@ -23,7 +23,7 @@
 //! same per-ball rule and kept only when it hits), so a ball just outside the box gets a
 //! near warm start.
 //!
-//! Modules: [`file`] (the versioned JSON format and its validation), [`build`] (sweeping
+//! Modules: [`file`](mod@file) (the versioned JSON format and its validation), [`build`](mod@build) (sweeping
 //! the balls, all cores; the one per-ball rule, [`build::BallSolver`]), [`grow`] (past
 //! the box), [`interp`] (kNN or RBF), [`query`], [`shard`] (`--shard K/N` parts and
 //! merging them).

@@ -13,7 +13,7 @@
 //!    [`QueryOptions::polish_window`] of the start's closest sample. The start's
 //!    closest-sample scan seeds the searches from it, and Gauss-Newton's last scan the
 //!    most natural hit after it (the same answers with fewer postures computed:
-//!    [`natural_hit::LimitBounds::closest`]).
+//!    `LimitBounds::closest` in [`crate::sweep::natural_hit`]).
 //! 3. **Confirm** on the f64 reference path ([`crate::measure::reference`]), start by start
 //!    (the interpolant first), each start's candidates in the order
 //!    of the polish's naturalness, feasible first, until one meets the target with a

@@ -5,7 +5,7 @@
 //! parts must agree on everything but their balls (model, arm, situation, build
 //! settings, interpolant) and be the `N` distinct parts of one build; the merged map
 //! holds every ball by increasing index and no `shard` key, the same file one process
-//! writes (a ball's answer depends only on its index, [`super::build`]).
+//! writes (a ball's answer depends only on its index, [`super::build`](mod@super::build)).
 //!
 //! Growth past the box ([`super::grow`], `build.grow`) depends on the hits of every part
 //! (the ring next to the box grows from the box's hit balls near its faces, whichever

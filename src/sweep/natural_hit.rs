@@ -735,7 +735,7 @@ fn cone_step(c: &[f64], pe: [f64; 3], gcols: &[[f64; 3]], rho: f64) -> Vec<f64> 
 /// Per-DoF extremes of the affine positions over all samples, for a bound of the limit
 /// margin: `min_k q_kd(s) >= min_k base_kd + sum_j s_j (s_j >= 0 ? min_k gain_kdj :
 /// max_k gain_kdj)`, and likewise from above. The same extremes over each block of
-/// [`LIMIT_BLOCK`] consecutive samples bound each block's postures more tightly, so that
+/// `LIMIT_BLOCK` (16) consecutive samples bound each block's postures more tightly, so that
 /// only the blocks near a limit are computed sample by sample; with the arm's lever
 /// bounds they also bound each block's tip distance (the closest-sample scan).
 ///
@@ -908,7 +908,7 @@ impl LimitBounds {
         }
     }
 
-    /// A bound of `|tip_f32(q) - tip(q)|`, the f32 lane FK ([`crate::arm::fk_lanes`]) of
+    /// A bound of `|tip_f32(q) - tip(q)|`, the f32 lane FK ([`crate::arm::fk_lanes`](mod@crate::arm::fk_lanes)) of
     /// `q` rounded to f32 against the f64 FK, for `|q_i| <= F32_FK_RANGE`: the rounding
     /// of `q` (`2^-24 |q_i|`, moving the tip by at most `R_i` per radian) plus, per
     /// joint, the f32 sine's and cosine's error (<= 2e-7, tested) and the rounding of
@@ -948,7 +948,7 @@ impl LimitBounds {
     ///   |gain_ki . (s - s')|` between the two styles, so `l_k` minus that bounds the
     ///   distance at `s`. The last nearest sample is FK'd first; the samples whose bound
     ///   does not rule them out against it go through the f32 lane FK
-    ///   ([`crate::arm::fk_lanes`], 16 postures at once), whose distance less
+    ///   ([`crate::arm::fk_lanes`](mod@crate::arm::fk_lanes), 16 postures at once), whose distance less
     ///   [`LimitBounds::f32_fk_error`] bounds theirs from below; then, nearest bound first,
     ///   f64 FK only where that bound is not above the best distance so far (typically 1
     ///   to 3 samples a call). Postures beyond the f32 sine's range go straight to f64.

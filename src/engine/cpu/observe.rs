@@ -5,7 +5,7 @@
 //! * divergence: `sum_d |y_d|` (in d order) non-finite -> [`FLAG_DIVERGED`];
 //! * limits: `margin = min(margin, min(y_d - lo_d, hi_d - y_d))` over the arm's joints;
 //! * ball (samples in the window): tip by the arm's f32 lane FK
-//!   ([`crate::arm::fk_lanes`]), `r = tip - c`, `d2 = r.x r.x + r.y r.y + r.z r.z`, keep
+//!   ([`crate::arm::fk_lanes`](mod@crate::arm::fk_lanes)), `r = tip - c`, `d2 = r.x r.x + r.y r.y + r.z r.z`, keep
 //!   the first minimum; measure `sqrt(d2_min)`;
 //! * obstacle: elbow and tip by the same FK; Liang-Barsky clip of the segment
 //!   elbow->tip to the footprint in xy (`p s <= q` for the four edges), heights above
