@@ -989,9 +989,8 @@ impl LimitBounds {
         let best = if same {
             self.closest_near(arm, a, s, c, (k0, k1), memo)
         } else {
-            let n = k1 - k0 + 1;
             memo.lb.clear();
-            memo.lb.resize(n, f64::NEG_INFINITY);
+            memo.lb.resize(k1 - k0 + 1, f64::NEG_INFINITY);
             self.closest_full(arm, a, s, c, (k0, k1), memo)
         };
         memo.valid = true;
@@ -1412,13 +1411,7 @@ mod tests {
         let arm = Arm::builtin();
         let dn = arm.dof();
         let lever = lever_bounds(&arm);
-        let mut seed = 12345u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = uniform(12345);
         for case in 0..200 {
             let steps = 300;
             let smooth = case % 2 == 0;
@@ -1459,9 +1452,16 @@ mod tests {
         }
     }
 
-    /// The block-pruned scan of the affine form returns exactly what FK at every sample
-    /// gives (the same sample, the same bits), over random styles and windows, balls on
-    /// the path and off it, and a non-finite style.
+    /// A uniform draw in `[0, 1)` from a 64-bit LCG seeded with `seed`.
+    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
     /// The built-in 4-DoF arm and the 7-DoF example arm.
     fn test_arms() -> Vec<Arm> {
         let urdf = include_str!("../../examples/arm7.urdf");
@@ -1476,13 +1476,7 @@ mod tests {
     /// postures up to `F32_FK_RANGE`, on both example arms.
     #[test]
     fn f32_fk_error_bounds_the_lanes() {
-        let mut seed = 4242u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = uniform(4242);
         for arm in test_arms() {
             let dn = arm.dof();
             let a = AffineRollout {
@@ -1528,6 +1522,9 @@ mod tests {
         }
     }
 
+    /// The block-pruned scan of the affine form returns exactly what FK at every sample
+    /// gives (the same sample, the same bits), over random styles and windows, balls on
+    /// the path and off it, and a non-finite style, on both example arms.
     #[test]
     fn affine_closest_equals_the_full_scan() {
         for arm in test_arms() {
@@ -1537,13 +1534,7 @@ mod tests {
 
     fn closest_equals_the_full_scan_on(arm: &Arm) {
         let (dn, jn, steps) = (arm.dof(), 3, 300);
-        let mut seed = 987u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = uniform(987);
         let (mut base, mut gain) = (
             vec![0.0; (steps + 1) * dn],
             vec![0.0; (steps + 1) * dn * jn],
@@ -1695,13 +1686,7 @@ mod tests {
     /// row, limit rows) with the trust box's `+-e_j` rows, as the SQP builds them.
     #[test]
     fn project_origin_unit_rows_match_the_full_update_bit_for_bit() {
-        let mut seed = 987654321u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = uniform(987654321);
         for case in 0..300 {
             let n = 1 + case % 5;
             let (mut rows, mut b) = (Vec::new(), Vec::new());
@@ -1768,13 +1753,8 @@ mod tests {
     /// and rank-1 (parallel columns) `G`.
     #[test]
     fn the_cone_step_is_the_cones_optimum() {
-        let mut seed = 24680u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut draw = uniform(24680);
+        let mut rnd = || draw() * 2.0 - 1.0;
         let (mut active, mut inside) = (0, 0);
         for case in 0..300 {
             let jn = 2 + case % 5;
