@@ -25,7 +25,7 @@
 use crate::arm::Arm;
 use crate::engine::RolloutSetup;
 use crate::model::Model;
-use crate::rollout::{self, RolloutSpec, StyleSchedule, Trajectory};
+use crate::rollout::{self, Trajectory};
 use crate::task::{Naturalness, Target};
 use crate::Result;
 
@@ -80,14 +80,7 @@ pub fn trajectory_with(
     style: &[f64],
     table: Option<&rollout::ReferenceBasis>,
 ) -> Result<Trajectory> {
-    let spec = RolloutSpec {
-        style: StyleSchedule::Constant(style.to_vec()),
-        y0: setup.y0.clone(),
-        goal: setup.goal.clone(),
-        tau: setup.tau,
-        dt: setup.dt,
-        duration: setup.steps as f64 * setup.dt,
-    };
+    let spec = setup.spec(style);
     rollout::rollout_with(model, &spec, table)
 }
 

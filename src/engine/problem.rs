@@ -33,20 +33,7 @@ pub use super::tables::{Tabulator, TauTables};
 /// finite-math shader compilers cannot fold it away). Results `>= 1e38` are reported as `+inf`.
 pub const BIG: f32 = 3.0e38;
 
-/// The rollout setup shared by a batch (f64, as given by the caller).
-#[derive(Debug, Clone, PartialEq)]
-pub struct RolloutSetup {
-    /// Initial position per DoF (`z(0) = 0`).
-    pub y0: Vec<f64>,
-    /// Default goal per DoF (a batch may override it per rollout).
-    pub goal: Vec<f64>,
-    /// Temporal scaling tau, s (> 0).
-    pub tau: f64,
-    /// Time step, s (> 0).
-    pub dt: f64,
-    /// Number of steps; samples are `t_k = k dt`, `k = 0..=steps`.
-    pub steps: usize,
-}
+pub use crate::rollout::RolloutSetup;
 
 /// The arm as the engines see it: the f32 z-form chain (`F_0 .. F_{n-1}, F_tip`, elbow
 /// joint) and the joint limits.

@@ -112,14 +112,7 @@ impl StyleMap {
         let stats = Naturalness::from_styles(&fitted.styles)?;
         let flat: Vec<f64> = fitted.styles.iter().flatten().copied().collect();
         let region = Region::from_styles(&flat, fitted.n_styles(), DEFAULT_GROWTH)?;
-        let affine = rollout::affine(
-            &fitted,
-            &setup.y0,
-            &setup.goal,
-            setup.tau,
-            setup.dt,
-            setup.steps,
-        )?;
+        let affine = rollout::AffineRollout::positions(&fitted, &setup)?;
         let bounds = natural_hit::LimitBounds::new(&affine, &arm);
         let interp = Interpolant::fit(file.interpolant, file.hits(), fitted.n_styles())?;
         let basis = rollout::ReferenceBasis::new(&fitted, setup.tau, setup.dt, setup.steps);

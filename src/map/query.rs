@@ -47,7 +47,7 @@ use crate::rollout;
 use crate::sweep::lowdisc::Sobol;
 use crate::sweep::natural_hit::{self, HitOptions, HitProblem};
 use crate::sweep::polish::{polish_ball_seeded, GaussNewtonOptions};
-use crate::sweep::report::{SetupReport, StageReport, StyleReport, SweepResult, FORMAT_VERSION};
+use crate::sweep::report::{Found, StageReport, StyleReport, SweepResult};
 use crate::sweep::shared::SharedCover;
 use crate::sweep::{self, objective, rank, Progress, SweepConfig};
 use crate::task::{Ball, Target};
@@ -334,17 +334,10 @@ impl StyleMap {
         let aff: Cow<'_, rollout::AffineRollout> = if setup == self.setup() {
             Cow::Borrowed(&self.affine)
         } else {
-            Cow::Owned(rollout::affine(
-                model,
-                &setup.y0,
-                &setup.goal,
-                setup.tau,
-                setup.dt,
-                setup.steps,
-            )?)
+            Cow::Owned(rollout::AffineRollout::positions(model, setup)?)
         };
         let vel = match ball.hit_velocity {
-            Some(_) => Some(natural_hit::affine_velocities(model, setup)?),
+            Some(_) => Some(rollout::AffineRollout::velocities(model, setup)?),
             None => None,
         };
         let forms: Forms<'_> = (aff, vel);
@@ -436,32 +429,25 @@ impl StyleMap {
                 (report(s, m, STAGE_MAP), motion)
             }
         };
-        let naturalness_demos = stats.demo_range(&model.styles);
-        Ok(SweepResult {
-            format_version: FORMAT_VERSION,
-            target: target.clone(),
-            met: best.measures.met && reason.is_none(),
-            reachable: reason.is_none(),
-            unreachable_reason: reason,
-            naturalness_outside_demos: naturalness_demos.outside(best.measures.naturalness),
-            naturalness_demos,
-            top: vec![best.clone()],
-            best,
-            best_motion,
-            rollouts: stages.iter().map(|s: &StageReport| s.rollouts).sum(),
-            stages,
-            seconds: t_all.elapsed().as_secs_f64(),
-            backend: self.backend(),
-            seed: self.file().build.seed,
-            samples: 0,
-            rounds: 0,
-            region: self.region.clone(),
-            setup: SetupReport::from(setup),
-            model: String::new(),
-            arm: String::new(),
-            situation: None,
-            inputs: None,
-        })
+        Ok(SweepResult::new(
+            Found {
+                target: target.clone(),
+                top: vec![best.clone()],
+                best,
+                best_motion,
+                stages,
+                unreachable_reason: reason,
+                seconds: t_all.elapsed().as_secs_f64(),
+                backend: self.backend(),
+                seed: self.file().build.seed,
+                samples: 0,
+                rounds: 0,
+                region: self.region.clone(),
+            },
+            stats,
+            &model.styles,
+            setup,
+        ))
     }
 
     /// [`StyleMap::query`], then, when it does not meet the target (or the target is an
@@ -538,12 +524,14 @@ impl StyleMap {
         vel: bool,
     ) -> Result<Arc<SharedCover>> {
         self.shared.get(setup, cfg, || {
-            let samples = if cfg.min_samples > 0 && cfg.min_samples < cfg.samples {
-                cfg.min_samples
-            } else {
-                cfg.samples
-            };
-            SharedCover::new(self.fitted_model(), self.arm(), setup, cfg, samples, vel)
+            SharedCover::new(
+                self.fitted_model(),
+                self.arm(),
+                setup,
+                cfg,
+                cfg.shared_samples(),
+                vel,
+            )
         })
     }
 

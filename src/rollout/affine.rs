@@ -1,5 +1,8 @@
 //! The affine form of a constant-style rollout, `y_k(s) = base_k + gain_k s`:
-//! [`AffineRollout`] and [`affine`] that builds it (f64); and its last sample alone,
+//! [`AffineRollout`] and [`affine`] that builds it (f64; [`AffineRollout::positions`] of a
+//! [`RolloutSetup`], and [`AffineRollout::velocities`], the joint velocities'
+//! form `qdot_k(s) = base_k + gain_k s` from `J + 1` reference rollouts, exact because
+//! the reference rollout is linear in `s`); and its last sample alone,
 //! [`FinalAffine`] ([`final_affine`]), built from the f32 phase table and step
 //! coefficients the engines integrate with.
 //!
@@ -19,7 +22,7 @@
 //! the finite range (it is flagged as diverged there; the affine form itself never
 //! overflows on finite styles of moderate size).
 
-use super::PhaseTable;
+use super::{PhaseTable, RolloutSetup};
 use crate::dmp::StepCoeffsF32;
 use crate::model::Model;
 use crate::{Error, Result};
@@ -178,6 +181,55 @@ pub struct AffineRollout {
 }
 
 impl AffineRollout {
+    /// The joint positions' affine form of `setup`: [`affine`] with its start, goal,
+    /// tau and time grid. The one place the searches build it.
+    pub fn positions(model: &Model, setup: &RolloutSetup) -> Result<AffineRollout> {
+        affine(
+            model,
+            &setup.y0,
+            &setup.goal,
+            setup.tau,
+            setup.dt,
+            setup.steps,
+        )
+    }
+
+    /// The joint velocities as an affine form `qdot_k(s) = base_k + gain_k s` (`[k][d]`
+    /// and `[k][d][j]`), from `J + 1` f64 reference rollouts of `setup` (the zero style
+    /// and each unit style).
+    pub fn velocities(model: &Model, setup: &RolloutSetup) -> Result<AffineRollout> {
+        let (dn, jn) = (model.dofs(), model.n_styles());
+        let zero = super::rollout(model, &setup.spec(&vec![0.0; jn]))?;
+        let n = zero.len();
+        let mut gain = vec![0.0; n * dn * jn];
+        let mut e = vec![0.0; jn];
+        for j in 0..jn {
+            e.iter_mut().for_each(|v| *v = 0.0);
+            e[j] = 1.0;
+            let t = super::rollout(model, &setup.spec(&e))?;
+            for i in 0..n * dn {
+                gain[i * jn + j] = t.velocities[i] - zero.velocities[i];
+            }
+        }
+        Ok(AffineRollout {
+            dofs: dn,
+            styles: jn,
+            steps: n - 1,
+            dt: setup.dt,
+            base: zero.velocities,
+            gain,
+        })
+    }
+
+    /// `q_k(s) = base_k + gain_k s` at sample `k`, into `q` (`D` values).
+    pub fn q_at(&self, k: usize, s: &[f64], q: &mut [f64]) {
+        let (dn, jn) = (self.dofs, self.styles);
+        for d in 0..dn {
+            let g = &self.gain[(k * dn + d) * jn..(k * dn + d + 1) * jn];
+            q[d] = self.base[k * dn + d] + g.iter().zip(s).map(|(x, y)| x * y).sum::<f64>();
+        }
+    }
+
     /// `base[k][d]`.
     pub fn base(&self, k: usize, d: usize) -> f64 {
         self.base[k * self.dofs + d]

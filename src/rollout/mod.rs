@@ -32,11 +32,13 @@
 
 mod affine;
 pub mod batch;
+mod setup;
 pub mod style_change;
 mod table;
 pub mod twin;
 
 pub use affine::{affine, final_affine, AffineRollout, FinalAffine};
+pub use setup::RolloutSetup;
 pub use style_change::{style_change, StyleChange};
 pub use table::PhaseTable;
 pub use twin::{rollout_f32, twin_positions};

@@ -94,6 +94,16 @@ impl Default for SweepConfig {
 }
 
 impl SweepConfig {
+    /// The shared search's table size when none is given (`--shared-samples`):
+    /// `min_samples` where it is set below `samples`, else `samples`.
+    pub fn shared_samples(&self) -> usize {
+        if self.min_samples > 0 && self.min_samples < self.samples {
+            self.min_samples
+        } else {
+            self.samples
+        }
+    }
+
     /// Checks every field.
     pub fn validate(&self) -> Result<()> {
         if self.samples == 0 || self.samples > MAX_SAMPLES {

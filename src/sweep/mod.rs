@@ -55,7 +55,9 @@ pub use config::{
 };
 pub use fitted::{permute_setup, Fitted};
 pub use reach::{reach_bound, unreachable_reason};
-pub use report::{Inputs, SetupReport, StageReport, StyleReport, SweepResult, FORMAT_VERSION};
+pub use report::{
+    Found, Inputs, SetupReport, StageReport, StyleReport, SweepResult, FORMAT_VERSION,
+};
 pub use scorer::Progress;
 pub use situation::{Situation, SituationSpec};
 
@@ -143,30 +145,23 @@ pub fn sweep(
 
     let stages = vec![covered, refined.report, polished.report];
     let best = polished.top[0].clone();
-    let naturalness_demos = run.stats.demo_range(&model.styles);
-    Ok(SweepResult {
-        naturalness_outside_demos: naturalness_demos.outside(best.measures.naturalness),
-        naturalness_demos,
-        format_version: FORMAT_VERSION,
-        target: target.clone(),
-        met: best.measures.met,
-        reachable,
-        unreachable_reason: reason,
-        best,
-        best_motion: polished.best_motion,
-        top: polished.top,
-        rollouts: stages.iter().map(|s| s.rollouts).sum(),
-        stages,
-        seconds: t_all.elapsed().as_secs_f64(),
-        backend: run.engine.info(),
-        seed: cfg.seed,
-        samples: cfg.samples,
-        rounds: cfg.rounds,
-        region,
-        setup: SetupReport::from(setup),
-        model: String::new(),
-        arm: String::new(),
-        situation: None,
-        inputs: None,
-    })
+    Ok(SweepResult::new(
+        Found {
+            target: target.clone(),
+            best,
+            best_motion: polished.best_motion,
+            top: polished.top,
+            stages,
+            unreachable_reason: reason,
+            seconds: t_all.elapsed().as_secs_f64(),
+            backend: run.engine.info(),
+            seed: cfg.seed,
+            samples: cfg.samples,
+            rounds: cfg.rounds,
+            region,
+        },
+        &run.stats,
+        &model.styles,
+        setup,
+    ))
 }

@@ -74,9 +74,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::arm::{Arm, LANES};
-use crate::engine::RolloutSetup;
 use crate::measure;
-use crate::model::Model;
 use crate::rollout::AffineRollout;
 use crate::task::{Ball, HitVelocity, Naturalness};
 use crate::{Error, Result};
@@ -155,41 +153,6 @@ pub struct HitReport {
     pub evaluations: usize,
 }
 
-/// The joint velocities as an affine form `qdot_k(s) = base_k + gain_k s` (`[k][d]` and
-/// `[k][d][j]`), from `J + 1` f64 reference rollouts.
-pub fn affine_velocities(model: &Model, setup: &RolloutSetup) -> Result<AffineRollout> {
-    let (dn, jn) = (model.dofs(), model.n_styles());
-    let zero = measure::trajectory(model, setup, &vec![0.0; jn])?;
-    let n = zero.len();
-    let mut gain = vec![0.0; n * dn * jn];
-    let mut e = vec![0.0; jn];
-    for j in 0..jn {
-        e.iter_mut().for_each(|v| *v = 0.0);
-        e[j] = 1.0;
-        let t = measure::trajectory(model, setup, &e)?;
-        for i in 0..n * dn {
-            gain[i * jn + j] = t.velocities[i] - zero.velocities[i];
-        }
-    }
-    Ok(AffineRollout {
-        dofs: dn,
-        styles: jn,
-        steps: n - 1,
-        dt: setup.dt,
-        base: zero.velocities,
-        gain,
-    })
-}
-
-/// `q_k(s) = base_k + gain_k s` of the affine form `a` at sample `k`, into `q` (`D` values).
-pub(crate) fn affine_q(a: &AffineRollout, k: usize, s: &[f64], q: &mut [f64]) {
-    let (dn, jn) = (a.dofs, a.styles);
-    for d in 0..dn {
-        let g = &a.gain[(k * dn + d) * jn..(k * dn + d + 1) * jn];
-        q[d] = a.base[k * dn + d] + g.iter().zip(s).map(|(x, y)| x * y).sum::<f64>();
-    }
-}
-
 /// The problem of one ball: the affine positions (and velocities), the arm, the ball,
 /// the sample window `[k0, k1]` and the style statistics.
 pub struct HitProblem<'a> {
@@ -221,7 +184,7 @@ struct Eval {
 
 impl HitProblem<'_> {
     fn q_at(&self, a: &AffineRollout, k: usize, s: &[f64], q: &mut [f64]) {
-        affine_q(a, k, s, q);
+        a.q_at(k, s, q);
     }
 
     fn constraint(&self) -> Option<HitVelocity> {
@@ -1031,7 +994,7 @@ impl LimitBounds {
             let (r0, r1) = span(b);
             // one of the block scan's own anchors (`r0 + ANCHOR_STRIDE`, or its last)
             let j = (r0 + ANCHOR_STRIDE).min(r1);
-            affine_q(a, j, s, qs);
+            a.q_at(j, s, qs);
             let (d2, p) = tip_dist2(arm, qs, c);
             take_sample(&mut best, j, d2, p);
             let ext = &self.blocks[b];
@@ -1056,7 +1019,7 @@ impl LimitBounds {
             }
             qs.resize((r1 - r0 + 1) * dn, 0.0);
             for k in r0..=r1 {
-                affine_q(a, k, s, &mut qs[(k - r0) * dn..(k - r0 + 1) * dn]);
+                a.q_at(k, s, &mut qs[(k - r0) * dn..(k - r0 + 1) * dn]);
             }
             scan_samples(
                 arm,
@@ -1109,7 +1072,7 @@ impl LimitBounds {
         q.resize(dn, 0.0);
         let lbs = &mut memo.lb;
         let exact = |k: usize, best: &mut (f64, usize, [f64; 3]), q: &mut [f64]| {
-            affine_q(a, k, s, q);
+            a.q_at(k, s, q);
             let (d2, p) = tip_dist2(arm, q, c);
             take_sample(best, k, d2, p);
             d2.sqrt()
@@ -1134,7 +1097,7 @@ impl LimitBounds {
         for chunk in cand.chunks(LANES) {
             let mut eps = [f64::NEG_INFINITY; LANES];
             for (l, &k) in chunk.iter().enumerate() {
-                affine_q(a, k, s, q);
+                a.q_at(k, s, q);
                 if q.iter().all(|v| v.abs() <= F32_FK_RANGE) {
                     eps[l] = self.f32_fk_error(q);
                 }
@@ -1563,7 +1526,7 @@ mod tests {
         let full_scan = |s: &[f64], c: [f64; 3], k0: usize, k1: usize, q: &mut [f64]| {
             let mut full = (f64::INFINITY, k0, [f64::NAN; 3]);
             for k in k0..=k1.min(steps) {
-                affine_q(&a, k, s, q);
+                a.q_at(k, s, q);
                 let (d2, p) = tip_dist2(arm, q, c);
                 take_sample(&mut full, k, d2, p);
             }
@@ -1582,7 +1545,7 @@ mod tests {
             };
             // a ball near the path at a random sample, or anywhere
             let km = k0 + (rnd() * (k1.min(steps) - k0) as f64) as usize;
-            affine_q(&a, km.min(steps), &s, &mut q);
+            a.q_at(km.min(steps), &s, &mut q);
             let p = arm.fk(&q).tip;
             let off = if case % 2 == 0 { 0.01 } else { 0.5 };
             let c = [

@@ -224,17 +224,10 @@ pub fn polish(
     let mut rollouts = 0;
     match target {
         Target::Ball(b) => {
-            let aff = rollout::affine(
-                model,
-                &setup.y0,
-                &setup.goal,
-                setup.tau,
-                setup.dt,
-                setup.steps,
-            )?;
+            let aff = rollout::AffineRollout::positions(model, setup)?;
             let (k0, k1) = run.problem.k_window();
             let vel = match b.hit_velocity {
-                Some(_) => Some(natural_hit::affine_velocities(model, setup)?),
+                Some(_) => Some(rollout::AffineRollout::velocities(model, setup)?),
                 None => None,
             };
             let hit_opts = HitOptions::default();

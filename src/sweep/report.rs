@@ -8,7 +8,7 @@ use super::region::Region;
 use super::situation::Situation;
 use crate::engine::{BackendInfo, RolloutSetup};
 use crate::measure::{Measures, Motion};
-use crate::task::{DemoRange, Target};
+use crate::task::{DemoRange, Naturalness, Target};
 
 /// Result file format version.
 pub const FORMAT_VERSION: u32 = 1;
@@ -140,4 +140,92 @@ pub struct SweepResult {
     /// when `None`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub inputs: Option<Inputs>,
+}
+
+/// What one search found: the parts of a [`SweepResult`] that differ between searches
+/// (the full sweep, the shared search, the map's query). [`SweepResult::new`] derives the
+/// rest the same way for all of them.
+#[derive(Debug, Clone)]
+pub struct Found {
+    /// The target searched for.
+    pub target: Target,
+    /// The best style (also `top[0]` where the search reports a top list).
+    pub best: StyleReport,
+    /// The best style's f64 reference motion (`None` when its rollout failed).
+    pub best_motion: Option<Motion>,
+    /// Up to K distinct styles, best first.
+    pub top: Vec<StyleReport>,
+    /// The stages, in order; the result's `rollouts` is their sum.
+    pub stages: Vec<StageReport>,
+    /// Why the target is out of reach ([`super::unreachable_reason`]; `None`: reachable).
+    pub unreachable_reason: Option<String>,
+    /// Wall time of the whole search, s.
+    pub seconds: f64,
+    /// The engine (or the CPU form) that scored the styles.
+    pub backend: BackendInfo,
+    /// Seed.
+    pub seed: u64,
+    /// Cover samples requested.
+    pub samples: usize,
+    /// Refine rounds requested.
+    pub rounds: usize,
+    /// The search region.
+    pub region: Region,
+}
+
+impl SweepResult {
+    /// The one constructor of a search's result. Derived here, for every search alike:
+    /// `met` is the best style's verdict **and** reachability (a target the reach bound
+    /// rules out is never met), `reachable`, the demonstrations' naturalness range of
+    /// `stats` over `demo_styles` and whether the best lies above it, `rollouts` (the
+    /// stages' sum) and the format version. The caller's fields (`model`, `arm`,
+    /// `situation`, `inputs`) start empty.
+    pub fn new(
+        found: Found,
+        stats: &Naturalness,
+        demo_styles: &[Vec<f64>],
+        setup: &RolloutSetup,
+    ) -> SweepResult {
+        let Found {
+            target,
+            best,
+            best_motion,
+            top,
+            stages,
+            unreachable_reason,
+            seconds,
+            backend,
+            seed,
+            samples,
+            rounds,
+            region,
+        } = found;
+        let naturalness_demos = stats.demo_range(demo_styles);
+        let reachable = unreachable_reason.is_none();
+        SweepResult {
+            format_version: FORMAT_VERSION,
+            target,
+            met: best.measures.met && reachable,
+            reachable,
+            unreachable_reason,
+            naturalness_outside_demos: naturalness_demos.outside(best.measures.naturalness),
+            naturalness_demos,
+            best,
+            best_motion,
+            top,
+            rollouts: stages.iter().map(|s| s.rollouts).sum(),
+            stages,
+            seconds,
+            backend,
+            seed,
+            samples,
+            rounds,
+            region,
+            setup: SetupReport::from(setup),
+            model: String::new(),
+            arm: String::new(),
+            situation: None,
+            inputs: None,
+        }
+    }
 }

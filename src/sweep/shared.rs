@@ -57,7 +57,7 @@ use super::objective::{W_LIMIT, W_NAT};
 use super::polish::polish_ball_seeded;
 use super::rank;
 use super::region::Region;
-use super::report::{SetupReport, StageReport, SweepResult, FORMAT_VERSION};
+use super::report::{Found, StageReport, SweepResult};
 use super::{unreachable_reason, SweepConfig};
 use crate::arm::Arm;
 use crate::engine::{BackendInfo, RolloutSetup};
@@ -208,16 +208,9 @@ impl SharedCover {
         let demo_styles: Vec<f64> = model.styles.iter().flatten().copied().collect();
         let region = Region::from_styles(&demo_styles, j, cfg.growth)?;
         let stats = Naturalness::from_styles(&model.styles)?;
-        let positions = rollout::affine(
-            model,
-            &setup.y0,
-            &setup.goal,
-            setup.tau,
-            setup.dt,
-            setup.steps,
-        )?;
+        let positions = rollout::AffineRollout::positions(model, setup)?;
         let velocities = if with_velocity {
-            Some(natural_hit::affine_velocities(model, setup)?)
+            Some(rollout::AffineRollout::velocities(model, setup)?)
         } else {
             None
         };
@@ -556,7 +549,7 @@ impl SharedCover {
         let velocities = match (&self.velocities, ball.hit_velocity) {
             (Some(v), _) => Some(v),
             (None, Some(_)) => {
-                vel_owned = natural_hit::affine_velocities(model, setup)?;
+                vel_owned = rollout::AffineRollout::velocities(model, setup)?;
                 Some(&vel_owned)
             }
             (None, None) => None,
@@ -638,41 +631,40 @@ impl SharedCover {
             seconds: t.elapsed().as_secs_f64(),
             best_cost: rank::rank_key(target, &best.measures).1,
         };
-        let naturalness_demos = self.stats.demo_range(&model.styles);
-        Ok(SweepResult {
-            naturalness_outside_demos: naturalness_demos.outside(best.measures.naturalness),
-            naturalness_demos,
-            format_version: FORMAT_VERSION,
-            target: target.clone(),
-            met: best.measures.met,
-            reachable: reason.is_none(),
-            unreachable_reason: reason,
-            best,
-            best_motion,
-            top,
-            rollouts: cover.rollouts + polish.rollouts,
-            stages: vec![cover, polish],
-            seconds: t_all.elapsed().as_secs_f64(),
-            backend: BackendInfo {
-                backend: "cpu".into(),
-                adapter: format!(
-                    "shared cover table ({} styles x {} samples, f64 affine form; built once in {:.3} s)",
-                    self.len(),
-                    self.samples,
-                    self.seconds
-                ),
-                device_type: "Cpu".into(),
+        let backend = BackendInfo {
+            backend: "cpu".into(),
+            adapter: format!(
+                "shared cover table ({} styles x {} samples, f64 affine form; built once in {:.3} s)",
+                self.len(),
+                self.samples,
+                self.seconds
+            ),
+            device_type: "Cpu".into(),
+        };
+        Ok(SweepResult::new(
+            Found {
+                target: target.clone(),
+                best,
+                best_motion,
+                top,
+                stages: vec![cover, polish],
+                unreachable_reason: reason,
+                seconds: t_all.elapsed().as_secs_f64(),
+                backend,
+                seed: cfg.seed,
+                samples: self.len()
+                    - if cfg.warm_start {
+                        model.styles.len()
+                    } else {
+                        0
+                    },
+                rounds: 0,
+                region: self.region.clone(),
             },
-            seed: cfg.seed,
-            samples: self.len() - if cfg.warm_start { model.styles.len() } else { 0 },
-            rounds: 0,
-            region: self.region.clone(),
-            setup: SetupReport::from(setup),
-            model: String::new(),
-            arm: String::new(),
-            situation: None,
-            inputs: None,
-        })
+            &self.stats,
+            &model.styles,
+            setup,
+        ))
     }
 }
 

@@ -553,13 +553,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
             Search::Sweep => false,
             Search::Auto => n_balls >= 2 && args.backend != BackendChoice::Gpu,
         };
-    let shared_samples =
-        args.shared_samples
-            .unwrap_or(if cfg.min_samples > 0 && cfg.min_samples < cfg.samples {
-                cfg.min_samples
-            } else {
-                cfg.samples
-            });
+    let shared_samples = args.shared_samples.unwrap_or(cfg.shared_samples());
     if shared && (shared_samples == 0 || shared_samples > sweep::config::MAX_SAMPLES) {
         return Err(Error::invalid(
             "--shared-samples",
