@@ -149,28 +149,28 @@ pub struct SweepResult {
 pub struct Found {
     /// The target searched for.
     pub target: Target,
-    /// The best style (also `top[0]` where the search reports a top list).
-    pub best: StyleReport,
-    /// The best style's f64 reference motion (`None` when its rollout failed).
-    pub best_motion: Option<Motion>,
-    /// Up to K distinct styles, best first.
-    pub top: Vec<StyleReport>,
-    /// The stages, in order; the result's `rollouts` is their sum.
-    pub stages: Vec<StageReport>,
     /// Why the target is out of reach ([`super::unreachable_reason`]; `None`: reachable).
     pub unreachable_reason: Option<String>,
-    /// Wall time of the whole search, s.
-    pub seconds: f64,
-    /// The engine (or the CPU form) that scored the styles.
-    pub backend: BackendInfo,
-    /// Seed.
-    pub seed: u64,
-    /// Cover samples requested.
-    pub samples: usize,
-    /// Refine rounds requested.
-    pub rounds: usize,
     /// The search region.
     pub region: Region,
+    /// The stages, in order; the result's `rollouts` is their sum.
+    pub stages: Vec<StageReport>,
+    /// The best style (also `top[0]` where the search reports a top list).
+    pub best: StyleReport,
+    /// Up to K distinct styles, best first.
+    pub top: Vec<StyleReport>,
+    /// The best style's f64 reference motion (`None` when its rollout failed).
+    pub best_motion: Option<Motion>,
+    /// The engine (or the CPU form) that scored the styles.
+    pub backend: BackendInfo,
+    /// Seed, cover samples and refine rounds requested.
+    pub seed: u64,
+    /// See `seed`.
+    pub samples: usize,
+    /// See `seed`.
+    pub rounds: usize,
+    /// Wall time of the whole search, s.
+    pub seconds: f64,
 }
 
 impl SweepResult {
@@ -188,17 +188,17 @@ impl SweepResult {
     ) -> SweepResult {
         let Found {
             target,
-            best,
-            best_motion,
-            top,
-            stages,
             unreachable_reason,
-            seconds,
+            region,
+            stages,
+            best,
+            top,
+            best_motion,
             backend,
             seed,
             samples,
             rounds,
-            region,
+            seconds,
         } = found;
         let naturalness_demos = stats.demo_range(demo_styles);
         let reachable = unreachable_reason.is_none();
