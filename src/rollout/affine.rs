@@ -224,9 +224,9 @@ impl AffineRollout {
     /// `q_k(s) = base_k + gain_k s` at sample `k`, into `q` (`D` values).
     pub fn q_at(&self, k: usize, s: &[f64], q: &mut [f64]) {
         let (dn, jn) = (self.dofs, self.styles);
-        for d in 0..dn {
+        for (d, qd) in q.iter_mut().enumerate().take(dn) {
             let g = &self.gain[(k * dn + d) * jn..(k * dn + d + 1) * jn];
-            q[d] = self.base[k * dn + d] + g.iter().zip(s).map(|(x, y)| x * y).sum::<f64>();
+            *qd = self.base[k * dn + d] + g.iter().zip(s).map(|(x, y)| x * y).sum::<f64>();
         }
     }
 
