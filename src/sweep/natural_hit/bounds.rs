@@ -18,8 +18,8 @@ use crate::{Error, Result};
 ///
 /// They depend on the affine form and the arm only: build them once per form
 /// ([`LimitBounds::new`]) and pass them to every search on it
-/// ([`super::most_natural_hit_in`], [`crate::sweep::polish::polish_ball_in`]). A search given the bounds
-/// of another form refuses them ([`LimitBounds::check`]).
+/// ([`super::most_natural_hit_in`], [`crate::sweep::polish::polish_ball_in`]). A search
+/// given the bounds of another form refuses them ([`LimitBounds::check`]).
 #[derive(Debug, Clone)]
 pub struct LimitBounds {
     /// Over all samples.

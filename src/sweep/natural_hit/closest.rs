@@ -6,6 +6,9 @@
 //! distance less its error bound, exceeds the best distance so far. [`ClosestMemo`]
 //! carries the bounds from one evaluation of a search to the next.
 
+// Index loops over small fixed dimensions (DoFs) read like the equations they implement.
+#![allow(clippy::needless_range_loop)]
+
 use super::bounds::{LimitBounds, F32_FK_RANGE, LIMIT_BLOCK};
 use crate::arm::{Arm, LANES};
 use crate::rollout::AffineRollout;

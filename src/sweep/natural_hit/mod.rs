@@ -68,23 +68,21 @@
 //! It stops after [`HitOptions::iterations`], when `Delta` falls below
 //! [`HitOptions::min_trust`], or when the step is negligible; it returns the most natural
 //! feasible point it visited, or the start when none was (never a worse style).
-
 //!
 //! **Where the parts are.** `problem.rs`: the problem of one ball and its exact (affine,
-//! f64) evaluation. `sqp.rs`: the search above, step by step. `qp.rs`: its two QP
-//! kernels, the cone step and Hildreth's projection. `bounds.rs`: the affine form's
-//! per-block extremes and the arm's lever bounds ([`LimitBounds`]), which bound the limit
-//! margin and the tip's moves. `closest.rs`: the closest sample of the ball's window,
-//! pruned by those bounds and remembered from one evaluation to the next
-//! ([`ClosestMemo`]). `polish`, `shared` and `map` use the bounds and the closest sample
+//! f64) evaluation. `sqp.rs`: the search above, step by step (the iteration, the QP
+//! step, the trust region, the backtracking and the acceptance). `linearise.rs`: the
+//! miss cone and the limit and velocity rows at the current point (step 2). `qp.rs`: the
+//! two QP kernels, the cone step and Hildreth's projection (step 3). `bounds.rs`: the
+//! affine form's per-block extremes and the arm's lever bounds ([`LimitBounds`]), which
+//! bound the limit margin and the tip's moves. `closest.rs`: the closest sample of the
+//! ball's window, pruned by those bounds and remembered from one evaluation to the next
+//! (`ClosestMemo`). `polish`, `shared` and `map` use the bounds and the closest sample
 //! too.
-
-// Index loops over small fixed dimensions (DoFs, style components) read like the
-// equations they implement.
-#![allow(clippy::needless_range_loop)]
 
 mod bounds;
 mod closest;
+mod linearise;
 mod problem;
 mod qp;
 mod sqp;

@@ -1,13 +1,17 @@
-//! The SQP of the most natural hit (the method in [`super`]'s docs): from a start
-//! style, linearise the miss (as a cone), the limits and the velocity constraint at the
-//! current whitened style `u`, take the QP's step `min |u + d|^2` over them (while
-//! restoring, `min |d|^2`) within the trust region, and backtrack on the exact
-//! evaluation.
+//! The SQP of the most natural hit (the method in the docs of [`super`]): from a start
+//! style, every iteration linearises the miss (as a cone), the limits and the velocity
+//! constraint at the current whitened style `u` (`linearise.rs`), takes the QP's step
+//! `min |u + d|^2` over them (while restoring, `min |d|^2`) capped by the trust region
+//! `|d|_inf <= Delta`, backtracks `d, d/2, d/4, ...` on the exact evaluation, and updates
+//! `Delta` and the most natural feasible point so far.
+
+use nalgebra::DMatrix;
 
 use super::bounds::LimitBounds;
 use super::closest::ClosestMemo;
-use super::problem::HitProblem;
-use super::qp::{cone_step, dot3, project_origin};
+use super::linearise::Linearised;
+use super::problem::{Eval, HitProblem};
+use super::qp::{cone_step, project_origin};
 use super::{HitOptions, HitReport, SAFETY_FRACTION};
 use crate::{Error, Result};
 
@@ -38,9 +42,59 @@ pub(crate) fn most_natural_hit_seeded(
     opts: &HitOptions,
     memo: &mut ClosestMemo,
 ) -> Result<HitReport> {
+    let window = checked_window(p, bounds, start)?;
+    let p = &HitProblem { window, ..*p };
+    let r = p.ball.radius;
+    let (r_ok, r_aim) = (
+        r * (1.0 - SAFETY_FRACTION),
+        r * opts.aim.min(1.0 - SAFETY_FRACTION),
+    );
+    let r_final = r * opts.final_aim.min(1.0 - SAFETY_FRACTION);
+    let sqp = Sqp {
+        p,
+        bounds,
+        opts,
+        lm: p.stats.cholesky_l(),
+        r_ok,
+        r_final,
+    };
+    let u0 = p.stats.whiten(start);
+    let cur = p.eval(&u0, bounds, memo);
+    let mut state = State {
+        best: p.feasible(&cur, r_ok).then(|| u0.clone()),
+        u: u0.clone(),
+        cur,
+        trust: opts.initial_trust,
+        r_aim,
+        evaluations: 1,
+    };
+    sqp.run(&mut state, memo);
+    let feasible = state.best.is_some();
+    let ub = state.best.unwrap_or(u0);
+    let style = if feasible {
+        p.stats.unwhiten(&ub)
+    } else {
+        start.to_vec()
+    };
+    Ok(HitReport {
+        naturalness: p.stats.distance(&style),
+        style,
+        feasible,
+        evaluations: state.evaluations,
+    })
+}
+
+/// The ball's window clipped to the form's samples, after checking that `bounds` are the
+/// form's, that the start and the statistics have the form's style dimension, that the
+/// window holds a sample and that a velocity constraint comes with the affine velocities.
+fn checked_window(
+    p: &HitProblem<'_>,
+    bounds: &LimitBounds,
+    start: &[f64],
+) -> Result<(usize, usize)> {
     bounds.check(p.positions)?;
     let a = p.positions;
-    let (dn, jn) = (a.dofs, a.styles);
+    let jn = a.styles;
     if start.len() != jn || p.stats.dim() != jn {
         return Err(Error::Dimension {
             what: "most-natural-hit start style".into(),
@@ -57,316 +111,212 @@ pub(crate) fn most_natural_hit_seeded(
             "a velocity constraint needs the affine velocities",
         ));
     }
-    let window = (p.window.0, p.window.1.min(a.steps));
-    let p = &HitProblem { window, ..*p };
-    let r = p.ball.radius;
-    let (r_ok, mut r_aim) = (
-        r * (1.0 - SAFETY_FRACTION),
-        r * opts.aim.min(1.0 - SAFETY_FRACTION),
-    );
-    let r_final = r * opts.final_aim.min(1.0 - SAFETY_FRACTION);
-    // Columns of L: ds/du.
-    let lm = p.stats.cholesky_l();
-    let norm = |u: &[f64]| u.iter().map(|v| v * v).sum::<f64>().sqrt();
+    Ok((p.window.0, p.window.1.min(a.steps)))
+}
 
-    let u0 = p.stats.whiten(start);
-    let mut u = u0.clone();
-    let mut cur = p.eval(&u, bounds, memo);
-    let mut evaluations = 1;
-    let mut best: Option<Vec<f64>> = p.feasible(&cur, r_ok).then(|| u.clone());
-    let mut trust = opts.initial_trust;
-    let mut q = vec![0.0; dn];
-    for it in 0..opts.iterations {
-        if trust < opts.min_trust || (best.is_none() && it >= opts.restoration) {
-            break;
-        }
-        let cur_ok = p.feasible(&cur, r_ok);
-        let s = p.stats.unwhiten(&u);
-        // Rows a . d <= b.
-        let mut rows: Vec<Vec<f64>> = Vec::new();
-        let mut rhs: Vec<f64> = Vec::new();
-        // d q_kd / d u = gain_kd L.
-        let dq_du = |k: usize, d: usize| -> Vec<f64> {
-            let g = &a.gain[(k * dn + d) * jn..(k * dn + d + 1) * jn];
-            (0..jn)
-                .map(|c| (c..jn).map(|m| g[m] * lm[(m, c)]).sum())
-                .collect()
-        };
-        // The miss, linearised at k*: `e + G d` with `e = tip - c` and `G = J_pos
-        // (d q_k* / d u)`. As a cone `|P (e + G d)| <= r_aim` (see the module docs); with
-        // `cuts == 0`, as the one tangent row of `|e + G d|` at `d = 0`.
-        let mut cone: Option<([f64; 3], Vec<[f64; 3]>)> = None;
-        if cur.miss > 1e-12 && cur.miss.is_finite() {
-            p.q_at(a, cur.k, &s, &mut q);
-            let jp = p.arm.position_jacobian(&q);
-            let c = p.ball.position;
-            let mut e = [0.0; 3];
-            for i in 0..3 {
-                e[i] = cur.tip[i] - c[i];
+/// `|u|`: the naturalness of the whitened style `u`.
+fn norm(u: &[f64]) -> f64 {
+    u.iter().map(|v| v * v).sum::<f64>().sqrt()
+}
+
+/// What one search holds fixed: the problem (its window clipped to the form), the bounds
+/// of its form, the options, `L` (its columns are `ds/du`), the accepted miss
+/// `r_ok = (1 - SAFETY_FRACTION) r` and the final aim `r_final`.
+pub(super) struct Sqp<'s, 'p> {
+    /// The problem, its window clipped.
+    pub(super) p: &'s HitProblem<'p>,
+    /// The bounds of `p.positions`.
+    pub(super) bounds: &'s LimitBounds,
+    /// The search's settings.
+    pub(super) opts: &'s HitOptions,
+    /// The Cholesky factor `L` of the style covariance: `ds/du`.
+    pub(super) lm: &'s DMatrix<f64>,
+    r_ok: f64,
+    r_final: f64,
+}
+
+/// Where the search is: the current whitened style and its evaluation, the most natural
+/// feasible point so far, the trust region `Delta`, the current aim, the evaluations made.
+pub(super) struct State {
+    /// The current whitened style `u`.
+    pub(super) u: Vec<f64>,
+    /// Its exact evaluation.
+    pub(super) cur: Eval,
+    best: Option<Vec<f64>>,
+    trust: f64,
+    /// The miss the QP aims at: `aim r`, once converged there `final_aim r`.
+    pub(super) r_aim: f64,
+    /// Affine evaluations made.
+    pub(super) evaluations: usize,
+}
+
+/// What the backtracking found.
+enum Backtrack {
+    /// The point `u + alpha d`, its evaluation and `alpha`.
+    Accepted(Vec<f64>, Eval, f64),
+    /// No length was accepted: `alpha` halved past the shortest one tried.
+    Rejected(f64),
+}
+
+impl Sqp<'_, '_> {
+    /// The iterations, until [`HitOptions::iterations`], a trust region below
+    /// [`HitOptions::min_trust`], a restoration past [`HitOptions::restoration`], or an
+    /// iteration that stops the search.
+    fn run(&self, st: &mut State, memo: &mut ClosestMemo) {
+        let mut q = vec![0.0; self.p.positions.dofs];
+        for it in 0..self.opts.iterations {
+            if st.trust < self.opts.min_trust || (st.best.is_none() && it >= self.opts.restoration)
+            {
+                break;
             }
-            let dq: Vec<Vec<f64>> = (0..dn).map(|d| dq_du(cur.k, d)).collect();
-            let mut gcols: Vec<[f64; 3]> = (0..jn)
-                .map(|j| {
-                    let mut col = [0.0; 3];
-                    for i in 0..3 {
-                        col[i] = (0..dn).map(|d| jp[(i, d)] * dq[d][j]).sum();
-                    }
-                    col
-                })
-                .collect();
-            if opts.cuts == 0 || !cur_ok {
-                let row: Vec<f64> = gcols.iter().map(|g| dot3(&e, g) / cur.miss).collect();
-                rows.push(row);
-                rhs.push(r_aim - cur.miss);
-            } else {
-                // With k* inside the window, the closest approach slides along the
-                // path: the tip's direction of travel there (the neighbouring samples
-                // through the Jacobian) is projected out. At the window's edge the cone
-                // stays at the fixed sample k*.
-                let mut dir = None;
-                if cur.k > window.0 && cur.k < window.1 {
-                    let (mut qa, mut qb) = (vec![0.0; dn], vec![0.0; dn]);
-                    p.q_at(a, cur.k - 1, &s, &mut qa);
-                    p.q_at(a, cur.k + 1, &s, &mut qb);
-                    let mut v = [0.0; 3];
-                    for i in 0..3 {
-                        v[i] = (0..dn).map(|d| jp[(i, d)] * (qb[d] - qa[d])).sum();
-                    }
-                    let vn = dot3(&v, &v).sqrt();
-                    if vn.is_finite() && vn > 0.0 {
-                        dir = Some([v[0] / vn, v[1] / vn, v[2] / vn]);
-                    }
-                }
-                if let Some(t) = dir {
-                    let project = |x: &mut [f64; 3]| {
-                        let along = dot3(x, &t);
-                        for i in 0..3 {
-                            x[i] -= along * t[i];
-                        }
-                    };
-                    project(&mut e);
-                    gcols.iter_mut().for_each(project);
-                }
-                cone = Some((e, gcols));
+            if !self.iterate(st, memo, &mut q) {
+                break;
             }
         }
-        // The limit rows, in sample order: a block (and DoF) whose bounds keep every
-        // posture more than the band (plus far above round-off) inside both limits has
-        // none, the others are computed sample by sample. Of the samples within the band
-        // only those where the margin to that limit is a local minimum along the path
-        // get a row: their neighbours' rows are nearly parallel (the path is smooth),
-        // add little to the linearised set, and slow Hildreth's projection down by
-        // orders of magnitude; the exact evaluation still checks every sample.
-        let limits = p.arm.limits();
-        let band = opts.limit_band;
-        let all_clear = bounds.all.margin_lower_bound(&s, limits) > band + 1e-9;
-        if !all_clear {
-            let mut near = vec![false; dn];
-            // Postures of the samples looked at, computed once each.
-            let mut posture: Vec<Option<Vec<f64>>> = vec![None; a.steps + 1];
-            let at = |k: usize, posture: &mut Vec<Option<Vec<f64>>>| -> Vec<f64> {
-                posture[k]
-                    .get_or_insert_with(|| {
-                        let mut q = vec![0.0; dn];
-                        p.q_at(a, k, &s, &mut q);
-                        q
-                    })
-                    .clone()
-            };
-            for (b, ext) in bounds.blocks.iter().enumerate() {
-                for (d, nd) in near.iter_mut().enumerate() {
-                    let (lo, hi) = limits[d];
-                    let (qmin, qmax) = ext.range(d, &s);
-                    *nd = !(qmin - lo > band + 1e-9 && hi - qmax > band + 1e-9);
-                }
-                if !near.contains(&true) {
-                    continue;
-                }
-                for k in bounds.block(b) {
-                    let qk = at(k, &mut posture);
-                    let prev = (k > 0).then(|| at(k - 1, &mut posture));
-                    let next = (k < a.steps).then(|| at(k + 1, &mut posture));
-                    // Whether `m(q_k)` is no larger than at the neighbouring samples.
-                    let local_min = |m: &dyn Fn(&[f64]) -> f64| {
-                        let mk = m(&qk);
-                        prev.as_ref().is_none_or(|q| mk <= m(q))
-                            && next.as_ref().is_none_or(|q| mk <= m(q))
-                    };
-                    for d in 0..dn {
-                        if !near[d] {
-                            continue;
-                        }
-                        let (lo, hi) = limits[d];
-                        if qk[d] - lo < band && local_min(&|q: &[f64]| q[d] - lo) {
-                            rows.push(dq_du(k, d).iter().map(|v| -v).collect());
-                            rhs.push(qk[d] - lo);
-                        }
-                        if hi - qk[d] < band && local_min(&|q: &[f64]| hi - q[d]) {
-                            rows.push(dq_du(k, d));
-                            rhs.push(hi - qk[d]);
-                        }
-                    }
-                }
-            }
-        }
-        if !cur.g.is_empty() {
-            // The closest sample k* moves with u and the tip velocity jumps with it: a
-            // central difference over a finite step (re-evaluating k*) follows the trend.
-            let h = opts.velocity_step;
-            let mut grads = vec![vec![0.0; jn]; cur.g.len()];
-            let mut up = u.clone();
-            for j in 0..jn {
-                up[j] = u[j] + h;
-                let gp = p.eval(&up, bounds, memo).g;
-                up[j] = u[j] - h;
-                let gm = p.eval(&up, bounds, memo).g;
-                up[j] = u[j];
-                evaluations += 2;
-                for (i, gr) in grads.iter_mut().enumerate() {
-                    gr[j] = (gp[i] - gm[i]) / (2.0 * h);
-                }
-            }
-            // Aim half a safety deeper, as the miss row aims below the accepted radius.
-            let aim = 0.5 * p.constraint().map_or(0.0, |c| c.safety());
-            for (gr, g) in grads.into_iter().zip(&cur.g) {
-                rows.push(gr);
-                rhs.push(-g - aim);
-            }
-        }
-        let solve = |rows: &[Vec<f64>], rhs: &[f64]| -> Vec<f64> {
-            if cur_ok {
-                // In w = u + d: rows . w <= rhs + rows . u; project the origin.
-                let shifted: Vec<f64> = rows
-                    .iter()
-                    .zip(rhs)
-                    .map(|(row, b)| b + row.iter().zip(&u).map(|(x, y)| x * y).sum::<f64>())
-                    .collect();
-                let w = project_origin(rows, &shifted, 400, 1e-12);
-                w.iter().zip(&u).map(|(a, b)| a - b).collect()
-            } else {
-                // Restoration: the smallest step onto the linearised feasible set.
-                project_origin(rows, rhs, 400, 1e-12)
-            }
-        };
-        // The centre the step is drawn towards: the origin in `u` (`d = -u`) while
-        // feasible, the current point (`d = 0`) while restoring.
-        let centre: Vec<f64> = if cur_ok { u.clone() } else { vec![0.0; jn] };
-        let violated = |d: &[f64]| {
-            rows.iter()
-                .zip(&rhs)
-                .any(|(row, b)| row.iter().zip(d).map(|(x, y)| x * y).sum::<f64>() > b + 1e-12)
-        };
-        let mut d = match &cone {
-            Some((pe, gcols)) => cone_step(&centre, *pe, gcols, r_aim),
-            None => centre.iter().map(|v| -v).collect(),
-        };
-        if violated(&d) {
-            // Linear rows bind: Hildreth's projection with Kelley's cuts of the cone,
-            // the first at the cone's own optimum, the next wherever the predicted
-            // projected miss `|pe + G d|` is still beyond the aim.
-            let predicted = |d: &[f64], first: bool| -> Option<([f64; 3], f64)> {
-                let (pe, gcols) = cone.as_ref()?;
-                let mut m = *pe;
-                for (g, dj) in gcols.iter().zip(d) {
-                    for i in 0..3 {
-                        m[i] += g[i] * dj;
-                    }
-                }
-                let mn = dot3(&m, &m).sqrt();
-                (mn.is_finite() && mn > 0.0 && (first || mn > r_aim * (1.0 + 1e-3)))
-                    .then_some((m, mn))
-            };
-            for cut in 0..=opts.cuts {
-                if let (Some((m, mn)), Some((pe, gcols))) = (predicted(&d, cut == 0), &cone) {
-                    let n = [m[0] / mn, m[1] / mn, m[2] / mn];
-                    rows.push(gcols.iter().map(|g| dot3(&n, g)).collect());
-                    rhs.push(r_aim - dot3(&n, pe));
-                } else if cut > 0 {
-                    break;
-                }
-                d = solve(&rows, &rhs);
-            }
-        }
+    }
+
+    /// One iteration at `st.u`: linearise, take the QP's step within the trust region,
+    /// check convergence, backtrack and take the outcome. Whether the search goes on.
+    fn iterate(&self, st: &mut State, memo: &mut ClosestMemo, q: &mut [f64]) -> bool {
+        let cur_ok = self.p.feasible(&st.cur, self.r_ok);
+        let mut lin = self.linearise(st, cur_ok, memo, q);
+        let mut d = self.qp_step(&mut lin, &st.u, cur_ok, st.r_aim);
         // The trust region caps the step's largest component; the shortened step stays
         // inside the (convex) linearised feasible set wherever the current point is, and
         // lowers the model's naturalness.
         let dm = d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        if dm > trust {
-            d.iter_mut().for_each(|v| *v *= trust / dm);
+        if dm > st.trust {
+            d.iter_mut().for_each(|v| *v *= st.trust / dm);
         }
         let dmax = d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         if dmax.is_nan() || dmax <= 1e-10 {
-            break;
+            return false;
         }
         // Converged: the model's own optimum is no more natural than this by the
         // tolerance (the sampled miss wobbles by round-off-sized steps below it).
         if cur_ok {
-            let ud: Vec<f64> = u.iter().zip(&d).map(|(x, y)| x + y).collect();
-            if norm(&u) - norm(&ud) <= opts.tolerance {
-                if r_aim < r_final {
-                    r_aim = r_final;
-                    continue;
+            let ud: Vec<f64> = st.u.iter().zip(&d).map(|(x, y)| x + y).collect();
+            if norm(&st.u) - norm(&ud) <= self.opts.tolerance {
+                if st.r_aim < self.r_final {
+                    st.r_aim = self.r_final;
+                    return true;
                 }
-                break;
+                return false;
             }
         }
-        let mut accepted = None;
+        let outcome = self.backtrack(st, &d, cur_ok, memo);
+        self.take(st, outcome, cur_ok, dmax)
+    }
+
+    /// The QP's step `d` over the linearised set `lin`: towards `-u` while feasible,
+    /// towards `0` while restoring. The cone alone in closed form ([`cone_step`]); when
+    /// that breaks a row, Hildreth's projection with Kelley's cuts of the cone
+    /// ([`HitOptions::cuts`] at most), the first at the cone's own optimum, the next
+    /// wherever the predicted projected miss `|pe + G d|` is still beyond the aim.
+    fn qp_step(&self, lin: &mut Linearised, u: &[f64], cur_ok: bool, r_aim: f64) -> Vec<f64> {
+        let jn = self.p.positions.styles;
+        // The centre the step is drawn towards: the origin in `u` (`d = -u`) while
+        // feasible, the current point (`d = 0`) while restoring.
+        let centre: Vec<f64> = if cur_ok { u.to_vec() } else { vec![0.0; jn] };
+        let mut d = match &lin.cone {
+            Some((pe, gcols)) => cone_step(&centre, *pe, gcols, r_aim),
+            None => centre.iter().map(|v| -v).collect(),
+        };
+        if lin.violated(&d) {
+            for cut in 0..=self.opts.cuts {
+                if !lin.add_cut(&d, cut == 0, r_aim) && cut > 0 {
+                    break;
+                }
+                d = solve_rows(&lin.rows, &lin.rhs, u, cur_ok);
+            }
+        }
+        d
+    }
+
+    /// Backtracks `d, d/2, d/4, ...` ([`HitOptions::backtracks`] halvings) on the exact
+    /// evaluation: a step is accepted when it is feasible and more natural, or, while the
+    /// current point is infeasible, when it is feasible or lowers the violation.
+    fn backtrack(
+        &self,
+        st: &mut State,
+        d: &[f64],
+        cur_ok: bool,
+        memo: &mut ClosestMemo,
+    ) -> Backtrack {
+        let (p, r_ok) = (self.p, self.r_ok);
         let mut alpha = 1.0;
-        for _ in 0..=opts.backtracks {
-            let ut: Vec<f64> = u.iter().zip(&d).map(|(x, y)| x + alpha * y).collect();
-            let e = p.eval(&ut, bounds, memo);
-            evaluations += 1;
+        for _ in 0..=self.opts.backtracks {
+            let ut: Vec<f64> = st.u.iter().zip(d).map(|(x, y)| x + alpha * y).collect();
+            let e = p.eval(&ut, self.bounds, memo);
+            st.evaluations += 1;
             let ok = p.feasible(&e, r_ok);
             let better = if cur_ok {
-                ok && norm(&ut) < norm(&u) - 1e-12
+                ok && norm(&ut) < norm(&st.u) - 1e-12
             } else {
-                ok || p.violation(&e, r_ok) < p.violation(&cur, r_ok) - 1e-15
+                ok || p.violation(&e, r_ok) < p.violation(&st.cur, r_ok) - 1e-15
             };
             if better {
-                accepted = Some((ut, e, alpha));
-                break;
+                return Backtrack::Accepted(ut, e, alpha);
             }
             alpha *= 0.5;
         }
-        match accepted {
-            Some((ut, e, alpha)) => {
+        Backtrack::Rejected(alpha)
+    }
+
+    /// Takes the backtracking's outcome: moves to an accepted point, doubles `Delta` after
+    /// a full step or caps it at twice the accepted one, and keeps the most natural
+    /// feasible point; lowers `Delta` below the shortest step tried when none was
+    /// accepted. Whether the search goes on (a stalled restoration stops it).
+    fn take(&self, st: &mut State, outcome: Backtrack, cur_ok: bool, dmax: f64) -> bool {
+        let (p, r_ok) = (self.p, self.r_ok);
+        match outcome {
+            Backtrack::Accepted(ut, e, alpha) => {
                 // Restoration that stalls (a local minimum of the miss away from the
                 // ball: nothing near this start hits) stops rather than crawl.
                 let stalled = !cur_ok
                     && !p.feasible(&e, r_ok)
-                    && p.violation(&cur, r_ok) - p.violation(&e, r_ok)
-                        < 1e-4 * p.violation(&cur, r_ok);
-                u = ut;
-                cur = e;
+                    && p.violation(&st.cur, r_ok) - p.violation(&e, r_ok)
+                        < 1e-4 * p.violation(&st.cur, r_ok);
+                st.u = ut;
+                st.cur = e;
                 if stalled {
-                    break;
+                    return false;
                 }
                 if alpha == 1.0 {
-                    trust = (trust * 2.0).min(4.0 * opts.initial_trust);
+                    st.trust = (st.trust * 2.0).min(4.0 * self.opts.initial_trust);
                 } else {
-                    trust = trust.min(alpha * dmax * 2.0);
+                    st.trust = st.trust.min(alpha * dmax * 2.0);
                 }
-                if p.feasible(&cur, r_ok) && best.as_ref().is_none_or(|b| norm(&u) < norm(b)) {
-                    best = Some(u.clone());
+                if p.feasible(&st.cur, r_ok)
+                    && st.best.as_ref().is_none_or(|b| norm(&st.u) < norm(b))
+                {
+                    st.best = Some(st.u.clone());
                 }
             }
             // Every step down to `dmax / 2^backtracks` failed: the next trust region lies
             // below the shortest of them (`alpha` is already halved past it), rather than
             // trying those lengths again.
-            None => trust = alpha * dmax,
+            Backtrack::Rejected(alpha) => st.trust = alpha * dmax,
         }
+        true
     }
-    let feasible = best.is_some();
-    let ub = best.unwrap_or(u0);
-    let style = if feasible {
-        p.stats.unwhiten(&ub)
+}
+
+/// Hildreth's projection onto the rows `rows . d <= rhs`: while feasible, in `w = u + d`
+/// (`rows . w <= rhs + rows . u`) the point nearest the origin, as `d = w - u`; while
+/// restoring, the smallest step `d` onto the linearised feasible set.
+fn solve_rows(rows: &[Vec<f64>], rhs: &[f64], u: &[f64], cur_ok: bool) -> Vec<f64> {
+    if cur_ok {
+        // In w = u + d: rows . w <= rhs + rows . u; project the origin.
+        let shifted: Vec<f64> = rows
+            .iter()
+            .zip(rhs)
+            .map(|(row, b)| b + row.iter().zip(u).map(|(x, y)| x * y).sum::<f64>())
+            .collect();
+        let w = project_origin(rows, &shifted, 400, 1e-12);
+        w.iter().zip(u).map(|(a, b)| a - b).collect()
     } else {
-        start.to_vec()
-    };
-    Ok(HitReport {
-        naturalness: p.stats.distance(&style),
-        style,
-        feasible,
-        evaluations,
-    })
+        // Restoration: the smallest step onto the linearised feasible set.
+        project_origin(rows, rhs, 400, 1e-12)
+    }
 }
