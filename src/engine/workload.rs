@@ -166,6 +166,13 @@ pub fn problem(model: &Model, arm: &Arm, kind: WorkloadKind, steps: usize) -> Re
 /// `n` styles of dimension `j`, a deterministic low-discrepancy (R_j sequence) cover of
 /// `[-amp, amp]^j`, row-major.
 pub fn styles(n: usize, j: usize, amp: f32) -> Vec<f32> {
+    styles_range(0, n, j, amp)
+}
+
+/// Styles `i0..i1` of the [`styles`] sequence (`styles(i1, j, amp)[i0 * j..]`, generated
+/// without the first `i0`): `s_ik = (2 frac(0.5 + alpha_k (i + 1)) - 1) amp` with
+/// `alpha_k = frac(phi_j^-k)`, so a long cover can be streamed in blocks.
+pub fn styles_range(i0: usize, i1: usize, j: usize, amp: f32) -> Vec<f32> {
     // generalised golden ratio: phi_j is the root of x^(j+1) = x + 1
     let mut phi = 2.0f64;
     for _ in 0..64 {
@@ -174,12 +181,25 @@ pub fn styles(n: usize, j: usize, amp: f32) -> Vec<f32> {
     let alpha: Vec<f64> = (1..=j)
         .map(|k| (1.0 / phi.powi(k as i32)).fract())
         .collect();
-    let mut out = Vec::with_capacity(n * j);
-    for i in 0..n {
+    let mut out = Vec::with_capacity((i1 - i0) * j);
+    for i in i0..i1 {
         for a in &alpha {
             let u = (0.5 + a * (i + 1) as f64).fract();
             out.push(((2.0 * u - 1.0) * amp as f64) as f32);
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges_join_into_the_whole_sequence() {
+        let all = styles(1000, 3, 1.7);
+        let mut joined = styles_range(0, 333, 3, 1.7);
+        joined.extend(styles_range(333, 1000, 3, 1.7));
+        assert_eq!(all, joined);
+    }
 }

@@ -9,8 +9,6 @@
 //! 101: input errors are typed errors, not panics.
 
 mod bench;
-mod bench_query;
-mod bench_validate;
 mod common;
 mod eval;
 mod learn;
