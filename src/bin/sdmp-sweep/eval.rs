@@ -28,6 +28,7 @@ use sdmp::task::{Naturalness, Target};
 use sdmp::{Error, Result};
 
 use crate::common::{parse_list, ArmArgs, BackendChoice, Fitted, SituationArgs};
+use crate::demo_pick;
 use sdmp::sweep::situation::Situation;
 
 /// Flags of `sdmp-sweep eval`.
@@ -166,20 +167,7 @@ fn measure_name(t: &Target) -> &'static str {
 
 /// The style to evaluate and the base situation (before the file and the flags).
 fn style_and_base(a: &Args, model: &Model) -> Result<(Vec<f64>, Situation)> {
-    let mut base = match a.demo {
-        Some(0) => return Err(Error::invalid("--demo", "K is 1-based (1..=M)")),
-        Some(k) if k > model.demos.len() => {
-            return Err(Error::invalid(
-                "--demo",
-                format!(
-                    "K = {k} but the model has {} demonstrations",
-                    model.demos.len()
-                ),
-            ))
-        }
-        Some(k) => Situation::for_demo(model, k - 1)?,
-        None => Situation::default_for(model)?,
-    };
+    let mut base = demo_pick::base_situation(a.demo, model)?;
     let style = match (&a.style, a.demo) {
         (Some(s), _) => {
             let s = parse_list("--style", s)?;
@@ -191,18 +179,10 @@ fn style_and_base(a: &Args, model: &Model) -> Result<(Vec<f64>, Situation)> {
             }
             s
         }
-        (None, Some(k)) => model.styles[k - 1].clone(),
+        (None, Some(k)) => demo_pick::demo_style(model, k),
         (None, None) => return Err(Error::invalid("--style", "give --style S1,... or --demo K")),
     };
-    if let Some(dt) = a.dt {
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(Error::invalid(
-                "--dt",
-                format!("must be finite and > 0 s, got {dt}"),
-            ));
-        }
-        base.dt = dt;
-    }
+    demo_pick::apply_dt(a.dt, &mut base)?;
     Ok((style, base))
 }
 

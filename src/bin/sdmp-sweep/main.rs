@@ -10,6 +10,7 @@
 
 mod bench;
 mod common;
+mod demo_pick;
 mod eval;
 mod learn;
 mod limits;

@@ -22,6 +22,7 @@ use sdmp::rollout::{rollout, Keyframe, RolloutSpec, StyleSchedule, Trajectory};
 use sdmp::{Error, Result};
 
 use crate::common::{parse_list, ArmArgs, BackendChoice, Fitted, SituationArgs};
+use crate::demo_pick;
 use sdmp::sweep::situation::{Situation, FLAGS};
 
 /// Flags of `sdmp-sweep rollout`.
@@ -155,30 +156,9 @@ fn parse_keyframe(text: &str) -> Result<Keyframe> {
 
 /// Validates the flags into a rollout spec for `model`, with its situation.
 pub fn spec(a: &Args, model: &Model) -> Result<(RolloutSpec, Situation)> {
-    let base = match a.demo {
-        Some(0) => return Err(Error::invalid("--demo", "K is 1-based (1..=M)")),
-        Some(k) if k > model.demos.len() => {
-            return Err(Error::invalid(
-                "--demo",
-                format!(
-                    "K = {k} but the model has {} demonstrations",
-                    model.demos.len()
-                ),
-            ))
-        }
-        Some(k) => Situation::for_demo(model, k - 1)?,
-        None => Situation::default_for(model)?,
-    };
+    let base = demo_pick::base_situation(a.demo, model)?;
     let mut sit = base.with(&a.situation.spec()?, FLAGS, "--")?;
-    if let Some(dt) = a.dt {
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(Error::invalid(
-                "--dt",
-                format!("must be finite and > 0 s, got {dt}"),
-            ));
-        }
-        sit.dt = dt;
-    }
+    demo_pick::apply_dt(a.dt, &mut sit)?;
     let style = if let Some(s) = &a.style {
         StyleSchedule::Constant(parse_list("--style", s)?)
     } else if !a.keyframe.is_empty() {
@@ -189,7 +169,7 @@ pub fn spec(a: &Args, model: &Model) -> Result<(RolloutSpec, Situation)> {
                 .collect::<Result<_>>()?,
         )
     } else if let Some(k) = a.demo {
-        StyleSchedule::Constant(model.styles[k - 1].clone())
+        StyleSchedule::Constant(demo_pick::demo_style(model, k))
     } else {
         return Err(Error::invalid(
             "--style",
