@@ -9,9 +9,8 @@
 //! 101: input errors are typed errors, not panics.
 
 mod bench;
-mod bench_query;
-mod bench_validate;
 mod common;
+mod demo_pick;
 mod eval;
 mod learn;
 mod limits;
