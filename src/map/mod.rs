@@ -25,10 +25,11 @@
 //!
 //! Modules: [`file`](mod@file) (the versioned JSON format and its validation), [`build`](mod@build) (sweeping
 //! the balls, all cores; the one per-ball rule, [`build::BallSolver`]), [`grow`] (past
-//! the box), [`interp`] (kNN or RBF), [`query`], [`shard`] (`--shard K/N` parts and
-//! merging them).
+//! the box), [`interp`] (kNN or RBF), [`query`], [`fallback`] (the full search after a
+//! query that does not meet its target), [`shard`] (`--shard K/N` parts and merging them).
 
 pub mod build;
+pub mod fallback;
 pub mod file;
 pub mod grow;
 pub mod interp;
@@ -49,6 +50,7 @@ use crate::engine::RolloutSetup;
 use crate::model::Model;
 use crate::rollout::{self, AffineRollout};
 use crate::sweep::region::{Region, DEFAULT_GROWTH};
+use crate::sweep::shared::SharedTables;
 use crate::sweep::situation::{Situation, SituationSources};
 use crate::sweep::{natural_hit, permute_setup, Fitted};
 use crate::task::Naturalness;
@@ -80,7 +82,7 @@ pub struct StyleMap {
     basis: rollout::ReferenceBasis,
     interp: Interpolant,
     /// Cover tables of the shared search, for the fallbacks.
-    shared: query::SharedTables,
+    shared: SharedTables,
 }
 
 impl StyleMap {
@@ -128,7 +130,7 @@ impl StyleMap {
             affine,
             bounds,
             interp,
-            shared: query::SharedTables::default(),
+            shared: SharedTables::default(),
         })
     }
 

@@ -27,31 +27,37 @@
 //!    [`QueryOptions::local_width`] region widths around the warm start; every candidate
 //!    confirmed, ranked like the sweep ([`crate::sweep::rank`]).
 //! 5. Else, in [`StyleMap::query_or_sweep`] (or [`StyleMap::query_or_sweep_lazy`], whose
-//!    engine is made on the first fallback), the **full search** of style space: for a
-//!    ball the shared search ([`crate::sweep::shared`]: the sweep's cover region as one
-//!    table, built once per situation and kept in the map, then Gauss-Newton and the most
-//!    natural hit from the natural styles nearest the ball), for an obstacle the sweep;
-//!    its stages follow the map's in the result, and the better answer (the sweep's
-//!    ranking) is reported.
+//!    engine is made on the first fallback), the **full search** of style space
+//!    ([`super::fallback`]): for a ball the shared search ([`crate::sweep::shared`]: the
+//!    sweep's cover region as one table, built once per situation and kept in the map,
+//!    then Gauss-Newton and the most natural hit from the natural styles nearest the
+//!    ball), for an obstacle the sweep; its stages follow the map's in the result, and
+//!    the better answer (the sweep's ranking) is reported.
+//!
+//! The ball's sample window is the engine's ([`crate::engine::problem::ball_window`]),
+//! validated: an invalid one is an error here as in the sweep.
 //!
 //! Only ball targets have a map; an obstacle goes straight to the sweep.
 
 use std::borrow::Cow;
-use std::sync::Arc;
 use std::time::Instant;
 
 use super::StyleMap;
-use crate::engine::{BackendInfo, Engine, RolloutSetup, Score};
+use crate::engine::problem::ball_window;
+use crate::engine::{BackendInfo, RolloutSetup, Score};
 use crate::measure::{self, Measures, Motion};
 use crate::rollout;
 use crate::sweep::lowdisc::Sobol;
 use crate::sweep::natural_hit::{self, HitOptions, HitProblem};
 use crate::sweep::polish::{polish_ball_seeded, GaussNewtonOptions};
+use crate::sweep::rank::{self, Measured};
 use crate::sweep::report::{Found, StageReport, StyleReport, SweepResult};
-use crate::sweep::shared::SharedCover;
-use crate::sweep::{self, objective, rank, Progress, SweepConfig};
+use crate::sweep::{self, objective};
 use crate::task::{Ball, Target};
 use crate::{Error, Result};
+
+pub use super::fallback::LazyEngine;
+pub use crate::sweep::shared::SharedTables;
 
 /// Stage name of an answer from the map's warm starts.
 pub const STAGE_MAP: &str = "map";
@@ -110,61 +116,18 @@ impl Default for QueryOptions {
     }
 }
 
-/// The sample window `[k0, k1]` of a ball (`k0 > k1`: empty), as the engine's problem
-/// computes it.
-fn window(b: &Ball, setup: &RolloutSetup) -> (usize, usize) {
-    match b.window {
-        None => (0, setup.steps),
-        Some((t0, t1)) => {
-            let eps = 1e-9 * setup.dt;
-            let lo = ((t0 - eps) / setup.dt).ceil().max(0.0);
-            let hi = ((t1 + eps) / setup.dt).floor().min(setup.steps as f64);
-            if hi < lo {
-                (1, 0)
-            } else {
-                (lo as usize, hi as usize)
-            }
-        }
-    }
-}
-
-/// The affine positions (and velocities, for a velocity constraint) of a query's setup.
-type Forms<'a> = (
-    Cow<'a, rollout::AffineRollout>,
-    Option<rollout::AffineRollout>,
-);
-
-/// An engine for the fallback sweep, made by `make` on first use and kept for the next
-/// ([`StyleMap::query_or_sweep_lazy`]): a query the map answers never opens a backend.
-pub struct LazyEngine<'a> {
-    engine: Option<Box<dyn Engine>>,
-    make: Box<dyn FnMut() -> Result<Box<dyn Engine>> + 'a>,
-}
-
-impl<'a> LazyEngine<'a> {
-    /// An engine that `make` will create when first needed.
-    pub fn new(make: impl FnMut() -> Result<Box<dyn Engine>> + 'a) -> LazyEngine<'a> {
-        LazyEngine {
-            engine: None,
-            make: Box::new(make),
-        }
-    }
-
-    /// The engine, made now if it was not yet (a failed `make` is retried next time).
-    pub fn get(&mut self) -> Result<&mut dyn Engine> {
-        if self.engine.is_none() {
-            self.engine = Some((self.make)()?);
-        }
-        match self.engine.as_deref_mut() {
-            Some(e) => Ok(e),
-            None => Err(Error::invalid("fallback engine", "was not made")),
-        }
-    }
-
-    /// Whether the engine has been made.
-    pub fn is_made(&self) -> bool {
-        self.engine.is_some()
-    }
+/// What every step of one query shares: the target (a ball), its situation, its sample
+/// window and the affine forms of that situation.
+struct Ask<'a> {
+    target: &'a Target,
+    ball: &'a Ball,
+    setup: &'a RolloutSetup,
+    /// The ball's sample window `[k0, k1]` ([`ball_window`]; `k0 > k1`: empty).
+    window: (usize, usize),
+    /// The affine positions (the map's own when the situation is the map's, else built
+    /// for the query) and, for a velocity constraint, velocities.
+    positions: Cow<'a, rollout::AffineRollout>,
+    velocities: Option<rollout::AffineRollout>,
 }
 
 /// Which polish a start gets.
@@ -217,15 +180,13 @@ impl StyleMap {
     /// and the affine evaluations made.
     fn polish_all(
         &self,
-        ball: &Ball,
-        setup: &RolloutSetup,
-        forms: &Forms<'_>,
+        ask: &Ask<'_>,
         starts: &mut [Start],
         opts: &QueryOptions,
         how: How,
     ) -> Result<(Vec<Polished>, usize)> {
-        let (aff, vel) = (forms.0.as_ref(), forms.1.as_ref());
-        let win = window(ball, setup);
+        let (aff, vel, ball) = (ask.positions.as_ref(), ask.velocities.as_ref(), ask.ball);
+        let win = ask.window;
         let mut out = Vec::new();
         let mut evaluations = 0;
         if win.0 > win.1 {
@@ -233,7 +194,7 @@ impl StyleMap {
         }
         // The map's own form has its bounds made at load.
         let own;
-        let bounds = match forms.0 {
+        let bounds = match ask.positions {
             Cow::Borrowed(_) => &self.bounds,
             Cow::Owned(_) => {
                 own = natural_hit::LimitBounds::new(aff, self.arm());
@@ -315,7 +276,8 @@ impl StyleMap {
     /// [`StyleMap::setup_for`]): warm start, polish, f64 confirmation, then the local
     /// search (module docs). The result is the sweep's ([`SweepResult`]) with one stage
     /// per step taken (`map`, `map-local`); `best.stage` names the one that answered.
-    /// The `model` and `arm` labels are left empty for the caller.
+    /// The `model` and `arm` labels are left empty for the caller. An invalid ball
+    /// window (non-finite, `t0 > t1`) is an error, as in the sweep and the shared search.
     pub fn query(
         &self,
         target: &Target,
@@ -329,103 +291,23 @@ impl StyleMap {
                 "a style map answers ball targets; an obstacle needs the sweep",
             ));
         };
-        let (model, arm, stats) = (self.fitted_model(), self.arm(), self.stats());
-        let reason = sweep::unreachable_reason(arm, target, setup);
-        let aff: Cow<'_, rollout::AffineRollout> = if setup == self.setup() {
-            Cow::Borrowed(&self.affine)
-        } else {
-            Cow::Owned(rollout::AffineRollout::positions(model, setup)?)
-        };
-        let vel = match ball.hit_velocity {
-            Some(_) => Some(rollout::AffineRollout::velocities(model, setup)?),
-            None => None,
-        };
-        let forms: Forms<'_> = (aff, vel);
-        // The f64 confirmation of a candidate (the map's basis table when it serves).
-        let confirm = |style: &[f64]| {
-            measure::reference_with(model, arm, target, setup, stats, style, Some(&self.basis))
-        };
-        let mut stages = Vec::new();
-        let mut starts: Vec<Start> = Vec::new();
+        let reason = sweep::unreachable_reason(self.arm(), target, setup);
+        let ask = self.ask(target, ball, setup)?;
         let warm = self.warm_start(ball.position);
-        if let Some(w) = &warm {
-            starts.push(Start::new(w.clone()));
-        }
-        let mut near = Vec::new();
-        self.interp.nearest(ball.position, opts.nearest, &mut near);
-        starts.extend(
-            near.iter()
-                .map(|&(_, i)| Start::new(self.interp.style(i).to_vec())),
-        );
-        // Stage "map": start by start (the interpolant first), polish and confirm,
-        // stop at the first that meets the target.
-        let t = Instant::now();
-        let mut measured: Vec<(StyleReport, Option<Motion>)> = Vec::new();
-        let mut evals = 0;
-        let mut answered = false;
-        'starts: for st in &mut starts {
-            // A hit far less natural than its start (Gauss-Newton's jump from a start
-            // stuck beside the ball can land hundreds of sigma out) is kept, but the
-            // next starts are tried before it is answered.
-            let plausible = 2.0 * stats.distance(&st.style) + 2.0;
-            for how in [How::Start, How::GaussNewton] {
-                let (cands, e) =
-                    self.polish_all(ball, setup, &forms, std::slice::from_mut(st), opts, how)?;
-                evals += e;
-                for c in cands {
-                    let (m, motion) = confirm(&c.style);
-                    let done = m.met && m.naturalness <= plausible;
-                    measured.push((report(c.style, m, STAGE_MAP), motion));
-                    if done {
-                        answered = true;
-                        break 'starts;
-                    }
-                }
-            }
-        }
-        sort_ranked(target, &mut measured);
-        stages.push(stage(STAGE_MAP, evals, t, target, measured.first()));
+        let mut stages = Vec::new();
+        let (mut measured, answered) =
+            self.from_warm_starts(&ask, warm.as_deref(), opts, &mut stages)?;
         // Only implausible hits (or none): the local search may find a natural one.
         if !answered && opts.local {
-            let t = Instant::now();
-            let mut local: Vec<Start> = Vec::new();
-            self.interp
-                .nearest(ball.position, opts.local_nearest, &mut near);
-            local.extend(
-                near.iter()
-                    .skip(opts.nearest)
-                    .map(|&(_, i)| Start::new(self.interp.style(i).to_vec())),
-            );
-            local.extend(model.styles.iter().cloned().map(Start::new));
-            let centre = warm.unwrap_or_else(|| stats.mean().to_vec());
-            let widths = self.region.widths();
-            let j = centre.len();
-            let sobol = Sobol::new(j, 0x05EE_D0F1_0CA1)?;
-            let mut u = vec![0.0; j];
-            for i in 0..opts.local_samples {
-                sobol.point(i as u32, &mut u);
-                local.push(Start::new(
-                    (0..j)
-                        .map(|d| centre[d] + (2.0 * u[d] - 1.0) * opts.local_width * widths[d])
-                        .collect(),
-                ));
-            }
-            let (cands, evals) =
-                self.polish_all(ball, setup, &forms, &mut local, opts, How::Both)?;
-            for c in cands {
-                let (m, motion) = confirm(&c.style);
-                measured.push((report(c.style, m, STAGE_LOCAL), motion));
-            }
-            sort_ranked(target, &mut measured);
-            stages.push(stage(STAGE_LOCAL, evals, t, target, measured.first()));
+            self.local_search(&ask, warm, opts, &mut measured, &mut stages)?;
         }
         let (best, best_motion) = match measured.first() {
             Some((b, m)) => (b.clone(), m.clone()),
             None => {
                 // No warm start at all (an empty map) and no local search: the
                 // demonstrations' mean style, measured, as the honest "not met".
-                let s = stats.mean().to_vec();
-                let (m, motion) = confirm(&s);
+                let s = self.stats().mean().to_vec();
+                let (m, motion) = self.confirm(&ask, &s);
                 (report(s, m, STAGE_MAP), motion)
             }
         };
@@ -444,232 +326,153 @@ impl StyleMap {
                 rounds: 0,
                 region: self.region.clone(),
             },
-            stats,
-            &model.styles,
+            self.stats(),
+            &self.fitted_model().styles,
             setup,
         ))
     }
 
-    /// [`StyleMap::query`], then, when it does not meet the target (or the target is an
-    /// obstacle), [`StyleMap::fall_back`] to the full search (`engine` for an obstacle).
-    pub fn query_or_sweep(
-        &self,
-        target: &Target,
-        setup: &RolloutSetup,
-        opts: &QueryOptions,
-        engine: &mut dyn Engine,
-        cfg: &SweepConfig,
-        progress: &mut dyn FnMut(Progress<'_>),
-    ) -> Result<SweepResult> {
-        match self.query_first(target, setup, opts)? {
-            Ok(met) => Ok(met),
-            Err(first) => self.fall_back(first, target, setup, engine, cfg, progress),
-        }
-    }
-
-    /// [`StyleMap::query_or_sweep`] with an engine made only when a target needs the
-    /// sweep ([`LazyEngine`]: made on the first fallback, kept for the next), as the
-    /// CLI's `--map` loop and the Python binding answer target after target.
-    pub fn query_or_sweep_lazy(
-        &self,
-        target: &Target,
-        setup: &RolloutSetup,
-        opts: &QueryOptions,
-        engine: &mut LazyEngine<'_>,
-        cfg: &SweepConfig,
-        progress: &mut dyn FnMut(Progress<'_>),
-    ) -> Result<SweepResult> {
-        match self.query_first(target, setup, opts)? {
-            Ok(met) => Ok(met),
-            // A ball falls back to the shared search, which needs no engine.
-            Err(first) if matches!(target, Target::Ball(_)) => {
-                self.fall_back_shared(first, target, setup, cfg)
-            }
-            Err(first) => self.fall_back(first, target, setup, engine.get()?, cfg, progress),
-        }
-    }
-
-    /// Builds the shared search's cover table for `setup` under `cfg` now, if the map has
-    /// none yet. Callers that answer many balls in parallel call it before a parallel
-    /// [`StyleMap::fall_back_ball`], so that the table (built with all cores) is never
-    /// made while other tasks wait on it.
-    pub fn prepare_fallback(&self, setup: &RolloutSetup, cfg: &SweepConfig) -> Result<()> {
-        self.shared_table(setup, cfg, false).map(|_| ())
-    }
-
-    /// The fallback of a ball whose query `first` ([`StyleMap::query`]) did not meet it:
-    /// the shared search, as [`StyleMap::query_or_sweep_lazy`] does (so `query` then this
-    /// gives the same answer). Answering balls in parallel, call
-    /// [`StyleMap::prepare_fallback`] first.
-    pub fn fall_back_ball(
-        &self,
-        first: SweepResult,
-        target: &Target,
-        setup: &RolloutSetup,
-        cfg: &SweepConfig,
-    ) -> Result<SweepResult> {
-        if !matches!(target, Target::Ball(_)) {
-            return Err(Error::invalid(
-                "map fallback",
-                "the shared search answers ball targets; an obstacle needs the sweep",
-            ));
-        }
-        self.fall_back_shared(Some(first), target, setup, cfg)
-    }
-
-    fn shared_table(
-        &self,
-        setup: &RolloutSetup,
-        cfg: &SweepConfig,
-        vel: bool,
-    ) -> Result<Arc<SharedCover>> {
-        self.shared.get(setup, cfg, || {
-            SharedCover::new(
-                self.fitted_model(),
-                self.arm(),
-                setup,
-                cfg,
-                cfg.shared_samples(),
-                vel,
-            )
+    /// The shared part of a query for `ball` in `setup`: its validated sample window
+    /// ([`ball_window`]) and the affine form of the situation (the map's cached one when
+    /// the situation is the map's), with velocities for a velocity constraint.
+    fn ask<'a>(
+        &'a self,
+        target: &'a Target,
+        ball: &'a Ball,
+        setup: &'a RolloutSetup,
+    ) -> Result<Ask<'a>> {
+        let model = self.fitted_model();
+        let window = ball_window(setup, ball.window)?;
+        let positions: Cow<'_, rollout::AffineRollout> = if setup == self.setup() {
+            Cow::Borrowed(&self.affine)
+        } else {
+            Cow::Owned(rollout::AffineRollout::positions(model, setup)?)
+        };
+        let velocities = match ball.hit_velocity {
+            Some(_) => Some(rollout::AffineRollout::velocities(model, setup)?),
+            None => None,
+        };
+        Ok(Ask {
+            target,
+            ball,
+            setup,
+            window,
+            positions,
+            velocities,
         })
     }
 
-    /// The query's answer when it meets the target (`Ok`), else what the fallback starts
-    /// from (`Err`: the unmet query, `None` for an obstacle, which has no map).
-    fn query_first(
-        &self,
-        target: &Target,
-        setup: &RolloutSetup,
-        opts: &QueryOptions,
-    ) -> Result<std::result::Result<SweepResult, Option<SweepResult>>> {
-        Ok(match target {
-            Target::Ball(_) => {
-                let r = self.query(target, setup, opts)?;
-                if r.met {
-                    Ok(r)
-                } else {
-                    Err(Some(r))
-                }
-            }
-            Target::Obstacle(_) => Err(None),
-        })
-    }
-
-    /// The full search of style space after a query `first` that did not meet the target
-    /// (`None`: no query, e.g. an obstacle): for a ball the shared search
-    /// ([`crate::sweep::shared`], its cover table built once per situation and kept in the
-    /// map), for an obstacle the sweep on `engine`. Its stages follow the query's; the
-    /// better of the two answers (the sweep's ranking) is reported.
-    pub fn fall_back(
-        &self,
-        first: Option<SweepResult>,
-        target: &Target,
-        setup: &RolloutSetup,
-        engine: &mut dyn Engine,
-        cfg: &SweepConfig,
-        progress: &mut dyn FnMut(Progress<'_>),
-    ) -> Result<SweepResult> {
-        if matches!(target, Target::Ball(_)) {
-            return self.fall_back_shared(first, target, setup, cfg);
-        }
-        let t = Instant::now();
-        let full = sweep::sweep(
-            engine,
+    /// The f64 confirmation of a candidate (the map's basis table when it serves).
+    fn confirm(&self, ask: &Ask<'_>, style: &[f64]) -> (Measures, Option<Motion>) {
+        measure::reference_with(
             self.fitted_model(),
             self.arm(),
-            target,
-            setup,
-            cfg,
-            progress,
-        )?;
-        Ok(with_first(first, full, target, t))
+            ask.target,
+            ask.setup,
+            self.stats(),
+            style,
+            Some(&self.basis),
+        )
     }
 
-    /// [`StyleMap::fall_back`] for a ball: the shared search from the cover table of
-    /// `setup` under `cfg` (`cfg.min_samples` styles, or `cfg.samples` when smaller).
-    fn fall_back_shared(
+    /// Stage `map`: start by start (the interpolant `warm` first, then the
+    /// [`QueryOptions::nearest`] hit balls' own styles), polish and confirm, and stop at
+    /// the first candidate that meets the target with a plausible naturalness. Returns
+    /// every confirmed candidate, ranked, and whether one answered.
+    fn from_warm_starts(
         &self,
-        first: Option<SweepResult>,
-        target: &Target,
-        setup: &RolloutSetup,
-        cfg: &SweepConfig,
-    ) -> Result<SweepResult> {
+        ask: &Ask<'_>,
+        warm: Option<&[f64]>,
+        opts: &QueryOptions,
+        stages: &mut Vec<StageReport>,
+    ) -> Result<(Vec<Measured>, bool)> {
+        let mut starts: Vec<Start> = Vec::new();
+        if let Some(w) = warm {
+            starts.push(Start::new(w.to_vec()));
+        }
+        let mut near = Vec::new();
+        self.interp.nearest(ask.ball.position, opts.nearest, &mut near);
+        starts.extend(
+            near.iter()
+                .map(|&(_, i)| Start::new(self.interp.style(i).to_vec())),
+        );
         let t = Instant::now();
-        let vel = matches!(target, Target::Ball(b) if b.hit_velocity.is_some());
-        let table = self.shared_table(setup, cfg, vel)?;
-        let full = table.sweep(self.fitted_model(), self.arm(), target, cfg)?;
-        Ok(with_first(first, full, target, t))
-    }
-}
-
-/// The fallback's answer `full` (started at `t`) after the query `first`: the stages
-/// follow the query's, and the better of the two answers (the sweep's ranking) is
-/// reported.
-fn with_first(
-    first: Option<SweepResult>,
-    mut full: SweepResult,
-    target: &Target,
-    t: Instant,
-) -> SweepResult {
-    {
-        if let Some(q) = first {
-            let better = rank::rank_key(target, &q.best.measures)
-                < rank::rank_key(target, &full.best.measures);
-            let mut stages = q.stages.clone();
-            stages.append(&mut full.stages);
-            full.stages = stages;
-            full.rollouts += q.rollouts;
-            full.seconds = t.elapsed().as_secs_f64() + q.seconds;
-            if better {
-                full.best = q.best;
-                full.best_motion = q.best_motion;
-                full.top.insert(0, full.best.clone());
-                full.met = q.met;
-                full.naturalness_outside_demos = q.naturalness_outside_demos;
+        let mut measured: Vec<Measured> = Vec::new();
+        let mut evals = 0;
+        let mut answered = false;
+        'starts: for st in &mut starts {
+            // A hit far less natural than its start (Gauss-Newton's jump from a start
+            // stuck beside the ball can land hundreds of sigma out) is kept, but the
+            // next starts are tried before it is answered.
+            let plausible = 2.0 * self.stats().distance(&st.style) + 2.0;
+            for how in [How::Start, How::GaussNewton] {
+                let (cands, e) = self.polish_all(ask, std::slice::from_mut(st), opts, how)?;
+                evals += e;
+                for c in cands {
+                    let (m, motion) = self.confirm(ask, &c.style);
+                    let done = m.met && m.naturalness <= plausible;
+                    measured.push((report(c.style, m, STAGE_MAP), motion));
+                    if done {
+                        answered = true;
+                        break 'starts;
+                    }
+                }
             }
         }
-        full
+        rank::sort_ranked(ask.target, &mut measured);
+        stages.push(stage(STAGE_MAP, evals, t, ask.target, measured.first()));
+        Ok((measured, answered))
     }
-}
 
-/// The shared search's cover tables a map has built for its fallbacks, one per
-/// (situation, settings), kept for the next fallback.
-#[derive(Default)]
-pub struct SharedTables(std::sync::Mutex<Vec<(RolloutSetup, SweepConfig, Arc<SharedCover>)>>);
-
-impl SharedTables {
-    /// The table for `setup` and `cfg`, made by `make` on first need.
-    fn get(
+    /// Stage `map-local`: the same polish (both ways) from the
+    /// [`QueryOptions::local_nearest`] nearest hit balls past the warm starts' ones, the
+    /// demonstrations' own styles and [`QueryOptions::local_samples`] scrambled-Sobol
+    /// styles in a box of [`QueryOptions::local_width`] region widths around `warm` (the
+    /// demonstrations' mean without one); every candidate confirmed into `measured`,
+    /// which is ranked again.
+    fn local_search(
         &self,
-        setup: &RolloutSetup,
-        cfg: &SweepConfig,
-        make: impl FnOnce() -> Result<SharedCover>,
-    ) -> Result<Arc<SharedCover>> {
-        let mut v = self.0.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some((_, _, t)) = v.iter().find(|(s, c, _)| s == setup && c == cfg) {
-            return Ok(t.clone());
+        ask: &Ask<'_>,
+        warm: Option<Vec<f64>>,
+        opts: &QueryOptions,
+        measured: &mut Vec<Measured>,
+        stages: &mut Vec<StageReport>,
+    ) -> Result<()> {
+        let t = Instant::now();
+        let mut near = Vec::new();
+        self.interp
+            .nearest(ask.ball.position, opts.local_nearest, &mut near);
+        let mut local: Vec<Start> = near
+            .iter()
+            .skip(opts.nearest)
+            .map(|&(_, i)| Start::new(self.interp.style(i).to_vec()))
+            .collect();
+        local.extend(self.fitted_model().styles.iter().cloned().map(Start::new));
+        let centre = warm.unwrap_or_else(|| self.stats().mean().to_vec());
+        let widths = self.region.widths();
+        let j = centre.len();
+        let sobol = Sobol::new(j, 0x05EE_D0F1_0CA1)?;
+        let mut u = vec![0.0; j];
+        for i in 0..opts.local_samples {
+            sobol.point(i as u32, &mut u);
+            local.push(Start::new(
+                (0..j)
+                    .map(|d| centre[d] + (2.0 * u[d] - 1.0) * opts.local_width * widths[d])
+                    .collect(),
+            ));
         }
-        let t = Arc::new(make()?);
-        v.push((setup.clone(), cfg.clone(), t.clone()));
-        Ok(t)
+        let (cands, evals) = self.polish_all(ask, &mut local, opts, How::Both)?;
+        for c in cands {
+            let (m, motion) = self.confirm(ask, &c.style);
+            measured.push((report(c.style, m, STAGE_LOCAL), motion));
+        }
+        rank::sort_ranked(ask.target, measured);
+        stages.push(stage(STAGE_LOCAL, evals, t, ask.target, measured.first()));
+        Ok(())
     }
 }
 
-impl Clone for SharedTables {
-    fn clone(&self) -> Self {
-        let v = self.0.lock().unwrap_or_else(|e| e.into_inner());
-        SharedTables(std::sync::Mutex::new(v.clone()))
-    }
-}
-
-impl std::fmt::Debug for SharedTables {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let n = self.0.lock().map_or(0, |v| v.len());
-        write!(f, "SharedTables({n})")
-    }
-}
-
+/// A confirmed candidate's report, labelled with the stage that found it.
 fn report(style: Vec<f64>, measures: Measures, stage: &str) -> StyleReport {
     StyleReport {
         style,
@@ -678,20 +481,14 @@ fn report(style: Vec<f64>, measures: Measures, stage: &str) -> StyleReport {
     }
 }
 
-fn sort_ranked(target: &Target, v: &mut [(StyleReport, Option<Motion>)]) {
-    v.sort_by(|a, b| {
-        rank::rank_key(target, &a.0.measures)
-            .partial_cmp(&rank::rank_key(target, &b.0.measures))
-            .unwrap_or(std::cmp::Ordering::Equal)
-    });
-}
-
+/// The report of stage `name` (started at `t`): its rollouts, and as its best cost the
+/// sweep's objective (`objective::cost`) of the best candidate's reference measures.
 fn stage(
     name: &str,
     rollouts: usize,
     t: Instant,
     target: &Target,
-    best: Option<&(StyleReport, Option<Motion>)>,
+    best: Option<&Measured>,
 ) -> StageReport {
     let best_cost = best.map_or(f64::INFINITY, |(b, _)| {
         let m = &b.measures;
@@ -718,30 +515,3 @@ fn stage(
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The engine is made on the first `get` only, kept after it, and a failed make is
-    /// an error (and retried), not a panic.
-    #[test]
-    fn lazy_engine_is_made_once_on_first_use() {
-        let mut made = 0;
-        let mut fail = true;
-        let mut lazy = LazyEngine::new(|| {
-            if std::mem::replace(&mut fail, false) {
-                return Err(Error::invalid("backend", "not yet"));
-            }
-            made += 1;
-            Ok(Box::new(crate::engine::cpu::CpuEngine::new()) as Box<dyn Engine>)
-        });
-        assert!(!lazy.is_made());
-        assert!(lazy.get().is_err());
-        assert!(!lazy.is_made());
-        lazy.get().unwrap();
-        lazy.get().unwrap();
-        assert!(lazy.is_made());
-        drop(lazy);
-        assert_eq!(made, 1);
-    }
-}

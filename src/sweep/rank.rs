@@ -68,12 +68,18 @@ pub fn rank_with(
             (report, motion)
         })
         .collect();
+    sort_ranked(target, &mut measured);
+    measured
+}
+
+/// Sorts measured candidates by [`rank_key`] against `target`, best first; stable, and
+/// keys that do not compare (a NaN value) count as equal.
+pub fn sort_ranked(target: &Target, measured: &mut [Measured]) {
     measured.sort_by(|a, b| {
         rank_key(target, &a.0.measures)
             .partial_cmp(&rank_key(target, &b.0.measures))
             .unwrap_or(std::cmp::Ordering::Equal)
     });
-    measured
 }
 
 /// Up to `top` candidates of a ranked list pairwise at least `min_distance` apart (in
