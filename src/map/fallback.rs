@@ -18,9 +18,9 @@
 use std::sync::Arc;
 use std::time::Instant;
 
+use super::query::QueryOptions;
 use super::StyleMap;
 use crate::engine::{Engine, RolloutSetup};
-use crate::map::QueryOptions;
 use crate::sweep::report::SweepResult;
 use crate::sweep::shared::SharedCover;
 use crate::sweep::{self, rank, Progress, SweepConfig};

@@ -33,15 +33,18 @@
 //! * `build.grow` (optional) asks for growth past the box ([`super::grow`]); `grown` holds
 //!   the grown hits (only hits), ordered by ring then cell, each in the grown region, at
 //!   its cell's centre (to 1e-9 m), and next to a hit of the ring inside it
-//!   ([`super::grow::check_grown`]). A shard part holds no `grown` (the merge grows); a
+//!   ([`super::lattice::check_grown`]). A shard part holds no `grown` (the merge grows); a
 //!   map without `build.grow` holds none either.
 //! * **Versions**: 2 added `build.grow` and `grown`; version 1 files (neither key) are
 //!   read as maps without growth and written back as version 2.
 
 use std::path::Path;
 
+use super::lattice;
 use crate::model::Model;
 use crate::{Error, Result};
+
+pub use super::lattice::{BallBox, GrowSpec};
 
 /// Map file format version (written; [`MAP_FORMAT_VERSIONS_READ`] are read).
 pub const MAP_FORMAT_VERSION: u32 = 2;
@@ -83,42 +86,6 @@ pub struct MapSituation {
     pub dt: f64,
 }
 
-/// An axis-aligned box of ball positions, metres, base frame.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct BallBox {
-    /// Lower corner.
-    pub min: [f64; 3],
-    /// Upper corner.
-    pub max: [f64; 3],
-}
-
-impl BallBox {
-    /// Whether `p` lies inside (boundary included).
-    pub fn contains(&self, p: [f64; 3]) -> bool {
-        (0..3).all(|i| p[i] >= self.min[i] && p[i] <= self.max[i])
-    }
-
-    /// The point at unit coordinates `u in [0, 1)^3`.
-    pub fn at(&self, u: &[f64]) -> [f64; 3] {
-        [0, 1, 2].map(|i| self.min[i] + u[i] * (self.max[i] - self.min[i]))
-    }
-
-    /// Checks the corners: finite, `min < max` per axis.
-    pub fn validate(&self, what: &str) -> Result<()> {
-        for i in 0..3 {
-            let (a, b) = (self.min[i], self.max[i]);
-            if !(a.is_finite() && b.is_finite() && a < b) {
-                return Err(Error::invalid(
-                    what,
-                    format!("axis {i}: expected finite min < max, got [{a}, {b}]"),
-                ));
-            }
-        }
-        Ok(())
-    }
-}
-
 /// How a map was built.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -141,31 +108,12 @@ pub struct BuildSpec {
     pub grow: Option<GrowSpec>,
 }
 
-/// Growth of a map past its box ([`super::grow`]).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct GrowSpec {
-    /// Furthest a grown ball's centre lies outside the box, m (`L`).
-    pub distance: f64,
-    /// Largest cell size of the growth lattice, m.
-    pub spacing: f64,
-}
-
-impl GrowSpec {
-    /// The default spacing for `points` balls in `b`: their mean spacing,
-    /// `(volume / points)^(1/3)`, so the grown balls are as dense as the box's.
-    pub fn default_spacing(b: &BallBox, points: u32) -> f64 {
-        let v: f64 = (0..3).map(|a| b.max[a] - b.min[a]).product();
-        (v / points.max(1) as f64).cbrt()
-    }
-}
-
 /// A ball grown past the box: its lattice cell, centre and most natural hitting style
 /// (grown balls are hits only).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GrownBall {
-    /// Cell of the growth lattice ([`super::grow::Lattice`]).
+    /// Cell of the growth lattice ([`super::lattice::Lattice`]).
     pub cell: [i32; 3],
     /// Centre, m (the cell's).
     pub position: [f64; 3],
@@ -456,7 +404,7 @@ impl MapFile {
                 "grown balls in a map built without build.grow",
             ));
         };
-        super::grow::check_spec(b, g, "grow")
+        lattice::check_spec(b, g, "grow")
             .map_err(|e| Error::parse(path, Some("field \"build.grow\"".into()), e.to_string()))?;
         if self.shard.is_some() && !self.grown.is_empty() {
             return Err(Error::parse(
@@ -472,7 +420,13 @@ impl MapFile {
             len(path, &format!("{field}.style"), &gb.style, j)?;
             finite(path, &format!("{field}.naturalness"), &[gb.naturalness])?;
         }
-        super::grow::check_grown(b, g, &self.balls, &self.grown)
+        let box_hits = self
+            .balls
+            .iter()
+            .filter(|b| b.style.is_some())
+            .map(|b| b.position);
+        let grown = self.grown.iter().map(|g| (g.cell, g.position));
+        lattice::check_grown(b, g, box_hits, grown)
             .map_err(|(i, m)| Error::parse(path, Some(format!("field \"grown[{i}]\"")), m))
     }
 

@@ -23,16 +23,19 @@
 //! same per-ball rule and kept only when it hits), so a ball just outside the box gets a
 //! near warm start.
 //!
-//! Modules: [`file`](mod@file) (the versioned JSON format and its validation), [`build`](mod@build) (sweeping
-//! the balls, all cores; the one per-ball rule, [`build::BallSolver`]), [`grow`] (past
+//! Modules: [`file`](mod@file) (the versioned JSON format and its validation),
+//! [`build`](mod@build) (sweeping the balls, all cores; the one per-ball rule,
+//! [`build::BallSolver`]), [`lattice`] (the box and its growth lattice), [`grow`] (past
 //! the box), [`interp`] (kNN or RBF), [`query`], [`fallback`] (the full search after a
-//! query that does not meet its target), [`shard`] (`--shard K/N` parts and merging them).
+//! query that does not meet its target), [`shard`] (`--shard K/N` parts and merging
+//! them).
 
 pub mod build;
 pub mod fallback;
 pub mod file;
 pub mod grow;
 pub mod interp;
+pub mod lattice;
 pub mod query;
 pub mod shard;
 
@@ -43,7 +46,8 @@ pub use file::{
     ArmSource, BallBox, BuildSpec, GrowSpec, GrownBall, InterpolantKind, MapBall, MapFile,
     MapSituation, Shard, MAP_FORMAT_VERSION,
 };
-pub use query::{LazyEngine, QueryOptions};
+pub use fallback::LazyEngine;
+pub use query::QueryOptions;
 
 use crate::arm::Arm;
 use crate::engine::RolloutSetup;

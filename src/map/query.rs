@@ -56,7 +56,6 @@ use crate::sweep::{self, objective};
 use crate::task::{Ball, Target};
 use crate::{Error, Result};
 
-pub use super::fallback::LazyEngine;
 pub use crate::sweep::shared::SharedTables;
 
 /// Stage name of an answer from the map's warm starts.
