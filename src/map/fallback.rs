@@ -271,4 +271,3 @@ mod tests {
         assert_eq!(made, 1);
     }
 }
-

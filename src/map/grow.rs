@@ -123,7 +123,10 @@ mod tests {
         crate::map::lattice::check_grown(
             b,
             spec,
-            balls.iter().filter(|b| b.style.is_some()).map(|b| b.position),
+            balls
+                .iter()
+                .filter(|b| b.style.is_some())
+                .map(|b| b.position),
             grown.iter().map(|g| (g.cell, g.position)),
         )
     }

@@ -42,11 +42,11 @@ pub mod shard;
 use std::path::Path;
 
 pub use build::{build, BuildInput};
+pub use fallback::LazyEngine;
 pub use file::{
     ArmSource, BallBox, BuildSpec, GrowSpec, GrownBall, InterpolantKind, MapBall, MapFile,
     MapSituation, Shard, MAP_FORMAT_VERSION,
 };
-pub use fallback::LazyEngine;
 pub use query::QueryOptions;
 
 use crate::arm::Arm;

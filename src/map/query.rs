@@ -295,7 +295,7 @@ impl StyleMap {
         let warm = self.warm_start(ball.position);
         let mut stages = Vec::new();
         let (mut measured, answered) =
-            self.from_warm_starts(&ask, warm.as_deref(), opts, &mut stages)?;
+            self.polish_warm_starts(&ask, warm.as_deref(), opts, &mut stages)?;
         // Only implausible hits (or none): the local search may find a natural one.
         if !answered && opts.local {
             self.local_search(&ask, warm, opts, &mut measured, &mut stages)?;
@@ -378,7 +378,7 @@ impl StyleMap {
     /// [`QueryOptions::nearest`] hit balls' own styles), polish and confirm, and stop at
     /// the first candidate that meets the target with a plausible naturalness. Returns
     /// every confirmed candidate, ranked, and whether one answered.
-    fn from_warm_starts(
+    fn polish_warm_starts(
         &self,
         ask: &Ask<'_>,
         warm: Option<&[f64]>,
@@ -390,7 +390,8 @@ impl StyleMap {
             starts.push(Start::new(w.to_vec()));
         }
         let mut near = Vec::new();
-        self.interp.nearest(ask.ball.position, opts.nearest, &mut near);
+        self.interp
+            .nearest(ask.ball.position, opts.nearest, &mut near);
         starts.extend(
             near.iter()
                 .map(|&(_, i)| Start::new(self.interp.style(i).to_vec())),
@@ -513,4 +514,3 @@ fn stage(
         best_cost,
     }
 }
-

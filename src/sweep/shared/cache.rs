@@ -74,3 +74,43 @@ impl std::fmt::Debug for SharedTables {
         write!(f, "SharedTables({})", self.len())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::arm::Arm;
+    use crate::Error;
+
+    /// A table is made once per (situation, settings) and shared after; another key makes
+    /// its own, and a failed make keeps nothing.
+    #[test]
+    fn a_table_is_made_once_per_key() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let demos = crate::io::demos::load(root.join("examples/demos/swing")).unwrap();
+        let model = crate::learn::learn(&demos, &crate::learn::LearnConfig::default())
+            .unwrap()
+            .0;
+        let arm = Arm::builtin();
+        let setup = crate::sweep::default_setup(&model).unwrap();
+        let cfg = SweepConfig::default();
+        let tables = SharedTables::new();
+        let mut made = 0;
+        let mut make = |setup: &RolloutSetup, cfg: &SweepConfig| {
+            made += 1;
+            SharedCover::new(&model, &arm, setup, cfg, 8, false)
+        };
+        let failed = tables.get(&setup, &cfg, || Err(Error::invalid("table", "not now")));
+        assert!(failed.is_err() && tables.is_empty());
+        let a = tables.get(&setup, &cfg, || make(&setup, &cfg)).unwrap();
+        let b = tables.get(&setup, &cfg, || make(&setup, &cfg)).unwrap();
+        assert!(Arc::ptr_eq(&a, &b));
+        let other = SweepConfig {
+            seed: cfg.seed + 1,
+            ..cfg.clone()
+        };
+        let c = tables.get(&setup, &other, || make(&setup, &other)).unwrap();
+        assert!(!Arc::ptr_eq(&a, &c));
+        assert_eq!((made, tables.len()), (2, 2));
+        assert_eq!(format!("{:?}", tables.clone()), "SharedTables(2)");
+    }
+}

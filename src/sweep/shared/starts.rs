@@ -11,11 +11,11 @@
 //! Both keys grow with `miss_i`, so the tip-box lower bounds of the miss bound them, and
 //! [`LazyOrder`] scans the exact miss only of the styles that reach the front.
 
+use super::table::LazyOrder;
+use super::{SharedCover, NEAR_SCALE};
 use crate::sweep::cem::Candidate;
 use crate::sweep::objective::{W_LIMIT, W_NAT};
 use crate::sweep::SweepConfig;
-use super::table::LazyOrder;
-use super::{SharedCover, NEAR_SCALE};
 use crate::task::Ball;
 
 /// The polish starts of one ball ([`SharedCover::starts`]).

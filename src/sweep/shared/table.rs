@@ -19,14 +19,14 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::sweep::lowdisc::Sobol;
-use crate::sweep::natural_hit;
-use crate::sweep::region::Region;
-use crate::sweep::SweepConfig;
 use crate::arm::Arm;
 use crate::engine::RolloutSetup;
 use crate::model::Model;
 use crate::rollout::{self, AffineRollout};
+use crate::sweep::lowdisc::Sobol;
+use crate::sweep::natural_hit;
+use crate::sweep::region::Region;
+use crate::sweep::SweepConfig;
 use crate::task::Naturalness;
 use crate::{Error, Result};
 
