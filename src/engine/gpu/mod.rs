@@ -28,10 +28,11 @@
 //!
 //! A batch is cut into chunks (see [`chunk`]) that respect the adapter's limits. A ring
 //! of [`GpuConfig::in_flight`] sets of chunk buffers (default 3) is reused, so memory is
-//! bounded independently of the batch size: chunks are submitted without waiting, and
-//! the host reads a chunk back (see [`stream`]: a non-blocking poll first, a blocking
-//! wait on that one submission only when it is not done) only when its slot is needed
-//! again or the call ends, so up to `in_flight` chunks are queued on the GPU at once.
+//! bounded independently of the batch size ([`stream::ring`]): chunks are submitted
+//! without waiting, and the host reads a chunk back (see [`stream`]: a non-blocking
+//! poll first, a blocking wait on that one submission only when it is not done) only
+//! when its slot is needed again or the call ends, so up to `in_flight` chunks are
+//! queued on the GPU at once.
 //! [`GpuEngine::call_size`] tells a caller how many rollouts to pass per call to keep
 //! that ring full (the sweep uses it through [`Engine::call_size`]).
 //! Per-rollout tau: rollouts are **grouped by tau** and each group uses
@@ -61,16 +62,18 @@ pub mod device;
 pub mod pipeline;
 pub mod stream;
 
-use std::collections::{BTreeMap, HashMap, VecDeque};
+use std::collections::{BTreeMap, HashMap};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use self::chunk::{ChunkConfig, ChunkLimits};
 use self::device::GpuContext;
 use self::pipeline::{Params, PipelineKey, RolloutPipeline, ShaderChecks};
-use self::stream::{InFlight, Inputs, Stream, SCORE_BYTES};
+pub use self::stream::ring::StreamStats;
+use self::stream::ring::{Dest, Ring};
+use self::stream::Stream;
 use super::{BackendInfo, Batch, Engine, PhaseTiming, Problem, Score};
-use crate::{Error, Result};
+use crate::Result;
 
 /// Settings of the GPU engine.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -98,41 +101,12 @@ impl Default for GpuConfig {
     }
 }
 
-/// What the chunk stream of the last [`Engine::score`] call did.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct StreamStats {
-    /// Chunks dispatched.
-    pub chunks: usize,
-    /// Most chunks submitted and not yet read back at one time.
-    pub max_in_flight: usize,
-    /// Read-backs that had to block (the others found their chunk already mapped).
-    pub blocking_waits: usize,
-}
-
-/// One slot of the ring: its buffers, its cached bind group and the chunk in flight.
-struct Slot {
-    inputs: Inputs,
-    /// `(phase generation, pipeline address, bind group)` of the last score dispatch.
-    bind: Option<(u64, usize, wgpu::BindGroup)>,
-    pending: Option<(InFlight, Dest)>,
-}
-
-/// Where a chunk's scores go in the output: contiguous from a start, or to indices.
-enum Dest {
-    Range(usize),
-    Indices(Vec<u32>),
-}
-
 /// The GPU backend (see the module docs).
 pub struct GpuEngine {
     ctx: Arc<GpuContext>,
     config: GpuConfig,
     stream: Stream,
-    slots: Vec<Slot>,
-    /// Slots with a chunk in flight, oldest first.
-    order: VecDeque<usize>,
-    slot_shape: (usize, usize),
-    stats: StreamStats,
+    ring: Ring,
     timing: PhaseTiming,
     setup_pending: Duration,
 }
@@ -169,12 +143,9 @@ impl GpuEngine {
         FIRST.call_once(|| setup = ctx.setup_time.max(t0.elapsed()));
         Ok(GpuEngine {
             stream: Stream::new(ctx.clone()),
+            ring: Ring::new(config.in_flight),
             ctx,
             config,
-            slots: Vec::new(),
-            order: VecDeque::new(),
-            slot_shape: (0, 0),
-            stats: StreamStats::default(),
             timing: PhaseTiming::default(),
             setup_pending: setup,
         })
@@ -203,7 +174,7 @@ impl GpuEngine {
 
     /// The chunk stream of the last [`Engine::score`] call.
     pub fn stream_stats(&self) -> StreamStats {
-        self.stats
+        self.ring.stats()
     }
 
     /// Rollouts per call a caller should pass for `problem` ([`chunk::call_size`]: the
@@ -225,7 +196,8 @@ impl GpuEngine {
         let (_, compile) = pipeline::pipeline(&self.ctx, self.key(problem))?;
         let cap = self.chunk_capacity(problem)?;
         let cap = cap.min(self.call_size(problem)?);
-        self.ensure_slots(cap, problem.n_styles(), problem.dofs());
+        self.ring
+            .ensure(&self.stream, cap, problem.n_styles(), problem.dofs());
         let spent = t0.elapsed().max(compile);
         self.setup_pending += spent;
         Ok(spent)
@@ -233,99 +205,6 @@ impl GpuEngine {
 
     fn key(&self, problem: &Problem) -> PipelineKey {
         PipelineKey::of(problem, self.config.checks)
-    }
-
-    fn ensure_slots(&mut self, cap: usize, j: usize, d: usize) {
-        if self.slots.len() == self.config.in_flight
-            && self.slots[0].inputs.cap >= cap
-            && self.slot_shape.0 >= j
-            && self.slot_shape.1 >= d
-        {
-            return;
-        }
-        let (j, d) = (j.max(self.slot_shape.0), d.max(self.slot_shape.1));
-        self.discard_pending();
-        self.slots = (0..self.config.in_flight)
-            .map(|_| Slot {
-                inputs: self.stream.inputs(cap, j, d),
-                bind: None,
-                pending: None,
-            })
-            .collect();
-        self.slot_shape = (j, d);
-    }
-
-    /// Drops chunks left in flight by a call that failed half-way (their scores belong
-    /// to that call's output, which no longer exists).
-    fn discard_pending(&mut self) {
-        self.order.clear();
-        for slot in &mut self.slots {
-            if let Some((f, _)) = slot.pending.take() {
-                self.stream.discard(f);
-            }
-        }
-    }
-
-    /// A slot with no chunk in flight: a free one while the ring is not full, else the
-    /// oldest one, once its chunk is read back into `out`.
-    fn free_slot(&mut self, out: &mut [Score]) -> Result<usize> {
-        if self.order.len() < self.slots.len() {
-            if let Some(si) = self.slots.iter().position(|s| s.pending.is_none()) {
-                return Ok(si);
-            }
-        }
-        let si = self.order.pop_front().ok_or_else(|| Error::Gpu {
-            message: "internal: no chunk slot".into(),
-        })?;
-        self.finish(si, out)?;
-        Ok(si)
-    }
-
-    /// Reads every chunk still in flight into `out`, oldest first.
-    fn drain(&mut self, out: &mut [Score]) -> Result<()> {
-        while let Some(si) = self.order.pop_front() {
-            self.finish(si, out)?;
-        }
-        Ok(())
-    }
-
-    /// The bind group of slot `si` for `pipe` (cached until the pipeline or the phase
-    /// buffer changes).
-    fn slot_bind(&mut self, si: usize, pipe: &Arc<RolloutPipeline>) -> Result<wgpu::BindGroup> {
-        let key = (self.stream.phase_generation(), Arc::as_ptr(pipe) as usize);
-        let slot = &mut self.slots[si];
-        if let Some((g, p, bg)) = &slot.bind {
-            if (*g, *p) == key {
-                return Ok(bg.clone());
-            }
-        }
-        let bg = self
-            .stream
-            .bind(pipe, &slot.inputs, &slot.inputs.scores, false)?;
-        slot.bind = Some((key.0, key.1, bg.clone()));
-        Ok(bg)
-    }
-
-    /// Waits for slot `si`'s chunk and writes its scores into `out`.
-    fn finish(&mut self, si: usize, out: &mut [Score]) -> Result<()> {
-        let Some((f, dest)) = self.slots[si].pending.take() else {
-            return Ok(());
-        };
-        let got = self.stream.collect(f, |bytes| {
-            let scores: &[Score] = bytemuck::cast_slice(bytes);
-            match &dest {
-                Dest::Range(start) => out[*start..*start + scores.len()].copy_from_slice(scores),
-                Dest::Indices(idx) => {
-                    for (s, &i) in scores.iter().zip(idx) {
-                        out[i as usize] = *s;
-                    }
-                }
-            }
-        })?;
-        self.timing.dispatch += sec(got.waited);
-        self.timing.readback += sec(got.read);
-        self.stats.blocking_waits += got.blocked as usize;
-        Ok(())
     }
 
     fn pipeline_for(&mut self, problem: &Problem) -> Result<Arc<RolloutPipeline>> {
@@ -353,7 +232,7 @@ impl GpuEngine {
         let mut gg: Vec<f32> = Vec::new();
         for start in (0..total).step_by(cap) {
             let n = cap.min(total - start);
-            let si = self.free_slot(out)?;
+            let si = self.ring.free_slot(&self.stream, out, &mut self.timing)?;
             let t0 = Instant::now();
             let (styles, goals, dest): (&[f32], Option<&[f32]>, Dest) = match indices {
                 None => (
@@ -381,24 +260,8 @@ impl GpuEngine {
             };
             params.n = n as u32;
             params.record = 0;
-            let bg = self.slot_bind(si, pipe)?;
-            let slot = &self.slots[si];
-            let bytes = (n * SCORE_BYTES) as u64;
-            let f = self.stream.dispatch(
-                pipe,
-                &bg,
-                &slot.inputs,
-                &params,
-                styles,
-                goals,
-                &slot.inputs.scores,
-                &slot.inputs.readback,
-                bytes,
-            )?;
-            self.slots[si].pending = Some((f, dest));
-            self.order.push_back(si);
-            self.stats.chunks += 1;
-            self.stats.max_in_flight = self.stats.max_in_flight.max(self.order.len());
+            self.ring
+                .submit(&self.stream, si, pipe, &params, styles, goals, dest)?;
             self.timing.upload += sec(t0.elapsed());
         }
         Ok(())
@@ -412,7 +275,7 @@ impl GpuEngine {
         batch: &Batch<'_>,
         which: &[usize],
     ) -> Result<Vec<Vec<f32>>> {
-        self.discard_pending();
+        self.ring.discard_pending(&self.stream);
         problem.check_trajectories(batch, which)?;
         let (j, d, steps) = (problem.n_styles(), problem.dofs(), problem.steps());
         let pipe = self.pipeline_for(problem)?;
@@ -435,7 +298,7 @@ impl GpuEngine {
             for (bits, ws) in by_tau {
                 let tables = problem.tables_for(f32::from_bits(bits))?;
                 self.stream.upload_phase(&tables.phase, &tables.x);
-                self.ensure_slots(ws.len().max(1), j, d);
+                self.ring.ensure(&self.stream, ws.len().max(1), j, d);
                 let mut params = Params::new(problem, &tables.coeffs, batch.goals.is_some());
                 params.n = ws.len() as u32;
                 params.record = 1;
@@ -447,13 +310,12 @@ impl GpuEngine {
                 let rb = self
                     .stream
                     .buffer("traj readback", bytes, U::MAP_READ | U::COPY_DST);
-                let bg = self
-                    .stream
-                    .bind(&pipe, &self.slots[0].inputs, &traj, true)?;
+                let inputs = self.ring.first_inputs();
+                let bg = self.stream.bind(&pipe, inputs, &traj, true)?;
                 let f = self.stream.dispatch(
                     &pipe,
                     &bg,
-                    &self.slots[0].inputs,
+                    inputs,
                     &params,
                     &styles,
                     goals.as_deref(),
@@ -491,8 +353,8 @@ impl Engine for GpuEngine {
             setup: sec(std::mem::take(&mut self.setup_pending)),
             ..Default::default()
         };
-        self.discard_pending();
-        self.stats = StreamStats::default();
+        self.ring.discard_pending(&self.stream);
+        self.ring.reset_stats();
         let n = problem.check_batch(batch)?;
         let mut out = vec![bytemuck::Zeroable::zeroed(); n];
         if n == 0 {
@@ -500,8 +362,9 @@ impl Engine for GpuEngine {
         }
         let pipe = self.pipeline_for(problem)?;
         let cap = self.chunk_capacity(problem)?.min(n);
-        self.ensure_slots(cap, problem.n_styles(), problem.dofs());
-        let cap = self.slots[0].inputs.cap.min(cap.max(1));
+        self.ring
+            .ensure(&self.stream, cap, problem.n_styles(), problem.dofs());
+        let cap = self.ring.cap().min(cap.max(1));
         match problem.tau_groups(batch) {
             None => {
                 let t0 = Instant::now();
@@ -525,7 +388,7 @@ impl Engine for GpuEngine {
                 }
             }
         }
-        self.drain(&mut out)?;
+        self.ring.drain(&self.stream, &mut out, &mut self.timing)?;
         Ok(out)
     }
 

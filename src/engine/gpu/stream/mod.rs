@@ -14,8 +14,11 @@
 //! `GpuConfig::in_flight`, default 3) the GPU has `m - 1` chunks queued behind the one
 //! being read, so the host's read-back and the next upload overlap the GPU's work.
 //!
-//! Bind groups are built by [`Stream::bind`]; the engine keeps one per slot and rebuilds
-//! it only when the pipeline or the phase buffer changes ([`Stream::phase_generation`]).
+//! Bind groups are built by [`Stream::bind`]; the ring ([`ring`]) keeps one per slot and
+//! rebuilds it only when the pipeline or the phase buffer changes
+//! ([`Stream::phase_generation`]).
+
+pub mod ring;
 
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
