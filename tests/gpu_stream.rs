@@ -9,7 +9,9 @@
 //!   one is ignored and rewritten, never a failure.
 //!
 //! `#[ignore = "needs a GPU adapter ..."]` as in `tests/gpu.rs`: run with
-//! `-- --include-ignored`; then a missing adapter fails them.
+//! `-- --include-ignored`; then a missing adapter fails them. The pipeline cache test
+//! needs a Vulkan one: on another adapter it fails under `CI=true` and prints
+//! `SKIPPED: ...` elsewhere.
 
 use sdmp::arm::Arm;
 use sdmp::engine::cpu::CpuEngine;
@@ -167,12 +169,14 @@ fn cache_file(dir: &std::path::Path) -> std::path::PathBuf {
 }
 
 #[test]
-#[ignore = "needs a GPU adapter (lavapipe counts)"]
+#[ignore = "needs a Vulkan adapter (lavapipe counts): pipeline caches are Vulkan-only"]
 fn pipeline_cache_round_trip_and_a_corrupt_file_is_ignored() {
     let g = gpu(GpuConfig::default());
-    if g.context().info.backend != wgpu::Backend::Vulkan {
-        eprintln!("notice: pipeline caches are Vulkan-only; this adapter is not Vulkan");
-        return;
+    let backend = g.context().info.backend;
+    if backend != wgpu::Backend::Vulkan {
+        return common::skip_or_fail(&format!(
+            "pipeline caches are Vulkan-only and this adapter is {backend:?}"
+        ));
     }
     let dir = tempfile::tempdir().unwrap();
     let first = bench_with_cache(dir.path());

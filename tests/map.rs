@@ -397,8 +397,12 @@ fn cli_builds_merges_and_answers_with_the_map() {
         .arg("--quiet")
         .output()
         .unwrap();
-    assert!(
-        out.status.code() == Some(0) || out.status.code() == Some(2),
+    // The three held-out balls lie inside the map's hitting region and the (seeded,
+    // deterministic) answers hit each one, about 9 mm from the centre of a 10 mm ball:
+    // every target met, so exit 0; 2 would mean one was missed.
+    assert_eq!(
+        out.status.code(),
+        Some(0),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );

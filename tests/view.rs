@@ -8,7 +8,8 @@
 //! displaced by 5 cm, and on a page whose projection is flipped.
 //!
 //! The browser test is `#[ignore]`d like the GPU tests (CI runs `--include-ignored`);
-//! under `CI=true` a missing chromium or chromedriver FAILS it. Screenshots go to
+//! under `CI=true` a missing chromium or chromedriver FAILS it, elsewhere it prints
+//! `SKIPPED: ...` to stderr. Screenshots go to
 //! `target/view-artifacts/`; with `SDMP_WRITE_DOCS=1` the README's images in `docs/img/`
 //! are rewritten too.
 
@@ -577,11 +578,9 @@ fn the_page_runs_in_chromium_and_draws_the_tip_where_the_fk_says() {
         find("SDMP_CHROMIUM", "/usr/bin/chromium"),
         find("SDMP_CHROMEDRIVER", "/usr/bin/chromedriver"),
     ) else {
-        if std::env::var("CI").is_ok_and(|v| v == "true") {
-            panic!("CI=true but chromium or chromedriver is missing (apt-get install chromium chromium-driver)");
-        }
-        eprintln!("notice: no chromium/chromedriver; the browser test is skipped outside CI");
-        return;
+        return common::skip_or_fail(
+            "chromium or chromedriver is missing (apt-get install chromium chromium-driver)",
+        );
     };
     let r = run();
     let res = result_json(r);

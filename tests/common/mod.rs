@@ -28,6 +28,22 @@ pub fn require_gpu(config: GpuConfig) -> GpuEngine {
     })
 }
 
+/// Whether the tests run under `CI=true` (where a test that cannot run must fail).
+pub fn in_ci() -> bool {
+    std::env::var("CI").is_ok_and(|v| v == "true")
+}
+
+/// A prerequisite of an `#[ignore = "needs ..."]` test is missing (`why` says which):
+/// with `CI=true` this **fails** the test; elsewhere it prints `SKIPPED: <why>` to stderr
+/// and the caller returns, so an explicit `--include-ignored` run outside CI shows the
+/// skip instead of a silent pass.
+pub fn skip_or_fail(why: &str) {
+    if in_ci() {
+        panic!("CI=true but this test cannot run: {why}");
+    }
+    eprintln!("SKIPPED: {why}");
+}
+
 /// For a test with a CPU and a GPU branch (both asserting): a GPU engine when an adapter
 /// works (lavapipe counts). With `CI=true` a missing adapter **fails** the test; elsewhere
 /// it prints a notice and the caller takes its CPU-only branch.
@@ -35,7 +51,7 @@ pub fn gpu_engine(config: GpuConfig) -> Option<GpuEngine> {
     match GpuEngine::with_config(config) {
         Ok(g) => Some(g),
         Err(e) => {
-            if std::env::var("CI").is_ok_and(|v| v == "true") {
+            if in_ci() {
                 panic!("CI=true but no usable GPU adapter: {e}");
             }
             eprintln!("notice: no GPU adapter ({e}); GPU part of this test skipped");
