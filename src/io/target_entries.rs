@@ -58,34 +58,7 @@ pub fn parse_entries(text: &str, path: impl AsRef<Path>) -> Result<Vec<Entry>> {
 
 impl Ctx {
     fn syntax(&self, text: &str, e: &serde_json::Error) -> Error {
-        let (line, col) = (e.line(), e.column());
-        // Locate the offending byte and, for NaN/Infinity tokens, name the key before it.
-        let offset: usize = text
-            .split_inclusive('\n')
-            .take(line.saturating_sub(1))
-            .map(str::len)
-            .sum::<usize>()
-            + col.saturating_sub(1);
-        let rest = text.get(offset.min(text.len())..).unwrap_or("");
-        let rest = rest.trim_start_matches([' ', ':']);
-        let before = text.get(..offset.min(text.len())).unwrap_or("");
-        let token = ["NaN", "nan", "Infinity", "-Infinity", "inf", "-inf"]
-            .iter()
-            .find(|t| rest.starts_with(**t) || before.ends_with(**t));
-        if let Some(t) = token {
-            if let Some(key) = last_key(before) {
-                return Error::parse(
-                    &self.path,
-                    Some(format!("field \"{key}\", line {line}")),
-                    format!("`{t}` is not a finite number (JSON has no NaN or infinity)"),
-                );
-            }
-        }
-        Error::parse(
-            &self.path,
-            Some(format!("line {line}, column {col}")),
-            format!("invalid JSON: {e}"),
-        )
+        crate::io::json::syntax_error_with(&self.path, text, e, crate::io::json::TARGET_TOKENS)
     }
 
     fn entry(&self, v: &Value, prefix: &str) -> Result<Entry> {
@@ -144,13 +117,4 @@ impl Ctx {
             field,
         })
     }
-}
-
-/// The last `"key":` before `text`'s end.
-fn last_key(text: &str) -> Option<String> {
-    let colon = text.rfind(':')?;
-    let head = text[..colon].trim_end();
-    let head = head.strip_suffix('"')?;
-    let start = head.rfind('"')?;
-    Some(head[start + 1..].to_string())
 }
