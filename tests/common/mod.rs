@@ -41,7 +41,10 @@ pub fn skip_or_fail(why: &str) {
     if in_ci() {
         panic!("CI=true but this test cannot run: {why}");
     }
-    eprintln!("SKIPPED: {why}");
+    // Straight to the process's stderr, not `eprintln!`: the test harness captures the
+    // macros' output of a passing test, and a skip must show without `--nocapture`.
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "SKIPPED: {why}");
 }
 
 /// For a test with a CPU and a GPU branch (both asserting): a GPU engine when an adapter
