@@ -30,6 +30,7 @@
 //! | [`io`] | parsing and validation at the edge, CSV/JSON writers, plots |
 
 pub mod arm;
+pub mod demo;
 pub mod dmp;
 pub mod engine;
 pub mod error;

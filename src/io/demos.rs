@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::learn::{Demonstration, Demonstrations};
+use crate::demo::{Demonstration, Demonstrations};
 use crate::{Error, Result};
 
 /// Loads demonstrations from a folder of CSV files or a JSON file.

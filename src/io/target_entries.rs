@@ -7,8 +7,7 @@ use std::path::Path;
 use serde_json::Value;
 
 use super::target::{join, kind, Ctx};
-use crate::sweep::situation::SituationSpec;
-use crate::task::Target;
+use crate::task::{SituationSpec, Target};
 use crate::{Error, Result};
 
 /// One target of a file with its own situation keys (empty when the file gives none).

@@ -25,7 +25,6 @@
 //! ([`reconstruct`]): each demo is rolled out from its own style, start, goal and tau.
 
 mod config;
-mod demos;
 mod infer;
 pub mod rank;
 pub mod regress;
@@ -38,7 +37,8 @@ pub use config::{
     DofScaling, FormRule, KernelConfig, LearnConfig, LearnOptions, Nominal, StyleCount, TauRule,
     MAX_GPR_SAMPLES, REST_FRACTION,
 };
-pub use demos::{Demonstration, Demonstrations, MIN_SAMPLES};
+/// The demonstrations learning reads; they live below `io`, in [`crate::demo`].
+pub use crate::demo::{Demonstration, Demonstrations, MIN_SAMPLES};
 pub use infer::infer_style;
 
 use crate::dmp::{DmpConstants, DmpForm, ForcingScale, Kernels};

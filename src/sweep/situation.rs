@@ -25,6 +25,9 @@
 
 use crate::engine::RolloutSetup;
 use crate::model::Model;
+/// The parts of a situation one source gives; a plain type below `io`, in
+/// [`crate::task::situation`].
+pub use crate::task::SituationSpec;
 use crate::{Error, Result};
 
 /// Label of a start or goal taken from the demonstrations' means.
@@ -35,31 +38,6 @@ pub const NOMINAL_DEMO: &str = "nominal demo";
 pub const TARGET_FILE: &str = "target file";
 /// Label of a value from the command-line flags.
 pub const FLAGS: &str = "flags";
-
-/// Parts of a situation given by one source; every field optional. Values are in the
-/// model's DoF order.
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
-pub struct SituationSpec {
-    /// Start posture, one value per DoF.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub start: Option<Vec<f64>>,
-    /// Goal posture, one value per DoF.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub goal: Option<Vec<f64>>,
-    /// Duration, s (> 0).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub duration: Option<f64>,
-    /// Temporal scale, s (> 0).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub tau: Option<f64>,
-}
-
-impl SituationSpec {
-    /// Whether no field is given.
-    pub fn is_empty(&self) -> bool {
-        self.start.is_none() && self.goal.is_none() && self.duration.is_none() && self.tau.is_none()
-    }
-}
 
 /// Where each field of a [`Situation`] came from.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]

@@ -14,6 +14,8 @@
 //!   the footprint; `+inf` when nothing ever passes over it; cleared when `>= margin`.
 //! * [`Naturalness`]: the demonstrations' style statistics: the Mahalanobis distance of a
 //!   style to them, and the whitening of style space the sweep searches in.
+//! * [`SituationSpec`]: the start, goal, duration or tau a target file or the flags give
+//!   (resolved into a motion's situation in [`crate::sweep::situation`]).
 //!
 //! The motion-level measures that combine these (and the joint-limit margin) are in
 //! [`crate::measure`]. A [`Target`] serialises to the target-file format that
@@ -25,10 +27,12 @@
 pub mod ball;
 pub mod naturalness;
 pub mod obstacle;
+pub mod situation;
 
 pub use ball::{Ball, HitVelocity};
 pub use naturalness::{DemoRange, Naturalness};
 pub use obstacle::Obstacle;
+pub use situation::SituationSpec;
 
 /// A task target, all coordinates in metres in the arm's base frame.
 #[derive(Clone, Debug, PartialEq)]

@@ -1,4 +1,8 @@
 //! Validated demonstrations: the input of learning and of style inference.
+//!
+//! A plain type below `io` (which reads them from CSV and JSON) and `learn` (which
+//! learns from them); re-exported as `sdmp::learn::{Demonstration, Demonstrations,
+//! MIN_SAMPLES}`.
 
 use crate::{Error, Result};
 

@@ -1,0 +1,34 @@
+//! The situation part of a task as one source gives it: any of the start posture, the
+//! goal posture, the duration `T` and the temporal scale `tau` of a motion, from the
+//! command-line flags or from a target file's entry (`"start"`, `"goal"`, `"duration"`,
+//! `"tau"`).
+//!
+//! A plain type below `io` (which parses it out of target files) and `sweep` (whose
+//! [`crate::sweep::situation::Situation`] resolves it against the defaults, with the
+//! precedence and the `T`/`tau` rule documented there); re-exported as
+//! `sdmp::sweep::situation::SituationSpec` and `sdmp::sweep::SituationSpec`.
+
+/// Parts of a situation given by one source; every field optional. Values are in the
+/// model's DoF order.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct SituationSpec {
+    /// Start posture, one value per DoF.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub start: Option<Vec<f64>>,
+    /// Goal posture, one value per DoF.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub goal: Option<Vec<f64>>,
+    /// Duration, s (> 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub duration: Option<f64>,
+    /// Temporal scale, s (> 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tau: Option<f64>,
+}
+
+impl SituationSpec {
+    /// Whether no field is given.
+    pub fn is_empty(&self) -> bool {
+        self.start.is_none() && self.goal.is_none() && self.duration.is_none() && self.tau.is_none()
+    }
+}
