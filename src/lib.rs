@@ -10,7 +10,7 @@
 //!
 //! ```text
 //! demos (CSV/JSON) --io--> Demos --learn--> Model --+
-//! arm (URDF) ------arm--> Arm ----------------------+--> engine (cpu | gpu).score(styles) --> Scores --sweep--> Result --io--> JSON / CSV / plot
+//! arm (URDF) ------arm--> Arm ----------------------+--> engine (cpu | gpu).score(styles) --> Scores --sweep--> Result --report--> JSON / CSV / plot
 //! target (JSON) ---io--> Target --------------------+
 //! ```
 //!
@@ -27,7 +27,9 @@
 //! | [`engine`] | scoring batches of styles: the CPU backend and the GPU (WGSL) backend |
 //! | [`sweep`] | style-space search: cover, refine, polish |
 //! | [`map`] | the style map: ball position -> style, built offline, queried in ~1 ms |
-//! | [`io`] | parsing and validation at the edge, CSV/JSON writers, plots |
+//! | [`demo`] | validated demonstrations, the plain type the readers produce and learning reads |
+//! | [`io`] | parsing and validation at the edge (demos, targets, motions, JSON), atomic writes |
+//! | [`report`] | the writers: result JSON, trajectory CSV, export, plots, the 3-D page |
 
 pub mod arm;
 pub mod demo;
@@ -39,6 +41,7 @@ pub mod learn;
 pub mod map;
 pub mod measure;
 pub mod model;
+pub mod report;
 pub mod rollout;
 pub mod smoothness;
 pub mod sweep;

@@ -6,7 +6,7 @@
 use std::path::Path;
 use std::process::Output;
 
-use sdmp::io::export::{read_json, JointTrajectory};
+use sdmp::report::export::{read_json, JointTrajectory};
 use serde_json::Value;
 
 use crate::common;

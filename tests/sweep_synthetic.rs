@@ -345,6 +345,6 @@ fn a_time_window_without_samples_is_reported_not_an_error() {
         .unwrap()
         .contains("window"));
     assert_eq!(res.best.measures.miss_distance, Some(f64::INFINITY));
-    let json = sdmp::io::result::to_json(std::slice::from_ref(&res)).unwrap();
+    let json = sdmp::report::result::to_json(std::slice::from_ref(&res)).unwrap();
     assert!(json.contains("\"miss_distance\": null"), "{json}");
 }

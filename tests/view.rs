@@ -2,7 +2,7 @@
 //! headless chromium driven over W3C WebDriver (`chromedriver`) — that it loads from
 //! disk without console errors, that its animation runs, and that at the hit time the
 //! tip is drawn where the f64 forward kinematics puts it, projected through the page's
-//! camera ([`sdmp::io::view::project`]), in the front, side and top views: both the
+//! camera ([`sdmp::report::view::project`]), in the front, side and top views: both the
 //! pixel the page reports and the centroid of the tip colour's pixels read back from the
 //! canvas. The checker is shown to fail on a page that throws, on a page whose tip is
 //! displaced by 5 cm, and on a page whose projection is flipped.
@@ -19,7 +19,7 @@ use std::process::{Child, Command, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
-use sdmp::io::view::{project, Camera};
+use sdmp::report::view::{project, Camera};
 use serde_json::{json, Value};
 
 use crate::common;
@@ -218,7 +218,7 @@ fn a_seven_dof_thousand_sample_page_stays_small() {
         window: None,
         hit_velocity: None,
     });
-    let vt = sdmp::io::view::ViewTarget {
+    let vt = sdmp::report::view::ViewTarget {
         label: "seven".into(),
         target,
         top: (0..4)
@@ -229,10 +229,10 @@ fn a_seven_dof_thousand_sample_page_stays_small() {
         best,
     };
     // Several targets: one entry each, for the page's selector.
-    let two = sdmp::io::view::page_data(&arm, &[vt.clone(), vt.clone()]).unwrap();
+    let two = sdmp::report::view::page_data(&arm, &[vt.clone(), vt.clone()]).unwrap();
     assert_eq!(two["targets"].as_array().unwrap().len(), 2);
     assert_eq!(two["arm"]["joints"].as_array().unwrap().len(), 7);
-    let page = sdmp::io::view::page(&arm, &[vt]).unwrap();
+    let page = sdmp::report::view::page(&arm, &[vt]).unwrap();
     eprintln!("7 DoF x 1000 samples: {} bytes", page.len());
     assert!(page.len() < 450_000, "{} bytes", page.len());
     assert!(!page.contains("-0,") && !page.contains("-0]"));

@@ -248,7 +248,7 @@ impl StyleMap {
             res.situation = Some(situation);
             res.met &= res.reachable;
             if let Some(mo) = res.best_motion.as_mut() {
-                mo.trajectory = io::trajectory::reordered(&mo.trajectory, &m.model().dof_names)?;
+                mo.trajectory = sdmp::rollout::reordered(&mo.trajectory, &m.model().dof_names)?;
             }
             out.push(res);
         }

@@ -111,7 +111,7 @@ fn run(
         // Honest verdict: a target no motion of the arm can meet is not met.
         res.met &= res.reachable;
         if let Some(m) = res.best_motion.as_mut() {
-            m.trajectory = io::trajectory::reordered(&m.trajectory, &model.dof_names)?;
+            m.trajectory = sdmp::rollout::reordered(&m.trajectory, &model.dof_names)?;
         }
         out.push(res);
     }

@@ -1,13 +1,14 @@
-//! Parsing and validation at the edge, and the writers: every file the library
-//! reads is parsed here into validated types; the math never sees a path.
+//! Parsing and validation at the edge: every file the library reads is parsed here into
+//! validated types; the math never sees a path. Also the atomic file write every writer
+//! uses ([`atomic`]).
+//!
+//! `io` sits low: it imports only the plain types its readers produce
+//! ([`crate::demo`], [`crate::task`], [`crate::arm`]), never `learn`, `rollout`,
+//! `measure`, `sweep`, `map` or the writers above them ([`crate::report`]).
 
 pub mod atomic;
 pub mod demos;
-pub mod export;
 pub mod json;
-pub mod plot;
-pub mod result;
 pub mod target;
 mod target_entries;
 pub mod trajectory;
-pub mod view;

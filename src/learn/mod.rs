@@ -31,14 +31,14 @@ pub mod regress;
 mod svd;
 mod targets;
 
+/// The demonstrations learning reads; they live below `io`, in [`crate::demo`].
+pub use crate::demo::{Demonstration, Demonstrations, MIN_SAMPLES};
 /// The regressor of step (iv); it lives with the [`Model`] that records it.
 pub use crate::model::Regressor;
 pub use config::{
     DofScaling, FormRule, KernelConfig, LearnConfig, LearnOptions, Nominal, StyleCount, TauRule,
     MAX_GPR_SAMPLES, REST_FRACTION,
 };
-/// The demonstrations learning reads; they live below `io`, in [`crate::demo`].
-pub use crate::demo::{Demonstration, Demonstrations, MIN_SAMPLES};
 pub use infer::infer_style;
 
 use crate::dmp::{DmpConstants, DmpForm, ForcingScale, Kernels};

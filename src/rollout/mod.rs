@@ -32,12 +32,14 @@
 
 mod affine;
 pub mod batch;
+mod reorder;
 mod setup;
 pub mod style_change;
 mod table;
 pub mod twin;
 
 pub use affine::{affine, final_affine, AffineRollout, FinalAffine};
+pub use reorder::reordered;
 pub use setup::RolloutSetup;
 pub use style_change::{style_change, StyleChange};
 pub use table::PhaseTable;

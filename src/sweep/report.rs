@@ -1,5 +1,5 @@
 //! What a sweep reports: [`SweepResult`] and its parts, the types that
-//! [`crate::io::result`] writes as the result JSON (`format_version` [`FORMAT_VERSION`]).
+//! [`crate::report::result`] writes as the result JSON (`format_version` [`FORMAT_VERSION`]).
 //!
 //! Every measure in a report comes from the f64 reference path ([`crate::measure`]),
 //! never from the f32 engine. Non-finite numbers are written as `null`.

@@ -16,8 +16,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use sdmp::engine::{self, BackendInfo, Batch, Engine, Objective, Problem, RolloutSetup};
-use sdmp::io::trajectory::write_csv;
 use sdmp::model::Model;
+use sdmp::report::trajectory::write_csv;
 use sdmp::rollout::{rollout, Keyframe, RolloutSpec, StyleSchedule, Trajectory};
 use sdmp::{Error, Result};
 
@@ -275,11 +275,11 @@ pub fn run(a: Args) -> Result<ExitCode> {
             // FK in the arm's joint order (by name, or by order for q1..qD models)
             let fit = Fitted::new(&model, &arm)?;
             let joints = match &fit.order {
-                Some(_) => sdmp::io::trajectory::reordered(&traj, &fit.fitted.dof_names)?,
+                Some(_) => sdmp::rollout::reordered(&traj, &fit.fitted.dof_names)?,
                 None => traj.clone(),
             };
             let motion = sdmp::measure::Motion::of_trajectory(&arm, joints);
-            Some(sdmp::io::result::arm_columns(&motion))
+            Some(sdmp::report::result::arm_columns(&motion))
         }
     };
     write_csv(&a.out, &traj, extra.as_ref())?;

@@ -35,6 +35,7 @@ use sdmp::io;
 use sdmp::learn::{self, LearnConfig};
 use sdmp::measure::{self, Motion};
 use sdmp::model::Model;
+use sdmp::report;
 use sdmp::sweep::{self, SweepConfig, SweepResult};
 use sdmp::task::Target;
 use sdmp::{Error, Result};
@@ -710,16 +711,16 @@ pub fn run(args: Args) -> Result<ExitCode> {
             // The sweep measured the best style on the f64 path: reuse that motion.
             let best = res.best_motion.as_ref();
             if let (Some(p), Some(m)) = (&args.trajectory, best) {
-                io::trajectory::write_csv(
-                    io::result::numbered(p, ti, n_targets),
-                    &io::trajectory::reordered(&m.trajectory, &src.user.dof_names)?,
-                    Some(&io::result::arm_columns(m)),
+                report::trajectory::write_csv(
+                    report::result::numbered(p, ti, n_targets),
+                    &sdmp::rollout::reordered(&m.trajectory, &src.user.dof_names)?,
+                    Some(&report::result::arm_columns(m)),
                 )?;
             }
             if let (Some(p), Some(m)) = (&args.export, best) {
                 crate::view::export(
-                    &io::result::numbered(p, ti, n_targets),
-                    &io::trajectory::reordered(&m.trajectory, &src.user.dof_names)?,
+                    &report::result::numbered(p, ti, n_targets),
+                    &sdmp::rollout::reordered(&m.trajectory, &src.user.dof_names)?,
                     &crate::view::velocity_limits(&arm, &src.user, src.fit.order.as_deref()),
                     args.rate,
                     args.strict_limits,
@@ -737,7 +738,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
                     src.demo_motions = Some(motions);
                 }
                 let measure_time = res.best.measures.measure_time();
-                let input = io::plot::PlotInput {
+                let input = report::plot::PlotInput {
                     target,
                     best: m,
                     demos: src.demo_motions.as_deref().unwrap_or(&[]),
@@ -745,7 +746,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
                     measure_time,
                     arm: Some(&arm),
                 };
-                io::plot::plot(io::result::numbered(p, ti, n_targets), &input)?;
+                report::plot::plot(report::result::numbered(p, ti, n_targets), &input)?;
             }
             Ok(())
         })()

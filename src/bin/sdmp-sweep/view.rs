@@ -1,5 +1,5 @@
 //! `sdmp-sweep view RESULT.json [--out swing.html]`: the 3-D page of a sweep's result
-//! ([`sdmp::io::view`]), and the sweep's `--view` and `--export` outputs.
+//! ([`sdmp::report::view`]), and the sweep's `--view` and `--export` outputs.
 //!
 //! The page is re-derived, not read from the result: every recorded target's best style
 //! (and its top candidates) is rolled out again on the f64 path with the model and the arm
@@ -17,11 +17,11 @@ use std::process::ExitCode;
 use sdmp::arm::Arm;
 use sdmp::engine::RolloutSetup;
 use sdmp::io;
-use sdmp::io::view::ViewTarget;
 use sdmp::learn::{self, LearnConfig};
 use sdmp::map::{MapFile, StyleMap};
 use sdmp::measure::{self, Motion};
 use sdmp::model::Model;
+use sdmp::report::{self, view::ViewTarget};
 use sdmp::rollout::Trajectory;
 use sdmp::task::Target;
 use sdmp::{Error, Result};
@@ -93,8 +93,8 @@ pub fn export(
     rate: Option<f64>,
     strict: bool,
 ) -> Result<()> {
-    let jt = io::export::from_trajectory(traj, rate)?;
-    let over = io::export::velocity_excess(&jt, limits);
+    let jt = report::export::from_trajectory(traj, rate)?;
+    let over = report::export::velocity_excess(&jt, limits);
     if !over.is_empty() {
         let text: Vec<String> = over.iter().map(ToString::to_string).collect();
         if strict {
@@ -109,7 +109,7 @@ pub fn export(
             text.join("; ")
         );
     }
-    io::export::write_json(path, &jt)
+    report::export::write_json(path, &jt)
 }
 
 /// The URDF velocity limit of the joint each user DoF drives (`order` as in [`Fitted`]).
@@ -501,6 +501,6 @@ fn write_page(path: &Path, values: &[Value], over: &Overrides) -> Result<usize> 
             demos,
         });
     }
-    io::view::write(path, &arm, &out)?;
+    report::view::write(path, &arm, &out)?;
     Ok(out.len())
 }

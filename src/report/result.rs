@@ -11,7 +11,7 @@
 //! `cleared`/`clearance`/`clearance_time` (obstacle), `limit_margin`, `feasible`,
 //! `naturalness`, `diverged`; a non-finite number is written as `null`.
 //!
-//! **Motion CSV** (`--trajectory`): the rollout CSV of [`crate::io::trajectory`] (`t`, the
+//! **Motion CSV** (`--trajectory`): the rollout CSV of [`crate::report::trajectory`] (`t`, the
 //! joint angles, their velocities `<name>_dot` and accelerations `<name>_ddot`) with the
 //! arm columns `tip_x,tip_y,tip_z,elbow_x,elbow_y,elbow_z` ([`arm_columns`], metres, base
 //! frame). With several targets, file K (1-based) of `--trajectory best.csv` is
@@ -23,8 +23,8 @@
 
 use std::path::Path;
 
-use crate::io::trajectory::ExtraColumns;
 use crate::measure::Motion;
+use crate::report::trajectory::ExtraColumns;
 use crate::sweep::SweepResult;
 use crate::{Error, Result};
 
@@ -46,7 +46,7 @@ pub fn write_json(path: impl AsRef<Path>, results: &[SweepResult]) -> Result<()>
 }
 
 /// The arm columns `tip_x,tip_y,tip_z,elbow_x,elbow_y,elbow_z` of a motion, for
-/// [`crate::io::trajectory::write_csv`].
+/// [`crate::report::trajectory::write_csv`].
 pub fn arm_columns(motion: &Motion) -> ExtraColumns {
     let names = ["tip_x", "tip_y", "tip_z", "elbow_x", "elbow_y", "elbow_z"]
         .map(String::from)
