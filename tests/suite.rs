@@ -23,6 +23,7 @@ mod gpu_stream;
 mod hardening;
 mod io_demos;
 mod lasa;
+mod layers;
 mod learn;
 mod map;
 mod map_grow;
