@@ -121,6 +121,12 @@ fn view_rederives_the_same_page_records_inputs_and_stays_small() {
         assert!(!page.contains(needle), "the page refers to `{needle}`");
     }
     assert!(page.len() < 300_000, "{} bytes", page.len());
+    // The inputs were given as absolute paths: the page shows their file names only.
+    let root = common::root().to_str().unwrap();
+    assert!(
+        !page.contains(root),
+        "the page shows the working folder {root}"
+    );
     // The outputs' checks: output == input refused, a missing folder fails fast.
     let o = common::bin()
         .args([
@@ -146,6 +152,7 @@ fn view_rederives_the_same_page_records_inputs_and_stays_small() {
     // A result whose demonstrations are gone says which flag to give; the flag works.
     let mut gone = res.clone();
     gone["inputs"]["demos"] = json!(r.dir.join("no-such-demos").to_str().unwrap());
+    gone["inputs"]["relative"]["demos"] = json!("no-such-demos");
     let gone_path = r.dir.join("gone.json");
     std::fs::write(&gone_path, gone.to_string()).unwrap();
     let o = common::bin()
@@ -186,6 +193,87 @@ fn view_rederives_the_same_page_records_inputs_and_stays_small() {
         String::from_utf8_lossy(&o.stderr)
     );
     assert_eq!(page, std::fs::read_to_string(&again).unwrap());
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let p = e.unwrap().path();
+        let dest = to.join(p.file_name().unwrap());
+        if p.is_dir() {
+            copy_dir(&p, &dest);
+        } else {
+            std::fs::copy(&p, &dest).unwrap();
+        }
+    }
+}
+
+/// A folder of results and their inputs moves as one: the result records its inputs
+/// relative to its own folder too, `view` finds them there after the move (the absolute
+/// paths are gone), and neither page shows an absolute path of the working folder.
+#[test]
+fn a_moved_result_folder_still_views_and_its_page_shows_no_absolute_path() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    let root = common::root();
+    copy_dir(&root.join("examples/demos/swing"), &a.join("demos/swing"));
+    std::fs::copy(root.join("examples/arm4.urdf"), a.join("arm4.urdf")).unwrap();
+    std::fs::create_dir_all(a.join("out")).unwrap();
+    let o = common::bin()
+        .args([
+            "--target",
+            root.join("examples/ball.json").to_str().unwrap(),
+        ])
+        .args(["--demos", a.join("demos/swing").to_str().unwrap()])
+        .args(["--arm", a.join("arm4.urdf").to_str().unwrap()])
+        .args([
+            "--backend",
+            "cpu",
+            "--samples",
+            "1024",
+            "--rounds",
+            "1",
+            "--quiet",
+        ])
+        .args(["--out", a.join("out/r.json").to_str().unwrap()])
+        .args(["--view", a.join("out/swing.html").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        matches!(o.status.code(), Some(0 | 2)),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let res: Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("out/r.json")).unwrap()).unwrap();
+    let relative = &res["inputs"]["relative"];
+    assert_eq!(relative["demos"], json!("../demos/swing"), "{relative}");
+    assert_eq!(relative["arm_file"], json!("../arm4.urdf"), "{relative}");
+    assert!(relative["model_file"].is_null() && relative["map_file"].is_null());
+    let page = std::fs::read_to_string(a.join("out/swing.html")).unwrap();
+    for folder in [tmp.path().to_str().unwrap(), root.to_str().unwrap()] {
+        assert!(!page.contains(folder), "the page shows the folder {folder}");
+    }
+    // Move the folder: the absolute paths the result records are gone.
+    std::fs::rename(&a, &b).unwrap();
+    assert!(!Path::new(res["inputs"]["demos"].as_str().unwrap()).exists());
+    let o = common::bin()
+        .args(["view", b.join("out/r.json").to_str().unwrap()])
+        .args([
+            "--out",
+            b.join("out/again.html").to_str().unwrap(),
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let again = std::fs::read_to_string(b.join("out/again.html")).unwrap();
+    assert_eq!(page, again, "the moved folder's page differs");
 }
 
 /// A 7-DoF arm and a 1000-sample motion with 10 demonstrations stay a few hundred kB.

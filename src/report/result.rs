@@ -7,7 +7,10 @@
 //! stage: `name`, `rollouts`, `seconds`, `best_cost`), `rollouts`, `seconds`, `backend`
 //! (`backend`, `adapter`, `device_type`), `seed`, `samples`, `rounds`, `region`, `setup`,
 //! `model`, `arm`, `situation`, `inputs` (absolute paths of the model file or the
-//! demonstrations, and of the URDF with its `base`/`tip`, for `sdmp-sweep view`). `measures` holds `met`, `hit`/`miss_distance`/`miss_time` (ball) or
+//! demonstrations, and of the URDF with its `base`/`tip`, for `sdmp-sweep view`; and
+//! `inputs.relative`, the same files relative to the result file's folder,
+//! [`record_relative_inputs`], which `view` tries first, [`recorded_input`]). `measures`
+//! holds `met`, `hit`/`miss_distance`/`miss_time` (ball) or
 //! `cleared`/`clearance`/`clearance_time` (obstacle), `limit_margin`, `feasible`,
 //! `naturalness`, `diverged`; a non-finite number is written as `null`.
 //!
@@ -21,10 +24,11 @@
 //! `duration`, `tau`, `dt` and `source` (`start`, `goal`, `duration`: `"demos' mean"` /
 //! `"nominal demo"`, `"target file"` or `"flags"`), the situation every rollout was made in.
 
-use std::path::Path;
+use std::path::{Component, Path, PathBuf};
 
 use crate::measure::Motion;
 use crate::report::trajectory::ExtraColumns;
+use crate::sweep::report::RelativeInputs;
 use crate::sweep::SweepResult;
 use crate::{Error, Result};
 
@@ -77,6 +81,96 @@ pub fn numbered(path: &Path, index: usize, count: usize) -> std::path::PathBuf {
     path.with_file_name(name)
 }
 
+/// `path` made absolute against the working folder, `.` and `..` resolved lexically
+/// (links are not followed, so two paths built from one working folder compare).
+fn lexical_absolute(path: &Path) -> Option<PathBuf> {
+    let abs = std::path::absolute(path).ok()?;
+    let mut out = PathBuf::new();
+    for c in abs.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => {
+                if matches!(out.components().next_back(), Some(Component::Normal(_))) {
+                    out.pop();
+                }
+            }
+            other => out.push(other),
+        }
+    }
+    Some(out)
+}
+
+/// `path` relative to the folder `dir`: both made absolute (lexically), then the
+/// components of `path` after their common prefix, behind one `..` for every component
+/// of `dir` beyond it (`/a/b/c.json` from `/a/d` is `../b/c.json`; `.` for `dir`
+/// itself). `None` when the two share no root (another drive).
+pub fn relative_path(path: &Path, dir: &Path) -> Option<String> {
+    let (p, d) = (lexical_absolute(path)?, lexical_absolute(dir)?);
+    let (pc, dc): (Vec<Component>, Vec<Component>) =
+        (p.components().collect(), d.components().collect());
+    if pc.first() != dc.first() {
+        return None;
+    }
+    let common = pc.iter().zip(&dc).take_while(|(a, b)| a == b).count();
+    let mut rel = PathBuf::new();
+    for _ in common..dc.len() {
+        rel.push("..");
+    }
+    for c in &pc[common..] {
+        rel.push(c.as_os_str());
+    }
+    if rel.as_os_str().is_empty() {
+        rel.push(".");
+    }
+    Some(rel.display().to_string())
+}
+
+/// The folder a result file lies in (`.` for a bare file name).
+fn folder_of(result_file: &Path) -> &Path {
+    match result_file.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    }
+}
+
+/// Records in `result.inputs.relative` its input files relative to the folder of
+/// `result_file` (the `--out` it is written to); nothing for `-` (stdout) or a result
+/// without `inputs`.
+pub fn record_relative_inputs(result: &mut SweepResult, result_file: &Path) {
+    if crate::io::atomic::is_stdout(result_file) {
+        return;
+    }
+    let Some(inputs) = result.inputs.as_mut() else {
+        return;
+    };
+    let dir = folder_of(result_file);
+    let rel = |p: &Option<String>| p.as_deref().and_then(|p| relative_path(Path::new(p), dir));
+    inputs.relative = Some(RelativeInputs {
+        map_file: rel(&inputs.map_file),
+        model_file: rel(&inputs.model_file),
+        demos: rel(&inputs.demos),
+        arm_file: rel(&inputs.arm_file),
+    });
+}
+
+/// The input file a result records under `key` (`"map_file"`, `"model_file"`, `"demos"`,
+/// `"arm_file"`) in its `inputs` (JSON): the relative path joined to the folder of
+/// `result_file` when that exists (the folder was moved with its inputs), else the
+/// absolute path as recorded (which may be gone: the caller says so). `None` when the
+/// result records no such file.
+pub fn recorded_input(
+    inputs: &serde_json::Value,
+    key: &str,
+    result_file: &Path,
+) -> Option<PathBuf> {
+    let absolute = inputs[key].as_str().map(PathBuf::from);
+    let relative = inputs["relative"][key]
+        .as_str()
+        .map(|r| folder_of(result_file).join(r))
+        .filter(|p| p.exists());
+    relative.or(absolute)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -92,5 +186,43 @@ mod tests {
             Path::new("out/best-2.csv")
         );
         assert_eq!(numbered(Path::new("plot"), 0, 2), Path::new("plot-1"));
+    }
+
+    #[test]
+    fn relative_paths_climb_out_of_the_result_folder() {
+        let rel = |p: &str, d: &str| relative_path(Path::new(p), Path::new(d)).unwrap();
+        assert_eq!(rel("/a/b/c.json", "/a/d"), "../b/c.json");
+        assert_eq!(rel("/a/b/c.json", "/a/b"), "c.json");
+        assert_eq!(rel("/a/b", "/a/b"), ".");
+        assert_eq!(rel("/a/./x/../b/c", "/a/e/f/"), "../../b/c");
+        assert_eq!(rel("/c", "/a/b"), "../../c");
+        // Relative inputs against the same working folder.
+        assert_eq!(
+            rel("examples/demos/swing", "out"),
+            "../examples/demos/swing"
+        );
+    }
+
+    #[test]
+    fn a_recorded_input_is_looked_up_relative_first() {
+        let dir = std::env::temp_dir().join(format!("sdmp-recorded-input-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("demos")).unwrap();
+        let result = dir.join("r.json");
+        let inputs = serde_json::json!({
+            "demos": "/nonexistent/demos",
+            "arm_file": "/nonexistent/arm.urdf",
+            "relative": {"demos": "demos", "arm_file": "arm.urdf"}
+        });
+        // The relative file exists: it wins; it does not: the absolute path, as recorded.
+        assert_eq!(
+            recorded_input(&inputs, "demos", &result),
+            Some(dir.join("demos"))
+        );
+        assert_eq!(
+            recorded_input(&inputs, "arm_file", &result),
+            Some(PathBuf::from("/nonexistent/arm.urdf"))
+        );
+        assert_eq!(recorded_input(&inputs, "model_file", &result), None);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

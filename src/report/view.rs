@@ -347,6 +347,34 @@ fn html_escape(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
+/// `text` with every path in it cut to its file name, for what the page displays (a
+/// page is shared; the working folder it was made in is nobody's business): a word that
+/// holds a `/` or `\\` (brackets, quotes and punctuation around it kept) becomes its last
+/// component, so `learned from /home/u/demos/swing` reads `learned from swing` and
+/// `built-in arm4 (examples/arm4.urdf)` reads `built-in arm4 (arm4.urdf)`.
+pub fn file_names(text: &str) -> String {
+    let edge = |c: char| "()[]{}`'\",;:".contains(c);
+    let mut out = String::with_capacity(text.len());
+    for word in text.split_inclusive(char::is_whitespace) {
+        let body = word.trim_end_matches(char::is_whitespace);
+        let start = body.len() - body.trim_start_matches(edge).len();
+        let end = body.trim_end_matches(edge).len().max(start);
+        let core = &body[start..end];
+        if core.contains(['/', '\\']) {
+            let name = core
+                .split(['/', '\\'])
+                .rfind(|c| !c.is_empty())
+                .unwrap_or(core);
+            out.push_str(&body[..start]);
+            out.push_str(name);
+            out.push_str(&word[end..]);
+        } else {
+            out.push_str(word);
+        }
+    }
+    out
+}
+
 /// Writes [`page`] to `path` atomically ([`crate::io::atomic`]; `-`: stdout).
 pub fn write(path: impl AsRef<Path>, arm: &Arm, targets: &[ViewTarget]) -> Result<()> {
     crate::io::atomic::write_bytes(path.as_ref(), page(arm, targets)?.as_bytes())
@@ -355,6 +383,24 @@ pub fn write(path: impl AsRef<Path>, arm: &Arm, targets: &[ViewTarget]) -> Resul
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn displayed_paths_are_cut_to_file_names() {
+        assert_eq!(
+            file_names("learned from /home/u/demos/swing"),
+            "learned from swing"
+        );
+        assert_eq!(
+            file_names("learned from the built-in `swing` set (/w/examples/demos/swing/)"),
+            "learned from the built-in `swing` set (swing)"
+        );
+        assert_eq!(
+            file_names("/w/arm7.urdf (base -> tool0)"),
+            "arm7.urdf (base -> tool0)"
+        );
+        assert_eq!(file_names("C:\\data\\model.json"), "model.json");
+        assert_eq!(file_names("built-in arm4"), "built-in arm4");
+    }
 
     #[test]
     fn projection_views() {

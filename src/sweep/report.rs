@@ -68,6 +68,8 @@ impl From<&RolloutSetup> for SetupReport {
 /// Where a sweep's model and arm came from (absolute paths), so that `sdmp-sweep view`
 /// can re-derive the motion: the model is `model_file`, else learned from `demos` with
 /// the default settings; the arm is `arm_file` (chain `base -> tip`), else the built-in arm.
+/// The same files relative to the result file's folder are in `relative` (when the result
+/// went to a file), so that a folder of results and inputs can be moved or shared.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Inputs {
     /// The style map (`--map`): it holds the model and the arm.
@@ -82,6 +84,25 @@ pub struct Inputs {
     pub base: Option<String>,
     /// The chain's tip link (`--tip`).
     pub tip: Option<String>,
+    /// The files above relative to the folder of the result file
+    /// ([`crate::report::result::record_relative_inputs`]); not written when `None` (a
+    /// result on stdout, or one written before these were recorded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub relative: Option<RelativeInputs>,
+}
+
+/// The input files of [`Inputs`], each relative to the folder of the result file that
+/// records them (`None`: not an input, or on another drive).
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RelativeInputs {
+    /// [`Inputs::map_file`], relative.
+    pub map_file: Option<String>,
+    /// [`Inputs::model_file`], relative.
+    pub model_file: Option<String>,
+    /// [`Inputs::demos`], relative.
+    pub demos: Option<String>,
+    /// [`Inputs::arm_file`], relative.
+    pub arm_file: Option<String>,
 }
 
 /// Everything a sweep found.

@@ -701,6 +701,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 tip: args.arm.tip.clone(),
                 ..src.inputs.clone()
             });
+            report::result::record_relative_inputs(&mut res, &args.out);
             // Honest verdict: a target no motion of the arm can meet is not met.
             res.met &= res.reachable;
             res.unreachable_reason = res

@@ -5,7 +5,9 @@
 //! (and its top candidates) is rolled out again on the f64 path with the model and the arm
 //! that the result's `inputs` record (the model file, else the demonstrations learned with
 //! the default settings; the URDF with its base and tip, else the built-in arm), in the
-//! recorded `setup`. `--model`/`--demos` and `--arm`/`--base`/`--tip` replace them (a
+//! recorded `setup`; each file is looked for relative to the result's folder first
+//! (`inputs.relative`, so a folder of results and inputs can move), then at its absolute
+//! path. The page shows the model's and arm's file names, never their folders. `--model`/`--demos` and `--arm`/`--base`/`--tip` replace them (a
 //! result that has lost its files, or one written before `inputs` was recorded, says
 //! which flag to give). When the re-derived motion's miss or clearance differs from the
 //! recorded one by more than 1 µm, a warning says the model or arm changed since.
@@ -67,6 +69,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         demos: args.demos.clone(),
         arm: args.arm.clone(),
         result: args.result.display().to_string(),
+        result_file: args.result.clone(),
     };
     let n = write_page(&args.out, &values, &over)?;
     if !args.quiet {
@@ -79,6 +82,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
 pub fn page_of_run(path: &Path, values: &[Value], result: &Path) -> Result<()> {
     let over = Overrides {
         result: result.display().to_string(),
+        result_file: result.to_path_buf(),
         ..Overrides::default()
     };
     write_page(path, values, &over).map(|_| ())
@@ -133,6 +137,17 @@ struct Overrides {
     arm: ArmArgs,
     /// The result file's name, for messages.
     result: String,
+    /// The result file, whose folder its relative inputs are relative to.
+    result_file: PathBuf,
+}
+
+impl Overrides {
+    /// The input file the result records under `key`: relative to the result's folder
+    /// when it is there, else the absolute path ([`report::result::recorded_input`]).
+    fn recorded(&self, inputs: &Value, key: &str) -> Option<String> {
+        report::result::recorded_input(inputs, key, &self.result_file)
+            .map(|p| p.display().to_string())
+    }
 }
 
 fn read_results(path: &Path) -> Result<Vec<Value>> {
@@ -180,10 +195,13 @@ fn model_source(entry: &Value, over: &Overrides) -> Result<(bool, PathBuf)> {
         return Ok((false, p.clone()));
     }
     let inputs = &entry["inputs"];
-    if let Some(p) = strings(&inputs["map_file"]) {
+    if let Some(p) = over.recorded(inputs, "map_file") {
         return existing_map(&p, over).map(|p| (true, p));
     }
-    let (is_file, p) = match (strings(&inputs["model_file"]), strings(&inputs["demos"])) {
+    let (is_file, p) = match (
+        over.recorded(inputs, "model_file"),
+        over.recorded(inputs, "demos"),
+    ) {
         (Some(p), _) => (true, p),
         (None, Some(p)) => (false, p),
         (None, None) => {
@@ -237,11 +255,11 @@ fn arm_of(entry: &Value, over: &Overrides) -> Result<(Arm, String)> {
             ))
         };
     }
-    if let Some(p) = strings(&inputs["map_file"]) {
+    if let Some(p) = over.recorded(inputs, "map_file") {
         let m = StyleMap::load(existing_map(&p, over)?)?;
         return Ok((m.arm().clone(), m.file().arm.label.clone()));
     }
-    match strings(&inputs["arm_file"]) {
+    match over.recorded(inputs, "arm_file") {
         None => ArmArgs::default().load_or_builtin(),
         Some(p) => {
             if !Path::new(&p).exists() {
@@ -413,9 +431,10 @@ fn measure_rows(entry: &Value, target: &Target, motion: &Motion) -> Vec<(String,
             .collect();
         rows.push(("style".into(), format!("[{}]", s.join(", "))));
     }
+    // The model and arm labels name their files: file names only on the page.
     for k in ["model", "arm"] {
         if let Some(v) = entry[k].as_str() {
-            rows.push((k.to_string(), v.to_string()));
+            rows.push((k.to_string(), report::view::file_names(v)));
         }
     }
     rows
