@@ -25,20 +25,20 @@
 //! ([`reconstruct`]): each demo is rolled out from its own style, start, goal and tau.
 
 mod config;
-mod demos;
 mod infer;
 pub mod rank;
 pub mod regress;
 mod svd;
 mod targets;
 
+/// The demonstrations learning reads; they live below `io`, in [`crate::demo`].
+pub use crate::demo::{Demonstration, Demonstrations, MIN_SAMPLES};
 /// The regressor of step (iv); it lives with the [`Model`] that records it.
 pub use crate::model::Regressor;
 pub use config::{
     DofScaling, FormRule, KernelConfig, LearnConfig, LearnOptions, Nominal, StyleCount, TauRule,
     MAX_GPR_SAMPLES, REST_FRACTION,
 };
-pub use demos::{Demonstration, Demonstrations, MIN_SAMPLES};
 pub use infer::infer_style;
 
 use crate::dmp::{DmpConstants, DmpForm, ForcingScale, Kernels};
