@@ -15,7 +15,7 @@ use nalgebra::Matrix3xX;
 use super::closest::ClosestMemo;
 use super::problem::Eval;
 use super::qp::dot3;
-use super::sqp::{Sqp, State};
+use super::search::{Sqp, State};
 
 /// The linearised set of one iteration: rows `rows_i . d <= rhs_i` and, when the miss is
 /// linearised as a cone, `(pe, G)` of `|pe + G d| <= r_aim` (`G` by its columns).

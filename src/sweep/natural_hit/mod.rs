@@ -85,6 +85,7 @@ mod closest;
 mod linearise;
 mod problem;
 mod qp;
+mod search;
 mod sqp;
 #[cfg(test)]
 mod test_support;

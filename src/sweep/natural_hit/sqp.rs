@@ -5,13 +5,12 @@
 //! `|d|_inf <= Delta`, backtracks `d, d/2, d/4, ...` on the exact evaluation, and updates
 //! `Delta` and the most natural feasible point so far.
 
-use nalgebra::DMatrix;
-
 use super::bounds::LimitBounds;
 use super::closest::ClosestMemo;
 use super::linearise::Linearised;
 use super::problem::{Eval, HitProblem};
 use super::qp::{cone_step, project_origin};
+use super::search::{Sqp, State};
 use super::{HitOptions, HitReport, SAFETY_FRACTION};
 use crate::{Error, Result};
 
@@ -117,37 +116,6 @@ fn checked_window(
 /// `|u|`: the naturalness of the whitened style `u`.
 fn norm(u: &[f64]) -> f64 {
     u.iter().map(|v| v * v).sum::<f64>().sqrt()
-}
-
-/// What one search holds fixed: the problem (its window clipped to the form), the bounds
-/// of its form, the options, `L` (its columns are `ds/du`), the accepted miss
-/// `r_ok = (1 - SAFETY_FRACTION) r` and the final aim `r_final`.
-pub(super) struct Sqp<'s, 'p> {
-    /// The problem, its window clipped.
-    pub(super) p: &'s HitProblem<'p>,
-    /// The bounds of `p.positions`.
-    pub(super) bounds: &'s LimitBounds,
-    /// The search's settings.
-    pub(super) opts: &'s HitOptions,
-    /// The Cholesky factor `L` of the style covariance: `ds/du`.
-    pub(super) lm: &'s DMatrix<f64>,
-    r_ok: f64,
-    r_final: f64,
-}
-
-/// Where the search is: the current whitened style and its evaluation, the most natural
-/// feasible point so far, the trust region `Delta`, the current aim, the evaluations made.
-pub(super) struct State {
-    /// The current whitened style `u`.
-    pub(super) u: Vec<f64>,
-    /// Its exact evaluation.
-    pub(super) cur: Eval,
-    best: Option<Vec<f64>>,
-    trust: f64,
-    /// The miss the QP aims at: `aim r`, once converged there `final_aim r`.
-    pub(super) r_aim: f64,
-    /// Affine evaluations made.
-    pub(super) evaluations: usize,
 }
 
 /// What the backtracking found.
