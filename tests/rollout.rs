@@ -9,10 +9,10 @@ use sdmp::learn::{
     learn, Demonstration, Demonstrations, KernelConfig, LearnConfig, LearnOptions, StyleCount,
 };
 use sdmp::model::Model;
-use sdmp::rollout::batch::{self, BatchObserver, FinalState, GoalSpec, LANES};
+use sdmp::rollout::batch::{self, BatchObserver, FinalState, GoalSpec, SetupBatch, LANES};
 use sdmp::rollout::{
-    affine, rollout, rollout_f32, rollout_with, Keyframe, PhaseTable, ReferenceBasis, RolloutSpec,
-    StyleSchedule,
+    affine, rollout, rollout_f32, rollout_with, Keyframe, PhaseTable, ReferenceBasis, RolloutSetup,
+    RolloutSpec, StyleSchedule,
 };
 
 /// Synthetic demos: D DoFs, 6 demos of different amplitude, phase and duration.
@@ -157,6 +157,50 @@ fn batch_equals_twin_bitwise() {
             let last = &all[idx[r] as usize][steps * dofs..];
             assert_eq!(&fin[r].y[..dofs], last);
         }
+    }
+}
+
+/// `SetupBatch` (many styles in one setup) equals the f32 twin bit for bit: whole
+/// trajectories, and final positions over more than one slice of the lane integrator.
+#[test]
+fn setup_batch_equals_twin_bitwise() {
+    for (dofs, scale) in [(3, ForcingScale::Unit), (2, ForcingScale::GoalOffset)] {
+        let model = model_with(dofs, scale);
+        let j = model.n_styles();
+        let base = spec_for(&model, &model.styles[0]);
+        let setup = RolloutSetup {
+            y0: base.y0.clone(),
+            goal: base.goal.clone(),
+            tau: base.tau,
+            dt: base.dt,
+            steps: base.steps(),
+        };
+        let sb = SetupBatch::new(&model, &setup).unwrap();
+        assert_eq!(sb.samples(), setup.steps + 1);
+        let n = batch::FINAL_SLICE + 77;
+        let s = styles(n, j);
+        let s32: Vec<f32> = s.iter().map(|v| *v as f32).collect();
+        let per = sb.samples() * dofs;
+        let mut all = vec![0.0f32; n * per];
+        sb.positions(&s32, &mut all).unwrap();
+        let mut fin = vec![0.0f32; n * dofs];
+        sb.final_positions(&s32, &mut fin).unwrap();
+        for r in 0..n {
+            let style: Vec<f64> = s32[r * j..(r + 1) * j].iter().map(|v| *v as f64).collect();
+            let twin = rollout_f32(&model, &setup.spec(&style)).unwrap();
+            assert_eq!(
+                &all[r * per..(r + 1) * per],
+                &twin[..],
+                "D={dofs}, rollout {r}"
+            );
+            assert_eq!(
+                &fin[r * dofs..(r + 1) * dofs],
+                &twin[per - dofs..],
+                "rollout {r}"
+            );
+        }
+        assert!(sb.positions(&s32, &mut all[1..]).is_err());
+        assert!(sb.final_positions(&s32[1..], &mut fin).is_err());
     }
 }
 

@@ -7,11 +7,13 @@
 //! model's sample interval; `steps = max(1, round(duration / dt))`, so a result has
 //! `T = steps + 1` samples.
 //!
-//! Batched rollouts integrate the f32 step of `ARCHITECTURE.md` (the arithmetic of the
-//! CPU and GPU engines) with the GIL released, writing into the returned numpy array:
-//! full trajectories row by row with [`twin_positions`] (bit-identical to the lane
-//! integrator), final states with the lane integrator [`batch::run`] in slices of
-//! [`SLICE`] rollouts, each slice's 64-byte records copied into its rows of the array.
+//! Batched rollouts are the library's [`SetupBatch`] (the f32 step of `ARCHITECTURE.md`,
+//! the arithmetic of the CPU and GPU engines), run with the GIL released and writing
+//! straight into the returned numpy array: full trajectories with the f32 twin per row,
+//! final states with the lane integrator.
+//!
+//! The learning options of [`learn`] are the library's [`LearnSettings`], checked there
+//! with the messages of `sdmp-sweep learn`.
 
 use numpy::ndarray::{Array1, Array2};
 use numpy::ndarray::{Ix1, Ix2};
@@ -19,26 +21,16 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyUntyped
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rayon::prelude::*;
-use sdmp::dmp::{DmpConstants, DmpForm, ForcingScale};
-use sdmp::engine::RolloutSetup;
 use sdmp::learn::{
-    self as sdmp_learn, Demonstration, FormRule, KernelConfig, LearnConfig, LearnOptions,
-    Regressor, StyleCount, TauRule,
+    self as sdmp_learn, form_from_name, regressor_from_name, Demonstration, LearnSettings,
 };
-use sdmp::rollout::batch::{self, FinalState, GoalSpec};
-use sdmp::rollout::twin::forcing_factors_f32;
-use sdmp::rollout::{self as ro, twin_positions, PhaseTable, RolloutSpec, StyleSchedule};
+use sdmp::rollout::batch::SetupBatch;
+use sdmp::rollout::{self as ro, RolloutSpec, StyleSchedule};
 use sdmp::sweep::situation::{Situation, SituationSpec, FLAGS};
 use sdmp::{Error, Result};
 
 use crate::demos::Demos;
 use crate::IntoPy;
-
-/// Rollouts per slice of the final-state batch (64 lane blocks).
-pub const SLICE: usize = 1024;
-/// Largest `kernels` (the CLI's `--kernels` bound).
-pub const MAX_KERNELS: usize = 1000;
 
 /// A learned SDMP (the library's `Model`, the JSON of `sdmp-sweep learn`).
 #[pyclass(module = "sdmp", frozen)]
@@ -103,129 +95,6 @@ impl Rollout {
     }
 }
 
-/// The learning configuration of the keyword arguments, exactly as `sdmp-sweep learn`
-/// builds it from its flags (the same defaults, bounds and messages).
-#[allow(clippy::too_many_arguments)]
-fn learn_config(
-    demos: &sdmp_learn::Demonstrations,
-    styles: Option<usize>,
-    energy: Option<f64>,
-    kernels: Option<usize>,
-    regressor: Option<&str>,
-    form: Option<&str>,
-    alpha_z: Option<f64>,
-    beta_z: Option<f64>,
-    alpha_x: Option<f64>,
-    tau: Option<f64>,
-    goal_scaling: bool,
-) -> Result<LearnConfig> {
-    if styles.is_some() && energy.is_some() {
-        return Err(Error::invalid(
-            "--styles",
-            "give styles (J) or energy (E), not both",
-        ));
-    }
-    let styles = match (styles, energy) {
-        (Some(0), _) => return Err(Error::invalid("--styles", "J must be at least 1")),
-        (Some(j), _) => StyleCount::Fixed(j),
-        (None, Some(e)) => StyleCount::Energy(e),
-        (None, None) => StyleCount::CrossValidated,
-    };
-    let kernels = kernels.unwrap_or(KernelConfig::default().count);
-    if !(2..=MAX_KERNELS).contains(&kernels) {
-        return Err(Error::invalid(
-            "--kernels",
-            format!("must be in 2..={MAX_KERNELS}, got {kernels}"),
-        ));
-    }
-    let shortest = demos.demos().iter().map(|d| d.samples()).min().unwrap_or(0);
-    let max = MAX_KERNELS.min(shortest);
-    if !(2..=max).contains(&kernels) {
-        return Err(Error::invalid(
-            "--kernels",
-            format!(
-                "must be in 2..={max} (at most {MAX_KERNELS}, and at most the {shortest} samples of the shortest demonstration), got {kernels}"
-            ),
-        ));
-    }
-    if let StyleCount::Fixed(j) = styles {
-        if j > demos.len() {
-            return Err(Error::invalid(
-                "--styles",
-                format!("J = {j} but there are only {} demonstrations", demos.len()),
-            ));
-        }
-    }
-    let regressor = match regressor.map(str::to_ascii_lowercase).as_deref() {
-        None | Some("gpr") => Regressor::Gpr,
-        Some("lwr") => Regressor::Lwr,
-        Some("ls") => Regressor::Ls,
-        Some(other) => {
-            return Err(Error::invalid(
-                "--regressor",
-                format!("`{other}` is not one of lwr, ls, gpr"),
-            ))
-        }
-    };
-    let form = match form.map(str::to_ascii_lowercase).as_deref() {
-        None | Some("auto") => FormRule::Auto,
-        Some("acceleration") => FormRule::Fixed(DmpForm::Acceleration),
-        Some("paper") => FormRule::Fixed(DmpForm::Paper),
-        Some(other) => {
-            return Err(Error::invalid(
-                "--form",
-                format!("`{other}` is not one of auto, acceleration, paper"),
-            ))
-        }
-    };
-    let alpha_z = alpha_z.unwrap_or(25.0);
-    let beta_z = beta_z.unwrap_or(alpha_z / 4.0);
-    let alpha_x = alpha_x.unwrap_or(3.0);
-    let constants = DmpConstants {
-        alpha_z,
-        beta_z,
-        alpha_x,
-        tau: tau.unwrap_or(1.0),
-        ..Default::default()
-    };
-    for (flag, v) in [
-        ("--alpha-z", alpha_z),
-        ("--beta-z", beta_z),
-        ("--alpha-x", alpha_x),
-        ("--tau", constants.tau),
-    ] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(Error::invalid(
-                flag,
-                format!("must be finite and > 0, got {v}"),
-            ));
-        }
-    }
-    Ok(LearnConfig {
-        styles,
-        kernels: KernelConfig {
-            count: kernels,
-            ..Default::default()
-        },
-        regressor,
-        constants,
-        options: LearnOptions {
-            tau_rule: if tau.is_some() {
-                TauRule::Fixed
-            } else {
-                TauRule::PhaseAtEnd(0.05)
-            },
-            form,
-            forcing_scale: if goal_scaling {
-                ForcingScale::GoalOffset
-            } else {
-                ForcingScale::Unit
-            },
-            ..Default::default()
-        },
-    })
-}
-
 /// Learns one SDMP from the demonstrations (paper II.C). Every `None` is the library's
 /// (and `sdmp-sweep learn`'s) default: J by leave-one-out (`styles` = J or `energy` = E
 /// instead), 50 kernels, GPR (`"lwr"`, `"ls"`), the form by the rest rule (`"paper"`,
@@ -250,20 +119,26 @@ pub fn learn(
     goal_scaling: bool,
 ) -> PyResult<Model> {
     let d = &demos.inner;
-    let cfg = learn_config(
-        d,
+    let defaults = LearnSettings::default();
+    let settings = LearnSettings {
         styles,
         energy,
-        kernels,
-        regressor.as_deref(),
-        form.as_deref(),
-        alpha_z,
+        kernels: kernels.unwrap_or(defaults.kernels),
+        regressor: regressor
+            .as_deref()
+            .map_or(Ok(defaults.regressor), regressor_from_name)
+            .py()?,
+        form: form
+            .as_deref()
+            .map_or(Ok(defaults.form), form_from_name)
+            .py()?,
+        alpha_z: alpha_z.unwrap_or(defaults.alpha_z),
         beta_z,
-        alpha_x,
+        alpha_x: alpha_x.unwrap_or(defaults.alpha_x),
         tau,
         goal_scaling,
-    )
-    .py()?;
+    };
+    let cfg = settings.config_for(d).py()?;
     let (model, _report) = py.detach(|| sdmp_learn::learn(d, &cfg)).py()?;
     Ok(Model { inner: model })
 }
@@ -504,8 +379,7 @@ impl Model {
             dt,
         )
         .py()?;
-        let setup = sit.setup();
-        let prep = Prepared::new(m, &setup).py()?;
+        let batch = SetupBatch::new(m, &sit.setup()).py()?;
         if final_only {
             let out = PyArray2::<f32>::zeros(py, [n, dn], false);
             {
@@ -513,18 +387,17 @@ impl Model {
                 let buf = rw
                     .as_slice_mut()
                     .map_err(|e| PyValueError::new_err(e.to_string()))?;
-                py.detach(|| prep.final_states(flat, buf)).py()?;
+                py.detach(|| batch.final_positions(flat, buf)).py()?;
             }
             Ok(out.into_any())
         } else {
-            let t = setup.steps + 1;
-            let out = PyArray3::<f32>::zeros(py, [n, t, dn], false);
+            let out = PyArray3::<f32>::zeros(py, [n, batch.samples(), dn], false);
             {
                 let mut rw = out.readwrite();
                 let buf = rw
                     .as_slice_mut()
                     .map_err(|e| PyValueError::new_err(e.to_string()))?;
-                py.detach(|| prep.trajectories(flat, buf));
+                py.detach(|| batch.positions(flat, buf)).py()?;
             }
             Ok(out.into_any())
         }
@@ -552,87 +425,4 @@ fn to_dim(what: &str, expected: usize, got: usize) -> PyErr {
         expected,
         got,
     })
-}
-
-/// The f32 tables of one situation, shared by every rollout of a batch.
-struct Prepared {
-    table: PhaseTable,
-    coeffs: sdmp::dmp::StepCoeffsF32,
-    y0: Vec<f32>,
-    goal: Vec<f32>,
-    kd: Vec<f32>,
-    scale: ForcingScale,
-}
-
-impl Prepared {
-    fn new(m: &sdmp::model::Model, s: &RolloutSetup) -> Result<Prepared> {
-        let (jn, dn) = (m.n_styles(), m.dofs());
-        if dn > batch::MAX_DOFS || jn > batch::MAX_STYLES {
-            return Err(Error::invalid(
-                "batch",
-                format!(
-                    "D = {dn}, J = {jn}; the batch path handles D <= {} and J <= {}",
-                    batch::MAX_DOFS,
-                    batch::MAX_STYLES
-                ),
-            ));
-        }
-        let coeffs = m.constants.step(s.tau, s.dt)?.to_f32();
-        let table = PhaseTable::from_model(m, s.tau, s.dt, s.steps);
-        let y0: Vec<f32> = s.y0.iter().map(|v| *v as f32).collect();
-        let goal: Vec<f32> = s.goal.iter().map(|v| *v as f32).collect();
-        let kd = forcing_factors_f32(m.forcing_scale, &y0, &goal);
-        Ok(Prepared {
-            table,
-            coeffs,
-            y0,
-            goal,
-            kd,
-            scale: m.forcing_scale,
-        })
-    }
-
-    /// Final positions `out[i][d]` of the rollouts `styles[i][..]` (lane integrator).
-    fn final_states(&self, styles: &[f32], out: &mut [f32]) -> Result<()> {
-        let (jn, dn) = (self.table.styles, self.table.dofs);
-        out.par_chunks_mut(SLICE * dn)
-            .zip(styles.par_chunks(SLICE * jn))
-            .try_for_each(|(o, s)| {
-                let fin = batch::run(
-                    &self.table,
-                    &self.coeffs,
-                    s,
-                    GoalSpec::Shared(&self.goal),
-                    &self.y0,
-                    self.scale,
-                    &FinalState,
-                )?;
-                for (row, f) in o.chunks_exact_mut(dn).zip(&fin) {
-                    row.copy_from_slice(&f.y[..dn]);
-                }
-                Ok(())
-            })
-    }
-
-    /// Positions `out[i][k][d]` of the rollouts `styles[i][..]` (the f32 twin per row).
-    fn trajectories(&self, styles: &[f32], out: &mut [f32]) {
-        let (jn, dn) = (self.table.styles, self.table.dofs);
-        let per = (self.table.steps + 1) * dn;
-        if per == 0 {
-            return;
-        }
-        out.par_chunks_mut(per)
-            .zip(styles.par_chunks(jn))
-            .for_each(|(o, s)| {
-                twin_positions(
-                    &self.table,
-                    &self.coeffs,
-                    s,
-                    &self.goal,
-                    &self.y0,
-                    &self.kd,
-                    o,
-                )
-            });
-    }
 }

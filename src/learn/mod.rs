@@ -17,7 +17,9 @@
 //! * **(iv) Regression** of each basis target on the phases, see [`regress`]: LWR, LS or
 //!   GPR (default GPR, the paper's choice), all ending in kernel weights.
 //! * **Kernels**: see [`crate::dmp`]; default N = 50 spread over the nominal duration.
-//! * The options and their defaults: [`LearnConfig`] (`config` module).
+//! * The options and their defaults: [`LearnConfig`] (`config` module); the options as a
+//!   user gives them (the CLI's flags, Python's keyword arguments), checked once with the
+//!   messages both front ends print: [`LearnSettings`] (`settings` module).
 //! * **Style inference** ([`infer_style`], `infer` module): least-squares projection of
 //!   a new demonstration's targets onto the model's basis forcings.
 //!
@@ -29,6 +31,7 @@ mod demos;
 mod infer;
 pub mod rank;
 pub mod regress;
+mod settings;
 mod svd;
 mod targets;
 
@@ -40,6 +43,7 @@ pub use config::{
 };
 pub use demos::{Demonstration, Demonstrations, MIN_SAMPLES};
 pub use infer::infer_style;
+pub use settings::{form_from_name, regressor_from_name, LearnSettings, MAX_KERNELS};
 
 use crate::dmp::{DmpConstants, DmpForm, ForcingScale, Kernels};
 use crate::model::{DemoInfo, Model, FORMAT_VERSION};

@@ -3,11 +3,9 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use sdmp::dmp::{DmpConstants, DmpForm, ForcingScale};
-use sdmp::learn::{
-    self, FormRule, KernelConfig, LearnConfig, LearnOptions, Regressor, StyleCount, TauRule,
-};
-use sdmp::{Error, Result};
+use sdmp::dmp::DmpForm;
+use sdmp::learn::{self, FormRule, LearnSettings, Regressor};
+use sdmp::Result;
 
 /// The regressor of step (iv).
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -49,19 +47,19 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = FormChoice::Auto)]
     pub form: FormChoice,
     /// Number of Gaussian kernels N (2..=1000, and at most the samples of the shortest demonstration).
-    #[arg(long, value_name = "N", default_value_t = 50)]
+    #[arg(long, value_name = "N", default_value_t = LearnSettings::default().kernels)]
     pub kernels: usize,
     /// Regressor for the basis targets.
     #[arg(long, value_enum, default_value_t = RegressorChoice::Gpr)]
     pub regressor: RegressorChoice,
     /// alpha_z of eq (6) (dimensionless).
-    #[arg(long, value_name = "A", default_value_t = 25.0)]
+    #[arg(long, value_name = "A", default_value_t = LearnSettings::default().alpha_z)]
     pub alpha_z: f64,
     /// beta_z of eq (6) (dimensionless). Default alpha_z / 4 (critical damping).
     #[arg(long, value_name = "B")]
     pub beta_z: Option<f64>,
     /// alpha_x of eq (8) (dimensionless).
-    #[arg(long, value_name = "A", default_value_t = 3.0)]
+    #[arg(long, value_name = "A", default_value_t = LearnSettings::default().alpha_x)]
     pub alpha_x: f64,
     /// tau of the nominal demonstration, s. Default: such that x = 0.05 at its end.
     #[arg(long, value_name = "T")]
@@ -74,111 +72,39 @@ pub struct Args {
     pub out: PathBuf,
 }
 
-/// Largest `--kernels`.
-pub const MAX_KERNELS: usize = 1000;
-
-/// Checks the size flags against what the demonstrations support: `--kernels` at most
-/// [`MAX_KERNELS`] and the samples of the shortest demonstration, `--styles` at most the
-/// number of demonstrations.
-pub fn check_sizes(a: &Args, demos: &sdmp::learn::Demonstrations) -> Result<()> {
-    let shortest = demos.demos().iter().map(|d| d.samples()).min().unwrap_or(0);
-    let max = MAX_KERNELS.min(shortest);
-    if a.kernels < 2 || a.kernels > max {
-        return Err(Error::invalid(
-            "--kernels",
-            format!(
-                "must be in 2..={max} (at most {MAX_KERNELS}, and at most the {shortest} samples of the shortest demonstration), got {}",
-                a.kernels
-            ),
-        ));
-    }
-    if let Some(j) = a.styles {
-        if j > demos.len() {
-            return Err(Error::invalid(
-                "--styles",
-                format!("J = {j} but there are only {} demonstrations", demos.len()),
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// Validates the flags into a learning configuration.
-pub fn config(a: &Args) -> Result<LearnConfig> {
-    let styles = match a.styles {
-        Some(0) => return Err(Error::invalid("--styles", "J must be at least 1")),
-        Some(j) => StyleCount::Fixed(j),
-        None => match a.energy {
-            Some(e) => StyleCount::Energy(e),
-            None => StyleCount::CrossValidated,
-        },
-    };
-    let beta_z = a.beta_z.unwrap_or(a.alpha_z / 4.0);
-    let constants = DmpConstants {
-        alpha_z: a.alpha_z,
-        beta_z,
-        alpha_x: a.alpha_x,
-        tau: a.tau.unwrap_or(1.0),
-        ..Default::default()
-    };
-    for (flag, v) in [
-        ("--alpha-z", a.alpha_z),
-        ("--beta-z", beta_z),
-        ("--alpha-x", a.alpha_x),
-        ("--tau", constants.tau),
-    ] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(Error::invalid(
-                flag,
-                format!("must be finite and > 0, got {v}"),
-            ));
-        }
-    }
-    Ok(LearnConfig {
-        styles,
-        kernels: KernelConfig {
-            count: a.kernels,
-            ..Default::default()
-        },
-        regressor: match a.regressor {
-            RegressorChoice::Lwr => Regressor::Lwr,
-            RegressorChoice::Ls => Regressor::Ls,
-            RegressorChoice::Gpr => Regressor::Gpr,
-        },
-        constants,
-        options: LearnOptions {
-            tau_rule: if a.tau.is_some() {
-                TauRule::Fixed
-            } else {
-                TauRule::PhaseAtEnd(0.05)
+impl Args {
+    /// The flags as the library's learning settings (validated by
+    /// [`LearnSettings::config`]).
+    pub fn settings(&self) -> LearnSettings {
+        LearnSettings {
+            styles: self.styles,
+            energy: self.energy,
+            kernels: self.kernels,
+            regressor: match self.regressor {
+                RegressorChoice::Lwr => Regressor::Lwr,
+                RegressorChoice::Ls => Regressor::Ls,
+                RegressorChoice::Gpr => Regressor::Gpr,
             },
-            form: match a.form {
+            form: match self.form {
                 FormChoice::Auto => FormRule::Auto,
                 FormChoice::Acceleration => FormRule::Fixed(DmpForm::Acceleration),
                 FormChoice::Paper => FormRule::Fixed(DmpForm::Paper),
             },
-            forcing_scale: if a.goal_scaling {
-                ForcingScale::GoalOffset
-            } else {
-                ForcingScale::Unit
-            },
-            ..Default::default()
-        },
-    })
+            alpha_z: self.alpha_z,
+            beta_z: self.beta_z,
+            alpha_x: self.alpha_x,
+            tau: self.tau,
+            goal_scaling: self.goal_scaling,
+        }
+    }
 }
 
 /// Runs `sdmp-sweep learn`.
 pub fn run(a: Args) -> Result<ExitCode> {
-    let cfg = config(&a)?;
+    let cfg = a.settings().config()?;
     crate::output::check_output("--out", &a.out, &[Some(a.demos.as_path())])?;
-    if a.kernels < 2 || a.kernels > MAX_KERNELS {
-        return Err(Error::invalid(
-            "--kernels",
-            format!("must be in 2..={MAX_KERNELS}, got {}", a.kernels),
-        ));
-    }
     let demos = sdmp::io::demos::load(&a.demos)?;
-    check_sizes(&a, &demos)?;
+    cfg.check_sizes(&demos)?;
     let (model, report) = learn::learn(&demos, &cfg)?;
     model.save(&a.out)?;
     if sdmp::io::atomic::is_stdout(&a.out) {

@@ -16,6 +16,9 @@
 //!
 //! Rollouts with different tau: [`run_taus`] groups them by tau (each group its own
 //! table and coefficients) and scatters the results back into input order.
+//!
+//! Many styles in one [`crate::rollout::RolloutSetup`], final positions or whole
+//! trajectories into a caller's buffer: [`SetupBatch`] (`setup_batch` module).
 
 use rayon::prelude::*;
 
@@ -25,8 +28,10 @@ use crate::model::Model;
 use crate::{Error, Result};
 
 mod block;
+mod setup_batch;
 
 use block::{run_block, run_block_fixed};
+pub use setup_batch::{SetupBatch, FINAL_SLICE};
 
 /// Rollouts per block (SIMD lanes; 16 f32 = one AVX-512 register).
 pub const LANES: usize = 16;
