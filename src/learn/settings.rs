@@ -259,7 +259,7 @@ mod tests {
         let with = |f: fn(&mut LearnSettings)| {
             let mut s = LearnSettings::default();
             f(&mut s);
-            message(s.config_for(&demos(3, 40)))
+            message(s.config_for(&demos(3, 60)))
         };
         assert_eq!(
             with(|s| s.styles = Some(0)),
@@ -274,8 +274,8 @@ mod tests {
             "invalid --kernels: must be in 2..=1000, got 1"
         );
         assert_eq!(
-            with(|s| s.kernels = 41),
-            "invalid --kernels: must be in 2..=40 (at most 1000, and at most the 40 samples of the shortest demonstration), got 41"
+            with(|s| s.kernels = 61),
+            "invalid --kernels: must be in 2..=60 (at most 1000, and at most the 60 samples of the shortest demonstration), got 61"
         );
         assert_eq!(
             with(|s| s.alpha_z = -1.0),
