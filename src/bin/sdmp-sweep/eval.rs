@@ -186,6 +186,19 @@ fn style_and_base(a: &Args, model: &Model) -> Result<(Vec<f64>, Situation)> {
     Ok((style, base))
 }
 
+/// One style measured against every target of a file: the f64 reference motion of each
+/// distinct situation (`motions`), each target's measures and the index of its motion
+/// (`reports`), and the engine's f32 score of each target (`scores`, by `info`).
+struct Evaluated {
+    style: Vec<f64>,
+    naturalness: f64,
+    demo_range: sdmp::task::DemoRange,
+    motions: Vec<(Situation, measure::Motion)>,
+    reports: Vec<(Target, Measures, usize)>,
+    scores: Vec<Score>,
+    info: BackendInfo,
+}
+
 /// Runs `sdmp-sweep eval`.
 pub fn run(a: Args) -> Result<ExitCode> {
     let entries = sdmp::io::target::load_entries(&a.target)?;
@@ -203,13 +216,35 @@ pub fn run(a: Args) -> Result<ExitCode> {
             ))
         }
     };
-    let fit = Fitted::new(&model, &arm)?;
-    let (style, base) = style_and_base(&a, &model)?;
+    let ev = evaluate(&a, &model, &arm, entries)?;
+    let all_met = ev.reports.iter().all(|(_, m, _)| m.task_met());
+    if a.json {
+        print_json(&ev, &arm, all_met)?;
+    } else {
+        print_text(&ev, &arm);
+    }
+    Ok(if all_met {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(2)
+    })
+}
+
+/// Measures the flags' style on every entry (one f64 motion per distinct situation,
+/// usually one for the whole file), then scores the targets of each situation on the
+/// engine.
+fn evaluate(
+    a: &Args,
+    model: &Model,
+    arm: &Arm,
+    entries: Vec<sdmp::io::target::Entry>,
+) -> Result<Evaluated> {
+    let fit = Fitted::new(model, arm)?;
+    let (style, base) = style_and_base(a, model)?;
     let flags = a.situation.spec()?;
     let stats = Naturalness::from_styles(&model.styles)?;
     let naturalness = stats.distance(&style);
     let demo_range = stats.demo_range(&model.styles);
-    // One motion per distinct situation (usually one for the whole file).
     let mut motions: Vec<(Situation, measure::Motion)> = Vec::new();
     let mut reports: Vec<(Target, Measures, usize)> = Vec::with_capacity(entries.len());
     let mut setups: Vec<RolloutSetup> = Vec::new();
@@ -220,13 +255,13 @@ pub fn run(a: Args) -> Result<ExitCode> {
             Some(k) => k,
             None => {
                 let setup = fit.setup(&sit);
-                let m = measure::motion(&fit.fitted, &arm, &setup, &style)?;
+                let m = measure::motion(&fit.fitted, arm, &setup, &style)?;
                 motions.push((sit, m));
                 setups.push(setup);
                 motions.len() - 1
             }
         };
-        let m = Measures::of_motion(Some(&motions[k].1), &arm, &e.target, naturalness);
+        let m = Measures::of_motion(Some(&motions[k].1), arm, &e.target, naturalness);
         reports.push((e.target, m, k));
     }
     let targets: Vec<Target> = reports.iter().map(|(t, _, _)| t.clone()).collect();
@@ -235,7 +270,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     for (k, setup) in setups.iter().enumerate() {
         let idx: Vec<usize> = (0..reports.len()).filter(|&i| reports[i].2 == k).collect();
         let ts: Vec<Target> = idx.iter().map(|&i| targets[i].clone()).collect();
-        let (inf, sc) = engine_scores(a.backend, &fit.fitted, &arm, setup, &style, &ts)?;
+        let (inf, sc) = engine_scores(a.backend, &fit.fitted, arm, setup, &style, &ts)?;
         info = Some(inf);
         for (i, s) in idx.into_iter().zip(sc) {
             scores.push((i, s));
@@ -244,88 +279,128 @@ pub fn run(a: Args) -> Result<ExitCode> {
     scores.sort_by_key(|(i, _)| *i);
     let scores: Vec<Score> = scores.into_iter().map(|(_, s)| s).collect();
     let info = info.ok_or_else(|| Error::invalid("--target", "no target"))?;
-    let (sit0, motion) = &motions[0];
-    let n = motion.trajectory.len();
-    let margin = motions
-        .iter()
-        .map(|(_, m)| m.limit_margin(&arm))
-        .fold(f64::INFINITY, f64::min);
-    let all_met = reports.iter().all(|(_, m, _)| m.task_met());
-    let situations: Vec<&Situation> = reports.iter().map(|(_, _, k)| &motions[*k].0).collect();
-    let reports: Vec<(Target, Measures)> = reports.into_iter().map(|(t, m, _)| (t, m)).collect();
+    Ok(Evaluated {
+        style,
+        naturalness,
+        demo_range,
+        motions,
+        reports,
+        scores,
+        info,
+    })
+}
 
-    if a.json {
-        let doc = EvalJson {
-            style: &style,
-            duration: sit0.duration,
-            samples: n,
-            situation: sit0,
-            targets: reports
-                .iter()
-                .zip(&situations)
-                .map(|((t, m), sit)| TargetJson {
-                    situation: sit,
-                    kind: t.kind(),
-                    measure: measure_name(t),
-                    value: m.measure(),
-                    time: m.measure_time().unwrap_or(f64::NAN),
-                    radius: match t {
-                        Target::Ball(b) => Some(b.radius),
-                        Target::Obstacle(_) => None,
-                    },
-                    margin: match t {
-                        Target::Obstacle(o) => Some(o.margin),
-                        Target::Ball(_) => None,
-                    },
-                    met: m.task_met(),
-                })
-                .collect(),
-            limit_margin: margin,
-            naturalness,
-            naturalness_demos: demo_range,
-            naturalness_outside_demos: demo_range.outside(naturalness),
-            all_met,
-            backend: &info.backend,
-            adapter: &info.adapter,
-            device_type: &info.device_type,
-            engine_score: reports
-                .iter()
-                .zip(&scores)
-                .map(|((t, _), s)| EngineJson {
-                    kind: t.kind(),
-                    measure: s.measure as f64,
-                    time: s.time as f64,
-                    limit_margin: s.limit_margin as f64,
-                    diverged: s.diverged(),
-                })
-                .collect(),
-        };
-        let text = serde_json::to_string_pretty(&doc)
-            .map_err(|e| Error::invalid("eval", format!("could not serialise: {e}")))?;
-        println!("{text}");
-    } else {
-        println!(
-            "style [{}], {} samples over {:.3} s, arm `{}`",
-            style
-                .iter()
-                .map(|v| format!("{v:.5}"))
-                .collect::<Vec<_>>()
-                .join(", "),
-            n,
-            sit0.duration,
-            arm.name()
+impl Evaluated {
+    /// The smallest joint-limit margin over every motion, rad.
+    fn margin(&self, arm: &Arm) -> f64 {
+        self.motions
+            .iter()
+            .map(|(_, m)| m.limit_margin(arm))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Each target's situation.
+    fn situations(&self) -> Vec<&Situation> {
+        self.reports
+            .iter()
+            .map(|(_, _, k)| &self.motions[*k].0)
+            .collect()
+    }
+}
+
+/// `--json`: the whole evaluation as one JSON document on stdout.
+fn print_json(ev: &Evaluated, arm: &Arm, all_met: bool) -> Result<()> {
+    let (sit0, motion) = &ev.motions[0];
+    let (style, naturalness, demo_range, info) =
+        (&ev.style, ev.naturalness, ev.demo_range, &ev.info);
+    let n = motion.trajectory.len();
+    let margin = ev.margin(arm);
+    let situations = ev.situations();
+    let reports = &ev.reports;
+    let scores = &ev.scores;
+    let doc = EvalJson {
+        style: &style,
+        duration: sit0.duration,
+        samples: n,
+        situation: sit0,
+        targets: reports
+            .iter()
+            .zip(&situations)
+            .map(|((t, m, _), sit)| TargetJson {
+                situation: sit,
+                kind: t.kind(),
+                measure: measure_name(t),
+                value: m.measure(),
+                time: m.measure_time().unwrap_or(f64::NAN),
+                radius: match t {
+                    Target::Ball(b) => Some(b.radius),
+                    Target::Obstacle(_) => None,
+                },
+                margin: match t {
+                    Target::Obstacle(o) => Some(o.margin),
+                    Target::Ball(_) => None,
+                },
+                met: m.task_met(),
+            })
+            .collect(),
+        limit_margin: margin,
+        naturalness,
+        naturalness_demos: demo_range,
+        naturalness_outside_demos: demo_range.outside(naturalness),
+        all_met,
+        backend: &info.backend,
+        adapter: &info.adapter,
+        device_type: &info.device_type,
+        engine_score: reports
+            .iter()
+            .zip(scores)
+            .map(|((t, _, _), s)| EngineJson {
+                kind: t.kind(),
+                measure: s.measure as f64,
+                time: s.time as f64,
+                limit_margin: s.limit_margin as f64,
+                diverged: s.diverged(),
+            })
+            .collect(),
+    };
+    let text = serde_json::to_string_pretty(&doc)
+        .map_err(|e| Error::invalid("eval", format!("could not serialise: {e}")))?;
+    println!("{text}");
+    Ok(())
+}
+
+/// The evaluation as text on stdout.
+fn print_text(ev: &Evaluated, arm: &Arm) {
+    let (sit0, motion) = &ev.motions[0];
+    let (style, naturalness, demo_range, info) =
+        (&ev.style, ev.naturalness, ev.demo_range, &ev.info);
+    let n = motion.trajectory.len();
+    let margin = ev.margin(arm);
+    let situations = ev.situations();
+    let reports = &ev.reports;
+    let scores = &ev.scores;
+    println!(
+        "style [{}], {} samples over {:.3} s, arm `{}`",
+        style
+            .iter()
+            .map(|v| format!("{v:.5}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        n,
+        sit0.duration,
+        arm.name()
+    );
+    println!("situation: {}", sit0.summary());
+    for ((t, m, _), sit) in reports.iter().zip(&situations) {
+        if *sit != sit0 {
+            println!("situation: {}", sit.summary());
+        }
+        let (value, time, met) = (
+            m.measure(),
+            m.measure_time().unwrap_or(f64::NAN),
+            m.task_met(),
         );
-        println!("situation: {}", sit0.summary());
-        for ((t, m), sit) in reports.iter().zip(&situations) {
-            if *sit != sit0 {
-                println!("situation: {}", sit.summary());
-            }
-            let (value, time, met) = (
-                m.measure(),
-                m.measure_time().unwrap_or(f64::NAN),
-                m.task_met(),
-            );
-            match t {
+        match t {
                 Target::Ball(b) => println!(
                     "ball {:?} r = {} m: miss {:.4} m at t = {:.3} s -> {}",
                     b.position,
@@ -347,36 +422,30 @@ pub fn run(a: Args) -> Result<ExitCode> {
                     if met { "cleared" } else { "not cleared" }
                 ),
             }
-        }
-        println!("joint-limit margin {margin:.4} rad");
-        println!(
-            "naturalness (Mahalanobis distance to the demonstrations' styles) {naturalness:.3} ({}){}",
-            demo_range.label(),
-            if demo_range.outside(naturalness) {
-                ", OUTSIDE the demos' range"
-            } else {
-                ""
-            }
-        );
-        println!(
-            "engine {} ({}, {}), f32:",
-            info.backend, info.adapter, info.device_type
-        );
-        for ((t, _), s) in reports.iter().zip(&scores) {
-            println!(
-                "  {} {} {:.4} m at t = {:.3} s, limit margin {:.4} rad{}",
-                t.kind(),
-                measure_name(t),
-                s.measure,
-                s.time,
-                s.limit_margin,
-                if s.diverged() { ", DIVERGED" } else { "" }
-            );
-        }
     }
-    Ok(if all_met {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(2)
-    })
+    println!("joint-limit margin {margin:.4} rad");
+    println!(
+        "naturalness (Mahalanobis distance to the demonstrations' styles) {naturalness:.3} ({}){}",
+        demo_range.label(),
+        if demo_range.outside(naturalness) {
+            ", OUTSIDE the demos' range"
+        } else {
+            ""
+        }
+    );
+    println!(
+        "engine {} ({}, {}), f32:",
+        info.backend, info.adapter, info.device_type
+    );
+    for ((t, _, _), s) in reports.iter().zip(scores) {
+        println!(
+            "  {} {} {:.4} m at t = {:.3} s, limit margin {:.4} rad{}",
+            t.kind(),
+            measure_name(t),
+            s.measure,
+            s.time,
+            s.limit_margin,
+            if s.diverged() { ", DIVERGED" } else { "" }
+        );
+    }
 }
