@@ -27,8 +27,10 @@
 //! | [`engine`] | scoring batches of styles: the CPU backend and the GPU (WGSL) backend |
 //! | [`sweep`] | style-space search: cover, refine, polish |
 //! | [`map`] | the style map: ball position -> style, built offline, queried in ~1 ms |
+//! | [`answer`] | many targets answered: the model's source, the strategy (map, shared, sweep), blocks in parallel, labels |
 //! | [`io`] | parsing and validation at the edge, CSV/JSON writers, plots |
 
+pub mod answer;
 pub mod arm;
 pub mod dmp;
 pub mod engine;

@@ -640,7 +640,7 @@ pub struct SharedTables(std::sync::Mutex<Vec<(RolloutSetup, SweepConfig, Arc<Sha
 
 impl SharedTables {
     /// The table for `setup` and `cfg`, made by `make` on first need.
-    fn get(
+    pub fn get(
         &self,
         setup: &RolloutSetup,
         cfg: &SweepConfig,

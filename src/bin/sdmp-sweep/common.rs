@@ -4,6 +4,7 @@
 
 use std::path::PathBuf;
 
+use sdmp::answer::ArmSpec;
 use sdmp::arm::Arm;
 use sdmp::sweep::situation::SituationSpec;
 use sdmp::{Error, Result};
@@ -66,30 +67,23 @@ pub struct ArmArgs {
 }
 
 impl ArmArgs {
+    /// The flags as the library's arm spec.
+    pub fn spec(&self) -> ArmSpec {
+        ArmSpec {
+            urdf: self.arm.clone(),
+            base: self.base.clone(),
+            tip: self.tip.clone(),
+        }
+    }
+
     /// The arm and a label for it (`None` without `--arm`, for commands whose arm is optional).
     pub fn load(&self) -> Result<Option<(Arm, String)>> {
-        let Some(p) = &self.arm else { return Ok(None) };
-        let arm = Arm::from_urdf_file(p, self.base.as_deref(), self.tip.as_deref())?;
-        let label = if self.base.is_some() || self.tip.is_some() {
-            format!(
-                "{} ({} -> {})",
-                p.display(),
-                arm.base_link(),
-                arm.tip_link()
-            )
-        } else {
-            p.display().to_string()
-        };
-        Ok(Some((arm, label)))
+        self.spec().load()
     }
 
     /// The arm and its label, the built-in arm without `--arm`.
     pub fn load_or_builtin(&self) -> Result<(Arm, String)> {
-        Ok(self.load()?.unwrap_or_else(|| {
-            let arm = Arm::builtin();
-            let label = format!("built-in {} (examples/arm4.urdf)", arm.name());
-            (arm, label)
-        }))
+        self.spec().load_or_builtin()
     }
 }
 

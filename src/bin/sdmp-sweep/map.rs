@@ -20,9 +20,9 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use sdmp::answer;
 use sdmp::arm::BUILTIN_URDF;
 use sdmp::io;
-use sdmp::learn::{self, LearnConfig};
 use sdmp::map::build::{DEFAULT_MAP_RADIUS, DEFAULT_MAP_ROUNDS, DEFAULT_MAP_SAMPLES};
 use sdmp::map::{
     self, ArmSource, BallBox, BuildInput, BuildSpec, GrowSpec, InterpolantKind, MapFile, Shard,
@@ -222,10 +222,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
             (None, d) => {
                 let dir = match d {
                     Some(d) => d.clone(),
-                    None => crate::sweep::builtin_demos("swing")?,
+                    None => answer::builtin_demos("swing")?,
                 };
-                let demos = io::demos::load(&dir)?;
-                let model = learn::learn(&demos, &LearnConfig::default())?.0;
+                let model = answer::learn_default(&dir)?;
                 (model, format!("learned from {}", dir.display()), Some(dir))
             }
         };
@@ -375,36 +374,4 @@ fn merge(args: MergeArgs) -> Result<ExitCode> {
         args.out.display()
     );
     Ok(ExitCode::SUCCESS)
-}
-
-/// Loads `--map` for a sweep. The map supplies the model and the arm: an explicit
-/// `--model` or `--arm` must be the same (the same model, the same chain,
-/// [`map::same_arm`]), else the error names the difference (exit 1).
-pub fn load_for_sweep(path: &Path, model: Option<&Path>, arm: &ArmArgs) -> Result<map::StyleMap> {
-    let m = map::StyleMap::load(path)?;
-    if let Some(p) = model {
-        if &Model::load(p)? != m.model() {
-            return Err(Error::invalid(
-                "--model",
-                format!(
-                    "{} is not the model the map {} was built with; leave --model out (the map supplies it) or rebuild the map",
-                    p.display(),
-                    path.display()
-                ),
-            ));
-        }
-    }
-    if let Some((a, label)) = arm.load()? {
-        if !map::same_arm(&a, m.arm()) {
-            return Err(Error::invalid(
-                "--arm",
-                format!(
-                    "{label} is not the arm the map {} was built for ({}); leave --arm out (the map supplies it) or rebuild the map",
-                    path.display(),
-                    m.file().arm.label
-                ),
-            ));
-        }
-    }
-    Ok(m)
 }

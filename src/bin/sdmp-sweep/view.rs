@@ -18,7 +18,6 @@ use sdmp::arm::Arm;
 use sdmp::engine::RolloutSetup;
 use sdmp::io;
 use sdmp::io::view::ViewTarget;
-use sdmp::learn::{self, LearnConfig};
 use sdmp::map::{MapFile, StyleMap};
 use sdmp::measure::{self, Motion};
 use sdmp::model::Model;
@@ -286,8 +285,7 @@ fn load_model(is_file: bool, path: &Path) -> Result<Model> {
     } else if is_file {
         Model::load(path)
     } else {
-        let demos = io::demos::load(path)?;
-        Ok(learn::learn(&demos, &LearnConfig::default())?.0)
+        sdmp::answer::learn_default(path)
     }
 }
 

@@ -1,0 +1,254 @@
+//! Where a search's model and arm come from: a built-in demonstration set
+//! (`examples/demos/swing` for balls, `examples/demos/reach` for obstacles), a folder or
+//! JSON file of demonstrations, a model file, or a style map, each learned (where it is
+//! learned) with the default settings ([`LearnConfig::default`]) once; and the check that
+//! a `--model`/`--arm` given beside a map is the map's own.
+//!
+//! A model drives the arm through [`Fitted`]: its DoFs permuted into the arm's joint order.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use crate::arm::Arm;
+use crate::io;
+use crate::learn::{self, LearnConfig};
+use crate::map::{self, StyleMap};
+use crate::model::Model;
+use crate::sweep::{Fitted, Inputs};
+use crate::task::Target;
+use crate::{Error, Result};
+
+/// The folder of a built-in demonstration set: `examples/demos/<kind>` under the current
+/// directory, else under the source tree this crate was built from.
+pub fn builtin_demos(kind: &str) -> Result<PathBuf> {
+    let rel = Path::new("examples").join("demos").join(kind);
+    if rel.is_dir() {
+        return Ok(rel);
+    }
+    let abs = Path::new(env!("CARGO_MANIFEST_DIR")).join(&rel);
+    if abs.is_dir() {
+        return Ok(abs);
+    }
+    Err(Error::invalid(
+        "demonstrations",
+        format!("the built-in set `{}` was not found (looked in ./{} and {}); pass --demos DIR or --model FILE", kind, rel.display(), abs.display()),
+    ))
+}
+
+/// The built-in demonstration set of a target's kind: `swing` for a ball, `reach` for an
+/// obstacle.
+pub fn builtin_kind(target: &Target) -> &'static str {
+    if matches!(target, Target::Ball(_)) {
+        "swing"
+    } else {
+        "reach"
+    }
+}
+
+/// The model learned with the default settings from the demonstrations at `path` (a
+/// folder of CSV or a JSON file, [`io::demos::load`]).
+pub fn learn_default(path: &Path) -> Result<Model> {
+    let demos = io::demos::load(path)?;
+    Ok(learn::learn(&demos, &LearnConfig::default())?.0)
+}
+
+/// `p` as an absolute path (made so against the current folder when it is relative), as
+/// text for a result's [`Inputs`].
+pub fn absolute(p: &Path) -> String {
+    std::path::absolute(p)
+        .unwrap_or_else(|_| p.to_path_buf())
+        .display()
+        .to_string()
+}
+
+/// The arm flags: a URDF with an optional chain `base -> tip`, or the built-in arm.
+#[derive(Debug, Clone, Default)]
+pub struct ArmSpec {
+    /// The URDF (`None`: the built-in arm, where one is optional).
+    pub urdf: Option<PathBuf>,
+    /// The chain's base link (default: the URDF's root link).
+    pub base: Option<String>,
+    /// The chain's tip link (default: the URDF's only leaf link).
+    pub tip: Option<String>,
+}
+
+impl ArmSpec {
+    /// The arm and a label for it (`None` without a URDF).
+    pub fn load(&self) -> Result<Option<(Arm, String)>> {
+        let Some(p) = &self.urdf else { return Ok(None) };
+        let arm = Arm::from_urdf_file(p, self.base.as_deref(), self.tip.as_deref())?;
+        let label = if self.base.is_some() || self.tip.is_some() {
+            format!(
+                "{} ({} -> {})",
+                p.display(),
+                arm.base_link(),
+                arm.tip_link()
+            )
+        } else {
+            p.display().to_string()
+        };
+        Ok(Some((arm, label)))
+    }
+
+    /// The arm and its label, the built-in arm without a URDF.
+    pub fn load_or_builtin(&self) -> Result<(Arm, String)> {
+        Ok(self.load()?.unwrap_or_else(|| {
+            let arm = Arm::builtin();
+            let label = format!("built-in {} (examples/arm4.urdf)", arm.name());
+            (arm, label)
+        }))
+    }
+
+    /// The arm's part of a result's [`Inputs`] (absolute URDF path, base, tip).
+    pub fn inputs(&self) -> Inputs {
+        Inputs {
+            arm_file: self.urdf.as_deref().map(absolute),
+            base: self.base.clone(),
+            tip: self.tip.clone(),
+            ..Default::default()
+        }
+    }
+}
+
+/// Loads a style map for a search. The map supplies the model and the arm: an explicit
+/// `model` file or `arm` must be the same (the same model, the same chain,
+/// [`map::same_arm`]), else the error names the difference.
+pub fn load_map(path: &Path, model: Option<&Path>, arm: &ArmSpec) -> Result<StyleMap> {
+    let m = StyleMap::load(path)?;
+    if let Some(p) = model {
+        if &Model::load(p)? != m.model() {
+            return Err(Error::invalid(
+                "--model",
+                format!(
+                    "{} is not the model the map {} was built with; leave --model out (the map supplies it) or rebuild the map",
+                    p.display(),
+                    path.display()
+                ),
+            ));
+        }
+    }
+    if let Some((a, label)) = arm.load()? {
+        if !map::same_arm(&a, m.arm()) {
+            return Err(Error::invalid(
+                "--arm",
+                format!(
+                    "{label} is not the arm the map {} was built for ({}); leave --arm out (the map supplies it) or rebuild the map",
+                    path.display(),
+                    m.file().arm.label
+                ),
+            ));
+        }
+    }
+    Ok(m)
+}
+
+/// A model ready to search with, and how it was obtained.
+#[derive(Debug, Clone)]
+pub struct Source {
+    /// The model as given (the user's DoF order): situations are read in it.
+    pub user: Model,
+    /// The model fitted to the arm's joints.
+    pub fit: Fitted,
+    /// What a result's `model` says.
+    pub label: String,
+    /// Where the model came from (`map_file`, `model_file` or `demos`), for the result's
+    /// `inputs` (`None`: not recorded).
+    pub inputs: Option<Inputs>,
+}
+
+impl Source {
+    /// `user` fitted to `arm`.
+    pub fn new(user: Model, arm: &Arm, label: String, inputs: Option<Inputs>) -> Result<Source> {
+        let fit = Fitted::new(&user, arm)?;
+        Ok(Source {
+            user,
+            fit,
+            label,
+            inputs,
+        })
+    }
+
+    /// The model of the map at `path`.
+    pub fn of_map(m: &StyleMap, path: &Path, arm: &Arm) -> Result<Source> {
+        let label = format!("the model of the map {}", path.display());
+        let inputs = Inputs {
+            map_file: Some(absolute(path)),
+            ..Default::default()
+        };
+        Source::new(m.model().clone(), arm, label, Some(inputs))
+    }
+
+    /// The model file at `path`.
+    pub fn model_file(path: &Path, arm: &Arm) -> Result<Source> {
+        let inputs = Inputs {
+            model_file: Some(absolute(path)),
+            ..Default::default()
+        };
+        Source::new(
+            Model::load(path)?,
+            arm,
+            path.display().to_string(),
+            Some(inputs),
+        )
+    }
+
+    /// The model learned from the demonstrations at `path` ([`learn_default`]).
+    pub fn demos(path: &Path, arm: &Arm) -> Result<Source> {
+        let inputs = Inputs {
+            demos: Some(absolute(path)),
+            ..Default::default()
+        };
+        let label = format!("learned from {}", path.display());
+        Source::new(learn_default(path)?, arm, label, Some(inputs))
+    }
+
+    /// The model learned from the built-in set `kind` ([`builtin_demos`]).
+    pub fn builtin(kind: &str, arm: &Arm) -> Result<Source> {
+        let dir = builtin_demos(kind)?;
+        let model = learn_default(&dir)?;
+        let inputs = Inputs {
+            demos: Some(absolute(&dir)),
+            ..Default::default()
+        };
+        let label = format!("learned from the built-in `{kind}` set ({})", dir.display());
+        Source::new(model, arm, label, Some(inputs))
+    }
+}
+
+/// The models of a run: one for every target (a map, a model file, demonstrations), or
+/// one per built-in set, learned on first use and kept.
+#[derive(Debug, Default)]
+pub struct Sources {
+    fixed: Option<Source>,
+    builtin: HashMap<&'static str, Source>,
+}
+
+impl Sources {
+    /// One model for every target.
+    pub fn one(source: Source) -> Sources {
+        Sources {
+            fixed: Some(source),
+            builtin: HashMap::new(),
+        }
+    }
+
+    /// The built-in set of each target's kind ([`builtin_kind`]).
+    pub fn builtin() -> Sources {
+        Sources::default()
+    }
+
+    /// The model source of `target`: the one given for every target, else the built-in
+    /// set of the target's kind (learned on first use).
+    pub fn for_target(&mut self, arm: &Arm, target: &Target) -> Result<&Source> {
+        if let Some(s) = &self.fixed {
+            return Ok(s);
+        }
+        let kind = builtin_kind(target);
+        if !self.builtin.contains_key(kind) {
+            self.builtin.insert(kind, Source::builtin(kind, arm)?);
+        }
+        self.builtin
+            .get(kind)
+            .ok_or_else(|| Error::invalid("demonstrations", "built-in set missing"))
+    }
+}

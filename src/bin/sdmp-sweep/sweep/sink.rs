@@ -1,0 +1,242 @@
+//! Where `sdmp-sweep sweep`'s answers go ([`sdmp::answer::Sink`]): the progress bars, the
+//! per-target writers (`--trajectory`, `--export`, `--plot`), the summary on stderr and
+//! the result records (`--out`, [`crate::output::Results`]); Ctrl-C stops the run
+//! before the next target.
+
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use sdmp::answer::{self, Answered, BlockProgress, Source};
+use sdmp::arm::Arm;
+use sdmp::engine::RolloutSetup;
+use sdmp::io;
+use sdmp::measure::{self, Motion};
+use sdmp::sweep::{Progress, SweepResult};
+use sdmp::task::Target;
+use sdmp::{Error, Result};
+
+use super::Args;
+use crate::output::Results;
+
+/// The progress bar of a block of `len` targets, `first..=last` of `total` (hidden
+/// unless `show`).
+fn block_bar(
+    show: bool,
+    what: &str,
+    first: usize,
+    last: usize,
+    total: usize,
+    len: usize,
+) -> ProgressBar {
+    let bar = if show {
+        ProgressBar::with_draw_target(Some(len as u64), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    let template = format!("{{prefix}} {what} [{{bar:30}}] {{pos}}/{{len}} targets");
+    if let Ok(style) = ProgressStyle::with_template(&template) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_prefix(format!("targets {}-{}/{total}", first + 1, last + 1));
+    bar
+}
+
+/// A block's bar.
+struct BlockBar(ProgressBar);
+
+impl BlockProgress for BlockBar {
+    fn inc(&self) {
+        self.0.inc(1);
+    }
+    fn finish(&self) {
+        self.0.finish_and_clear();
+    }
+}
+
+/// The sink of `sdmp-sweep sweep`.
+pub struct CliSink<'a> {
+    /// The flags (writers' paths, `--quiet`).
+    pub args: &'a Args,
+    /// Every target.
+    pub targets: &'a [Target],
+    /// The records.
+    pub results: Results,
+    /// Whether progress bars are drawn.
+    pub show: bool,
+    /// Set by Ctrl-C.
+    pub interrupted: Arc<AtomicBool>,
+    /// The bar of the search running now.
+    bar: Option<ProgressBar>,
+    stage_now: String,
+    /// The demonstrations' own motions per model (by label), for the plot (rolled out
+    /// on first need).
+    demo_motions: HashMap<String, Vec<Motion>>,
+}
+
+impl<'a> CliSink<'a> {
+    /// A sink recording into `results`.
+    pub fn new(
+        args: &'a Args,
+        targets: &'a [Target],
+        results: Results,
+        show: bool,
+        interrupted: Arc<AtomicBool>,
+    ) -> CliSink<'a> {
+        CliSink {
+            args,
+            targets,
+            results,
+            show,
+            interrupted,
+            bar: None,
+            stage_now: String::new(),
+            demo_motions: HashMap::new(),
+        }
+    }
+
+    /// Writes the trajectory, export and plot of target `ti`'s answer `res`.
+    fn write(
+        &mut self,
+        ti: usize,
+        res: &SweepResult,
+        src: &Source,
+        setup: &RolloutSetup,
+        arm: &Arm,
+    ) -> Result<()> {
+        let args = self.args;
+        let n_targets = self.targets.len();
+        // The search measured the best style on the f64 path: reuse that motion.
+        let best = res.best_motion.as_ref();
+        if let (Some(p), Some(m)) = (&args.trajectory, best) {
+            io::trajectory::write_csv(
+                io::result::numbered(p, ti, n_targets),
+                &io::trajectory::reordered(&m.trajectory, &src.user.dof_names)?,
+                Some(&io::result::arm_columns(m)),
+            )?;
+        }
+        if let (Some(p), Some(m)) = (&args.export, best) {
+            crate::view::export(
+                &io::result::numbered(p, ti, n_targets),
+                &io::trajectory::reordered(&m.trajectory, &src.user.dof_names)?,
+                &crate::view::velocity_limits(arm, &src.user, src.fit.order.as_deref()),
+                args.rate,
+                args.strict_limits,
+            )?;
+        }
+        if let (Some(p), Some(m)) = (&args.plot, best) {
+            let demos = self
+                .demo_motions
+                .entry(src.label.clone())
+                .or_insert_with(|| {
+                    let model = &src.fit.fitted;
+                    (0..model.demos.len())
+                        .filter_map(|k| {
+                            let s = model.styles.get(k)?;
+                            measure::motion(model, arm, setup, s).ok()
+                        })
+                        .collect()
+                });
+            let input = io::plot::PlotInput {
+                target: &self.targets[ti],
+                best: m,
+                demos,
+                joint_names: arm.joint_names(),
+                measure_time: res.best.measures.measure_time(),
+                arm: Some(arm),
+            };
+            io::plot::plot(io::result::numbered(p, ti, n_targets), &input)?;
+        }
+        Ok(())
+    }
+}
+
+impl answer::Sink for CliSink<'_> {
+    fn interrupted(&self) -> bool {
+        self.interrupted.load(Ordering::Relaxed)
+    }
+
+    fn block(&self, what: &str, first: usize, last: usize, len: usize) -> Box<dyn BlockProgress> {
+        let total = self.targets.len();
+        Box::new(BlockBar(block_bar(
+            self.show, what, first, last, total, len,
+        )))
+    }
+
+    fn search_started(&mut self, ti: usize) {
+        let bar = if self.show {
+            ProgressBar::with_draw_target(Some(1), ProgressDrawTarget::stderr())
+        } else {
+            ProgressBar::hidden()
+        };
+        if let Ok(style) =
+            ProgressStyle::with_template("{prefix} {msg:7} [{bar:30}] {pos}/{len} rollouts")
+        {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        let n_targets = self.targets.len();
+        bar.set_prefix(if n_targets > 1 {
+            format!("target {}/{}", ti + 1, n_targets)
+        } else {
+            "sweep".to_string()
+        });
+        self.stage_now.clear();
+        self.bar = Some(bar);
+    }
+
+    fn progress(&mut self, _ti: usize, p: Progress<'_>) {
+        let Some(bar) = &self.bar else { return };
+        if p.stage != self.stage_now {
+            self.stage_now = p.stage.to_string();
+            bar.set_message(self.stage_now.clone());
+            bar.set_length(p.total as u64);
+        }
+        bar.set_position(p.done as u64);
+    }
+
+    fn search_ended(&mut self, _ti: usize) {
+        if let Some(bar) = self.bar.take() {
+            bar.finish_and_clear();
+        }
+    }
+
+    fn answer(&mut self, ti: usize, answer: Result<Answered<'_>>) -> Result<()> {
+        let n_targets = self.targets.len();
+        let (kept, failure): (Option<SweepResult>, Option<Error>) = match answer {
+            Err(e) => (None, Some(e)),
+            Ok(a) => {
+                let Answered {
+                    result: mut res,
+                    source,
+                    setup,
+                    arm,
+                } = a;
+                res.unreachable_reason = res
+                    .unreachable_reason
+                    .as_deref()
+                    .map(crate::output::readable_numbers);
+                let failure = self.write(ti, &res, source, &setup, arm).err();
+                (Some(res), failure)
+            }
+        };
+        if !self.args.quiet {
+            if let Some(res) = &kept {
+                super::summary::summary(res, ti, n_targets);
+            }
+            if let Some(e) = &failure {
+                eprintln!(
+                    "{}FAILED: {e}",
+                    if n_targets > 1 {
+                        format!("target {}/{}: ", ti + 1, n_targets)
+                    } else {
+                        String::new()
+                    }
+                );
+            }
+        }
+        self.results
+            .record(ti, &self.targets[ti], kept.as_ref(), failure.as_ref())?;
+        Ok(())
+    }
+}

@@ -1,0 +1,107 @@
+//! The summary of one target's answer on stderr (`sdmp-sweep sweep` without `--quiet`):
+//! the verdict with the miss or clearance, the tip speed, the limit margin and the
+//! naturalness, the situation, the best style and the stages.
+
+use sdmp::sweep::SweepResult;
+
+/// A distance in millimetres (`inf`: never over the footprint, `n/a`: none).
+fn mm(v: Option<f64>) -> String {
+    match v {
+        Some(x) if x.is_finite() => format!("{:.2} mm", x * 1e3),
+        Some(x) if x == f64::INFINITY => "inf (never over the footprint)".into(),
+        _ => "n/a".into(),
+    }
+}
+
+/// Prints the summary of target `i` of `n`.
+pub fn summary(r: &SweepResult, i: usize, n: usize) {
+    let head = if n > 1 {
+        format!("target {}/{}: ", i + 1, n)
+    } else {
+        String::new()
+    };
+    let m = &r.best.measures;
+    let what = match (m.hit, m.cleared) {
+        (Some(h), _) => format!(
+            "ball {} — miss {} at t = {:.3} s",
+            if m.met {
+                "HIT"
+            } else if h && m.feasible {
+                "hit but velocity not met"
+            } else if h {
+                "hit but infeasible"
+            } else {
+                "MISSED"
+            },
+            mm(m.miss_distance),
+            m.miss_time.unwrap_or(f64::NAN)
+        ),
+        (_, Some(c)) => format!(
+            "obstacle {} — clearance {}",
+            if !r.reachable {
+                "NOT CLEARED (out of the arm's reach)"
+            } else if m.met {
+                "CLEARED"
+            } else if c {
+                "cleared but infeasible"
+            } else {
+                "NOT CLEARED"
+            },
+            mm(m.clearance)
+        ),
+        _ => String::new(),
+    };
+    let speed = match (m.hit_speed, m.velocity_met) {
+        (Some(v), Some(ok)) => format!(
+            "; tip speed {v:.2} m/s at the hit ({})",
+            if ok {
+                "velocity met"
+            } else {
+                "VELOCITY NOT MET"
+            }
+        ),
+        (Some(v), None) => format!("; tip speed {v:.2} m/s at the hit"),
+        _ => String::new(),
+    };
+    eprintln!(
+        "{head}{what}{speed}; limit margin {:.3} rad; naturalness {:.2} ({}){}",
+        m.limit_margin,
+        m.naturalness,
+        r.naturalness_demos.label(),
+        if r.naturalness_outside_demos {
+            ", OUTSIDE the demos' range"
+        } else {
+            ""
+        }
+    );
+    if let Some(s) = &r.situation {
+        eprintln!("  situation: {}", s.summary());
+    }
+    if let Some(reason) = &r.unreachable_reason {
+        if r.met {
+            eprintln!("  note: {reason}");
+        } else {
+            eprintln!("  out of reach: {reason}");
+        }
+    }
+    let style: Vec<String> = r.best.style.iter().map(|v| format!("{v:.4}")).collect();
+    eprintln!(
+        "  best style [{}] from {}; {} distinct candidate{}",
+        style.join(", "),
+        r.best.stage,
+        r.top.len(),
+        if r.top.len() == 1 { "" } else { "s" }
+    );
+    let st: Vec<String> = r
+        .stages
+        .iter()
+        .map(|s| format!("{} {} rollouts {:.3} s", s.name, s.rollouts, s.seconds))
+        .collect();
+    eprintln!(
+        "  {} on {} ({}, {})",
+        st.join(" | "),
+        r.backend.backend,
+        r.backend.adapter,
+        r.backend.device_type
+    );
+}
