@@ -11,17 +11,15 @@ use std::path::PathBuf;
 use pyo3::prelude::*;
 use pyo3::types::PyList;
 
-use sdmp::map::{
-    self, ArmSource, BallBox, BuildInput, BuildSpec, InterpolantKind, LazyEngine, QueryOptions,
-};
+use sdmp::answer;
+use sdmp::map::{self, ArmSource, BallBox, BuildInput, BuildSpec, InterpolantKind};
 use sdmp::sweep::situation::{Situation, SituationSpec};
-use sdmp::sweep::{SetupReport, SweepConfig, SweepResult};
-use sdmp::task::Target;
+use sdmp::sweep::SweepResult;
 use sdmp::{engine, io, Error, Result};
 
 use crate::arm::Arm;
 use crate::model::{vec1, Model};
-use crate::sweep::{backend_choice, entries, to_dict};
+use crate::sweep::{backend_choice, entries, to_dict, Collect};
 use crate::IntoPy;
 
 /// A style map: balls through a box, each with its most natural hitting style (or no
@@ -185,7 +183,7 @@ impl StyleMap {
             tau,
         };
         let (results, note) = py
-            .detach(|| self.answer(&entries, &source, &flags, fallback, choice))
+            .detach(|| self.answer(entries, &source, &flags, fallback, choice))
             .py()?;
         if results.len() == 1 {
             return to_dict(py, &results[0], 0, note.as_deref());
@@ -208,52 +206,36 @@ impl StyleMap {
 }
 
 impl StyleMap {
-    /// Every target, as the CLI's `--map` loop (without the GIL): the results in target
-    /// order and the backend note of a fallback's `auto`.
+    /// Every target through the answering layer, as the CLI's `--map` (without the
+    /// GIL): the results in target order and the backend note of a fallback's `auto`.
     fn answer(
         &self,
-        entries: &[io::target::Entry],
+        entries: Vec<io::target::Entry>,
         source: &str,
         flags: &SituationSpec,
         fallback: bool,
         choice: engine::BackendChoice,
     ) -> Result<(Vec<SweepResult>, Option<String>)> {
         let m = &self.inner;
-        let opts = QueryOptions::default();
-        let cfg = SweepConfig::default();
-        let mut note = None;
-        let mut out = Vec::with_capacity(entries.len());
-        let mut eng = LazyEngine::new(|| {
-            let (e, n) = engine::select_backend(choice)?;
-            note = n;
-            Ok(e)
-        });
-        for e in entries {
-            let field = format!("{source}: {}", e.field);
-            let situation = m.situation().resolve(Some((&e.situation, &field)), flags)?;
-            let setup = m.setup_for(&situation);
-            let mut res = match (&e.target, fallback) {
-                (_, true) => {
-                    m.query_or_sweep_lazy(&e.target, &setup, &opts, &mut eng, &cfg, &mut |_| {})?
-                }
-                (Target::Ball(_), false) => m.query(&e.target, &setup, &opts)?,
-                (Target::Obstacle(_), false) => return Err(Error::invalid(
-                    "target",
-                    "a style map answers ball targets; an obstacle needs fallback=True (the sweep)",
-                )),
-            };
-            res.model = self.label.clone();
-            res.arm = m.file().arm.label.clone();
-            res.setup = SetupReport::from(&situation.setup());
-            res.situation = Some(situation);
-            res.met &= res.reachable;
-            if let Some(mo) = res.best_motion.as_mut() {
-                mo.trajectory = io::trajectory::reordered(&mo.trajectory, &m.model().dof_names)?;
-            }
-            out.push(res);
-        }
-        drop(eng);
-        Ok((out, note))
+        let entries = answer::situated(entries, source);
+        let src = answer::Source::new(m.model().clone(), m.arm(), self.label.clone(), None)?;
+        let question = answer::Question {
+            entries: &entries,
+            flags,
+            map: Some(m),
+            sources: answer::Sources::one(src),
+            arm: (m.arm().clone(), m.file().arm.label.clone()),
+            arm_inputs: Default::default(),
+        };
+        let options = answer::Options {
+            backend: choice,
+            no_fallback: !fallback,
+            ..answer::Options::default()
+        };
+        let (mut answerer, _) = answer::Answerer::new(question, options)?;
+        let mut out = Collect::default();
+        answerer.run(&vec![false; entries.len()], &mut out)?;
+        Ok((out.0, answerer.fallback_note()))
     }
 }
 

@@ -1,14 +1,14 @@
 //! `sdmp.sweep`: the style search of `sdmp-sweep --target T.json --model M`, returning
 //! the content of `result.json`.
 //!
-//! The steps are the CLI's (`src/bin/sdmp-sweep/sweep.rs`), calling the same library
-//! functions: the model's DoFs are fitted to the arm's joints by name
+//! One call of the answering layer the CLI calls ([`sdmp::answer`]), with the sweep for
+//! every target: the model's DoFs are fitted to the arm's joints by name
 //! ([`sdmp::arm::Arm::joint_order`], by order for q1..qD), each target is swept in its
 //! situation (defaults < the target's own `start`/`goal`/`duration` keys < the keyword
-//! arguments, [`Situation::resolve`]), with [`sdmp::sweep::sweep`] and a
+//! arguments, [`sdmp::sweep::Situation::resolve`]), with [`sdmp::sweep::sweep`] and a
 //! [`SweepConfig`] of `samples`, `rounds`, `top`, `seed` (the CLI's defaults), and the
-//! result gets the CLI's labels and honest verdict (`met &= reachable`). So with the same
-//! seed and backend the best style is the CLI's, to the last bit of the JSON.
+//! result gets the CLI's labels. So with the same seed and backend the best style is
+//! the CLI's (`--search sweep`), to the last bit of the JSON.
 //!
 //! One addition to the JSON: `best["trajectory"]`, the best style's f64 reference motion
 //! as numpy arrays (`t`, `q`, `qd`, `qdd` in the model's DoF order, `tip`, `elbow`),
@@ -21,10 +21,11 @@ use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
-use sdmp::engine::{self, BackendChoice};
+use sdmp::answer;
+use sdmp::engine::BackendChoice;
 use sdmp::io;
-use sdmp::sweep::situation::{Situation, SituationSpec};
-use sdmp::sweep::{self as sw, SetupReport, SweepConfig, SweepResult};
+use sdmp::sweep::situation::SituationSpec;
+use sdmp::sweep::{SweepConfig, SweepResult};
 use sdmp::{Error, Result};
 
 use crate::arm::Arm;
@@ -33,8 +34,6 @@ use crate::IntoPy;
 
 /// Label of a dict target in error messages (the place of a file name).
 const DICT_LABEL: &str = "<target dict>";
-
-use sdmp::sweep::Fitted;
 
 /// The target entries of a dict (or list of dicts), a `str`/`PathLike` path, or JSON text
 /// passed as a path that does not exist is still a path: OSError.
@@ -73,49 +72,58 @@ pub(crate) fn backend_choice(name: &str) -> Result<BackendChoice> {
     }
 }
 
-/// Sweeps every target (the Rust work, without the GIL): results in target order and
+/// Collects the answers of [`sdmp::answer`] in target order, each best motion's
+/// trajectory in the model's DoF order (what `best["trajectory"]` holds); the first
+/// error stops the run with it.
+#[derive(Default)]
+pub(crate) struct Collect(pub(crate) Vec<SweepResult>);
+
+impl answer::Sink for Collect {
+    fn answer(&mut self, _index: usize, a: Result<answer::Answered<'_>>) -> Result<()> {
+        let mut a = a?;
+        if let Some(m) = a.result.best_motion.as_mut() {
+            m.trajectory = io::trajectory::reordered(&m.trajectory, &a.source.user.dof_names)?;
+        }
+        self.0.push(a.result);
+        Ok(())
+    }
+}
+
+/// Sweeps every target (the Rust work, without the GIL) through the answering layer,
+/// always with the sweep (as `sdmp-sweep --search sweep`): results in target order and
 /// the backend note of `auto`.
 #[allow(clippy::too_many_arguments)]
 fn run(
     model: &sdmp::model::Model,
     arm: &sdmp::arm::Arm,
     arm_label: &str,
-    entries: &[io::target::Entry],
+    entries: Vec<io::target::Entry>,
     source: &str,
     flags: &SituationSpec,
     cfg: &SweepConfig,
     backend: BackendChoice,
 ) -> Result<(Vec<SweepResult>, Option<String>)> {
     cfg.validate()?;
-    let fit = Fitted::new(model, arm)?;
-    let (mut eng, note) = engine::select_backend(backend)?;
-    let mut out = Vec::with_capacity(entries.len());
-    for e in entries {
-        let field = format!("{source}: {}", e.field);
-        let situation =
-            Situation::default_for(model)?.resolve(Some((&e.situation, &field)), flags)?;
-        let setup = fit.setup(&situation);
-        let mut res = sw::sweep(
-            eng.as_mut(),
-            &fit.fitted,
-            arm,
-            &e.target,
-            &setup,
-            cfg,
-            &mut |_| {},
-        )?;
-        res.model = "sdmp.Model (Python)".into();
-        res.arm = arm_label.to_string();
-        res.setup = SetupReport::from(&situation.setup());
-        res.situation = Some(situation);
-        // Honest verdict: a target no motion of the arm can meet is not met.
-        res.met &= res.reachable;
-        if let Some(m) = res.best_motion.as_mut() {
-            m.trajectory = io::trajectory::reordered(&m.trajectory, &model.dof_names)?;
-        }
-        out.push(res);
-    }
-    Ok((out, note))
+    let label = "sdmp.Model (Python)".to_string();
+    let entries = answer::situated(entries, source);
+    let question = answer::Question {
+        entries: &entries,
+        flags,
+        map: None,
+        sources: answer::Sources::one(answer::Source::new(model.clone(), arm, label, None)?),
+        arm: (arm.clone(), arm_label.to_string()),
+        arm_inputs: Default::default(),
+    };
+    let options = answer::Options {
+        cfg: cfg.clone(),
+        search: answer::Search::Sweep,
+        backend,
+        ..answer::Options::default()
+    };
+    let (mut answerer, note) = answer::Answerer::new(question, options)?;
+    let mut out = Collect::default();
+    answerer.run(&vec![false; entries.len()], &mut out)?;
+    Ok((out.0, note))
 }
 
 /// The result JSON of one target as a Python dict, with the best motion's arrays.
@@ -208,7 +216,7 @@ pub fn sweep<'py>(
     };
     let (m, a, label) = (&model.inner, &arm.inner, arm.label.as_str());
     let (results, note) = py
-        .detach(|| run(m, a, label, &entries, &source, &flags, &cfg, choice))
+        .detach(|| run(m, a, label, entries, &source, &flags, &cfg, choice))
         .py()?;
     if results.len() == 1 {
         return to_dict(py, &results[0], 0, note.as_deref());
