@@ -30,7 +30,9 @@
 //! | [`demo`] | validated demonstrations, the plain type the readers produce and learning reads |
 //! | [`io`] | parsing and validation at the edge (demos, targets, motions, JSON), atomic writes |
 //! | [`report`] | the writers: result JSON, trajectory CSV, export, plots, the 3-D page |
+//! | [`answer`] | many targets answered: the model's source, the strategy (map, shared, sweep), blocks in parallel, labels |
 
+pub mod answer;
 pub mod arm;
 pub mod demo;
 pub mod dmp;
