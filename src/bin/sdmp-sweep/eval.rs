@@ -205,10 +205,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let (arm, _) = a.arm.load_or_builtin()?;
     let model = match (&a.model, &a.demos) {
         (Some(m), _) => Model::load(m)?,
-        (None, Some(d)) => {
-            let demos = sdmp::io::demos::load(d)?;
-            sdmp::learn::learn(&demos, &Default::default())?.0
-        }
+        (None, Some(d)) => sdmp::answer::learn_default(d)?,
         (None, None) => {
             return Err(Error::invalid(
                 "--model",

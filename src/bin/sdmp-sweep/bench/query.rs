@@ -16,7 +16,6 @@ use std::time::Instant;
 
 use sdmp::arm::{Arm, BUILTIN_URDF};
 use sdmp::io;
-use sdmp::learn::{self, LearnConfig};
 use sdmp::map::{
     self, ArmSource, BallBox, BuildInput, BuildSpec, InterpolantKind, QueryOptions, StyleMap,
 };
@@ -29,8 +28,8 @@ use sdmp::{Error, Result};
 const QUERIES: usize = 200;
 
 fn builtin_map() -> Result<StyleMap> {
-    let dir = crate::sweep::builtin_demos("swing")?;
-    let model = learn::learn(&io::demos::load(&dir)?, &LearnConfig::default())?.0;
+    let dir = sdmp::answer::builtin_demos("swing")?;
+    let model = sdmp::answer::learn_default(&dir)?;
     let arm = Arm::builtin();
     let input = BuildInput {
         model: &model,

@@ -24,8 +24,7 @@ pub fn load_model(args: &Args) -> Result<(Model, String)> {
     }
     let swing = PathBuf::from("examples/demos/swing");
     if swing.is_dir() {
-        let demos = sdmp::io::demos::load(&swing)?;
-        let (m, _) = sdmp::learn::learn(&demos, &sdmp::learn::LearnConfig::default())?;
+        let m = sdmp::answer::learn_default(&swing)?;
         return Ok((m, format!("learned from {}", swing.display())));
     }
     Ok((

@@ -37,9 +37,6 @@ use sdmp::{Error, Result};
 
 use crate::common::{ArmArgs, BackendChoice, SituationArgs};
 
-/// The folder of a built-in demonstration set ([`sdmp::answer::builtin_demos`]).
-pub(crate) use sdmp::answer::builtin_demos;
-
 /// Flags of `sdmp-sweep sweep`.
 #[derive(clap::Args, Debug, Default)]
 pub struct Args {
