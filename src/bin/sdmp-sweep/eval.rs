@@ -316,7 +316,7 @@ fn print_json(ev: &Evaluated, arm: &Arm, all_met: bool) -> Result<()> {
     let reports = &ev.reports;
     let scores = &ev.scores;
     let doc = EvalJson {
-        style: &style,
+        style,
         duration: sit0.duration,
         samples: n,
         situation: sit0,

@@ -194,28 +194,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     ];
     crate::output::check_output("--out", &args.out, &inputs)?;
     let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
-    let explicit_box = args
-        .ball_box
-        .as_deref()
-        .map(|t| -> Result<BallBox> {
-            let v = parse_list("--box", t)?;
-            if v.len() != 6 {
-                return Err(Error::invalid(
-                    "--box",
-                    format!(
-                        "expected 6 numbers xmin,ymin,zmin,xmax,ymax,zmax, got {}",
-                        v.len()
-                    ),
-                ));
-            }
-            let b = BallBox {
-                min: [v[0], v[1], v[2]],
-                max: [v[3], v[4], v[5]],
-            };
-            b.validate("--box")?;
-            Ok(b)
-        })
-        .transpose()?;
+    let explicit_box = args.ball_box.as_deref().map(parse_box).transpose()?;
     let (model, model_label, dir): (Model, String, Option<PathBuf>) =
         match (&args.model, &args.demos) {
             (Some(p), _) => (Model::load(p)?, p.display().to_string(), None),
@@ -255,24 +234,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         label: arm_label,
     };
     let situation = Situation::default_for(&model)?.resolve(None, &args.situation.spec()?)?;
-    if !(args.grow.is_finite() && args.grow >= 0.0) {
-        return Err(Error::invalid(
-            "--grow",
-            format!("must be a finite number >= 0 (m), got {}", args.grow),
-        ));
-    }
-    if args.grow_spacing.is_some() && args.grow == 0.0 {
-        return Err(Error::invalid(
-            "--grow-spacing",
-            "needs --grow L with L > 0",
-        ));
-    }
-    let grow = (args.grow > 0.0).then(|| GrowSpec {
-        distance: args.grow,
-        spacing: args
-            .grow_spacing
-            .unwrap_or_else(|| GrowSpec::default_spacing(&ball_box, args.points)),
-    });
+    let grow = grow_spec(&args, &ball_box)?;
     let input = BuildInput {
         model: &model,
         arm: &arm,
@@ -333,6 +295,48 @@ pub fn run(args: Args) -> Result<ExitCode> {
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `--box xmin,ymin,zmin,xmax,ymax,zmax`, checked.
+fn parse_box(t: &str) -> Result<BallBox> {
+    let v = parse_list("--box", t)?;
+    if v.len() != 6 {
+        return Err(Error::invalid(
+            "--box",
+            format!(
+                "expected 6 numbers xmin,ymin,zmin,xmax,ymax,zmax, got {}",
+                v.len()
+            ),
+        ));
+    }
+    let b = BallBox {
+        min: [v[0], v[1], v[2]],
+        max: [v[3], v[4], v[5]],
+    };
+    b.validate("--box")?;
+    Ok(b)
+}
+
+/// `--grow L [--grow-spacing S]`, checked (`None`: no growth).
+fn grow_spec(args: &Args, ball_box: &BallBox) -> Result<Option<GrowSpec>> {
+    if !(args.grow.is_finite() && args.grow >= 0.0) {
+        return Err(Error::invalid(
+            "--grow",
+            format!("must be a finite number >= 0 (m), got {}", args.grow),
+        ));
+    }
+    if args.grow_spacing.is_some() && args.grow == 0.0 {
+        return Err(Error::invalid(
+            "--grow-spacing",
+            "needs --grow L with L > 0",
+        ));
+    }
+    Ok((args.grow > 0.0).then(|| GrowSpec {
+        distance: args.grow,
+        spacing: args
+            .grow_spacing
+            .unwrap_or_else(|| GrowSpec::default_spacing(ball_box, args.points)),
+    }))
 }
 
 fn merge(args: MergeArgs) -> Result<ExitCode> {
