@@ -9,7 +9,6 @@
 use std::path::PathBuf;
 
 use pyo3::prelude::*;
-use pyo3::types::PyList;
 
 use sdmp::answer;
 use sdmp::map::{self, ArmSource, BallBox, BuildInput, BuildSpec, InterpolantKind};
@@ -19,7 +18,7 @@ use sdmp::{engine, io, Error, Result};
 
 use crate::arm::Arm;
 use crate::model::{vec1, Model};
-use crate::sweep::{backend_choice, entries, to_dict, Collect};
+use crate::sweep::{backend_choice, entries, to_py, Collect};
 use crate::IntoPy;
 
 /// A style map: balls through a box, each with its most natural hitting style (or no
@@ -185,14 +184,7 @@ impl StyleMap {
         let (results, note) = py
             .detach(|| self.answer(entries, &source, &flags, fallback, choice))
             .py()?;
-        if results.len() == 1 {
-            return to_dict(py, &results[0], 0, note.as_deref());
-        }
-        let list = PyList::empty(py);
-        for (i, r) in results.iter().enumerate() {
-            list.append(to_dict(py, r, i, note.as_deref())?)?;
-        }
-        Ok(list.into_any())
+        to_py(py, &results, note.as_deref())
     }
 
     fn __repr__(&self) -> String {

@@ -143,6 +143,19 @@ pub fn learn(
     Ok(Model { inner: model })
 }
 
+/// [`situation`] of the Python arguments (`start`, `goal`: 1-D arrays or `None`).
+fn situation_py(
+    model: &sdmp::model::Model,
+    start: Option<&Bound<'_, PyAny>>,
+    goal: Option<&Bound<'_, PyAny>>,
+    duration: Option<f64>,
+    tau: Option<f64>,
+    dt: Option<f64>,
+) -> PyResult<Situation> {
+    let (start, goal) = (vec1(start, "start")?, vec1(goal, "goal")?);
+    situation(model, start, goal, duration, tau, dt).py()
+}
+
 /// The situation of a rollout (see the module docs).
 fn situation(
     model: &sdmp::model::Model,
@@ -308,15 +321,7 @@ impl Model {
                 format!("expected {} values, got {}", m.n_styles(), style.len()),
             ));
         }
-        let sit = situation(
-            m,
-            vec1(start, "start")?,
-            vec1(goal, "goal")?,
-            duration,
-            tau,
-            dt,
-        )
-        .py()?;
+        let sit = situation_py(m, start, goal, duration, tau, dt)?;
         let sp = RolloutSpec {
             style: StyleSchedule::Constant(style),
             y0: sit.start.clone(),
@@ -370,15 +375,7 @@ impl Model {
                 &owned
             }
         };
-        let sit = situation(
-            m,
-            vec1(start, "start")?,
-            vec1(goal, "goal")?,
-            duration,
-            tau,
-            dt,
-        )
-        .py()?;
+        let sit = situation_py(m, start, goal, duration, tau, dt)?;
         let batch = SetupBatch::new(m, &sit.setup()).py()?;
         if final_only {
             let out = PyArray2::<f32>::zeros(py, [n, dn], false);

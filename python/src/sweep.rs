@@ -218,12 +218,21 @@ pub fn sweep<'py>(
     let (results, note) = py
         .detach(|| run(m, a, label, entries, &source, &flags, &cfg, choice))
         .py()?;
+    to_py(py, &results, note.as_deref())
+}
+
+/// The answers as Python: one target's dict ([`to_dict`]), or a list of them for several.
+pub(crate) fn to_py<'py>(
+    py: Python<'py>,
+    results: &[SweepResult],
+    note: Option<&str>,
+) -> PyResult<Bound<'py, PyAny>> {
     if results.len() == 1 {
-        return to_dict(py, &results[0], 0, note.as_deref());
+        return to_dict(py, &results[0], 0, note);
     }
     let list = PyList::empty(py);
     for (i, r) in results.iter().enumerate() {
-        list.append(to_dict(py, r, i, note.as_deref())?)?;
+        list.append(to_dict(py, r, i, note)?)?;
     }
     Ok(list.into_any())
 }
