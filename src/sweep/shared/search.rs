@@ -8,8 +8,8 @@
 //! answer      = distinct_top(rank(pool))           (f64 reference measures, rank::rank_key)
 //! ```
 //!
-//! `GN` is [`crate::sweep::polish::polish_ball_seeded`], `MNH`
-//! [`crate::sweep::natural_hit::most_natural_hit_seeded`] (from `best`, seeded by
+//! `GN` is `polish::polish_ball_seeded`, `MNH`
+//! `natural_hit::most_natural_hit_seeded` (from `best`, seeded by
 //! Gauss-Newton's closest-sample scans) or `most_natural_hit_in` (from a near start).
 
 use std::time::Instant;

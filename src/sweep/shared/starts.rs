@@ -9,7 +9,7 @@
 //! ```
 //!
 //! Both keys grow with `miss_i`, so the tip-box lower bounds of the miss bound them, and
-//! [`LazyOrder`] scans the exact miss only of the styles that reach the front.
+//! `LazyOrder` scans the exact miss only of the styles that reach the front.
 
 use super::table::LazyOrder;
 use super::{SharedCover, NEAR_SCALE};

@@ -12,7 +12,7 @@
 //! bound:    miss_i  >= sqrt(sum_a max(lo_a - c_a, c_a - hi_a, 0)^2)   over the blocks of k0..=k1
 //! ```
 //!
-//! [`LazyOrder`] turns those lower bounds into the exact order of a key that grows with
+//! `LazyOrder` turns those lower bounds into the exact order of a key that grows with
 //! the miss, scanning a style's tips only when it reaches the front.
 
 use std::time::Instant;
