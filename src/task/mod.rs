@@ -28,6 +28,7 @@ pub mod ball;
 pub mod naturalness;
 pub mod obstacle;
 pub mod situation;
+pub mod track;
 
 pub use ball::{Ball, HitVelocity};
 pub use naturalness::{DemoRange, Naturalness};

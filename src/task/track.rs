@@ -1,0 +1,450 @@
+//! A flying ball's track on the motion's clock (the motion starts at `t = 0`), and the
+//! closest approach of a sampled tip path to it **at the same time**: the groundwork of
+//! moving-ball targets (issue 22). Nothing in the searches or engines uses it yet.
+//!
+//! Two tracks:
+//!
+//! ```text
+//! ballistic  b(t) = p0 + v0 (t - t0) + g (t - t0)^2 / 2          (every t)
+//! predicted  b(t) = S(t), the not-a-knot cubic spline through samples (t_i, b_i),
+//!            i = 0..n (n + 1 >= 4, t_i strictly increasing), on [t_0, t_n] only
+//! ```
+//!
+//! The spline is C² with a continuous third derivative at `t_1` and `t_{n-1}` (not-a-knot),
+//! so it reproduces every cubic, and a sampled ballistic track, exactly. On `[t_i, t_{i+1}]`
+//! with `h = t_{i+1} - t_i`, `a = (t_{i+1} - t) / h`, `b = (t - t_i) / h` and `M` the second
+//! derivatives at the knots:
+//!
+//! ```text
+//! S(t)  = a b_i + b b_{i+1} + ((a^3 - a) M_i + (b^3 - b) M_{i+1}) h^2 / 6
+//! S'(t) = (b_{i+1} - b_i) / h + (-(3 a^2 - 1) M_i + (3 b^2 - 1) M_{i+1}) h / 6
+//! ```
+//!
+//! `M_1 .. M_{n-1}` solve the usual tridiagonal system with `M_0` and `M_n` eliminated
+//! through the not-a-knot conditions `(M_1 - M_0) / h_0 = (M_2 - M_1) / h_1` (and its
+//! mirror at the end).
+//!
+//! **Closest approach** ([`closest_approach`]): the tip path sampled at `t_k = k dt` is
+//! taken as piecewise linear between samples. The sample `k*` with the smallest
+//! `|tip_k - b(t_k)|` in the window is found first (ties: the first), then
+//! `|tip(t) - b(t)|^2` is minimised over `[t_{k*-1}, t_{k*+1}]` (clipped to the window)
+//! by golden-section search. The miss is the smaller of the two, its time the hit time.
+//! A sample where the ball has no position (outside a predicted track's span) never
+//! counts.
+
+use crate::{Error, Result};
+
+/// Gravity when a ballistic track does not give it, m/s² (base frame, z up).
+pub const DEFAULT_GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
+
+/// Golden-section iterations of the refinement: the bracket shrinks by 0.618 each, to
+/// ~1e-13 of the two sample intervals.
+const GOLDEN_ITERATIONS: usize = 64;
+
+/// A ball in free flight: at time `t0` at `position` with `velocity`, under `gravity`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ballistic {
+    /// The time of `position` and `velocity`, s (motion clock).
+    pub t0: f64,
+    /// Position at `t0`, m (base frame).
+    pub position: [f64; 3],
+    /// Velocity at `t0`, m/s.
+    pub velocity: [f64; 3],
+    /// Gravity, m/s² ([`DEFAULT_GRAVITY`] by default).
+    pub gravity: [f64; 3],
+}
+
+impl Ballistic {
+    /// `b(t)` (see the module docs).
+    pub fn position(&self, t: f64) -> [f64; 3] {
+        let u = t - self.t0;
+        std::array::from_fn(|i| {
+            self.position[i] + self.velocity[i] * u + 0.5 * self.gravity[i] * u * u
+        })
+    }
+
+    /// `b'(t) = v0 + g (t - t0)`.
+    pub fn velocity(&self, t: f64) -> [f64; 3] {
+        let u = t - self.t0;
+        std::array::from_fn(|i| self.velocity[i] + self.gravity[i] * u)
+    }
+}
+
+/// A predicted track: the not-a-knot cubic spline through timed samples.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SplineTrack {
+    t: Vec<f64>,
+    p: Vec<[f64; 3]>,
+    /// Second derivatives at the knots.
+    m: Vec<[f64; 3]>,
+}
+
+impl SplineTrack {
+    /// The spline through `samples` (`[t, x, y, z]` each): at least 4, all finite, `t`
+    /// strictly increasing. `what` names the field in errors.
+    pub fn new(samples: &[[f64; 4]], what: &str) -> Result<SplineTrack> {
+        if samples.len() < 4 {
+            return Err(Error::invalid(
+                what,
+                format!(
+                    "needs at least 4 samples [t, x, y, z], got {}",
+                    samples.len()
+                ),
+            ));
+        }
+        for (i, s) in samples.iter().enumerate() {
+            if s.iter().any(|v| !v.is_finite()) {
+                return Err(Error::invalid(
+                    what,
+                    format!("sample {i} is not finite: {s:?}"),
+                ));
+            }
+            if i > 0 && s[0] <= samples[i - 1][0] {
+                return Err(Error::invalid(
+                    what,
+                    format!(
+                        "sample times must increase: sample {i} at t = {} after t = {}",
+                        s[0],
+                        samples[i - 1][0]
+                    ),
+                ));
+            }
+        }
+        let t: Vec<f64> = samples.iter().map(|s| s[0]).collect();
+        let p: Vec<[f64; 3]> = samples.iter().map(|s| [s[1], s[2], s[3]]).collect();
+        let m = not_a_knot_second_derivatives(&t, &p);
+        Ok(SplineTrack { t, p, m })
+    }
+
+    /// The span `[t_0, t_n]` of the samples, s.
+    pub fn span(&self) -> (f64, f64) {
+        (self.t[0], self.t[self.t.len() - 1])
+    }
+
+    /// The interval `i` with `t_i <= t <= t_{i+1}` and its `(h, a, b)`; `None` outside
+    /// the span.
+    fn locate(&self, t: f64) -> Option<(usize, f64, f64, f64)> {
+        let (lo, hi) = self.span();
+        if !(lo..=hi).contains(&t) {
+            return None;
+        }
+        let i = self
+            .t
+            .partition_point(|&x| x <= t)
+            .clamp(1, self.t.len() - 1)
+            - 1;
+        let h = self.t[i + 1] - self.t[i];
+        let a = (self.t[i + 1] - t) / h;
+        Some((i, h, a, 1.0 - a))
+    }
+
+    /// `S(t)`; `None` outside the span.
+    pub fn position(&self, t: f64) -> Option<[f64; 3]> {
+        let (i, h, a, b) = self.locate(t)?;
+        let (m0, m1) = (self.m[i], self.m[i + 1]);
+        Some(std::array::from_fn(|d| {
+            a * self.p[i][d]
+                + b * self.p[i + 1][d]
+                + ((a * a * a - a) * m0[d] + (b * b * b - b) * m1[d]) * h * h / 6.0
+        }))
+    }
+
+    /// `S'(t)`; `None` outside the span.
+    pub fn velocity(&self, t: f64) -> Option<[f64; 3]> {
+        let (i, h, a, b) = self.locate(t)?;
+        let (m0, m1) = (self.m[i], self.m[i + 1]);
+        Some(std::array::from_fn(|d| {
+            (self.p[i + 1][d] - self.p[i][d]) / h
+                + (-(3.0 * a * a - 1.0) * m0[d] + (3.0 * b * b - 1.0) * m1[d]) * h / 6.0
+        }))
+    }
+}
+
+/// The not-a-knot spline's second derivatives `M_0 .. M_n` (see the module docs):
+/// `M_1 .. M_{n-1}` by the Thomas algorithm, then `M_0`, `M_n` from the end conditions.
+fn not_a_knot_second_derivatives(t: &[f64], p: &[[f64; 3]]) -> Vec<[f64; 3]> {
+    let n = t.len() - 1; // intervals, >= 3
+    let h: Vec<f64> = (0..n).map(|i| t[i + 1] - t[i]).collect();
+    let k = n - 1; // unknowns M_1 .. M_{n-1}
+    let (mut sub, mut diag, mut sup) = (vec![0.0; k], vec![0.0; k], vec![0.0; k]);
+    let mut rhs = vec![[0.0; 3]; k];
+    for r in 0..k {
+        let i = r + 1;
+        sub[r] = h[i - 1];
+        diag[r] = 2.0 * (h[i - 1] + h[i]);
+        sup[r] = h[i];
+        rhs[r] = std::array::from_fn(|d| {
+            6.0 * ((p[i + 1][d] - p[i][d]) / h[i] - (p[i][d] - p[i - 1][d]) / h[i - 1])
+        });
+    }
+    // M_0 = (1 + h0/h1) M_1 - (h0/h1) M_2, folded into the first row.
+    let q0 = h[0] / h[1];
+    diag[0] += h[0] * (1.0 + q0);
+    sup[0] -= h[0] * q0;
+    // M_n = (1 + h_{n-1}/h_{n-2}) M_{n-1} - (h_{n-1}/h_{n-2}) M_{n-2}, into the last.
+    let qn = h[n - 1] / h[n - 2];
+    diag[k - 1] += h[n - 1] * (1.0 + qn);
+    sub[k - 1] -= h[n - 1] * qn;
+    // Thomas forward sweep and back substitution.
+    for r in 1..k {
+        let w = sub[r] / diag[r - 1];
+        diag[r] -= w * sup[r - 1];
+        let prev = rhs[r - 1];
+        for (x, pv) in rhs[r].iter_mut().zip(prev) {
+            *x -= w * pv;
+        }
+    }
+    let mut inner = vec![[0.0; 3]; k];
+    for r in (0..k).rev() {
+        let next = if r + 1 < k { inner[r + 1] } else { [0.0; 3] };
+        let up = if r + 1 < k { sup[r] } else { 0.0 };
+        inner[r] = std::array::from_fn(|d| (rhs[r][d] - up * next[d]) / diag[r]);
+    }
+    let mut m = Vec::with_capacity(n + 1);
+    m.push(std::array::from_fn(|d| {
+        (1.0 + q0) * inner[0][d] - q0 * inner[1][d]
+    }));
+    m.extend_from_slice(&inner);
+    m.push(std::array::from_fn(|d| {
+        (1.0 + qn) * inner[k - 1][d] - qn * inner[k - 2][d]
+    }));
+    m
+}
+
+/// Where the ball is over time.
+#[derive(Clone, Debug, PartialEq)]
+pub enum BallTrack {
+    /// Free flight under gravity.
+    Ballistic(Ballistic),
+    /// A predicted track through timed samples.
+    Spline(SplineTrack),
+}
+
+impl BallTrack {
+    /// The ball's position at `t` (`None`: outside a predicted track's span).
+    pub fn position(&self, t: f64) -> Option<[f64; 3]> {
+        match self {
+            BallTrack::Ballistic(b) => Some(b.position(t)),
+            BallTrack::Spline(s) => s.position(t),
+        }
+    }
+
+    /// The ball's velocity at `t` (`None`: outside a predicted track's span).
+    pub fn velocity(&self, t: f64) -> Option<[f64; 3]> {
+        match self {
+            BallTrack::Ballistic(b) => Some(b.velocity(t)),
+            BallTrack::Spline(s) => s.velocity(t),
+        }
+    }
+}
+
+/// The closest approach of the tip to the ball at the same time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Approach {
+    /// The smallest tip-to-ball distance, m (`+inf`: no counted sample).
+    pub distance: f64,
+    /// Its time, s (NaN when nothing counted): the hit time.
+    pub time: f64,
+}
+
+fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (0..3).map(|i| (a[i] - b[i]) * (a[i] - b[i])).sum()
+}
+
+/// The closest approach (see the module docs) of the tip path `tip` (sample `k` at
+/// `t_k = k dt`) to `track` over the samples `window = (k0, k1)` inclusive (`k0 > k1`:
+/// none).
+pub fn closest_approach(
+    track: &BallTrack,
+    tip: &[[f64; 3]],
+    dt: f64,
+    (k0, k1): (usize, usize),
+) -> Approach {
+    let k1 = k1.min(tip.len().saturating_sub(1));
+    let mut best = (f64::INFINITY, usize::MAX);
+    for (k, p) in tip.iter().enumerate().take(k1 + 1).skip(k0) {
+        if let Some(b) = track.position(k as f64 * dt) {
+            let d2 = dist2(*p, b);
+            if d2 < best.0 {
+                best = (d2, k);
+            }
+        }
+    }
+    if best.1 == usize::MAX {
+        return Approach {
+            distance: f64::INFINITY,
+            time: f64::NAN,
+        };
+    }
+    let ks = best.1;
+    let (ka, kb) = (ks.saturating_sub(1).max(k0), (ks + 1).min(k1));
+    let gap = |t: f64| -> f64 {
+        let u = t / dt;
+        let k = (u.floor() as usize).clamp(ka, kb.saturating_sub(1).max(ka));
+        let w = if kb > ka { u - k as f64 } else { 0.0 };
+        let k2 = (k + 1).min(kb);
+        let p: [f64; 3] = std::array::from_fn(|d| tip[k][d] + w * (tip[k2][d] - tip[k][d]));
+        track.position(t).map_or(f64::INFINITY, |b| dist2(p, b))
+    };
+    let (mut lo, mut hi) = (ka as f64 * dt, kb as f64 * dt);
+    let r = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut x1, mut x2) = (hi - r * (hi - lo), lo + r * (hi - lo));
+    let (mut f1, mut f2) = (gap(x1), gap(x2));
+    for _ in 0..GOLDEN_ITERATIONS {
+        if f1 <= f2 {
+            hi = x2;
+            (x2, f2) = (x1, f1);
+            x1 = hi - r * (hi - lo);
+            f1 = gap(x1);
+        } else {
+            lo = x1;
+            (x1, f1) = (x2, f2);
+            x2 = lo + r * (hi - lo);
+            f2 = gap(x2);
+        }
+    }
+    let (t_ref, f_ref) = if f1 <= f2 { (x1, f1) } else { (x2, f2) };
+    if f_ref < best.0 {
+        Approach {
+            distance: f_ref.sqrt(),
+            time: t_ref,
+        }
+    } else {
+        Approach {
+            distance: best.0.sqrt(),
+            time: ks as f64 * dt,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn flight() -> Ballistic {
+        Ballistic {
+            t0: 0.1,
+            position: [1.2, -0.3, 0.4],
+            velocity: [-2.0, 0.5, 1.5],
+            gravity: DEFAULT_GRAVITY,
+        }
+    }
+
+    #[test]
+    fn the_spline_reproduces_a_sampled_flight_between_irregular_samples() {
+        let f = flight();
+        let times = [0.0, 0.07, 0.21, 0.26, 0.4, 0.61, 0.66, 0.9];
+        let samples: Vec<[f64; 4]> = times
+            .iter()
+            .map(|&t| {
+                let p = f.position(t);
+                [t, p[0], p[1], p[2]]
+            })
+            .collect();
+        let s = SplineTrack::new(&samples, "track").unwrap();
+        for i in 0..=180 {
+            let t = 0.9 * i as f64 / 180.0;
+            let (a, b) = (s.position(t).unwrap(), f.position(t));
+            let (va, vb) = (s.velocity(t).unwrap(), f.velocity(t));
+            for d in 0..3 {
+                assert!((a[d] - b[d]).abs() < 1e-12, "t {t}: {a:?} vs {b:?}");
+                assert!((va[d] - vb[d]).abs() < 1e-10, "t {t}: {va:?} vs {vb:?}");
+            }
+        }
+        assert_eq!(s.position(0.9 + 1e-9), None);
+        assert_eq!(s.position(-1e-9), None);
+    }
+
+    #[test]
+    fn the_spline_reproduces_a_cubic_and_is_c2() {
+        // Not-a-knot reproduces every cubic exactly.
+        let c = |t: f64| [t * t * t - 2.0 * t, 0.5 * t * t, 3.0 - t * t * t];
+        let times = [0.0, 0.3, 0.35, 1.0, 1.7];
+        let samples: Vec<[f64; 4]> = times
+            .iter()
+            .map(|&t| {
+                let p = c(t);
+                [t, p[0], p[1], p[2]]
+            })
+            .collect();
+        let s = SplineTrack::new(&samples, "track").unwrap();
+        for i in 0..=100 {
+            let t = 1.7 * i as f64 / 100.0;
+            let (a, b) = (s.position(t).unwrap(), c(t));
+            for d in 0..3 {
+                assert!((a[d] - b[d]).abs() < 1e-11, "t {t}: {a:?} vs {b:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_refined_approach_finds_a_crossing_between_samples() {
+        // The tip moves along x at 1 m/s; the ball, in flight, is at the tip's point
+        // (0.37, 0, 0) at t = 0.37 s, between the samples of dt = 0.1 s.
+        let t_hit = 0.37;
+        let v = [1.0 - 2.0, 0.5, 3.0];
+        let g = DEFAULT_GRAVITY;
+        let at = [t_hit, 0.0, 0.0];
+        let f = Ballistic {
+            t0: t_hit,
+            position: at,
+            velocity: v,
+            gravity: g,
+        };
+        let tip: Vec<[f64; 3]> = (0..=10).map(|k| [k as f64 * 0.1, 0.0, 0.0]).collect();
+        let a = closest_approach(&BallTrack::Ballistic(f), &tip, 0.1, (0, 10));
+        assert!(a.distance < 1e-9, "{a:?}");
+        assert!((a.time - t_hit).abs() < 1e-6, "{a:?}");
+        // The sampled miss alone is far larger: at t = 0.4 the ball is 9 cm away.
+        let b4 = f.position(0.4);
+        assert!(dist2(b4, tip[4]).sqrt() > 0.05);
+        // A window that leaves the crossing out does not find it.
+        let late = closest_approach(&BallTrack::Ballistic(f), &tip, 0.1, (6, 10));
+        assert!(late.distance > 0.1 && late.time >= 0.6 - 1e-12, "{late:?}");
+        // An empty window counts nothing.
+        let none = closest_approach(&BallTrack::Ballistic(f), &tip, 0.1, (5, 4));
+        assert!(none.distance.is_infinite() && none.time.is_nan());
+    }
+
+    #[test]
+    fn a_resting_ball_is_never_missed_by_more_than_its_sampled_miss() {
+        let still = Ballistic {
+            t0: 0.0,
+            position: [0.3, 0.1, -0.2],
+            velocity: [0.0; 3],
+            gravity: [0.0; 3],
+        };
+        let tip: Vec<[f64; 3]> = (0..=20)
+            .map(|k| {
+                let t = k as f64 * 0.05;
+                [t.cos() * 0.4, t.sin() * 0.3, -0.2 + 0.1 * t]
+            })
+            .collect();
+        let sampled = (0..=20)
+            .map(|k| dist2(tip[k], still.position(0.0)).sqrt())
+            .fold(f64::INFINITY, f64::min);
+        let a = closest_approach(&BallTrack::Ballistic(still), &tip, 0.05, (0, 20));
+        assert!(
+            a.distance <= sampled && a.distance > 0.0,
+            "{a:?} vs {sampled}"
+        );
+    }
+
+    #[test]
+    fn bad_samples_are_errors_naming_the_field() {
+        let e = SplineTrack::new(&[[0.0; 4]; 3], "ball.trajectory.samples").unwrap_err();
+        assert!(e.to_string().contains("ball.trajectory.samples"), "{e}");
+        assert!(e.to_string().contains("at least 4"), "{e}");
+        let mut s = vec![
+            [0.0, 0.0, 0.0, 0.0],
+            [0.1, 0.0, 0.0, 0.0],
+            [0.1, 1.0, 0.0, 0.0],
+        ];
+        s.push([0.3, 0.0, 0.0, 0.0]);
+        let e = SplineTrack::new(&s, "samples").unwrap_err();
+        assert!(e.to_string().contains("must increase"), "{e}");
+        s[2] = [0.2, f64::NAN, 0.0, 0.0];
+        let e = SplineTrack::new(&s, "samples").unwrap_err();
+        assert!(e.to_string().contains("not finite"), "{e}");
+    }
+}
