@@ -407,26 +407,53 @@ mod tests {
     }
 
     #[test]
-    fn a_resting_ball_is_never_missed_by_more_than_its_sampled_miss() {
+    fn a_resting_ball_is_missed_by_its_distance_to_the_tip_polyline() {
+        // A ball at rest: the refined miss is the exact distance from the ball to the
+        // piecewise-linear tip path near the closest sample (point to segment).
+        let c = [0.3, 0.1, -0.2];
         let still = Ballistic {
             t0: 0.0,
-            position: [0.3, 0.1, -0.2],
+            position: c,
             velocity: [0.0; 3],
             gravity: [0.0; 3],
         };
+        let dt = 0.05;
         let tip: Vec<[f64; 3]> = (0..=20)
             .map(|k| {
-                let t = k as f64 * 0.05;
+                let t = k as f64 * dt;
                 [t.cos() * 0.4, t.sin() * 0.3, -0.2 + 0.1 * t]
             })
             .collect();
+        let segment = |a: [f64; 3], b: [f64; 3]| -> (f64, f64) {
+            let ab: [f64; 3] = std::array::from_fn(|d| b[d] - a[d]);
+            let ac: [f64; 3] = std::array::from_fn(|d| c[d] - a[d]);
+            let w = ((0..3).map(|d| ab[d] * ac[d]).sum::<f64>()
+                / (0..3).map(|d| ab[d] * ab[d]).sum::<f64>())
+            .clamp(0.0, 1.0);
+            let p: [f64; 3] = std::array::from_fn(|d| a[d] + w * ab[d]);
+            (dist2(p, c).sqrt(), w)
+        };
+        let (want, k, w) = (0..20)
+            .map(|k| {
+                let (d, w) = segment(tip[k], tip[k + 1]);
+                (d, k, w)
+            })
+            .fold(
+                (f64::INFINITY, 0, 0.0),
+                |b, x| if x.0 < b.0 { x } else { b },
+            );
         let sampled = (0..=20)
-            .map(|k| dist2(tip[k], still.position(0.0)).sqrt())
+            .map(|k| dist2(tip[k], c).sqrt())
             .fold(f64::INFINITY, f64::min);
-        let a = closest_approach(&BallTrack::Ballistic(still), &tip, 0.05, (0, 20));
         assert!(
-            a.distance <= sampled && a.distance > 0.0,
-            "{a:?} vs {sampled}"
+            want < sampled - 1e-4,
+            "the nearest point is between samples"
+        );
+        let a = closest_approach(&BallTrack::Ballistic(still), &tip, dt, (0, 20));
+        assert!((a.distance - want).abs() < 1e-9, "{a:?} vs {want}");
+        assert!(
+            (a.time - (k as f64 + w) * dt).abs() < 1e-6,
+            "{a:?} vs segment {k} at {w}"
         );
     }
 

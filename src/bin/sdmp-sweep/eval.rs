@@ -287,34 +287,48 @@ fn evaluate(
     })
 }
 
-impl Evaluated {
-    /// The smallest joint-limit margin over every motion, rad.
-    fn margin(&self, arm: &Arm) -> f64 {
-        self.motions
-            .iter()
-            .map(|(_, m)| m.limit_margin(arm))
-            .fold(f64::INFINITY, f64::min)
-    }
+/// What both printers show beyond the evaluation itself: the first target's situation
+/// and its sample count, the smallest limit margin over every motion, each target's
+/// situation.
+struct Shown<'a> {
+    sit0: &'a Situation,
+    n: usize,
+    margin: f64,
+    situations: Vec<&'a Situation>,
+}
 
-    /// Each target's situation.
-    fn situations(&self) -> Vec<&Situation> {
-        self.reports
-            .iter()
-            .map(|(_, _, k)| &self.motions[*k].0)
-            .collect()
+impl Evaluated {
+    /// [`Shown`] of this evaluation on `arm`.
+    fn shown(&self, arm: &Arm) -> Shown<'_> {
+        let (sit0, motion) = &self.motions[0];
+        Shown {
+            sit0,
+            n: motion.trajectory.len(),
+            margin: self
+                .motions
+                .iter()
+                .map(|(_, m)| m.limit_margin(arm))
+                .fold(f64::INFINITY, f64::min),
+            situations: self
+                .reports
+                .iter()
+                .map(|(_, _, k)| &self.motions[*k].0)
+                .collect(),
+        }
     }
 }
 
 /// `--json`: the whole evaluation as one JSON document on stdout.
 fn print_json(ev: &Evaluated, arm: &Arm, all_met: bool) -> Result<()> {
-    let (sit0, motion) = &ev.motions[0];
+    let Shown {
+        sit0,
+        n,
+        margin,
+        situations,
+    } = ev.shown(arm);
     let (style, naturalness, demo_range, info) =
         (&ev.style, ev.naturalness, ev.demo_range, &ev.info);
-    let n = motion.trajectory.len();
-    let margin = ev.margin(arm);
-    let situations = ev.situations();
-    let reports = &ev.reports;
-    let scores = &ev.scores;
+    let (reports, scores) = (&ev.reports, &ev.scores);
     let doc = EvalJson {
         style,
         duration: sit0.duration,
@@ -368,14 +382,15 @@ fn print_json(ev: &Evaluated, arm: &Arm, all_met: bool) -> Result<()> {
 
 /// The evaluation as text on stdout.
 fn print_text(ev: &Evaluated, arm: &Arm) {
-    let (sit0, motion) = &ev.motions[0];
+    let Shown {
+        sit0,
+        n,
+        margin,
+        situations,
+    } = ev.shown(arm);
     let (style, naturalness, demo_range, info) =
         (&ev.style, ev.naturalness, ev.demo_range, &ev.info);
-    let n = motion.trajectory.len();
-    let margin = ev.margin(arm);
-    let situations = ev.situations();
-    let reports = &ev.reports;
-    let scores = &ev.scores;
+    let (reports, scores) = (&ev.reports, &ev.scores);
     println!(
         "style [{}], {} samples over {:.3} s, arm `{}`",
         style

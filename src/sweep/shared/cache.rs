@@ -86,10 +86,7 @@ mod tests {
     #[test]
     fn a_table_is_made_once_per_key() {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-        let demos = crate::io::demos::load(root.join("examples/demos/swing")).unwrap();
-        let model = crate::learn::learn(&demos, &crate::learn::LearnConfig::default())
-            .unwrap()
-            .0;
+        let model = crate::answer::learn_default(&root.join("examples/demos/swing")).unwrap();
         let arm = Arm::builtin();
         let setup = crate::sweep::default_setup(&model).unwrap();
         let cfg = SweepConfig::default();

@@ -175,10 +175,7 @@ mod tests {
     #[test]
     fn lazy_starts_equal_the_full_scan() {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-        let demos = crate::io::demos::load(root.join("examples/demos/swing")).unwrap();
-        let model = crate::learn::learn(&demos, &crate::learn::LearnConfig::default())
-            .unwrap()
-            .0;
+        let model = crate::answer::learn_default(&root.join("examples/demos/swing")).unwrap();
         let arm = Arm::builtin();
         let setup = crate::sweep::default_setup(&model).unwrap();
         let cfg = SweepConfig::default();

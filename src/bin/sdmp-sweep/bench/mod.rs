@@ -42,6 +42,17 @@ mod stream;
 mod throughput;
 mod validate;
 
+/// A score of miss `m` (the bench's unit tests' fixture).
+#[cfg(test)]
+fn test_score(m: f32) -> sdmp::engine::Score {
+    sdmp::engine::Score {
+        measure: m,
+        time: 0.1,
+        limit_margin: 0.5,
+        flags: 0,
+    }
+}
+
 use std::path::PathBuf;
 use std::process::ExitCode;
 

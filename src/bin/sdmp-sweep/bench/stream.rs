@@ -160,15 +160,7 @@ pub fn timed(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn score(m: f32) -> Score {
-        Score {
-            measure: m,
-            time: 0.1,
-            limit_margin: 0.5,
-            flags: 0,
-        }
-    }
+    use crate::bench::test_score as score;
 
     #[test]
     fn reduction_keeps_the_first_best() {

@@ -180,15 +180,7 @@ pub(crate) fn block(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn score(m: f32) -> Score {
-        Score {
-            measure: m,
-            time: 0.1,
-            limit_margin: 0.5,
-            flags: 0,
-        }
-    }
+    use crate::bench::test_score as score;
 
     #[test]
     fn compare_fails_a_perturbed_result() {
