@@ -1097,6 +1097,8 @@ fn read_targets(manifest: &Path) -> Vec<Target> {
                     radius: 0.01,
                     window: None,
                     hit_velocity: None,
+                    track: None,
+                    racket: None,
                 })
             } else {
                 let f = |k: &str| -> [f64; 2] {

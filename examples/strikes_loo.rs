@@ -58,6 +58,8 @@ fn main() -> sdmp::Result<()> {
             radius: 0.01,
             window: None,
             hit_velocity: None,
+            track: None,
+            racket: None,
         });
         let spec = SituationSpec {
             start: Some(left.y0().to_vec()),

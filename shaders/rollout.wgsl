@@ -3,7 +3,7 @@
 // The arithmetic is the contract of ARCHITECTURE.md ("The f32 step", "Kinematics: the
 // canonical z-form", "Scores"); src/engine/gpu/mod.rs documents the bindings and the
 // operation count per step. The whole time loop runs inside one invocation; only the
-// 16-byte Score per rollout is written (plus, when `record` is set, the joint trajectory).
+// 32-byte Score per rollout is written (plus, when `record` is set, the joint trajectory).
 //
 // Non-finite values: WGSL lets implementations assume finite math, so the shader never
 // tests `x != x` or compares against an infinity literal. Divergence is detected from the
@@ -59,6 +59,8 @@ struct Score {
     time: f32,
     limit_margin: f32,
     flags: u32,
+    axis: vec3<f32>,   // strike: racket normal at the hit (lerp of R_tip axis); else 0
+    pad: u32,
 }
 
 @group(0) @binding(0) var<uniform> P: Params;
@@ -323,5 +325,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     out.limit_margin = select(margin, inf, margin >= 1.0e38);
     out.flags = flags;
+    out.axis = vec3<f32>(0.0);
+    out.pad = 0u;
     scores[i] = out;
 }

@@ -202,6 +202,8 @@ fn hit_writes_result_csv_and_plots_and_is_confirmed_on_the_reference() {
         radius: 0.02,
         window: None,
         hit_velocity: None,
+        track: None,
+        racket: None,
     })
     .evaluate(&m.trajectory.t, &m.elbow, &m.tip);
     assert!(o.measure <= 0.02 && o.met, "reference miss {}", o.measure);

@@ -73,6 +73,8 @@ fn swing_demos_hit_their_balls_from_their_own_styles() {
                 radius: 0.01,
                 window: None,
                 hit_velocity: None,
+                track: None,
+                racket: None,
             })
         })
         .collect();

@@ -53,6 +53,8 @@ fn reference(p: &Problem, style: &[f32], tau: f64) -> (f64, f64, f64) {
                 radius: b.radius,
                 window: b.window,
                 hit_velocity: None,
+                track: None,
+                racket: None,
             };
             let m = task::ball::miss(&ball, &tr.t, &tips);
             (m.distance, m.time, margin)
@@ -149,7 +151,7 @@ fn per_rollout_tau_equals_a_problem_with_that_tau() {
         tau: 1.25,
         ..base.setup().clone()
     };
-    let slow = Problem::new(&model, Some(&arm), *base.objective(), setup).unwrap();
+    let slow = Problem::new(&model, Some(&arm), base.objective().clone(), setup).unwrap();
     let all_slow = cpu.score(&slow, &Batch::new(&styles)).unwrap();
     let all_base = cpu.score(&base, &Batch::new(&styles)).unwrap();
     for i in 0..50 {
@@ -223,6 +225,7 @@ fn bad_batches_are_clear_errors() {
         position: [0.0; 3],
         radius: 0.1,
         window: None,
+        strike: None,
     });
     let e = Problem::new(&workload::synthetic_model(), None, ball, setup)
         .unwrap_err()

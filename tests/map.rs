@@ -107,6 +107,8 @@ pub(crate) fn ball(p: [f64; 3]) -> Target {
         radius: 0.01,
         window: None,
         hit_velocity: None,
+        track: None,
+        racket: None,
     })
 }
 

@@ -40,6 +40,8 @@ fn ball(position: [f64; 3], radius: f64) -> Target {
         radius,
         window: None,
         hit_velocity: None,
+        track: None,
+        racket: None,
     })
 }
 
@@ -299,6 +301,8 @@ fn velocity_constraint_in_the_library_verdict() {
             radius: 0.05,
             window: None,
             hit_velocity: Some(c),
+            track: None,
+            racket: None,
         });
         sdmp::measure::reference_measures(&model, &arm, &t, &setup, &stats, style)
     };

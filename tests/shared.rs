@@ -26,6 +26,8 @@ fn ball(position: [f64; 3], radius: f64) -> Target {
         radius,
         window: None,
         hit_velocity: None,
+        track: None,
+        racket: None,
     })
 }
 

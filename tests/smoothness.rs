@@ -92,6 +92,8 @@ fn swept(model: &Model, arm: &Arm, ball: [f64; 3], spec: &SituationSpec) -> (Smo
         radius: 0.01,
         window: None,
         hit_velocity: None,
+        track: None,
+        racket: None,
     });
     let situation = Situation::default_for(model)
         .unwrap()

@@ -39,6 +39,8 @@ fn left_out_strikes_are_hit_naturally_and_close_to_the_real_one() {
             radius: 0.01,
             window: None,
             hit_velocity: None,
+            track: None,
+            racket: None,
         });
         let spec = SituationSpec {
             start: Some(left.y0().to_vec()),

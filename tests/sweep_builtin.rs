@@ -103,6 +103,8 @@ fn balls_in_the_hitting_region_are_hit_within_a_millimetre() {
             radius: 0.02,
             window: None,
             hit_velocity: None,
+            track: None,
+            racket: None,
         });
         let res = sweep::sweep(
             &mut engine,
@@ -278,6 +280,8 @@ fn unreachable_targets_are_reported_quickly_with_true_measures() {
         radius: 0.02,
         window: None,
         hit_velocity: None,
+        track: None,
+        racket: None,
     });
     let res = sweep::sweep(
         &mut engine,

@@ -78,6 +78,8 @@ fn gpu_and_cpu_sweeps_agree_on_the_best_style() {
         radius: 0.02,
         window: None,
         hit_velocity: None,
+        track: None,
+        racket: None,
     });
     let mut cfg = SweepConfig {
         samples: 2048,

@@ -91,6 +91,8 @@ fn balls_between_demos_are_hit_within_a_millimetre_and_confirmed_on_the_referenc
             radius: 0.02,
             window: None,
             hit_velocity: None,
+            track: None,
+            racket: None,
         });
         let res = sweep::sweep(
             &mut engine,
@@ -145,6 +147,8 @@ fn same_seed_same_result() {
         radius: 0.02,
         window: None,
         hit_velocity: None,
+        track: None,
+        racket: None,
     });
     let a = sweep::sweep(
         &mut engine,
@@ -220,6 +224,8 @@ fn reported_engine_rollouts_are_the_scored_ones() {
         radius: 0.01,
         window: None,
         hit_velocity: None,
+        track: None,
+        racket: None,
     });
     let mut eng = Counting {
         inner: CpuEngine::new(),
@@ -326,6 +332,8 @@ fn a_time_window_without_samples_is_reported_not_an_error() {
         radius: 0.02,
         window: Some((5.0, 6.0)),
         hit_velocity: None,
+        track: None,
+        racket: None,
     });
     let mut engine = CpuEngine::new();
     let res = sweep::sweep(

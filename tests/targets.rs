@@ -21,7 +21,9 @@ fn examples_parse() {
             position: [0.3647, -0.4216, -0.2916],
             radius: 0.01,
             window: None,
-            hit_velocity: None
+            hit_velocity: None,
+            track: None,
+            racket: None,
         })]
     );
     let o = load(format!("{root}/examples/obstacle.json")).unwrap();
@@ -43,7 +45,9 @@ fn examples_parse() {
             position: [0.40, -0.30, -0.20],
             radius: 0.02,
             window: Some((0.2, 0.6)),
-            hit_velocity: None
+            hit_velocity: None,
+            track: None,
+            racket: None,
         })
     );
     match &all[1] {

@@ -306,6 +306,8 @@ fn a_seven_dof_thousand_sample_page_stays_small() {
         radius: 0.02,
         window: None,
         hit_velocity: None,
+        track: None,
+        racket: None,
     });
     let vt = sdmp::report::view::ViewTarget {
         label: "seven".into(),

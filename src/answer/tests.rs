@@ -40,6 +40,8 @@ fn ball(position: [f64; 3]) -> Entry {
             radius: 0.02,
             window: None,
             hit_velocity: None,
+            track: None,
+            racket: None,
         }),
         situation: SituationSpec::default(),
         field: String::new(),

@@ -6,20 +6,37 @@
 //! ```text
 //! joint:    measure = max_d |y_d(T) - g_d|
 //! ball:     measure = min_k |tip_k - position|            (over the time window, if any)
+//! strike:   measure = min over segments of |lerp(tip) - lerp(ball)|   (same time; see
+//!           crate::task::track), plus the racket axis R_tip axis at the hit
 //! obstacle: measure = min_k lowest height above `top` of the forearm over the footprint
 //! ```
 
 use crate::task::Target;
 
 /// A ball via-point in task space (the tip must pass within `radius` of `position`).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct BallSpec {
-    /// Centre, m, in the arm's base frame.
+    /// Centre, m, in the arm's base frame (a ball at rest).
     pub position: [f64; 3],
     /// Hit radius, m.
     pub radius: f64,
     /// Optional time window `[t0, t1]`, s: only samples with `t0 <= t_k <= t1` count.
     pub window: Option<(f64, f64)>,
+    /// A strike ([`crate::task::Ball::is_strike`]): the ball's track (a ball at rest
+    /// with a racket condition gets its resting track) and the tip frame's racket axis.
+    /// The engines then score the segment miss at the same time and keep the racket's
+    /// normal at the hit (ARCHITECTURE.md, "Scores").
+    pub strike: Option<StrikeSpec>,
+}
+
+/// The moving part of a strike: where the ball is, and which tip-frame axis is the
+/// racket's normal.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StrikeSpec {
+    /// The ball's track on the motion's clock.
+    pub track: std::sync::Arc<crate::task::track::BallTrack>,
+    /// The racket's normal in the tip link's frame (unit; `z` when not asked).
+    pub axis: [f64; 3],
 }
 
 /// A box obstacle: footprint `[x_lo, x_hi] x [y_lo, y_hi]`, top at height `top`.
@@ -36,7 +53,7 @@ pub struct ObstacleSpec {
 }
 
 /// What a rollout is scored against (ARCHITECTURE.md, "Scores").
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Objective {
     /// Final goal error in joint space, `max_d |y_d(T) - g_d|` (no arm needed).
     Joint,
@@ -47,10 +64,11 @@ pub enum Objective {
 }
 
 impl Objective {
-    /// Shader code of the objective: 0 joint, 1 ball, 2 obstacle.
+    /// Shader code of the objective: 0 joint, 1 ball at rest, 2 obstacle, 3 strike.
     pub fn code(&self) -> u32 {
         match self {
             Objective::Joint => 0,
+            Objective::Ball(b) if b.strike.is_some() => 3,
             Objective::Ball(_) => 1,
             Objective::Obstacle(_) => 2,
         }
@@ -75,6 +93,12 @@ impl From<&Target> for Objective {
                 position: b.position,
                 radius: b.radius,
                 window: b.window,
+                strike: b.is_strike().then(|| StrikeSpec {
+                    track: std::sync::Arc::new(b.flight()),
+                    axis: b
+                        .racket
+                        .map_or(crate::task::ball::DEFAULT_RACKET_AXIS, |r| r.axis),
+                }),
             }),
             Target::Obstacle(o) => Objective::Obstacle(ObstacleSpec {
                 x: (o.footprint_min[0], o.footprint_max[0]),

@@ -3,7 +3,7 @@
 /// Bit of [`Score::flags`]: a NaN or infinity appeared in the rollout's state.
 pub const FLAG_DIVERGED: u32 = 1;
 
-/// The score of one rollout. Same layout on the CPU and in the WGSL shader (16 bytes).
+/// The score of one rollout. Same layout on the CPU and in the WGSL shader (32 bytes).
 #[repr(C)]
 #[derive(
     Debug,
@@ -25,6 +25,11 @@ pub struct Score {
     pub limit_margin: f32,
     /// Bit flags, see [`FLAG_DIVERGED`].
     pub flags: u32,
+    /// Strike: the racket's normal at the hit, `R_tip axis` linearly interpolated
+    /// between the hit segment's two samples (not normalised); zero otherwise.
+    pub axis: [f32; 3],
+    /// Padding (0), so the layout is 32 bytes on the CPU and in WGSL.
+    pub pad: u32,
 }
 
 impl Score {

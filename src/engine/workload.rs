@@ -126,6 +126,8 @@ pub fn target(model: &Model, arm: &Arm, kind: WorkloadKind) -> Option<Target> {
             radius: 0.05,
             window: None,
             hit_velocity: None,
+            track: None,
+            racket: None,
         })),
         WorkloadKind::Obstacle => {
             let tip = arm.fk(&mid).tip;

@@ -199,6 +199,8 @@ impl Ctx {
                 radius,
                 window,
                 hit_velocity,
+                track: None,
+                racket: None,
             }));
         }
         let o = m.get("obstacle").expect("one key, not ball");
@@ -337,6 +339,8 @@ mod tests {
                 radius: 0.01,
                 window: None,
                 hit_velocity: Some(HitVelocity::Speed { min: 1.0, max: 2.5 }),
+                track: None,
+                racket: None,
             })
         );
         let objective = crate::engine::Objective::from(&targets[4]);

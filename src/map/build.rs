@@ -124,6 +124,8 @@ impl<'a> BallSolver<'a> {
             radius: self.radius,
             window: None,
             hit_velocity: None,
+            track: None,
+            racket: None,
         });
         let mut engine = CpuEngine::new();
         let r = sweep::sweep(

@@ -503,6 +503,8 @@ fn stage(
                 } else {
                     0
                 },
+                axis: [0.0; 3],
+                pad: 0,
             },
             m.naturalness,
         )

@@ -89,6 +89,8 @@ mod tests {
             time: 0.5,
             limit_margin,
             flags,
+            axis: [0.0; 3],
+            pad: 0,
         }
     }
 
@@ -98,6 +100,8 @@ mod tests {
             radius,
             window: None,
             hit_velocity: None,
+            track: None,
+            racket: None,
         })
     }
 

@@ -298,6 +298,8 @@ pub fn polish(
             } else {
                 0
             },
+            axis: [0.0; 3],
+            pad: 0,
         },
         best.naturalness,
     );

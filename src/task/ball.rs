@@ -15,10 +15,13 @@
 //! [`HitVelocity::violations`] writes both as constraints `g_i(v) <= 0`, the form the
 //! polish linearises ([`crate::sweep::polish`]).
 
-/// A ball of radius `radius` (m) centred at `position` (m, base frame).
+/// A ball of radius `radius` (m): at rest at `position` (m, base frame), or flying along
+/// `track` (a **strike**, see [`Ball::is_strike`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Ball {
-    /// Centre, metres.
+    /// Centre of a ball at rest, metres. For a flying ball (`track` set) the ball's
+    /// position at the start of its track (ballistic: at `t0`; predicted: the first
+    /// sample), kept for labels only: every measure follows the track.
     pub position: [f64; 3],
     /// Radius, metres (> 0): the hit tolerance.
     pub radius: f64,
@@ -26,6 +29,95 @@ pub struct Ball {
     pub window: Option<(f64, f64)>,
     /// Optional constraint on the tip velocity at the closest sample.
     pub hit_velocity: Option<HitVelocity>,
+    /// The ball's flight on the motion's clock; `None`: at rest at `position`.
+    pub track: Option<BallTrack>,
+    /// Optional constraint on the racket's face at the hit.
+    pub racket: Option<RacketNormal>,
+}
+
+/// The racket's face at the hit: the tip frame's axis `axis` (a unit vector of the tip
+/// link's own frame, default `z`) turned into the base frame, `n = R_tip axis`, must be
+/// within `tolerance_deg` of the wanted `normal`: `acos(n . normal) <= tolerance_deg`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RacketNormal {
+    /// The wanted normal, a unit vector in the base frame.
+    pub normal: [f64; 3],
+    /// The axis of the tip frame that is the racket's normal, a unit vector.
+    pub axis: [f64; 3],
+    /// The allowed angle, degrees (> 0).
+    pub tolerance_deg: f64,
+}
+
+/// The racket axis when a target does not give one: the tip frame's `z`.
+pub const DEFAULT_RACKET_AXIS: [f64; 3] = [0.0, 0.0, 1.0];
+
+impl RacketNormal {
+    /// The angle between the racket's normal `n` (base frame, any length > 0) and the
+    /// wanted one, degrees (`NaN` for a zero or non-finite `n`).
+    pub fn error_deg(&self, n: [f64; 3]) -> f64 {
+        let len = norm(n);
+        if !(len > 0.0 && len.is_finite()) {
+            return f64::NAN;
+        }
+        let c = (n[0] * self.normal[0] + n[1] * self.normal[1] + n[2] * self.normal[2]) / len;
+        c.clamp(-1.0, 1.0).acos().to_degrees()
+    }
+
+    /// The constraint value `g(n) = error - (tolerance - safety)` (degrees), met when
+    /// `<= 0`; a NaN error counts as 180 degrees.
+    pub fn violation(&self, n: [f64; 3], safety: f64) -> f64 {
+        let e = self.error_deg(n);
+        let e = if e.is_nan() { 180.0 } else { e };
+        e - (self.tolerance_deg - safety)
+    }
+
+    /// The margin the polish keeps in hand, degrees (10 % of the tolerance).
+    pub fn safety(&self) -> f64 {
+        0.1 * self.tolerance_deg
+    }
+}
+
+impl Ball {
+    /// A ball at rest at `position` with `radius` and nothing else asked.
+    pub fn at(position: [f64; 3], radius: f64) -> Ball {
+        Ball {
+            position,
+            radius,
+            window: None,
+            hit_velocity: None,
+            track: None,
+            racket: None,
+        }
+    }
+
+    /// Whether this ball is a **strike**: it flies (`track`) or asks for the racket's
+    /// face (`racket`). A strike's miss is measured between samples at the same time
+    /// ([`crate::task::track::closest_approach`]); a plain ball at rest keeps the
+    /// sample miss of [`miss`].
+    pub fn is_strike(&self) -> bool {
+        self.track.is_some() || self.racket.is_some()
+    }
+
+    /// The ball's track: its own, or the resting track at `position` for a ball at rest.
+    pub fn flight(&self) -> BallTrack {
+        match &self.track {
+            Some(t) => t.clone(),
+            None => BallTrack::Ballistic(Ballistic {
+                t0: 0.0,
+                position: self.position,
+                velocity: [0.0; 3],
+                gravity: [0.0; 3],
+            }),
+        }
+    }
+
+    /// The ball's centre at time `t` (`None`: outside a predicted track's span).
+    pub fn centre_at(&self, t: f64) -> Option<[f64; 3]> {
+        match &self.track {
+            Some(tr) => tr.position(t),
+            None => Some(self.position),
+        }
+    }
 }
 
 /// A constraint on the tip (racket) velocity at the moment of closest approach.
@@ -87,6 +179,8 @@ fn norm(a: [f64; 3]) -> f64 {
     (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
+use super::track::{BallTrack, Ballistic};
+
 /// The result of [`miss`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Miss {
@@ -141,6 +235,8 @@ mod tests {
             radius: 0.05,
             window: None,
             hit_velocity: None,
+            track: None,
+            racket: None,
         };
         let m = miss(&b, &times, &tip);
         assert!((m.distance - 0.1).abs() < 1e-12);
@@ -148,7 +244,7 @@ mod tests {
         assert!((m.time - 1.0).abs() < 1e-12);
         let w = Ball {
             window: Some((1.5, 2.0)),
-            ..b
+            ..b.clone()
         };
         let m = miss(&w, &times, &tip);
         assert!(

@@ -25,12 +25,24 @@
 //! mirror at the end).
 //!
 //! **Closest approach** ([`closest_approach`]): the tip path sampled at `t_k = k dt` is
-//! taken as piecewise linear between samples. The sample `k*` with the smallest
-//! `|tip_k - b(t_k)|` in the window is found first (ties: the first), then
-//! `|tip(t) - b(t)|^2` is minimised over `[t_{k*-1}, t_{k*+1}]` (clipped to the window)
-//! by golden-section search. The miss is the smaller of the two, its time the hit time.
-//! A sample where the ball has no position (outside a predicted track's span) never
-//! counts.
+//! taken as linear between samples (its position, velocity and racket axis at a time
+//! between two samples are the linear interpolation of theirs). On every segment
+//! `[t_k, t_{k+1}]` of the window, with the ball also taken as linear there, the relative
+//! position `r(w) = r_k + w (r_{k+1} - r_k)`, `r_k = tip_k - b(t_k)`, has its smallest
+//! norm in closed form ([`segment_min`]):
+//!
+//! ```text
+//! w* = clamp(-r_k . dr / dr . dr, 0, 1),   dr = r_{k+1} - r_k,   d2 = |r_k + w* dr|^2
+//! ```
+//!
+//! The segment of smallest `d2` wins (ties: the first); the engines stop there, in f32.
+//! This f64 reference then refines inside that segment with the ball on its own track,
+//! `|lerp(tip)(w) - b(t_k + w dt)|^2` minimised by golden-section search (the ends and
+//! `w*` also tried), which moves the miss by at most the ball's deviation from a chord
+//! (`|g| dt^2 / 8` for a ballistic ball, 9e-6 m at the swings' 2.7 ms). The miss is the
+//! smallest distance found, its time `(k + w) dt` the hit time. A sample where the ball
+//! has no position (outside a predicted track's span) never counts, nor do the segments
+//! that touch it; a window of one sample is that sample's distance.
 
 use crate::{Error, Result};
 
@@ -243,12 +255,51 @@ impl BallTrack {
 pub struct Approach {
     /// The smallest tip-to-ball distance, m (`+inf`: no counted sample).
     pub distance: f64,
-    /// Its time, s (NaN when nothing counted): the hit time.
+    /// Its time, s (NaN when nothing counted): the hit time, `(segment + weight) dt`.
     pub time: f64,
+    /// The sample that starts the segment of the hit (`usize::MAX` when nothing counted).
+    pub segment: usize,
+    /// Where in the segment, `0 <= weight <= 1` (0 when the segment is a single sample):
+    /// the tip's position, velocity and axis at the hit are `(1 - w) x_k + w x_{k+1}`.
+    pub weight: f64,
+}
+
+impl Approach {
+    /// Nothing counted.
+    pub const NONE: Approach = Approach {
+        distance: f64::INFINITY,
+        time: f64::NAN,
+        segment: usize::MAX,
+        weight: 0.0,
+    };
+
+    /// `(1 - w) x_k + w x_{k+1}` of per-sample values `x` at the hit (`None` when nothing
+    /// counted).
+    pub fn lerp(&self, x: &[[f64; 3]]) -> Option<[f64; 3]> {
+        let k = self.segment;
+        let a = *x.get(k)?;
+        let b = if self.weight > 0.0 { *x.get(k + 1)? } else { a };
+        Some(std::array::from_fn(|d| a[d] + self.weight * (b[d] - a[d])))
+    }
 }
 
 fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
     (0..3).map(|i| (a[i] - b[i]) * (a[i] - b[i])).sum()
+}
+
+/// The closed-form minimum of `|r0 + w (r1 - r0)|^2` over `w in [0, 1]`: `(d2, w)`, the
+/// segment step of every engine (`w = clamp(-r0.dr / dr.dr, 0, 1)`, `w = 0` when
+/// `dr = 0`).
+pub fn segment_min(r0: [f64; 3], r1: [f64; 3]) -> (f64, f64) {
+    let dr: [f64; 3] = std::array::from_fn(|d| r1[d] - r0[d]);
+    let dd = dr[0] * dr[0] + dr[1] * dr[1] + dr[2] * dr[2];
+    let w = if dd > 0.0 {
+        (-(r0[0] * dr[0] + r0[1] * dr[1] + r0[2] * dr[2]) / dd).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let m: [f64; 3] = std::array::from_fn(|d| r0[d] + w * dr[d]);
+    (m[0] * m[0] + m[1] * m[1] + m[2] * m[2], w)
 }
 
 /// The closest approach (see the module docs) of the tip path `tip` (sample `k` at
@@ -261,32 +312,51 @@ pub fn closest_approach(
     (k0, k1): (usize, usize),
 ) -> Approach {
     let k1 = k1.min(tip.len().saturating_sub(1));
-    let mut best = (f64::INFINITY, usize::MAX);
+    // (d2, segment, weight) of the best segment, the first on ties
+    let mut best = (f64::INFINITY, usize::MAX, 0.0);
+    let mut prev: Option<[f64; 3]> = None;
     for (k, p) in tip.iter().enumerate().take(k1 + 1).skip(k0) {
-        if let Some(b) = track.position(k as f64 * dt) {
-            let d2 = dist2(*p, b);
-            if d2 < best.0 {
-                best = (d2, k);
-            }
-        }
-    }
-    if best.1 == usize::MAX {
-        return Approach {
-            distance: f64::INFINITY,
-            time: f64::NAN,
+        let Some(b) = track.position(k as f64 * dt) else {
+            prev = None;
+            continue;
         };
+        let r: [f64; 3] = std::array::from_fn(|d| p[d] - b[d]);
+        let (d2, seg, w) = match prev {
+            Some(r0) => {
+                let (d2, w) = segment_min(r0, r);
+                (d2, k - 1, w)
+            }
+            None => (dist2(*p, b), k, 0.0),
+        };
+        if d2 < best.0 {
+            best = (d2, seg, w);
+        }
+        prev = Some(r);
     }
-    let ks = best.1;
-    let (ka, kb) = (ks.saturating_sub(1).max(k0), (ks + 1).min(k1));
-    let gap = |t: f64| -> f64 {
-        let u = t / dt;
-        let k = (u.floor() as usize).clamp(ka, kb.saturating_sub(1).max(ka));
-        let w = if kb > ka { u - k as f64 } else { 0.0 };
-        let k2 = (k + 1).min(kb);
-        let p: [f64; 3] = std::array::from_fn(|d| tip[k][d] + w * (tip[k2][d] - tip[k][d]));
-        track.position(t).map_or(f64::INFINITY, |b| dist2(p, b))
+    let (d2, seg, w) = best;
+    if seg == usize::MAX {
+        return Approach::NONE;
+    }
+    let found = Approach {
+        distance: d2.sqrt(),
+        time: (seg as f64 + w) * dt,
+        segment: seg,
+        weight: w,
     };
-    let (mut lo, mut hi) = (ka as f64 * dt, kb as f64 * dt);
+    if seg + 1 > k1 || track.position((seg + 1) as f64 * dt).is_none() {
+        return found;
+    }
+    // Refine on the segment with the ball's own track (the closed form took the ball as
+    // linear between samples too).
+    let gap = |w: f64| -> f64 {
+        let p: [f64; 3] =
+            std::array::from_fn(|d| tip[seg][d] + w * (tip[seg + 1][d] - tip[seg][d]));
+        track
+            .position((seg as f64 + w) * dt)
+            .map_or(f64::INFINITY, |b| dist2(p, b))
+    };
+    let mut cands = vec![(gap(w), w)];
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
     let r = 0.5 * (5f64.sqrt() - 1.0);
     let (mut x1, mut x2) = (hi - r * (hi - lo), lo + r * (hi - lo));
     let (mut f1, mut f2) = (gap(x1), gap(x2));
@@ -303,17 +373,20 @@ pub fn closest_approach(
             f2 = gap(x2);
         }
     }
-    let (t_ref, f_ref) = if f1 <= f2 { (x1, f1) } else { (x2, f2) };
-    if f_ref < best.0 {
-        Approach {
-            distance: f_ref.sqrt(),
-            time: t_ref,
-        }
-    } else {
-        Approach {
-            distance: best.0.sqrt(),
-            time: ks as f64 * dt,
-        }
+    cands.push(if f1 <= f2 { (f1, x1) } else { (f2, x2) });
+    cands.push((gap(0.0), 0.0));
+    cands.push((gap(1.0), 1.0));
+    let (g2, gw) = cands
+        .into_iter()
+        .fold((f64::INFINITY, 0.0), |a, c| if c.0 < a.0 { c } else { a });
+    if !g2.is_finite() {
+        return found;
+    }
+    Approach {
+        distance: g2.sqrt(),
+        time: (seg as f64 + gw) * dt,
+        segment: seg,
+        weight: gw,
     }
 }
 

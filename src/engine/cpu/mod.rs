@@ -129,6 +129,8 @@ impl CpuEngine {
                         time,
                         limit_margin: f32::INFINITY,
                         flags: if diverged { FLAG_DIVERGED } else { 0 },
+                        axis: [0.0; 3],
+                        pad: 0,
                     }
                 })
             })

@@ -70,7 +70,7 @@ impl<'a> ScoreObserver<'a> {
         ScoreObserver {
             chain: problem.chain(),
             plan: problem.chain().map(|c| FkPlan::new(&c.zchain)),
-            objective: *problem.objective(),
+            objective: problem.objective().clone(),
             k_window: problem.k_window(),
             steps: problem.steps(),
             dt: problem.dt() as f32,
@@ -178,7 +178,7 @@ impl BatchObserver for ScoreObserver<'_> {
                 .min((q - W::splat(chain.lo[d])).min(W::splat(chain.hi[d]) - q));
         }
         let kf = W::splat(k as f32);
-        match self.objective {
+        match &self.objective {
             Objective::Joint => {}
             Objective::Ball(b) => {
                 let kk = k as u32;
@@ -244,6 +244,8 @@ impl BatchObserver for ScoreObserver<'_> {
                 time,
                 limit_margin: m,
                 flags,
+                axis: [0.0; 3],
+                pad: 0,
             };
         }
     }
@@ -321,6 +323,8 @@ impl BatchObserver for FinalObserver {
                 time: self.steps as f32 * self.dt,
                 limit_margin: f32::INFINITY,
                 flags: st.0[l],
+                axis: [0.0; 3],
+                pad: 0,
             };
             for d in 0..MAXD {
                 o.y_final[d] = st.1[d][l];

@@ -199,6 +199,8 @@ mod tests {
             radius: 0.02,
             window: None,
             hit_velocity: None,
+            track: None,
+            racket: None,
         });
         let input = PlotInput {
             target: &target,

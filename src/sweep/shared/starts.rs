@@ -212,6 +212,8 @@ mod tests {
                     radius: 0.01,
                     window: None,
                     hit_velocity: None,
+                    track: None,
+                    racket: None,
                 };
                 let window = windows[b % windows.len()];
                 let want = starts_by_full_scan(&table, &ball, window, &cfg);

@@ -50,6 +50,8 @@ fn test_score(m: f32) -> sdmp::engine::Score {
         time: 0.1,
         limit_margin: 0.5,
         flags: 0,
+        axis: [0.0; 3],
+        pad: 0,
     }
 }
 

@@ -108,6 +108,8 @@ pub fn run(map_path: Option<&Path>, outside: Option<f64>, json: Option<&Path>) -
                 radius: m.file().build.radius,
                 window: None,
                 hit_velocity: None,
+                track: None,
+                racket: None,
             })
         })
         .collect();
