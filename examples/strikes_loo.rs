@@ -66,6 +66,7 @@ fn main() -> sdmp::Result<()> {
             goal: Some(left.goal().to_vec()),
             duration: Some(left.duration()),
             tau: None,
+            duration_range: None,
         };
         let situation = Situation::default_for(&model)?.with(&spec, "left-out strike", "strike")?;
         let setup = situation.setup();

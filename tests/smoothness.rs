@@ -163,6 +163,7 @@ fn swept_swings_are_smooth() {
             goal: Some(d.goal().to_vec()),
             duration: Some(d.duration()),
             tau: None,
+            duration_range: None,
         };
         let (m, _) = swept(&model, &arm, ball, &spec);
         // compared with the strike the situation belongs to

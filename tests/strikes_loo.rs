@@ -47,6 +47,7 @@ fn left_out_strikes_are_hit_naturally_and_close_to_the_real_one() {
             goal: Some(left.goal().to_vec()),
             duration: Some(left.duration()),
             tau: None,
+            duration_range: None,
         };
         let situation = Situation::default_for(&model)
             .unwrap()

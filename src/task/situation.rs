@@ -24,11 +24,19 @@ pub struct SituationSpec {
     /// Temporal scale, s (> 0).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tau: Option<f64>,
+    /// A duration range `[min, max]`, s (`0 < min <= max`), for the search to choose the
+    /// duration in (instead of `duration`; tau follows the chosen duration).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub duration_range: Option<(f64, f64)>,
 }
 
 impl SituationSpec {
     /// Whether no field is given.
     pub fn is_empty(&self) -> bool {
-        self.start.is_none() && self.goal.is_none() && self.duration.is_none() && self.tau.is_none()
+        self.start.is_none()
+            && self.goal.is_none()
+            && self.duration.is_none()
+            && self.tau.is_none()
+            && self.duration_range.is_none()
     }
 }

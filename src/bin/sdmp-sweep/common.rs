@@ -47,6 +47,7 @@ impl SituationArgs {
                 .transpose()?,
             duration: self.duration,
             tau: self.tau,
+            duration_range: None,
         })
     }
 }
