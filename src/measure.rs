@@ -26,7 +26,7 @@ use crate::arm::Arm;
 use crate::engine::RolloutSetup;
 use crate::model::Model;
 use crate::rollout::{self, Trajectory};
-use crate::task::{Naturalness, Target};
+use crate::task::{Ball, HitVelocity, Naturalness, Target};
 use crate::Result;
 
 /// The f64 reference motion of one style: joint angles, elbow and tip.
@@ -155,6 +155,29 @@ pub struct Measures {
     /// Ball with a velocity or speed constraint: whether the hit velocity meets it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub velocity_met: Option<bool>,
+    /// Ball: the hit time, s (`miss_time`; a strike's between samples).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hit_time: Option<Option<f64>>,
+    /// Ball: the ball's centre at the hit time, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ball_at_hit: Option<Option<[f64; 3]>>,
+    /// Ball: the racket (tip) velocity at the hit, m/s, base frame (a strike's the
+    /// linear interpolation of the segment's two samples).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub racket_velocity: Option<Option<[f64; 3]>>,
+    /// Ball: its norm, m/s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub racket_speed: Option<Option<f64>>,
+    /// Ball with a wanted velocity: `|v - v*|`, m/s (`null` otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub velocity_error: Option<Option<f64>>,
+    /// Ball with a racket normal: the angle between the racket's normal at the hit and
+    /// the wanted one, degrees (`null` otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub normal_error_deg: Option<Option<f64>>,
+    /// Ball with a racket normal: whether it is within the tolerance.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub normal_met: Option<bool>,
     /// Obstacle: clearance >= margin.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cleared: Option<bool>,
@@ -217,7 +240,9 @@ impl Measures {
     /// Whether the task part is met (hit, with its velocity constraint if any, or
     /// cleared), feasibility aside.
     pub fn task_met(&self) -> bool {
-        self.hit.or(self.cleared).unwrap_or(false) && self.velocity_met != Some(false)
+        self.hit.or(self.cleared).unwrap_or(false)
+            && self.velocity_met != Some(false)
+            && self.normal_met != Some(false)
     }
 
     /// The measures of `motion` (`None`: its rollout failed) against `target`, for a style
@@ -241,21 +266,24 @@ impl Measures {
             Some(o) => (o.measure, o.time, o.met),
             None => (f64::NAN, f64::NAN, false),
         };
-        let (mut hit_velocity, mut velocity_met) = (None, None);
-        if let (Target::Ball(b), Some(m), Some(k)) = (target, motion, outcome.and_then(|o| o.index))
-        {
-            let tr = &m.trajectory;
-            let dn = tr.dofs();
-            let v = tip_velocity(arm, tr.position(k), &tr.velocities[k * dn..(k + 1) * dn]);
-            hit_velocity = Some(v);
-            velocity_met = b.hit_velocity.map(|c| c.met(v));
-        }
+        let hit = match (target, motion, outcome) {
+            (Target::Ball(b), Some(m), Some(o)) => Some(AtHit::of(b, arm, m, &o)),
+            _ => None,
+        };
+        let hit_velocity = hit.as_ref().and_then(|h| h.velocity);
+        let mut velocity_met = None;
+        let mut normal_met = None;
         if let Target::Ball(b) = target {
-            if b.hit_velocity.is_some() && velocity_met.is_none() {
-                velocity_met = Some(false);
+            if let Some(c) = b.hit_velocity {
+                velocity_met = Some(hit_velocity.is_some_and(|v| c.met(v)));
+            }
+            if let Some(r) = b.racket {
+                let e = hit.as_ref().and_then(|h| h.normal).map(|n| r.error_deg(n));
+                normal_met = Some(e.is_some_and(|e| e <= r.tolerance_deg));
             }
         }
-        let met = feasible && task_met && velocity_met != Some(false);
+        let met =
+            feasible && task_met && velocity_met != Some(false) && normal_met != Some(false);
         let ball = matches!(target, Target::Ball(_));
         Measures {
             met,
@@ -263,8 +291,27 @@ impl Measures {
             miss_distance: ball.then_some(measure),
             miss_time: ball.then_some(time),
             hit_velocity,
-            hit_speed: hit_velocity.map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()),
+            hit_speed: hit_velocity.map(norm3),
             velocity_met,
+            hit_time: ball.then_some(hit.as_ref().map(|_| time).filter(|t| t.is_finite())),
+            ball_at_hit: ball.then(|| hit.as_ref().and_then(|h| h.ball)),
+            racket_velocity: ball.then_some(hit_velocity),
+            racket_speed: ball.then(|| hit_velocity.map(norm3)),
+            velocity_error: ball.then(|| match (target, hit_velocity) {
+                (
+                    Target::Ball(Ball {
+                        hit_velocity: Some(HitVelocity::Velocity { velocity, .. }),
+                        ..
+                    }),
+                    Some(v),
+                ) => Some(norm3(std::array::from_fn(|i| v[i] - velocity[i]))),
+                _ => None,
+            }),
+            normal_error_deg: ball.then(|| match (target, &hit) {
+                (Target::Ball(b), Some(h)) => b.racket.zip(h.normal).map(|(r, n)| r.error_deg(n)),
+                _ => None,
+            }),
+            normal_met,
             cleared: (!ball).then_some(task_met),
             clearance: (!ball).then_some(measure),
             clearance_time: (!ball).then_some(time),
@@ -274,6 +321,71 @@ impl Measures {
             diverged,
         }
     }
+}
+
+fn norm3(v: [f64; 3]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
+/// What the racket and the ball do at the hit of a ball target.
+struct AtHit {
+    /// The tip velocity, m/s (base frame).
+    velocity: Option<[f64; 3]>,
+    /// The racket's normal, `R_tip axis` (a strike with a racket condition only).
+    normal: Option<[f64; 3]>,
+    /// The ball's centre.
+    ball: Option<[f64; 3]>,
+}
+
+impl AtHit {
+    /// At the sample of the closest approach (a ball at rest), or between the two samples
+    /// of its segment, linearly interpolated (a strike: the tip velocities `J_pos qdot`
+    /// and the racket normals `R_tip axis` of the two samples).
+    fn of(b: &Ball, arm: &Arm, m: &Motion, o: &crate::task::Outcome) -> AtHit {
+        let Some(k) = o.index else {
+            return AtHit {
+                velocity: None,
+                normal: None,
+                ball: None,
+            };
+        };
+        let tr = &m.trajectory;
+        let dn = tr.dofs();
+        let at = |k: usize| tip_velocity(arm, tr.position(k), &tr.velocities[k * dn..(k + 1) * dn]);
+        if !b.is_strike() {
+            return AtHit {
+                velocity: Some(at(k)),
+                normal: None,
+                ball: Some(b.position),
+            };
+        }
+        // the weight of the hit inside segment [k, k + 1]
+        let w = if k + 1 < tr.len() && tr.t[k + 1] > tr.t[k] {
+            ((o.time - tr.t[k]) / (tr.t[k + 1] - tr.t[k])).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let k1 = if w > 0.0 { k + 1 } else { k };
+        let lerp = |a: [f64; 3], c: [f64; 3]| -> [f64; 3] {
+            std::array::from_fn(|i| a[i] + w * (c[i] - a[i]))
+        };
+        let normal = b.racket.map(|r| {
+            let n = |k: usize| racket_normal(arm, tr.position(k), r.axis);
+            lerp(n(k), n(k1))
+        });
+        AtHit {
+            velocity: Some(lerp(at(k), at(k1))),
+            normal,
+            ball: b.centre_at(o.time),
+        }
+    }
+}
+
+/// The racket's normal `R_tip(q) axis` (base frame) of the tip frame's `axis`.
+pub fn racket_normal(arm: &Arm, q: &[f64], axis: [f64; 3]) -> [f64; 3] {
+    let frames = arm.joint_frames(q);
+    let r = &frames[frames.len() - 1].rot;
+    std::array::from_fn(|i| (0..3).map(|j| r[i][j] * axis[j]).sum())
 }
 
 /// The measures of `style` and its motion (`None` when the rollout failed), on the f64

@@ -32,6 +32,7 @@ mod pinned_best;
 mod rollout;
 mod shared;
 mod smoothness;
+mod strike;
 mod strikes;
 mod strikes_loo;
 mod sweep_builtin;

@@ -48,10 +48,17 @@ impl Run<'_> {
     pub fn next_block(&self, pre: &Pre, from: usize) -> Vec<usize> {
         (from..self.entries.len())
             .filter(|&ti| {
-                !self.done[ti] && pre[ti].is_none() && matches!(self.target(ti), Target::Ball(_))
+                !self.done[ti] && pre[ti].is_none() && !self.timed(ti)
+                    && matches!(self.target(ti), Target::Ball(b) if !b.is_strike())
             })
             .take(BLOCK)
             .collect()
+    }
+
+    /// Whether target `ti` leaves its duration to the search (its entry or the flags
+    /// give a duration range): the timing search answers it ([`crate::sweep::strike`]).
+    pub fn timed(&self, ti: usize) -> bool {
+        self.flags.duration_range.is_some() || self.entries[ti].0.situation.duration_range.is_some()
     }
 
     fn target(&self, ti: usize) -> &Target {

@@ -359,8 +359,34 @@ impl<'a> Answerer<'a> {
         sink.search_started(ti);
         let mut on_progress = |p: Progress<'_>| sink.progress(ti, p);
         let opts = QueryOptions::default();
+        // A strike or a free duration: the sweep, with the timing search when the
+        // duration is free (the map and the shared search answer balls at rest).
+        let timed = situation.duration_range.is_some()
+            || matches!(target, Target::Ball(b) if b.is_strike());
+        let mut situation = situation;
         let swept = match (self.q.map, pre[ti].take()) {
             (_, Some(r)) => r,
+            _ if timed => {
+                let e = match &mut self.engine {
+                    Some(e) => e,
+                    None => self.engine.insert(engine::select_backend(self.backend)?.0),
+                };
+                let fit = &src.fit;
+                sweep::strike::sweep_timed(
+                    e.as_mut(),
+                    &fit.fitted,
+                    arm,
+                    target,
+                    &situation,
+                    &|s| fit.setup(s),
+                    &self.cfg,
+                    &mut on_progress,
+                )
+                .map(|(r, chosen)| {
+                    situation = chosen;
+                    r
+                })
+            }
             (Some(m), None) if self.no_fallback => match target {
                 Target::Ball(_) => m.query(target, &setup, &opts),
                 Target::Obstacle(_) => Err(Error::invalid(
@@ -395,6 +421,7 @@ impl<'a> Answerer<'a> {
         };
         sink.search_ended(ti);
         let mut result = swept?;
+        let setup = src.fit.setup(&situation);
         result.model = src.label.clone();
         result.arm = self.q.arm.1.clone();
         result.setup = SetupReport::from(&situation.setup());

@@ -199,6 +199,8 @@ pub(crate) fn situation_of(file: &MapFile) -> Situation {
         duration: s.duration,
         tau: s.tau,
         dt: s.dt,
+        duration_range: None,
+        tau_rate: s.tau / s.duration,
         source: SituationSources {
             start: FROM_MAP.into(),
             goal: FROM_MAP.into(),

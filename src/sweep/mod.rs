@@ -46,6 +46,7 @@ pub mod rng;
 pub mod scorer;
 pub mod shared;
 pub mod situation;
+pub mod strike;
 
 use std::time::Instant;
 

@@ -7,6 +7,7 @@
 //! ```text
 //! diverged or non-finite measure           : cost = +inf
 //! ball     (miss distance d, metres)       : cost = d + W_LIMIT max(0, -m_q) + W_NAT n(s)
+//!                                            + W_NORMAL max(0, angle(n, n*) - tol)     (a strike with a racket normal)
 //! obstacle (clearance c, margin m, metres) : cost = n(s)                                          if c >= m + SAFETY and m_q >= 0
 //!                                            cost = FAIL + W_CLEAR max(0, m + SAFETY - c) + W_LIMIT max(0, -m_q)   otherwise
 //! ```
@@ -18,8 +19,10 @@
 //! per metre of missing clearance and `SAFETY = 1e-4 m` (0.1 mm kept in hand so that a
 //! style found on the f32 engines at the boundary still clears on the f64 reference).
 //! A style **meets** the target when it is feasible (`m_q >= 0`, not diverged) and hits
-//! (`d <= radius`) or clears (`c >= m`). The engines score the miss only: a ball's
-//! velocity or speed constraint ([`crate::task::HitVelocity`]) is not part of this cost;
+//! (`d <= radius`) or clears (`c >= m`). A strike's engine score keeps the racket normal
+//! `n` at the hit, so its angle to the wanted `n*` beyond the tolerance `tol` (degrees) is
+//! part of the cost (`W_NORMAL = 5e-3 m` per degree). The engines do not score a ball's
+//! velocity or speed constraint ([`crate::task::HitVelocity`]): it is not part of this cost;
 //! it enters in the polish ([`super::natural_hit`]) and the f64 verdict
 //! ([`crate::measure`]).
 
@@ -37,6 +40,9 @@ pub const W_CLEAR: f64 = 1e3;
 /// Weight of a violated hit-velocity constraint in the ranking of failing ball styles,
 /// metres per m/s (the f32 engines' cost scores the miss only; see [`super::rank`]).
 pub const W_VELOCITY: f64 = 0.1;
+/// Weight of a strike's racket normal beyond its tolerance, metres per degree (10
+/// degrees too far cost as much as missing the ball by 5 cm).
+pub const W_NORMAL: f64 = 5e-3;
 /// Clearance kept in hand above the margin while searching, metres.
 pub const SAFETY: f64 = 1e-4;
 
@@ -49,11 +55,11 @@ pub fn cost(target: &Target, score: &Score, nat: f64) -> f64 {
     }
     let lim = (-(score.limit_margin as f64)).max(0.0);
     match target {
-        Target::Ball(_) => {
+        Target::Ball(b) => {
             if !m.is_finite() {
                 return f64::INFINITY;
             }
-            m + W_LIMIT * lim + W_NAT * nat
+            m + W_LIMIT * lim + W_NAT * nat + W_NORMAL * normal_excess(b, score)
         }
         Target::Obstacle(o) => {
             let margin = o.margin;
@@ -74,9 +80,34 @@ pub fn task_met(target: &Target, measure: f64) -> bool {
     }
 }
 
-/// Whether a scored style meets `target`: feasible and task met.
+/// Whether a scored style meets `target`: feasible and task met (a strike's racket
+/// normal within its tolerance, when the engine kept one).
 pub fn met(target: &Target, score: &Score) -> bool {
-    !score.diverged() && score.limit_margin >= 0.0 && task_met(target, score.measure as f64)
+    let normal_ok = match target {
+        Target::Ball(b) => normal_excess(b, score) == 0.0,
+        Target::Obstacle(_) => true,
+    };
+    !score.diverged()
+        && score.limit_margin >= 0.0
+        && task_met(target, score.measure as f64)
+        && normal_ok
+}
+
+/// Degrees by which the engine's racket normal at the hit ([`Score::axis`]) lies beyond
+/// the ball's tolerance; 0 without a racket condition or without an axis (all zero).
+pub fn normal_excess(ball: &crate::task::Ball, score: &Score) -> f64 {
+    let Some(r) = ball.racket else {
+        return 0.0;
+    };
+    let n = score.axis.map(f64::from);
+    if n == [0.0; 3] {
+        return 0.0;
+    }
+    let e = r.error_deg(n);
+    if e.is_nan() {
+        return 180.0;
+    }
+    (e - r.tolerance_deg).max(0.0)
 }
 
 #[cfg(test)]

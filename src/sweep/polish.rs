@@ -242,16 +242,29 @@ pub fn polish(
                 if !m.cost.is_finite() || k0 > k1 {
                     continue;
                 }
-                let rep = polish_ball_in(
-                    &aff,
-                    arm,
-                    &bounds,
-                    b.position,
-                    (k0 as usize, k1 as usize),
-                    &m.style,
-                    &run.stats,
-                    input.gauss_newton,
-                )?;
+                let window = (k0 as usize, k1 as usize);
+                let rep = if b.is_strike() {
+                    super::strike::polish_strike(
+                        &aff,
+                        arm,
+                        b,
+                        window,
+                        &m.style,
+                        &run.stats,
+                        input.gauss_newton,
+                    )?
+                } else {
+                    polish_ball_in(
+                        &aff,
+                        arm,
+                        &bounds,
+                        b.position,
+                        window,
+                        &m.style,
+                        &run.stats,
+                        input.gauss_newton,
+                    )?
+                };
                 rollouts += rep.evaluations;
                 if rep.x.iter().all(|v| v.is_finite()) {
                     let hp = HitProblem {

@@ -120,11 +120,17 @@ pub fn rank_key(target: &Target, m: &Measures) -> (u8, f64) {
                     (Some(_), None) => f64::INFINITY,
                     _ => 0.0,
                 };
+                let normal = match (b.racket, m.normal_error_deg) {
+                    (Some(r), Some(Some(e))) if e.is_finite() => (e - r.tolerance_deg).max(0.0),
+                    (Some(_), _) => 180.0,
+                    _ => 0.0,
+                };
                 (
                     1,
                     (miss - b.radius).max(0.0)
                         + objective::W_LIMIT * viol
-                        + objective::W_VELOCITY * vel,
+                        + objective::W_VELOCITY * vel
+                        + objective::W_NORMAL * normal,
                 )
             }
         }

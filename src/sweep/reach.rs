@@ -4,7 +4,9 @@
 //! of the fixed translations after it), no tip is farther than `R` from `p_0` and no point
 //! of the arm is higher than `p_0,z + R`. Unreachable are:
 //!
-//! * a ball with `|c - p_0| - R > radius`, or whose time window holds no sample;
+//! * a ball with `|c - p_0| - R > radius`, or whose time window holds no sample; a
+//!   flying ball whose track, at the motion's samples in its window, never comes within
+//!   `R + radius` of `p_0` (a duration range is checked at its longest duration);
 //! * an obstacle with `height + margin > p_0,z + R`, or one whose footprint the forearm is
 //!   already over, too low, at the start or the goal posture (every motion starts at `y0`
 //!   and ends at `g`).
@@ -30,6 +32,30 @@ pub fn reach_bound(arm: &Arm) -> ([f64; 3], f64) {
 pub fn unreachable_reason(arm: &Arm, target: &Target, setup: &RolloutSetup) -> Option<String> {
     let (p0, r) = reach_bound(arm);
     match target {
+        Target::Ball(b) if b.track.is_some() => {
+            // the ball's nearest point to the first joint over the motion's samples
+            let (k0, k1) = crate::engine::problem::ball_window(setup, b.window).ok()?;
+            let d = (k0..=k1)
+                .filter_map(|k| b.centre_at(k as f64 * setup.dt))
+                .map(|c| {
+                    ((c[0] - p0[0]).powi(2) + (c[1] - p0[1]).powi(2) + (c[2] - p0[2]).powi(2))
+                        .sqrt()
+                })
+                .fold(f64::INFINITY, f64::min);
+            if d == f64::INFINITY {
+                let end = setup.steps as f64 * setup.dt;
+                return Some(format!(
+                    "the ball's track has no position during the {end:.3} s motion (in its time window)"
+                ));
+            }
+            if d - r > b.radius {
+                return Some(format!(
+                    "the flying ball comes no nearer than {d:.3} m to the first joint during the motion but the arm reaches at most {r:.3} m: every style misses by at least {:.3} m",
+                    d - r
+                ));
+            }
+            None
+        }
         Target::Ball(b) => {
             let c = b.position;
             let d =

@@ -65,9 +65,20 @@ pub struct Situation {
     pub tau: f64,
     /// Step, s.
     pub dt: f64,
+    /// A duration range `[min, max]` for the search to choose in (then `duration` and
+    /// `tau` are the range's middle until the search chose; see [`Situation::at_duration`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub duration_range: Option<(f64, f64)>,
+    /// The base situation's tau per second of duration, `tau_b / T_b` (a chosen duration
+    /// `T` gets `tau = T tau_b / T_b`).
+    #[serde(skip)]
+    pub tau_rate: f64,
     /// Where each field came from.
     pub source: SituationSources,
 }
+
+/// Label of a duration the search chose in a range.
+pub const SEARCH: &str = "search";
 
 fn positive(field: &str, v: f64) -> Result<f64> {
     if v.is_finite() && v > 0.0 {
@@ -105,6 +116,8 @@ impl Situation {
             duration: nominal.duration,
             tau: model.constants.tau,
             dt: model.dt,
+            duration_range: None,
+            tau_rate: model.constants.tau / nominal.duration,
             source: SituationSources {
                 start: DEMOS_MEAN.into(),
                 goal: DEMOS_MEAN.into(),
@@ -124,6 +137,8 @@ impl Situation {
             duration: s.duration,
             tau: s.tau,
             dt: s.dt,
+            duration_range: None,
+            tau_rate: s.tau / s.duration,
             source: SituationSources {
                 start: label.clone(),
                 goal: label.clone(),
@@ -166,6 +181,27 @@ impl Situation {
             self.source.goal = source.into();
         }
         let (t_b, tau_b) = (self.duration, self.tau);
+        if let Some((lo, hi)) = spec.duration_range {
+            if spec.duration.is_some() || spec.tau.is_some() {
+                return Err(Error::invalid(
+                    name("duration"),
+                    "a duration range sets tau: give no tau and no single duration with it",
+                ));
+            }
+            if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi) {
+                return Err(Error::invalid(
+                    name("duration"),
+                    format!("[{lo}, {hi}] (expected 0 < min <= max, s)"),
+                ));
+            }
+            self.duration_range = Some((lo, hi));
+            self.tau_rate = tau_b / t_b;
+            self.duration = 0.5 * (lo + hi);
+            self.tau = self.tau_rate * self.duration;
+            self.source.duration = source.into();
+        } else if spec.duration.is_some() || spec.tau.is_some() {
+            self.duration_range = None;
+        }
         match (spec.duration, spec.tau) {
             (None, None) => {}
             (Some(t), None) => {
@@ -184,7 +220,7 @@ impl Situation {
         if spec.duration.is_some() || spec.tau.is_some() {
             self.source.duration = source.into();
         }
-        let steps = self.duration / self.dt;
+        let steps = self.duration_range.map_or(self.duration, |r| r.1) / self.dt;
         if steps * d as f64 > 3e7 {
             return Err(Error::invalid(
                 name("duration"),
@@ -208,6 +244,16 @@ impl Situation {
             None => self,
         };
         s.with(flags, FLAGS, "--")
+    }
+
+    /// This situation at duration `t` (a range's choice): `tau = t tau_b / T_b`, the
+    /// range kept, the duration's source [`SEARCH`].
+    pub fn at_duration(&self, t: f64) -> Situation {
+        let mut s = self.clone();
+        s.duration = t;
+        s.tau = self.tau_rate * t;
+        s.source.duration = SEARCH.into();
+        s
     }
 
     /// Number of steps, `max(1, round(duration / dt))`.
@@ -247,6 +293,8 @@ mod tests {
             duration: 2.0,
             tau: 1.0,
             dt: 0.01,
+            duration_range: None,
+            tau_rate: 0.5,
             source: SituationSources {
                 start: DEMOS_MEAN.into(),
                 goal: DEMOS_MEAN.into(),

@@ -179,7 +179,7 @@ fn norm(a: [f64; 3]) -> f64 {
     (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
-use super::track::{BallTrack, Ballistic};
+use super::track::{Approach, BallTrack, Ballistic};
 
 /// The result of [`miss`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -219,6 +219,28 @@ pub fn miss(ball: &Ball, times: &[f64], tip: &[[f64; 3]]) -> Miss {
         }
     }
     best
+}
+
+/// The closest approach of a strike ([`Ball::is_strike`]) at the same time
+/// ([`super::track::closest_approach_at`]) over the samples whose time lies in the
+/// window (all without one).
+pub fn strike(ball: &Ball, times: &[f64], tip: &[[f64; 3]]) -> Approach {
+    let n = times.len().min(tip.len());
+    let (k0, k1) = match ball.window {
+        None => (0, n.saturating_sub(1)),
+        Some((t0, t1)) => {
+            let k0 = times[..n].partition_point(|&t| t < t0);
+            let k1 = times[..n].partition_point(|&t| t <= t1);
+            if k1 == 0 || k0 >= k1 {
+                return Approach::NONE;
+            }
+            (k0, k1 - 1)
+        }
+    };
+    if n == 0 {
+        return Approach::NONE;
+    }
+    super::track::closest_approach_at(&ball.flight(), &times[..n], &tip[..n], (k0, k1))
 }
 
 #[cfg(test)]

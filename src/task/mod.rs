@@ -30,7 +30,7 @@ pub mod obstacle;
 pub mod situation;
 pub mod track;
 
-pub use ball::{Ball, HitVelocity};
+pub use ball::{Ball, HitVelocity, RacketNormal};
 pub use naturalness::{DemoRange, Naturalness};
 pub use obstacle::Obstacle;
 pub use situation::SituationSpec;
@@ -49,9 +49,10 @@ pub enum Target {
 pub struct Outcome {
     /// Ball: miss distance (m). Obstacle: clearance (m, `+inf` if never over the footprint).
     pub measure: f64,
-    /// Time of the sample that gave `measure` (NaN when no sample counted).
+    /// Time of the sample that gave `measure` (NaN when no sample counted); a strike's
+    /// hit time between samples.
     pub time: f64,
-    /// Index of that sample.
+    /// Index of that sample (a strike: the first sample of the hit's segment).
     pub index: Option<usize>,
     /// Whether the target is met (hit: `measure <= radius`; cleared: `measure >= margin`).
     pub met: bool,
@@ -70,6 +71,15 @@ impl Target {
     /// (all three slices of the same length).
     pub fn evaluate(&self, times: &[f64], elbow: &[[f64; 3]], tip: &[[f64; 3]]) -> Outcome {
         match self {
+            Target::Ball(b) if b.is_strike() => {
+                let a = ball::strike(b, times, tip);
+                Outcome {
+                    measure: a.distance,
+                    time: a.time,
+                    index: (a.segment != usize::MAX).then_some(a.segment),
+                    met: a.distance <= b.radius,
+                }
+            }
             Target::Ball(b) => {
                 let m = ball::miss(b, times, tip);
                 Outcome {

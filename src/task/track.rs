@@ -309,14 +309,34 @@ pub fn closest_approach(
     track: &BallTrack,
     tip: &[[f64; 3]],
     dt: f64,
+    window: (usize, usize),
+) -> Approach {
+    let times: Vec<f64> = (0..tip.len()).map(|k| k as f64 * dt).collect();
+    closest_approach_at(track, &times, tip, window)
+}
+
+/// [`closest_approach`] of a tip path sampled at `times` (one per tip sample, increasing;
+/// a recorded or written trajectory's own times): the time inside segment `k` is
+/// `t_k + w (t_{k+1} - t_k)`.
+pub fn closest_approach_at(
+    track: &BallTrack,
+    times: &[f64],
+    tip: &[[f64; 3]],
     (k0, k1): (usize, usize),
 ) -> Approach {
-    let k1 = k1.min(tip.len().saturating_sub(1));
+    let k1 = k1.min(tip.len().min(times.len()).saturating_sub(1));
+    let at = |k: usize, w: f64| {
+        if w > 0.0 {
+            times[k] + w * (times[k + 1] - times[k])
+        } else {
+            times[k]
+        }
+    };
     // (d2, segment, weight) of the best segment, the first on ties
     let mut best = (f64::INFINITY, usize::MAX, 0.0);
     let mut prev: Option<[f64; 3]> = None;
     for (k, p) in tip.iter().enumerate().take(k1 + 1).skip(k0) {
-        let Some(b) = track.position(k as f64 * dt) else {
+        let Some(b) = track.position(times[k]) else {
             prev = None;
             continue;
         };
@@ -339,11 +359,11 @@ pub fn closest_approach(
     }
     let found = Approach {
         distance: d2.sqrt(),
-        time: (seg as f64 + w) * dt,
+        time: at(seg, w),
         segment: seg,
         weight: w,
     };
-    if seg + 1 > k1 || track.position((seg + 1) as f64 * dt).is_none() {
+    if seg + 1 > k1 || track.position(times[seg + 1]).is_none() {
         return found;
     }
     // Refine on the segment with the ball's own track (the closed form took the ball as
@@ -352,7 +372,7 @@ pub fn closest_approach(
         let p: [f64; 3] =
             std::array::from_fn(|d| tip[seg][d] + w * (tip[seg + 1][d] - tip[seg][d]));
         track
-            .position((seg as f64 + w) * dt)
+            .position(at(seg, w))
             .map_or(f64::INFINITY, |b| dist2(p, b))
     };
     let mut cands = vec![(gap(w), w)];
@@ -384,7 +404,7 @@ pub fn closest_approach(
     }
     Approach {
         distance: g2.sqrt(),
-        time: (seg as f64 + gw) * dt,
+        time: at(seg, gw),
         segment: seg,
         weight: gw,
     }

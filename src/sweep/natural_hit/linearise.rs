@@ -121,7 +121,7 @@ impl Sqp<'_, '_> {
         let (dn, jn) = (a.dofs, a.styles);
         p.q_at(a, cur.k, s, q);
         let jp = p.arm.position_jacobian(q);
-        let c = p.ball.position;
+        let c = cur.centre;
         let mut e = [0.0; 3];
         for i in 0..3 {
             e[i] = cur.tip[i] - c[i];
@@ -145,7 +145,12 @@ impl Sqp<'_, '_> {
         // With k* inside the window, the closest approach slides along the path: the
         // tip's direction of travel there is projected out. At the window's edge the cone
         // stays at the fixed sample k*.
-        if let Some(t) = self.travel_direction(cur.k, s, &jp) {
+        let travel = if p.ball.is_strike() {
+            cur.travel
+        } else {
+            self.travel_direction(cur.k, s, &jp)
+        };
+        if let Some(t) = travel {
             let project = |x: &mut [f64; 3]| {
                 let along = dot3(x, &t);
                 for i in 0..3 {
@@ -273,10 +278,10 @@ impl Sqp<'_, '_> {
             }
         }
         // Aim half a safety deeper, as the miss row aims below the accepted radius.
-        let aim = 0.5 * p.constraint().map_or(0.0, |c| c.safety());
-        for (gr, g) in grads.into_iter().zip(&cur.g) {
+        let safeties = p.condition_safeties();
+        for (i, (gr, g)) in grads.into_iter().zip(&cur.g).enumerate() {
             lin.rows.push(gr);
-            lin.rhs.push(-g - aim);
+            lin.rhs.push(-g - 0.5 * safeties.get(i).copied().unwrap_or(0.0));
         }
         evaluations
     }

@@ -41,8 +41,14 @@ pub(super) struct Eval {
     /// The limit margin when it is negative; when it is not, a value `>= 0` (a lower
     /// bound of it): only its sign and its negative part are used.
     pub(super) margin: f64,
-    /// Velocity constraint values (with safety), empty without a constraint.
+    /// Velocity constraint values (with safety), empty without a constraint; a strike's
+    /// racket-normal value (radians, with safety) after them.
     pub(super) g: Vec<f64>,
+    /// The ball's centre at the hit (a ball at rest: its position).
+    pub(super) centre: [f64; 3],
+    /// A strike inside its window: the direction of the tip's motion relative to the
+    /// ball along the hit's segment (the closest approach slides along it).
+    pub(super) travel: Option<[f64; 3]>,
 }
 
 impl HitProblem<'_> {
@@ -110,6 +116,9 @@ impl HitProblem<'_> {
         if margin.is_nan() {
             margin = f64::NEG_INFINITY;
         }
+        if self.ball.is_strike() {
+            return self.strike_eval(&s, margin);
+        }
         let (k, d2, tip) = bounds.closest(self.arm, a, &s, self.ball.position, self.window, memo);
         let g = self.velocity_g(k, &s);
         Eval {
@@ -118,7 +127,114 @@ impl HitProblem<'_> {
             tip,
             margin,
             g,
+            centre: self.ball.position,
+            travel: None,
         }
+    }
+
+    /// A strike's evaluation: the tip at every sample of the window (f64 FK of the affine
+    /// postures), the closest approach at the same time exactly as the reference measures
+    /// it ([`crate::task::track::closest_approach_at`]), and the conditions at the hit,
+    /// linearly interpolated inside its segment as [`crate::measure`] does.
+    fn strike_eval(&self, s: &[f64], margin: f64) -> Eval {
+        let a = self.positions;
+        let dn = a.dofs;
+        let (k0, k1) = (self.window.0, self.window.1.min(a.steps));
+        let none = Eval {
+            miss: f64::INFINITY,
+            k: k0,
+            tip: [f64::NAN; 3],
+            margin,
+            g: self.conditions_g(k0, 0.0, s),
+            centre: self.ball.position,
+            travel: None,
+        };
+        if k0 > k1 {
+            return none;
+        }
+        let times: Vec<f64> = (0..=k1).map(|k| k as f64 * a.dt).collect();
+        let mut tips = vec![[0.0; 3]; k1 + 1];
+        let mut q = vec![0.0; dn];
+        for k in k0..=k1 {
+            a.q_at(k, s, &mut q);
+            tips[k] = self.arm.fk(&q).tip;
+        }
+        let track = self.ball.flight();
+        let ap = crate::task::track::closest_approach_at(&track, &times, &tips, (k0, k1));
+        let Some(tip) = ap.lerp(&tips) else {
+            return none;
+        };
+        let (k, w) = (ap.segment, ap.weight);
+        let centre = track.position(ap.time).unwrap_or([f64::NAN; 3]);
+        // The hit slides along its segment unless it is pinned at the window's ends.
+        let pinned = (k == k0 && w == 0.0) || (k + 1 == k1 && w == 1.0);
+        let travel = (k < k1 && !pinned)
+            .then(|| {
+                let b0 = track.position(times[k]).unwrap_or(centre);
+                let b1 = track.position(times[k + 1]).unwrap_or(centre);
+                let v: [f64; 3] =
+                    std::array::from_fn(|i| (tips[k + 1][i] - tips[k][i]) - (b1[i] - b0[i]));
+                let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+                (n.is_finite() && n > 0.0).then(|| [v[0] / n, v[1] / n, v[2] / n])
+            })
+            .flatten();
+        Eval {
+            miss: ap.distance,
+            k,
+            tip,
+            margin,
+            g: self.conditions_g(k, w, s),
+            centre,
+            travel,
+        }
+    }
+
+    /// A strike's condition values at weight `w` of segment `[k, k + 1]`: the velocity
+    /// constraint's (with safety) at the interpolated tip velocity, then the racket
+    /// normal's (degrees, with safety) at the interpolated normal.
+    fn conditions_g(&self, k: usize, w: f64, s: &[f64]) -> Vec<f64> {
+        let a = self.positions;
+        let k1 = if w > 0.0 { (k + 1).min(a.steps) } else { k };
+        let lerp = |x: [f64; 3], y: [f64; 3]| -> [f64; 3] {
+            std::array::from_fn(|i| x[i] + w * (y[i] - x[i]))
+        };
+        let dn = a.dofs;
+        let mut q = vec![0.0; dn];
+        let mut g = Vec::new();
+        if let (Some(c), Some(va)) = (self.constraint(), self.velocities) {
+            let mut qd = vec![0.0; dn];
+            let mut vel = |k: usize| {
+                a.q_at(k, s, &mut q);
+                va.q_at(k, s, &mut qd);
+                measure::tip_velocity(self.arm, &q, &qd)
+            };
+            let (v0, v1) = (vel(k), vel(k1));
+            g.extend(c.violations(lerp(v0, v1), c.safety()));
+        }
+        if let Some(r) = self.ball.racket {
+            let mut normal = |k: usize| {
+                a.q_at(k, s, &mut q);
+                measure::racket_normal(self.arm, &q, r.axis)
+            };
+            let (n0, n1) = (normal(k), normal(k1));
+            g.push(r.violation(lerp(n0, n1), r.safety()).to_radians());
+        }
+        g
+    }
+
+    /// The safety each condition value of [`Eval::g`] keeps in hand, in its order.
+    pub(super) fn condition_safeties(&self) -> Vec<f64> {
+        let mut v = Vec::new();
+        if let Some(c) = self.constraint() {
+            let n = c.violations([0.0; 3], 0.0).len();
+            v.extend(std::iter::repeat_n(c.safety(), n));
+        }
+        if self.ball.is_strike() {
+            if let Some(r) = self.ball.racket {
+                v.push(r.safety().to_radians());
+            }
+        }
+        v
     }
 
     /// Whether `e` meets the ball within `r_ok`, the limits and the velocity constraint.

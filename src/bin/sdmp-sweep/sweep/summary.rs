@@ -13,6 +13,33 @@ fn mm(v: Option<f64>) -> String {
     }
 }
 
+/// The racket conditions asked for and what the answer does, e.g. `; velocity 0.21 m/s
+/// off (<= 0.5); normal 6.2° (<= 15°)`; the ball at the hit for a flying ball.
+fn conditions(r: &SweepResult) -> String {
+    let sdmp::task::Target::Ball(b) = &r.target else {
+        return String::new();
+    };
+    let m = &r.best.measures;
+    let mut out = String::new();
+    if let (Some(sdmp::task::HitVelocity::Velocity { tolerance, .. }), Some(Some(e))) =
+        (b.hit_velocity, m.velocity_error)
+    {
+        out += &format!("; velocity {e:.2} m/s off (<= {tolerance})");
+    }
+    if let Some(rn) = b.racket {
+        match m.normal_error_deg {
+            Some(Some(e)) => out += &format!("; normal {e:.1}° (<= {}°)", rn.tolerance_deg),
+            _ => out += &format!("; normal n/a (<= {}°)", rn.tolerance_deg),
+        }
+    }
+    if b.track.is_some() {
+        if let Some(Some(p)) = m.ball_at_hit {
+            out += &format!("; ball at [{:.3}, {:.3}, {:.3}]", p[0], p[1], p[2]);
+        }
+    }
+    out
+}
+
 /// Prints the summary of target `i` of `n`.
 pub fn summary(r: &SweepResult, i: usize, n: usize) {
     let head = if n > 1 {
@@ -27,7 +54,7 @@ pub fn summary(r: &SweepResult, i: usize, n: usize) {
             if m.met {
                 "HIT"
             } else if h && m.feasible {
-                "hit but velocity not met"
+                "hit but a racket condition not met"
             } else if h {
                 "hit but infeasible"
             } else {
@@ -63,8 +90,9 @@ pub fn summary(r: &SweepResult, i: usize, n: usize) {
         (Some(v), None) => format!("; tip speed {v:.2} m/s at the hit"),
         _ => String::new(),
     };
+    let conditions = conditions(r);
     eprintln!(
-        "{head}{what}{speed}; limit margin {:.3} rad; naturalness {:.2} ({}){}",
+        "{head}{what}{speed}{conditions}; limit margin {:.3} rad; naturalness {:.2} ({}){}",
         m.limit_margin,
         m.naturalness,
         r.naturalness_demos.label(),

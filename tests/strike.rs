@@ -1,0 +1,134 @@
+//! Striking flying balls on the built-in swings (issue 22): incoming ballistic balls,
+//! seeded, 2-6 m/s, each crossing the demos' hitting region (a point between the demo
+//! balls) at 0.38-0.46 s, 1.5 cm radius, the duration free in [0.6, 0.9] s. Every one is
+//! met, and re-measured on the f64 motion of the chosen style and duration against the
+//! ball's own track at the motion's own times.
+
+use sdmp::arm::Arm;
+use sdmp::engine::cpu::CpuEngine;
+use sdmp::learn::{learn, LearnConfig};
+use sdmp::measure;
+use sdmp::model::Model;
+use sdmp::sweep::{self, rng::Rng, Situation, SituationSpec, SweepConfig};
+use sdmp::task::track::{closest_approach_at, BallTrack, Ballistic, DEFAULT_GRAVITY};
+use sdmp::task::{Ball, Target};
+
+fn manifest() -> serde_json::Value {
+    let p = format!(
+        "{}/examples/demos/swing/manifest.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+fn model() -> Model {
+    let demos = sdmp::io::demos::load(format!(
+        "{}/examples/demos/swing",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    learn(&demos, &LearnConfig::default()).unwrap().0
+}
+
+fn v3(v: &serde_json::Value) -> [f64; 3] {
+    std::array::from_fn(|i| v[i].as_f64().unwrap())
+}
+
+/// `n` incoming balls (see the module docs), seeded.
+pub fn incoming(n: usize, seed: u64) -> Vec<Ball> {
+    let man = manifest();
+    let demo_balls: Vec<[f64; 3]> = man["demos"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| v3(&d["ball"]))
+        .collect();
+    let dist = |a: &[f64; 3], b: &[f64; 3]| {
+        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    };
+    let mut rng = Rng::new(seed);
+    let mut out = Vec::new();
+    while out.len() < n {
+        let i = (rng.uniform() * demo_balls.len() as f64) as usize;
+        let a = demo_balls[i];
+        let mut near: Vec<usize> = (0..demo_balls.len()).filter(|&j| j != i).collect();
+        near.sort_by(|&x, &y| dist(&a, &demo_balls[x]).total_cmp(&dist(&a, &demo_balls[y])));
+        let (b, c) = (demo_balls[near[0]], demo_balls[near[1]]);
+        let w: [f64; 3] = std::array::from_fn(|_| rng.uniform() + 1e-3);
+        let ws = w[0] + w[1] + w[2];
+        let p: [f64; 3] = std::array::from_fn(|k| (w[0] * a[k] + w[1] * b[k] + w[2] * c[k]) / ws);
+        let tc = 0.38 + 0.08 * rng.uniform();
+        let speed = 2.0 + 4.0 * rng.uniform();
+        let d = [-1.0, 1.4 * rng.uniform() - 0.7, 1.4 * rng.uniform() - 0.7];
+        let dn = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let vc: [f64; 3] = std::array::from_fn(|k| speed * d[k] / dn);
+        let g = DEFAULT_GRAVITY;
+        let v0: [f64; 3] = std::array::from_fn(|k| vc[k] - g[k] * tc);
+        let p0: [f64; 3] = std::array::from_fn(|k| p[k] - v0[k] * tc - 0.5 * g[k] * tc * tc);
+        let mut ball = Ball::at(p0, 0.015);
+        ball.track = Some(BallTrack::Ballistic(Ballistic {
+            t0: 0.0,
+            position: p0,
+            velocity: v0,
+            gravity: g,
+        }));
+        out.push(ball);
+    }
+    out
+}
+
+#[test]
+fn incoming_balls_are_met_with_the_duration_chosen() {
+    let model = model();
+    let arm = Arm::builtin();
+    let base = Situation::default_for(&model).unwrap();
+    let spec = SituationSpec {
+        duration_range: Some((0.6, 0.9)),
+        ..Default::default()
+    };
+    let situation = base.with(&spec, "target file", "").unwrap();
+    let cfg = SweepConfig::default();
+    let mut engine = CpuEngine::new();
+    let mut met = 0;
+    let balls = incoming(20, 22);
+    for (i, ball) in balls.iter().enumerate() {
+        let target = Target::Ball(ball.clone());
+        let t = std::time::Instant::now();
+        let (res, chosen) = sweep::strike::sweep_timed(
+            &mut engine,
+            &model,
+            &arm,
+            &target,
+            &situation,
+            &|s| s.setup(),
+            &cfg,
+            &mut |_| {},
+        )
+        .unwrap();
+        assert_eq!(chosen.source.duration, "search");
+        assert!((0.6..=0.9).contains(&chosen.duration), "{}", chosen.duration);
+        // re-measured on the f64 motion at its own times
+        let setup = chosen.setup();
+        let m = measure::motion(&model, &arm, &setup, &res.best.style).unwrap();
+        let ap = closest_approach_at(
+            ball.track.as_ref().unwrap(),
+            &m.trajectory.t,
+            &m.tip,
+            (0, m.tip.len() - 1),
+        );
+        eprintln!(
+            "ball {i}: met {} miss {:.4} at {:.3} s, duration {:.3}, naturalness {:.2}, {:.2} s",
+            res.met,
+            ap.distance,
+            ap.time,
+            chosen.duration,
+            res.best.measures.naturalness,
+            t.elapsed().as_secs_f64()
+        );
+        if res.met {
+            assert!(ap.distance <= ball.radius, "ball {i}: {}", ap.distance);
+            met += 1;
+        }
+    }
+    assert_eq!(met, balls.len(), "{met} of {} met", balls.len());
+}
