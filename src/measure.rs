@@ -282,8 +282,7 @@ impl Measures {
                 normal_met = Some(e.is_some_and(|e| e <= r.tolerance_deg));
             }
         }
-        let met =
-            feasible && task_met && velocity_met != Some(false) && normal_met != Some(false);
+        let met = feasible && task_met && velocity_met != Some(false) && normal_met != Some(false);
         let ball = matches!(target, Target::Ball(_));
         Measures {
             met,

@@ -106,7 +106,11 @@ fn incoming_balls_are_met_with_the_duration_chosen() {
         )
         .unwrap();
         assert_eq!(chosen.source.duration, "search");
-        assert!((0.6..=0.9).contains(&chosen.duration), "{}", chosen.duration);
+        assert!(
+            (0.6..=0.9).contains(&chosen.duration),
+            "{}",
+            chosen.duration
+        );
         // re-measured on the f64 motion at its own times
         let setup = chosen.setup();
         let m = measure::motion(&model, &arm, &setup, &res.best.style).unwrap();
@@ -131,4 +135,74 @@ fn incoming_balls_are_met_with_the_duration_chosen() {
         }
     }
     assert_eq!(met, balls.len(), "{met} of {} met", balls.len());
+}
+
+#[test]
+fn a_strike_is_measured_between_samples_at_the_same_time() {
+    let model = model();
+    let arm = Arm::builtin();
+    let setup = Situation::default_for(&model).unwrap().setup();
+    let style = model.styles[model.nominal].clone();
+    let m = measure::motion(&model, &arm, &setup, &style).unwrap();
+    let tr = &m.trajectory;
+    let dt = setup.dt;
+    // a time 30 % into the segment after sample k
+    let k = (0.4 / dt) as usize;
+    let (w, t_hit) = (0.3, (k as f64 + 0.3) * dt);
+    let lerp = |a: [f64; 3], b: [f64; 3]| -> [f64; 3] {
+        std::array::from_fn(|i| a[i] + w * (b[i] - a[i]))
+    };
+    let p_hit = lerp(m.tip[k], m.tip[k + 1]);
+    // a ball flying through that point at that time, across the tip's path
+    let v = [-3.0, 1.0, 0.5];
+    let track = BallTrack::Ballistic(Ballistic {
+        t0: t_hit,
+        position: p_hit,
+        velocity: v,
+        gravity: DEFAULT_GRAVITY,
+    });
+    let axis = [1.0, 0.0, 0.0];
+    let n_at = |k: usize| measure::racket_normal(&arm, tr.position(k), axis);
+    let n_hit = lerp(n_at(k), n_at(k + 1));
+    let nn = (n_hit[0].powi(2) + n_hit[1].powi(2) + n_hit[2].powi(2)).sqrt();
+    let mut ball = Ball::at(p_hit, 0.01);
+    ball.track = Some(track.clone());
+    ball.racket = Some(sdmp::task::RacketNormal {
+        normal: n_hit.map(|x| x / nn),
+        axis,
+        tolerance_deg: 5.0,
+    });
+    let target = Target::Ball(ball);
+    let ms = measure::Measures::of_motion(Some(&m), &arm, &target, 1.0);
+    assert!(ms.miss_distance.unwrap() < 1e-6, "{:?}", ms.miss_distance);
+    assert!((ms.hit_time.unwrap().unwrap() - t_hit).abs() < 1e-6);
+    let b = ms.ball_at_hit.unwrap().unwrap();
+    assert!(
+        (0..3).all(|i| (b[i] - p_hit[i]).abs() < 1e-5),
+        "{b:?} {p_hit:?}"
+    );
+    assert!(ms.normal_error_deg.unwrap().unwrap() < 0.01);
+    assert_eq!(ms.normal_met, Some(true));
+    let dn = tr.dofs();
+    let vel = |k: usize| {
+        measure::tip_velocity(&arm, tr.position(k), &tr.velocities[k * dn..(k + 1) * dn])
+    };
+    let want = lerp(vel(k), vel(k + 1));
+    let got = ms.racket_velocity.unwrap().unwrap();
+    // the hit's weight is refined to ~1e-6 of the segment
+    assert!(
+        (0..3).all(|i| (got[i] - want[i]).abs() < 1e-4),
+        "{got:?} {want:?}"
+    );
+    // the sample miss of the same motion is larger: the ball moves between samples
+    let sampled = (0..m.tip.len())
+        .map(|j| {
+            let c = track.position(j as f64 * dt).unwrap();
+            ((m.tip[j][0] - c[0]).powi(2)
+                + (m.tip[j][1] - c[1]).powi(2)
+                + (m.tip[j][2] - c[2]).powi(2))
+            .sqrt()
+        })
+        .fold(f64::INFINITY, f64::min);
+    assert!(sampled > 1e-3, "{sampled}");
 }

@@ -48,7 +48,9 @@ impl Run<'_> {
     pub fn next_block(&self, pre: &Pre, from: usize) -> Vec<usize> {
         (from..self.entries.len())
             .filter(|&ti| {
-                !self.done[ti] && pre[ti].is_none() && !self.timed(ti)
+                !self.done[ti]
+                    && pre[ti].is_none()
+                    && !self.timed(ti)
                     && matches!(self.target(ti), Target::Ball(b) if !b.is_strike())
             })
             .take(BLOCK)

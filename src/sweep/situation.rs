@@ -337,6 +337,49 @@ mod tests {
     }
 
     #[test]
+    fn a_duration_range_leaves_the_duration_to_the_search() {
+        let range = SituationSpec {
+            duration_range: Some((1.0, 3.0)),
+            ..Default::default()
+        };
+        let s = base()
+            .resolve(Some((&range, "[0].")), &SituationSpec::default())
+            .unwrap();
+        assert_eq!(s.duration_range, Some((1.0, 3.0)));
+        assert_eq!(s.source.duration, TARGET_FILE);
+        // the chosen duration's tau follows the base's rate (tau_b / T_b = 0.5)
+        let c = s.at_duration(2.5);
+        assert_eq!(c.duration, 2.5);
+        assert!((c.tau - 1.25).abs() < 1e-12);
+        assert_eq!(c.source.duration, SEARCH);
+        assert_eq!(c.steps(), 250);
+        // a single duration on the flags wins over the file's range
+        let one = SituationSpec {
+            duration: Some(1.5),
+            ..Default::default()
+        };
+        let f = base().resolve(Some((&range, "[0].")), &one).unwrap();
+        assert_eq!((f.duration_range, f.duration), (None, 1.5));
+        assert!((f.tau - 0.75).abs() < 1e-12);
+        // bad ranges and a range with tau are errors naming the field
+        for bad in [(0.0, 1.0), (2.0, 1.0), (f64::NAN, 1.0)] {
+            let spec = SituationSpec {
+                duration_range: Some(bad),
+                ..Default::default()
+            };
+            let e = base().with(&spec, FLAGS, "--").unwrap_err().to_string();
+            assert!(e.contains("--duration"), "{e}");
+        }
+        let both = SituationSpec {
+            duration_range: Some((1.0, 2.0)),
+            tau: Some(1.0),
+            ..Default::default()
+        };
+        let e = base().with(&both, FLAGS, "--").unwrap_err().to_string();
+        assert!(e.contains("sets tau"), "{e}");
+    }
+
+    #[test]
     fn bad_values_name_the_field_and_the_length() {
         let e = base()
             .with(

@@ -165,7 +165,15 @@ pub fn sweep_timed(
 ) -> Result<(crate::sweep::SweepResult, crate::sweep::Situation)> {
     let t_all = std::time::Instant::now();
     let Some((lo, hi)) = situation.duration_range else {
-        let r = super::sweep(engine, model, arm, target, &setup_of(situation), cfg, progress)?;
+        let r = super::sweep(
+            engine,
+            model,
+            arm,
+            target,
+            &setup_of(situation),
+            cfg,
+            progress,
+        )?;
         return Ok((r, situation.clone()));
     };
     if !matches!(target, crate::task::Target::Ball(_)) {
@@ -203,7 +211,11 @@ pub fn sweep_timed(
         Ok(())
     };
     let n = if hi > lo { TIMING_GRID } else { 1 };
-    let mut step = if n > 1 { (hi - lo) / (n - 1) as f64 } else { 0.0 };
+    let mut step = if n > 1 {
+        (hi - lo) / (n - 1) as f64
+    } else {
+        0.0
+    };
     for i in 0..n {
         let t = if i + 1 == n { hi } else { lo + step * i as f64 };
         search(t, &mut done, progress)?;

@@ -281,7 +281,8 @@ impl Sqp<'_, '_> {
         let safeties = p.condition_safeties();
         for (i, (gr, g)) in grads.into_iter().zip(&cur.g).enumerate() {
             lin.rows.push(gr);
-            lin.rhs.push(-g - 0.5 * safeties.get(i).copied().unwrap_or(0.0));
+            lin.rhs
+                .push(-g - 0.5 * safeties.get(i).copied().unwrap_or(0.0));
         }
         evaluations
     }
