@@ -1,6 +1,7 @@
 //! Engine throughput per workload (ARCHITECTURE.md "Scores"): `joint` (W1, integration
-//! only), `ball` (W1 + built-in arm FK + ball miss distance every step) and `obstacle`
-//! (W1 + FK + forearm clearance), on the synthetic 4-DoF model of
+//! only), `ball` (W1 + built-in arm FK + ball miss distance every step), `obstacle`
+//! (W1 + FK + forearm clearance) and `strike` (W1 + FK with the rotation + closest
+//! approach to a flying ball per segment and the racket axis), on the synthetic 4-DoF model of
 //! `sdmp::engine::workload`, 1000 steps.
 //!
 //! `cargo bench --bench engine`; one criterion element = one rollout advanced one step,
@@ -16,10 +17,11 @@ use sdmp::engine::workload::{self, WorkloadKind};
 use sdmp::engine::{Batch, Engine};
 
 const STEPS: usize = 1000;
-const KINDS: [WorkloadKind; 3] = [
+const KINDS: [WorkloadKind; 4] = [
     WorkloadKind::Joint,
     WorkloadKind::Ball,
     WorkloadKind::Obstacle,
+    WorkloadKind::Strike,
 ];
 
 fn bench_engine(c: &mut Criterion, name: &str, engine: &mut dyn Engine, n: usize) {

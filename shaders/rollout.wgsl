@@ -8,6 +8,17 @@
 // Non-finite values: WGSL lets implementations assume finite math, so the shader never
 // tests `x != x` or compares against an infinity literal. Divergence is detected from the
 // bit pattern (exponent all ones) and "no value yet" uses the finite sentinel BIG.
+//
+// Strike (OBJECTIVE 3, a ball on a track): per sample k that counts (k_lo <= k <= k_hi
+// and ball[k].w != 0), r_k = tip_k - ball[k].xyz and the racket normal
+// n_k = R a' (R: fk's rotation rows right after the last joint, a' = P.t1.yzw); when
+// sample k-1 counted too, the segment's closed form
+//   dr = r_k - r_{k-1}, dd = dr.dr, num = r_{k-1}.dr,
+//   w = dd > 0 ? clamp(-num / dd, 0, 1) : 0, m = r_{k-1} + w dr, d2 = m.m,
+//   candidate (d2, k-1, w, n_{k-1} + w (n_k - n_{k-1}));
+// else the candidate (r_k.r_k, k, 0, n_k). The first strict minimum is kept; measure
+// sqrt(best), time (k + w) dt, axis the candidate's. Every dot product is written
+// (x x + y y) + z z, in the order of src/engine/cpu/strike.rs.
 
 const MAX_D: u32 = 8u;    // largest number of DoFs (= arm joints) a pipeline supports
 const MAX_J: u32 = 16u;   // largest style dimension
@@ -18,7 +29,7 @@ override D: u32 = 1u;          // DoFs of the model
 override J: u32 = 1u;          // style dimension
 override NJ: u32 = 0u;         // joints of the arm (0: no arm; else == D)
 override ELBOW: u32 = 0u;      // index e of the elbow joint (elbow point = origin after F_e)
-override OBJECTIVE: u32 = 0u;  // 0 joint, 1 ball, 2 obstacle
+override OBJECTIVE: u32 = 0u;  // 0 joint, 1 ball, 2 obstacle, 3 strike
 // Structure of the fixed transforms (host: engine::cpu::chain_codes), so that the driver
 // folds exact zeros and ones away once the joint loop is unrolled:
 // rotation code of frame i (6 bits; ROT_A: frames 0..4, ROT_B: frames 5..8):
@@ -44,7 +55,7 @@ struct Params {
     c0: vec4<f32>,   // p00 p01 p10 p11
     c1: vec4<f32>,   // a0 a1 b0 b1
     t0: vec4<f32>,   // ball: cx cy cz -;    obstacle: x_lo x_hi y_lo y_hi
-    t1: vec4<f32>,   // obstacle: top - - -
+    t1: vec4<f32>,   // obstacle: top - - -;  strike: - a'x a'y a'z (racket axis, see above)
     y0: array<vec4<f32>, 2>,
     goal: array<vec4<f32>, 2>,
     lo: array<vec4<f32>, 2>,   // joint limits (-BIG/+BIG: unlimited)
@@ -69,6 +80,7 @@ struct Score {
 @group(0) @binding(3) var<storage, read> goals: array<f32>;       // [i][d] (goal_mode 1)
 @group(0) @binding(4) var<storage, read_write> scores: array<Score>;
 @group(0) @binding(5) var<storage, read_write> traj: array<f32>;  // [i][k][d] (record 1)
+@group(0) @binding(6) var<storage, read> ball: array<vec4<f32>>;  // strike: [k] = (x, y, z, valid)
 
 fn v4(a: array<vec4<f32>, 2>, d: u32) -> f32 {
     return a[d / 4u][d % 4u];
@@ -81,6 +93,14 @@ fn non_finite(x: f32) -> bool {
 struct Points {
     elbow: vec3<f32>,
     tip: vec3<f32>,
+    // rows of the rotation right after the last joint (before F_tip's rotation)
+    r0: vec3<f32>,
+    r1: vec3<f32>,
+    r2: vec3<f32>,
+}
+
+fn dot3(a: vec3<f32>, b: vec3<f32>) -> f32 {
+    return a.x * b.x + a.y * b.y + a.z * b.z;
 }
 
 const PERMS = array<vec3<u32>, 6>(
@@ -160,6 +180,9 @@ fn fk(q: ptr<function, array<f32, MAX_D>>) -> Points {
     c = P.chain[3u * NJ + 2u];
     let tp = vec3<f32>(a.w, b.w, c.w);
     out.tip = p + rot_trans(r0, r1, r2, tp, (TRANS >> (3u * NJ)) & 7u);
+    out.r0 = r0;
+    out.r1 = r1;
+    out.r2 = r2;
     return out;
 }
 
@@ -243,8 +266,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         y[d] = gd + e[d];
     }
 
-    var best = BIG;        // ball: squared miss distance; obstacle: clearance
+    var best = BIG;        // ball, strike: squared miss distance; obstacle: clearance
     var best_k = 0u;
+    var best_w = 0.0;      // strike: weight in the kept segment
+    var best_n = vec3<f32>(0.0);
+    var prev_ok = false;   // strike: sample k-1 counted
+    var prev_r = vec3<f32>(0.0);
+    var prev_n = vec3<f32>(0.0);
     var margin = BIG;
     var flags = 0u;
     let rec_base = i * (P.steps + 1u) * D;
@@ -293,6 +321,41 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
                     best_k = k;
                 }
             }
+        } else if (OBJECTIVE == 3u) {
+            let bk = ball[k];
+            if (k >= P.k_lo && k <= P.k_hi && bk.w != 0.0) {
+                let pts = fk(&y);
+                let r = pts.tip - bk.xyz;
+                let ax = P.t1.yzw;
+                let n = vec3<f32>(dot3(pts.r0, ax), dot3(pts.r1, ax), dot3(pts.r2, ax));
+                var d2: f32;
+                var kc = k;
+                var w = 0.0;
+                var nc = n;
+                if (prev_ok) {
+                    let dr = r - prev_r;
+                    let dd = dot3(dr, dr);
+                    let num = dot3(prev_r, dr);
+                    w = select(0.0, min(max(-num / dd, 0.0), 1.0), dd > 0.0);
+                    let m = prev_r + w * dr;
+                    d2 = dot3(m, m);
+                    kc = k - 1u;
+                    nc = prev_n + w * (n - prev_n);
+                } else {
+                    d2 = dot3(r, r);
+                }
+                if (d2 < best) {
+                    best = d2;
+                    best_k = kc;
+                    best_w = w;
+                    best_n = nc;
+                }
+                prev_r = r;
+                prev_n = n;
+                prev_ok = true;
+            } else {
+                prev_ok = false;
+            }
         } else if (OBJECTIVE == 2u) {
             let pts = fk(&y);
             let h = clearance(pts.elbow, pts.tip);
@@ -319,13 +382,19 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             out.time = bitcast<f32>(0x7fc00000u); // NaN: no sample counted
         } else if (OBJECTIVE == 1u) {
             out.measure = sqrt(best);
+        } else if (OBJECTIVE == 3u) {
+            out.measure = sqrt(best);
+            out.time = (f32(best_k) + best_w) * P.dt;
+            out.axis = best_n;
         } else {
             out.measure = best;
         }
     }
     out.limit_margin = select(margin, inf, margin >= 1.0e38);
     out.flags = flags;
-    out.axis = vec3<f32>(0.0);
+    if (OBJECTIVE != 3u || best >= BIG) {
+        out.axis = vec3<f32>(0.0);
+    }
     out.pad = 0u;
     scores[i] = out;
 }

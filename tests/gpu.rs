@@ -92,6 +92,7 @@ fn gpu_matches_cpu_f32_on_every_objective() {
         WorkloadKind::Joint,
         WorkloadKind::Ball,
         WorkloadKind::Obstacle,
+        WorkloadKind::Strike,
     ] {
         let p = problem(kind, 500);
         let styles = workload::styles(1024, p.n_styles(), 2.0);
@@ -341,5 +342,48 @@ fn dense_chain_matches_cpu() {
             &format!("dense {}", kind.name()),
         );
         assert!(sg.iter().filter(|s| s.measure.is_finite()).count() > 10);
+    }
+}
+
+/// Strikes (a ball on a track): GPU against the CPU engine on the swing's strike
+/// problems of `tests/engine.rs`, shared and per-rollout tau.
+#[test]
+#[ignore = "needs a Vulkan adapter"]
+fn gpu_strike_matches_cpu() {
+    let mut g = gpu(GpuConfig::default());
+    let mut c = CpuEngine::new();
+    let (model, _) = crate::engine::swing();
+    let n = 128;
+    let styles = crate::engine::strike_styles(&model, n);
+    let taus: Vec<f32> = (0..n).map(|i| [1.0f32, 0.95, 1.05][i % 3]).collect();
+    for (name, p) in crate::engine::strike_problems(300) {
+        for batch in [
+            Batch::new(&styles),
+            Batch {
+                styles: &styles,
+                goals: None,
+                taus: Some(&taus),
+            },
+        ] {
+            let sg = g.score(&p, &batch).unwrap();
+            let sc = c.score(&p, &batch).unwrap();
+            let same = sg
+                .iter()
+                .zip(&sc)
+                .filter(|(a, b)| bytemuck::bytes_of(*a) == bytemuck::bytes_of(*b))
+                .count();
+            eprintln!("strike {name}: {same} of {n} scores bitwise equal GPU vs CPU");
+            assert_scores_close(&sg, &sc, 1e-5, p.dt() as f32, name);
+            let mut worst = 0.0f32;
+            for (i, (a, b)) in sg.iter().zip(&sc).enumerate() {
+                assert!(a.measure.is_finite(), "{name}: rollout {i}: {a:?}");
+                for d in 0..3 {
+                    worst = worst.max((a.axis[d] - b.axis[d]).abs());
+                }
+                assert_eq!(a.pad, 0);
+            }
+            eprintln!("strike {name}: worst axis difference {worst:.3e}");
+            assert!(worst <= 1e-3, "{name}: axis {worst}");
+        }
     }
 }

@@ -103,6 +103,7 @@ fn trusted_and_checked_modules_agree_bitwise() {
         WorkloadKind::Joint,
         WorkloadKind::Ball,
         WorkloadKind::Obstacle,
+        WorkloadKind::Strike,
     ] {
         let p = problem(kind, 300);
         // amplitude 4: some rollouts diverge, so the flag path is compared too

@@ -149,7 +149,7 @@ fn mul_rot(r: &[[W; 3]; 3], rot: &[[f32; 3]; 3], kind: RotKind, m: &mut [[W; 3];
 
 /// The walk over `n` joints; inlined into [`fk_fixed`] with a constant `n`.
 #[inline(always)]
-fn walk(plan: &FkPlan, n: usize, q: &[Lanes]) -> ([W; 3], [W; 3]) {
+fn walk(plan: &FkPlan, n: usize, q: &[Lanes]) -> Frame {
     let f = &plan.chain.fixed;
     let zero = W::splat(0.0);
     let mut r = [[zero; 3]; 3];
@@ -186,11 +186,15 @@ fn walk(plan: &FkPlan, n: usize, q: &[Lanes]) -> ([W; 3], [W; 3]) {
         }
     }
     add_rt(&mut p, &r, f[n].trans, plan.trans[n], true);
-    (el, p)
+    (el, p, r)
 }
 
+/// `(elbow, tip, R)`: `R` (rows) is the rotation right after the last joint, before the
+/// tip frame's fixed rotation.
+type Frame = ([W; 3], [W; 3], [[W; 3]; 3]);
+
 #[inline(always)]
-fn fk_fixed<const N: usize>(plan: &FkPlan, q: &[Lanes]) -> ([W; 3], [W; 3]) {
+fn fk_fixed<const N: usize>(plan: &FkPlan, q: &[Lanes]) -> Frame {
     walk(plan, N, q)
 }
 
@@ -211,6 +215,17 @@ pub fn fk_lanes(plan: &FkPlan, q: &[Lanes], elbow: &mut [Lanes; 3], tip: &mut [L
 /// `q.len() != plan.dof()`.
 #[inline(always)]
 pub fn fk_lanes_simd(plan: &FkPlan, q: &[Lanes]) -> ([W; 3], [W; 3]) {
+    let (e, t, _) = fk_lanes_rot_simd(plan, q);
+    (e, t)
+}
+
+/// [`fk_lanes_simd`] that also returns the rows of the rotation `R_{n-1}` right after
+/// the last joint (the tip frame is `R_{n-1} F_tip.R`): `(elbow, tip, [row0, row1,
+/// row2])`, `R[row][col]` one SIMD vector per entry. The elbow and tip are bit for bit
+/// those of [`fk_lanes_simd`] (the same walk; the rows are what it drops). Panics if
+/// `q.len() != plan.dof()`.
+#[inline(always)]
+pub fn fk_lanes_rot_simd(plan: &FkPlan, q: &[Lanes]) -> ([W; 3], [W; 3], [[W; 3]; 3]) {
     let n = plan.dof();
     assert_eq!(
         q.len(),
@@ -234,7 +249,7 @@ pub fn fk_lanes_simd(plan: &FkPlan, q: &[Lanes]) -> ([W; 3], [W; 3]) {
 /// Chains of more than 8 joints (not unrolled; kept out of line so that the unrolled
 /// cases stay small enough to inline into the scoring loop).
 #[inline(never)]
-fn walk_any(plan: &FkPlan, q: &[Lanes]) -> ([W; 3], [W; 3]) {
+fn walk_any(plan: &FkPlan, q: &[Lanes]) -> Frame {
     walk(plan, plan.dof(), q)
 }
 

@@ -18,7 +18,7 @@ pub mod score;
 mod tables;
 pub mod workload;
 
-pub use objective::{BallSpec, Objective, ObstacleSpec};
+pub use objective::{BallSpec, Objective, ObstacleSpec, StrikeSpec};
 pub use problem::{Batch, ChainF32, Problem, RolloutSetup, TauTables};
 pub use score::Score;
 

@@ -11,7 +11,15 @@
 //!   `[e, z]_{k+1} = Phi [e, z]_k + (G0 - G1) f_k + G1 f_{k+1}`;
 //! * the chain `F_0 .. F_{n-1}, F_tip` and the limits `lo_d, hi_d` (unlimited joints get
 //!   `-BIG/+BIG`, `BIG = 3e38`, so every backend reports `+inf` for them);
-//! * the target ([`Objective`]) and, for a ball, the sample window `k_lo..=k_hi`.
+//! * the target ([`Objective`]) and, for a ball, the sample window `k_lo..=k_hi`;
+//! * for a strike ([`crate::engine::StrikeSpec`]), the ball per sample,
+//!   `ball_k = track.position(k dt)` in f64 stored as f32 `[x, y, z, valid]`
+//!   (`valid = 1`, or `0` where a predicted track has no position: such samples and the
+//!   segments touching them never count), `k = 0..=steps` ([`Problem::ball_table`]); and
+//!   the racket axis turned by the tip frame's fixed rotation, `a' = F_tip.R axis`
+//!   (`axis` normalised in f64, `F_tip.R` the f32 chain's entries taken exactly in f64,
+//!   the product rounded to f32; [`Problem::racket_axis`]), so that the world axis at a
+//!   sample is `R_{n-1} a'` with `R_{n-1}` the FK's rotation right after the last joint.
 //!
 //! Both tables depend on `tau`. A [`Batch`] may carry a `tau` per rollout; engines then
 //! **group the rollouts by tau** (bitwise-equal f32 values) and retabulate once per
@@ -84,6 +92,8 @@ pub struct Problem {
     chain: Option<ChainF32>,
     objective: Objective,
     k_window: (u32, u32),
+    ball_table: Vec<[f32; 4]>,
+    racket_axis: [f32; 3],
 }
 
 impl std::fmt::Debug for Problem {
@@ -227,6 +237,8 @@ impl Problem {
             }
         }
         let mut k_window = (0u32, setup.steps as u32);
+        let mut ball_table = Vec::new();
+        let mut racket_axis = [0.0f32; 3];
         match &objective {
             Objective::Joint => {}
             Objective::Ball(b) => {
@@ -242,6 +254,10 @@ impl Problem {
                 }
                 let (k0, k1) = ball_window(&setup, b.window)?;
                 k_window = (k0 as u32, k1 as u32);
+                if let (Some(st), Some(c)) = (&b.strike, &chain) {
+                    ball_table = strike_table(&st.track, &setup)?;
+                    racket_axis = tip_axis(c, st.axis)?;
+                }
             }
             Objective::Obstacle(o) => {
                 if chain.is_none() {
@@ -279,6 +295,8 @@ impl Problem {
             chain,
             objective,
             k_window,
+            ball_table,
+            racket_axis,
         })
     }
 
@@ -329,6 +347,17 @@ impl Problem {
     /// Ball: the scored sample range `k_lo..=k_hi` (empty when `k_lo > k_hi`); else `0..=steps`.
     pub fn k_window(&self) -> (u32, u32) {
         self.k_window
+    }
+
+    /// Strike: the ball per sample `[x, y, z, valid]`, `k = 0..=steps` (see the module
+    /// docs); empty for every other objective.
+    pub fn ball_table(&self) -> &[[f32; 4]] {
+        &self.ball_table
+    }
+    /// Strike: the racket axis in the frame right after the last joint,
+    /// `a' = F_tip.R axis` (see the module docs); zero for every other objective.
+    pub fn racket_axis(&self) -> [f32; 3] {
+        self.racket_axis
     }
 
     /// The tables for `tau` (the setup's own when bitwise equal in f32, else retabulated).
@@ -453,6 +482,49 @@ impl<'a> Batch<'a> {
             taus: None,
         }
     }
+}
+
+/// A strike's ball per sample, `[x, y, z, valid]` in f32 from the f64 track (see the
+/// module docs); a non-finite position where the track has one is an error.
+fn strike_table(
+    track: &crate::task::track::BallTrack,
+    setup: &RolloutSetup,
+) -> Result<Vec<[f32; 4]>> {
+    (0..=setup.steps)
+        .map(|k| {
+            let t = k as f64 * setup.dt;
+            match track.position(t) {
+                None => Ok([0.0; 4]),
+                Some(b) if b.iter().all(|v| v.is_finite()) => {
+                    Ok([b[0] as f32, b[1] as f32, b[2] as f32, 1.0])
+                }
+                Some(b) => Err(Error::invalid(
+                    "ball track",
+                    format!("position {b:?} at t = {t} s (sample {k}) is not finite"),
+                )),
+            }
+        })
+        .collect()
+}
+
+/// `a' = F_tip.R axis` (axis normalised in f64; it must be finite and within 1e-3 of
+/// unit length), rounded to f32.
+fn tip_axis(chain: &ChainF32, axis: [f64; 3]) -> Result<[f32; 3]> {
+    let len = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
+    if !(len.is_finite() && (len - 1.0).abs() <= 1e-3) {
+        return Err(Error::invalid(
+            "racket axis",
+            format!("{axis:?} (expected a finite unit vector)"),
+        ));
+    }
+    let a = axis.map(|v| v / len);
+    let rot = match chain.zchain.fixed.last() {
+        Some(f) => f.rot,
+        None => return Err(Error::invalid("arm", "a chain without a tip frame")),
+    };
+    Ok(std::array::from_fn(|r| {
+        (rot[r][0] as f64 * a[0] + rot[r][1] as f64 * a[1] + rot[r][2] as f64 * a[2]) as f32
+    }))
 }
 
 /// The samples `(k0, k1)` (inclusive) a ball with time `window` `[t0, t1]` (s) scores

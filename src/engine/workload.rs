@@ -4,7 +4,10 @@
 //! * `joint`: workload W1 (integration only, final goal error; no arm, so the limit
 //!   margin is `+inf`);
 //! * `ball`: W1 + FK of the built-in 4-joint arm and the ball miss distance every step;
-//! * `obstacle`: W1 + FK + forearm clearance over a box every step.
+//! * `obstacle`: W1 + FK + forearm clearance over a box every step;
+//! * `strike`: W1 + FK with the rotation + the closest approach to a flying ball per
+//!   segment and the racket axis (`z`) at it: a ballistic ball through `tip(q_mid)` at
+//!   half the duration, flying at [`STRIKE_VELOCITY`] under the default gravity.
 //!
 //! The model is either the caller's (e.g. learned from `examples/demos/swing`) or
 //! [`synthetic_model`]: D = 4 DoFs, J = 4 styles, 15 kernels over a 1 s motion with
@@ -24,12 +27,16 @@ use crate::Result;
 use super::objective::Objective;
 use super::problem::{Problem, RolloutSetup};
 use crate::task::obstacle::DEFAULT_FLOOR;
+use crate::task::track::{BallTrack, Ballistic, DEFAULT_GRAVITY};
 use crate::task::{Ball, Obstacle, Target};
 
 /// Start posture of the workloads (inside the built-in arm's limits).
 pub const Y0: [f64; 4] = [0.0, 0.3, 0.0, 0.5];
 /// Goal posture of the workloads.
 pub const GOAL: [f64; 4] = [1.2, 1.0, 0.4, 1.4];
+
+/// Velocity of the `strike` workload's ball where it crosses `tip(q_mid)`, m/s.
+pub const STRIKE_VELOCITY: [f64; 3] = [-3.0, 1.0, 0.5];
 
 /// Which workload.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -40,6 +47,8 @@ pub enum WorkloadKind {
     Ball,
     /// Integration + FK + obstacle.
     Obstacle,
+    /// Integration + FK + a flying ball (strike) with the racket axis.
+    Strike,
 }
 
 impl WorkloadKind {
@@ -49,6 +58,7 @@ impl WorkloadKind {
             WorkloadKind::Joint => "joint",
             WorkloadKind::Ball => "ball",
             WorkloadKind::Obstacle => "obstacle",
+            WorkloadKind::Strike => "strike",
         }
     }
 }
@@ -118,6 +128,7 @@ fn endpoints(model: &Model) -> (Vec<f64>, Vec<f64>) {
 /// module docs say; the obstacle stands on [`DEFAULT_FLOOR`].
 pub fn target(model: &Model, arm: &Arm, kind: WorkloadKind) -> Option<Target> {
     let (y0, goal) = endpoints(model);
+    let duration = model.demos.get(model.nominal).map_or(1.0, |d| d.duration);
     let mid: Vec<f64> = y0.iter().zip(&goal).map(|(a, b)| 0.5 * (a + b)).collect();
     match kind {
         WorkloadKind::Joint => None,
@@ -129,6 +140,22 @@ pub fn target(model: &Model, arm: &Arm, kind: WorkloadKind) -> Option<Target> {
             track: None,
             racket: None,
         })),
+        WorkloadKind::Strike => {
+            let tip = arm.fk(&mid).tip;
+            Some(Target::Ball(Ball {
+                position: tip,
+                radius: 0.05,
+                window: None,
+                hit_velocity: None,
+                track: Some(BallTrack::Ballistic(Ballistic {
+                    t0: 0.5 * duration,
+                    position: tip,
+                    velocity: STRIKE_VELOCITY,
+                    gravity: DEFAULT_GRAVITY,
+                })),
+                racket: None,
+            }))
+        }
         WorkloadKind::Obstacle => {
             let tip = arm.fk(&mid).tip;
             Some(Target::Obstacle(Obstacle {

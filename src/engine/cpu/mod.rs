@@ -22,6 +22,7 @@
 //! bit-identical to the batch integrator.
 
 pub mod observe;
+mod strike;
 
 use rayon::prelude::*;
 
@@ -167,7 +168,7 @@ impl CpuEngine {
         };
         let joint = matches!(problem.objective(), Objective::Joint);
         if !joint {
-            // ball, obstacle: the observer's 16-byte score is the result
+            // ball, strike, obstacle: the observer's score is the result
             let obs = ScoreObserver::new(problem);
             return batch::run(&table, &c, styles, goal_spec, problem.y0(), scale, &obs);
         }

@@ -7,6 +7,10 @@
 //! * ball (samples in the window): tip by the arm's f32 lane FK
 //!   ([`crate::arm::fk_lanes`](mod@crate::arm::fk_lanes)), `r = tip - c`, `d2 = r.x r.x + r.y r.y + r.z r.z`, keep
 //!   the first minimum; measure `sqrt(d2_min)`;
+//! * strike (a ball on a track, [`crate::engine::StrikeSpec`]): the tip's closest
+//!   approach to the ball at the same time, per segment between counted samples in closed
+//!   form, and the racket's normal `R_{n-1} a'` interpolated at it ([`super::strike`]
+//!   has the equations and the order of operations);
 //! * obstacle: elbow and tip by the same FK; Liang-Barsky clip of the segment
 //!   elbow->tip to the footprint in xy (`p s <= q` for the four edges), heights above
 //!   the top at both clip ends, keep the first minimum;
@@ -21,7 +25,8 @@
 
 #![allow(clippy::needless_range_loop)] // lane loops index several arrays in lockstep
 
-use crate::arm::fk_lanes::fk_lanes_simd;
+use super::strike::{self, StrikeState};
+use crate::arm::fk_lanes::{fk_lanes_rot_simd, fk_lanes_simd};
 use crate::arm::FkPlan;
 use crate::engine::problem::{ChainF32, BIG, MAX_DOFS as MAXD};
 use crate::engine::score::FLAG_DIVERGED;
@@ -34,7 +39,7 @@ type W = wide::f32x16;
 const _: () = assert!(LANES == crate::arm::LANES);
 
 /// Per-rollout output of the final-state observers ([`FinalObserver`], [`WithFinal`]):
-/// the score and the final positions (80 bytes; the task observers output the 16-byte
+/// the score and the final positions (64 bytes; the task observers output the 32-byte
 /// [`Score`] alone).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Observed {
@@ -47,10 +52,11 @@ pub struct Observed {
 /// Per-block running values (one SIMD vector per quantity, lane = rollout).
 #[derive(Debug, Clone)]
 pub struct ScoreState {
-    best: W,
-    best_k: W,
+    pub(super) best: W,
+    pub(super) best_k: W,
     margin: W,
     diverged: W,
+    pub(super) strike: StrikeState,
 }
 
 /// The scoring observer (see the module docs).
@@ -62,6 +68,9 @@ pub struct ScoreObserver<'a> {
     k_window: (u32, u32),
     steps: usize,
     dt: f32,
+    /// Strike: the ball per sample and the racket axis `a'` (else empty, zero).
+    ball: &'a [[f32; 4]],
+    axis: [f32; 3],
 }
 
 impl<'a> ScoreObserver<'a> {
@@ -74,7 +83,16 @@ impl<'a> ScoreObserver<'a> {
             k_window: problem.k_window(),
             steps: problem.steps(),
             dt: problem.dt() as f32,
+            ball: problem.ball_table(),
+            axis: problem.racket_axis(),
         }
+    }
+
+    /// Strike: whether sample `k` counts (in the window, the ball has a position).
+    #[inline(always)]
+    fn counts(&self, k: usize) -> bool {
+        let kk = k as u32;
+        kk >= self.k_window.0 && kk <= self.k_window.1 && self.ball[k][3] != 0.0
     }
 }
 
@@ -157,6 +175,7 @@ impl BatchObserver for ScoreObserver<'_> {
             best_k: W::splat(0.0),
             margin: big,
             diverged: W::splat(0.0),
+            strike: StrikeState::default(),
         }
     }
 
@@ -180,6 +199,14 @@ impl BatchObserver for ScoreObserver<'_> {
         let kf = W::splat(k as f32);
         match &self.objective {
             Objective::Joint => {}
+            Objective::Ball(b) if b.strike.is_some() => {
+                if !self.counts(k) {
+                    return;
+                }
+                let segment = k > 0 && self.counts(k - 1);
+                let (_, tip, rot) = fk_lanes_rot_simd(plan, y);
+                strike::observe(st, k, tip, rot, self.ball[k], self.axis, segment);
+            }
             Objective::Ball(b) => {
                 let kk = k as u32;
                 if kk < self.k_window.0 || kk > self.k_window.1 {
@@ -210,6 +237,9 @@ impl BatchObserver for ScoreObserver<'_> {
         let best_k = st.best_k.to_array();
         let margin = st.margin.to_array();
         let diverged = st.diverged.to_array();
+        let strike = self.objective.code() == 3;
+        let best_w = st.strike.best_w.to_array();
+        let ax = st.strike.axis.map(|v| v.to_array());
         for (l, o) in out.iter_mut().enumerate() {
             let (measure, time) = match self.objective {
                 Objective::Joint => (0.0, self.steps as f32 * self.dt),
@@ -223,6 +253,8 @@ impl BatchObserver for ScoreObserver<'_> {
                     };
                     let t = if best[l] >= BIG {
                         f32::NAN
+                    } else if strike {
+                        (best_k[l] + best_w[l]) * self.dt
                     } else {
                         best_k[l] * self.dt
                     };
@@ -244,7 +276,11 @@ impl BatchObserver for ScoreObserver<'_> {
                 time,
                 limit_margin: m,
                 flags,
-                axis: [0.0; 3],
+                axis: if strike && best[l] < BIG {
+                    [ax[0][l], ax[1][l], ax[2][l]]
+                } else {
+                    [0.0; 3]
+                },
                 pad: 0,
             };
         }

@@ -1,7 +1,7 @@
 //! How many rollouts go into one dispatch (a chunk), from the adapter's limits.
 //!
 //! A chunk of `c` rollouts needs the buffers `styles` (`4 J c` bytes), `goals`
-//! (`4 D c`), `scores` and its read-back copy (`16 c` each: `size_of::<Score>() = 16`). The capacity is the
+//! (`4 D c`), `scores` and its read-back copy (`32 c` each: `size_of::<Score>() = 32`). The capacity is the
 //! largest multiple of the workgroup size (64) such that
 //!
 //! * every buffer fits `max_storage_buffer_binding_size` and `max_buffer_size`;

@@ -11,7 +11,9 @@
 //! z_d' = p10 e_d + p11 z_d + b0 f_d + b1 fn_d
 //! y_d  = g_d + e_d'
 //! elbow, tip = FK(y)   (z-form chain, cos/sin per joint)           ball, obstacle
-//! score: min |tip - c|^2 (ball) | clip forearm to the footprint, lowest height (obstacle);
+//! score: min |tip - c|^2 (ball) | closest approach to the ball on its track, per segment,
+//!        and the racket axis there (strike) | clip forearm to the footprint, lowest
+//!        height (obstacle);
 //!        min_d(y_d - lo_d, hi_d - y_d); divergence bit from sum_d |y_d|
 //! ```
 //!
@@ -298,6 +300,7 @@ impl GpuEngine {
             for (bits, ws) in by_tau {
                 let tables = problem.tables_for(f32::from_bits(bits))?;
                 self.stream.upload_phase(&tables.phase, &tables.x);
+                self.stream.upload_ball(problem.ball_table());
                 self.ring.ensure(&self.stream, ws.len().max(1), j, d);
                 let mut params = Params::new(problem, &tables.coeffs, batch.goals.is_some());
                 params.n = ws.len() as u32;
@@ -365,6 +368,9 @@ impl Engine for GpuEngine {
         self.ring
             .ensure(&self.stream, cap, problem.n_styles(), problem.dofs());
         let cap = self.ring.cap().min(cap.max(1));
+        let t0 = Instant::now();
+        self.stream.upload_ball(problem.ball_table());
+        self.timing.upload += sec(t0.elapsed());
         match problem.tau_groups(batch) {
             None => {
                 let t0 = Instant::now();

@@ -25,7 +25,11 @@
 //!   `phase[k * D * J + d * J + j]` and `phase[(steps + 1) D J + k]` with `k <= steps`
 //!   stay inside the `(steps + 1) (D J + 1)` floats uploaded for the problem whose
 //!   `steps`, `D` and `J` are also the uniform's and the override constants (one
-//!   [`Problem`] gives all three: [`PipelineKey::of`], [`Params::new`]).
+//!   [`Problem`] gives all three: [`PipelineKey::of`], [`Params::new`]). A strike
+//!   (`OBJECTIVE == 3`) reads `ball[k]`, `k <= steps`, from its problem's table of
+//!   `steps + 1` entries ([`Problem::ball_table`], bound as binding 6 by
+//!   [`super::stream::Stream::bind`]); other objectives never read binding 6 (a 16-byte
+//!   dummy).
 //! * **Function arrays.** `s[j]` with `j < J <= MAX_J = 16` and every `[d]` with
 //!   `d < D <= MAX_D = 8` ([`Problem::new`] refuses more: `MAX_STYLES`, `MAX_DOFS`);
 //!   `P.chain[3 NJ + 2]` with `NJ = D <= 8` is below 27; `v4(a, d)` reads `a[d / 4]`,
@@ -90,7 +94,7 @@ pub struct PipelineKey {
     pub nj: u32,
     /// Elbow joint.
     pub elbow: u32,
-    /// Objective code (0 joint, 1 ball, 2 obstacle).
+    /// Objective code (0 joint, 1 ball, 2 obstacle, 3 strike).
     pub objective: u32,
     /// Structure codes of the chain `(ROT_A, ROT_B, TRANS)` ([`crate::arm::chain_codes`]).
     pub codes: (u32, u32, u32),
@@ -124,8 +128,10 @@ impl PipelineKey {
 pub struct RolloutPipeline {
     /// The pipeline.
     pub pipeline: wgpu::ComputePipeline,
-    /// Group 0: params, phase, styles, goals, scores, traj.
+    /// Group 0: params, phase, styles, goals, scores, traj, ball.
     pub layout: wgpu::BindGroupLayout,
+    /// Whether the kernel scores a strike (binding 6 must be the problem's ball table).
+    pub strike: bool,
 }
 
 /// The uniform block `Params` of the shader (672 bytes, std140-compatible layout).
@@ -215,6 +221,10 @@ impl Params {
                     b.position[2] as f32,
                     b.radius as f32,
                 ];
+                if b.strike.is_some() {
+                    let a = problem.racket_axis();
+                    p.t1 = [0.0, a[0], a[1], a[2]];
+                }
             }
             crate::engine::Objective::Obstacle(o) => {
                 p.t0 = [o.x.0 as f32, o.x.1 as f32, o.y.0 as f32, o.y.1 as f32];
@@ -292,6 +302,7 @@ pub fn pipeline(
             storage(3, true),
             storage(4, false),
             storage(5, false),
+            storage(6, true),
         ],
     });
     let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -325,7 +336,11 @@ pub fn pipeline(
             message: format!("shaders/rollout.wgsl failed validation for {key:?}: {e}"),
         });
     }
-    let p = Arc::new(RolloutPipeline { pipeline, layout });
+    let p = Arc::new(RolloutPipeline {
+        pipeline,
+        layout,
+        strike: key.objective == 3,
+    });
     cache().insert(key, p.clone());
     let compiled = t0.elapsed();
     ctx.save_pipeline_cache();

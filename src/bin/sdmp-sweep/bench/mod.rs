@@ -2,7 +2,9 @@
 //!
 //! For each backend and workload (`joint` = integration only, W1; `ball` = W1 + the
 //! built-in arm's FK + ball miss distance every step; `obstacle` = W1 + FK + forearm
-//! clearance) it scores `--rollouts` styles over `--steps` steps, once to warm up (that
+//! clearance; `strike` = W1 + FK with the rotation + the closest approach to a flying
+//! ball per segment and the racket axis, `sdmp::engine::workload`'s ballistic ball
+//! through the swing's hitting region; `all` is the first three) it scores `--rollouts` styles over `--steps` steps, once to warm up (that
 //! call carries the setup: device creation, pipeline compilation) and `--repeat` more
 //! times, and prints the fastest: rollouts/s, rollout-steps/s (`rollouts * steps / s`),
 //! the time split (setup, upload, dispatch, readback) and the adapter.
@@ -21,7 +23,7 @@
 //! The model: `--model FILE`, else one learned from `examples/demos/swing` when that
 //! folder exists, else the synthetic 4-DoF model of `sdmp::engine::workload`. A model
 //! whose DoFs are not the built-in arm's joints benches `joint` only (no arm); asking for
-//! `ball` or `obstacle` with it is an error.
+//! `ball`, `obstacle` or `strike` with it is an error.
 //!
 //! Memory is bounded for any `--rollouts`: the styles are generated and scored in blocks
 //! of [`stream::BLOCK`] rollouts (`sdmp::engine::workload::styles_range`, the sequence of
@@ -80,7 +82,9 @@ pub enum BenchWorkload {
     Ball,
     /// W1 + FK + obstacle clearance per step.
     Obstacle,
-    /// All three.
+    /// W1 + FK + the closest approach to a flying ball and the racket axis per step.
+    Strike,
+    /// Joint, ball and obstacle (not strike).
     All,
     /// Style-map queries ([`sdmp::map::StyleMap::query`]): p50/p99 per query, one core.
     Query,

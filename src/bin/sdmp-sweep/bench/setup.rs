@@ -45,6 +45,7 @@ pub fn workload_kinds(
         BenchWorkload::Joint => vec![WorkloadKind::Joint],
         BenchWorkload::Ball => vec![WorkloadKind::Ball],
         BenchWorkload::Obstacle => vec![WorkloadKind::Obstacle],
+        BenchWorkload::Strike => vec![WorkloadKind::Strike],
         BenchWorkload::Query => Vec::new(),
         BenchWorkload::All => vec![
             WorkloadKind::Joint,
@@ -64,7 +65,7 @@ pub fn workload_kinds(
                 return Err(Error::invalid(
                     "--model",
                     format!(
-                        "{why}: the ball and obstacle workloads need the arm; use --workload joint"
+                        "{why}: the ball, obstacle and strike workloads need the arm; use --workload joint"
                     ),
                 ));
             }

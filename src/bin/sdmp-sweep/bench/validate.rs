@@ -32,7 +32,8 @@ pub(crate) struct Validation {
 }
 
 /// f64 reference measure of one style ([`sdmp::measure`]): the task measure against the
-/// workload's target, or the final goal error for `joint`.
+/// workload's target (a strike: [`sdmp::task::track::closest_approach`] on the f64
+/// tips), or the final goal error for `joint`.
 fn reference(
     model: &Model,
     arm: &Arm,
@@ -47,6 +48,13 @@ fn reference(
             &measure::trajectory(model, p.setup(), &style)?,
             &p.setup().goal,
         ),
+        // a strike: the closest approach at the same time on the f64 tips (the f64 step
+        // the engines' per-segment minimum approximates, task::track)
+        Some(Target::Ball(b)) if b.is_strike() => {
+            let m = measure::motion(model, arm, p.setup(), &style)?;
+            let window = sdmp::engine::problem::ball_window(p.setup(), b.window)?;
+            sdmp::task::track::closest_approach(&b.flight(), &m.tip, p.dt(), window).distance
+        }
         Some(t) => measure::reference_measures(model, arm, t, p.setup(), stats, &style).measure(),
     })
 }

@@ -74,7 +74,11 @@ pub struct Stream {
     ctx: Arc<GpuContext>,
     phase: Option<(wgpu::Buffer, u64)>,
     phase_gen: u64,
+    ball: Option<(wgpu::Buffer, u64)>,
     dummy: wgpu::Buffer,
+    /// Binding 6 of a non-strike kernel (read-only: it cannot share `dummy`, which is
+    /// bound read-write as `traj` in the same dispatch).
+    ball_dummy: wgpu::Buffer,
 }
 
 /// How a [`Stream::collect`] went.
@@ -92,16 +96,19 @@ impl Stream {
     /// A stream on `ctx` (no phase table yet).
     pub fn new(ctx: Arc<GpuContext>) -> Stream {
         let dummy = buffer(&ctx, "dummy", 16, wgpu::BufferUsages::STORAGE);
+        let ball_dummy = buffer(&ctx, "ball dummy", 16, wgpu::BufferUsages::STORAGE);
         Stream {
             ctx,
             phase: None,
             phase_gen: 0,
+            ball: None,
             dummy,
+            ball_dummy,
         }
     }
 
-    /// Bumped each time the phase buffer is reallocated (bind groups holding the old one
-    /// must be rebuilt).
+    /// Bumped each time the phase or the ball buffer is reallocated (bind groups holding
+    /// the old one must be rebuilt).
     pub fn phase_generation(&self) -> u64 {
         self.phase_gen
     }
@@ -149,6 +156,26 @@ impl Stream {
         }
     }
 
+    /// Writes a strike's ball table (`[x, y, z, valid]` per sample, binding 6), growing
+    /// the buffer when needed; an empty table (other objectives) writes nothing.
+    pub fn upload_ball(&mut self, table: &[[f32; 4]]) {
+        if table.is_empty() {
+            return;
+        }
+        let bytes = (table.len() * 16) as u64;
+        let fits = matches!(&self.ball, Some((_, cap)) if *cap >= bytes);
+        if !fits {
+            let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
+            self.ball = Some((self.buffer("ball", bytes, usage), bytes));
+            self.phase_gen += 1;
+        }
+        if let Some((b, _)) = &self.ball {
+            self.ctx
+                .queue
+                .write_buffer(b, 0, bytemuck::cast_slice(table));
+        }
+    }
+
     /// The bind group of `inputs` with the phase table and the outputs: `output` is the
     /// score buffer, or the trajectory buffer when `recording` (the scores then go to
     /// `inputs.scores`).
@@ -169,6 +196,15 @@ impl Stream {
         } else {
             (output, &self.dummy)
         };
+        let ball = match (&self.ball, pipe.strike) {
+            (Some((b, _)), true) => b,
+            (None, true) => {
+                return Err(Error::Gpu {
+                    message: "internal: strike dispatch before the ball table was uploaded".into(),
+                })
+            }
+            (_, false) => &self.ball_dummy,
+        };
         Ok(self
             .ctx
             .device
@@ -182,6 +218,7 @@ impl Stream {
                     entry(3, &inputs.goals),
                     entry(4, scores),
                     entry(5, traj),
+                    entry(6, ball),
                 ],
             }))
     }
