@@ -5,7 +5,10 @@
 //! camera ([`sdmp::report::view::project`]), in the front, side and top views: both the
 //! pixel the page reports and the centroid of the tip colour's pixels read back from the
 //! canvas. The checker is shown to fail on a page that throws, on a page whose tip is
-//! displaced by 5 cm, and on a page whose projection is flipped.
+//! displaced by 5 cm, and on a page whose projection is flipped. A flying ball (issue
+//! 22): its page carries the ball's centre at every frame (the track's own position at
+//! the frame's time), the racket's normal and the ball at the hit, the strike's panel
+//! rows; in chromium the ball is drawn where the track puts it, and moves.
 //!
 //! The browser test is `#[ignore]`d like the GPU tests (CI runs `--include-ignored`);
 //! under `CI=true` a missing chromium or chromedriver FAILS it, elsewhere it prints
@@ -327,6 +330,204 @@ fn a_seven_dof_thousand_sample_page_stays_small() {
     eprintln!("7 DoF x 1000 samples: {} bytes", page.len());
     assert!(page.len() < 450_000, "{} bytes", page.len());
     assert!(!page.contains("-0,") && !page.contains("-0]"));
+}
+
+/// The sweep's best motion (its `--trajectory` CSV) on the arm the sweep used.
+fn best_motion(r: &Run) -> (sdmp::arm::Arm, sdmp::measure::Motion) {
+    let arm = sdmp::arm::Arm::from_urdf_file(common::root().join("examples/arm4.urdf"), None, None)
+        .unwrap();
+    let text = std::fs::read_to_string(&r.csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let col = |n: &str| {
+        header
+            .iter()
+            .position(|h| *h == n)
+            .unwrap_or_else(|| panic!("no column {n} in {header:?}"))
+    };
+    let names = arm.joint_names().to_vec();
+    let (q, qd): (Vec<usize>, Vec<usize>) = names
+        .iter()
+        .map(|n| (col(n), col(&format!("{n}_dot"))))
+        .unzip();
+    let pick = |cols: &[usize]| -> Vec<f64> {
+        rows.iter()
+            .flat_map(|r| cols.iter().map(|&c| r[c]))
+            .collect()
+    };
+    let tr = sdmp::rollout::Trajectory {
+        dof_names: names.clone(),
+        t: rows.iter().map(|r| r[0]).collect(),
+        positions: pick(&q),
+        velocities: pick(&qd),
+        accelerations: vec![0.0; rows.len() * names.len()],
+    };
+    let m = sdmp::measure::Motion::of_trajectory(&arm, tr);
+    (arm, m)
+}
+
+/// examples/ball.json's ball flying through its point at t = 0.45 s at [-3, 1, 0.5] m/s,
+/// the racket's face asked to point up (within 15°).
+fn flying_ball() -> sdmp::task::Ball {
+    let position = [0.3647, -0.4216, -0.2916];
+    sdmp::task::Ball {
+        position,
+        radius: 0.01,
+        window: None,
+        hit_velocity: None,
+        track: Some(sdmp::task::track::BallTrack::Ballistic(
+            sdmp::task::track::Ballistic {
+                t0: 0.45,
+                position,
+                velocity: [-3.0, 1.0, 0.5],
+                gravity: sdmp::task::track::DEFAULT_GRAVITY,
+            },
+        )),
+        racket: Some(sdmp::task::RacketNormal {
+            normal: [0.0, 0.0, 1.0],
+            axis: sdmp::task::ball::DEFAULT_RACKET_AXIS,
+            tolerance_deg: 15.0,
+        }),
+    }
+}
+
+fn flying_view(r: &Run) -> (sdmp::arm::Arm, sdmp::report::view::ViewTarget) {
+    let (arm, best) = best_motion(r);
+    let vt = sdmp::report::view::ViewTarget {
+        label: "flying".into(),
+        target: sdmp::task::Target::Ball(flying_ball()),
+        best,
+        top: Vec::new(),
+        demos: Vec::new(),
+        measures: vec![("verdict".into(), "n/a".into())],
+    };
+    (arm, vt)
+}
+
+fn vec3(v: &Value) -> [f64; 3] {
+    let a = v.as_array().unwrap_or_else(|| panic!("not a point: {v}"));
+    std::array::from_fn(|i| a[i].as_f64().unwrap())
+}
+
+fn dist3(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt()
+}
+
+/// The flying ball's centre at every frame the page draws is the track's own position
+/// at that frame's time (to the data's 0.1 mm); the strike's hit carries the measures'
+/// hit time and ball there, the racket's normal, the wanted one; the panel gains the
+/// strike's rows. The sweep's page of a ball at rest has none of it.
+#[test]
+fn a_flying_balls_page_flies_the_ball_with_the_arm() {
+    let r = run();
+    let (arm, vt) = flying_view(r);
+    let ball = flying_ball();
+    let data = sdmp::report::view::page_data(&arm, std::slice::from_ref(&vt)).unwrap();
+    let tg = &data["targets"][0];
+    let times: Vec<f64> = tg["times"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let track = tg["target"]["track"]
+        .as_array()
+        .expect("a flying ball's track");
+    assert_eq!(track.len(), times.len());
+    let t0 = vt.best.trajectory.t[0];
+    let mut worst = 0.0f64;
+    for (f, c) in track.iter().enumerate() {
+        // the JSON's times are rounded to 1 us: the ball moves < 4 um in that
+        let want = ball.centre_at(times[f] + t0).unwrap();
+        worst = worst.max(dist3(vec3(c), want));
+    }
+    assert!(
+        worst <= 0.9e-4,
+        "the page's centres are {worst} m off the track"
+    );
+    let (first, last) = (vec3(&track[0]), vec3(&track[track.len() - 1]));
+    assert!(dist3(first, last) > 0.5, "{first:?} -> {last:?}");
+    // the centre stays the label's position, as for a ball at rest
+    assert_eq!(vec3(&tg["target"]["center"]), ball.position);
+    // the hit: the measures' hit time and ball there, unit normals
+    let ms = sdmp::measure::Measures::of_motion(Some(&vt.best), &arm, &vt.target, f64::NAN);
+    let st = &tg["hit"]["strike"];
+    let hit_time = ms.hit_time.flatten().unwrap();
+    assert!(
+        (st["time"].as_f64().unwrap() - (hit_time - t0)).abs() < 1e-6,
+        "{st}"
+    );
+    assert!(
+        dist3(vec3(&st["ball"]), ms.ball_at_hit.flatten().unwrap()) < 1e-4,
+        "{st}"
+    );
+    assert_eq!(vec3(&st["wanted"]), [0.0, 0.0, 1.0]);
+    assert_eq!(st["tolerance"], json!(15.0));
+    let n = vec3(&st["normal"]);
+    assert!((dist3(n, [0.0; 3]) - 1.0).abs() < 1e-3, "{n:?}");
+    // within rounding of the normal the measures judge by
+    let e = ms.normal_error_deg.flatten().unwrap();
+    let e_page = n[2].clamp(-1.0, 1.0).acos().to_degrees();
+    assert!((e - e_page).abs() < 0.05, "{e} vs {e_page}");
+    let k = tg["hit"]["frame"].as_u64().unwrap() as usize;
+    let p = tg["pointCount"].as_u64().unwrap() as usize;
+    let tip_k = vec3(&json!(
+        tg["points"].as_array().unwrap()[3 * (k * p + p - 1)..3 * (k * p + p)]
+    ));
+    assert!(
+        dist3(vec3(&st["tip"]), tip_k) < 0.02,
+        "the tip at the hit is off its sample"
+    );
+    let rows: Vec<String> = tg["measures"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r[0].as_str().unwrap().to_string())
+        .collect();
+    for name in ["verdict", "hit time", "racket speed", "normal error"] {
+        assert!(rows.iter().any(|r| r == name), "no row {name}: {rows:?}");
+    }
+    // the sweep's page of a ball at rest: the target as it always was, no strike
+    let page = std::fs::read_to_string(&r.html).unwrap();
+    let tag = "<script id=\"sdmp-data\" type=\"application/json\">";
+    let a = page.find(tag).unwrap() + tag.len();
+    let b = a + page[a..].find("</script>").unwrap();
+    let still: Value = serde_json::from_str(&page[a..b].replace("<\\/", "</")).unwrap();
+    let t = &still["targets"][0];
+    let keys: Vec<&String> = t["target"].as_object().unwrap().keys().collect();
+    assert_eq!(keys, ["kind", "center", "radius"]);
+    assert!(t["hit"].get("strike").is_none(), "{}", t["hit"]);
+}
+
+/// The static figure (`--plot`) of a flying ball draws its track (dashed: many short
+/// strokes the ball at rest has none of) and renders in both views.
+#[test]
+fn the_static_plot_draws_a_flying_balls_track() {
+    let r = run();
+    let (arm, vt) = flying_view(r);
+    let svg = |target: &sdmp::task::Target| {
+        let ms = sdmp::measure::Measures::of_motion(Some(&vt.best), &arm, target, f64::NAN);
+        sdmp::report::plot::svg_string(&sdmp::report::plot::PlotInput {
+            target,
+            best: &vt.best,
+            demos: &[],
+            joint_names: arm.joint_names(),
+            measure_time: ms.measure_time(),
+            arm: Some(&arm),
+        })
+        .unwrap()
+    };
+    let flying = svg(&vt.target);
+    let mut still = flying_ball();
+    still.track = None;
+    still.racket = None;
+    let still = svg(&sdmp::task::Target::Ball(still));
+    let strokes = |s: &str| s.matches("<polyline").count() + s.matches("<line").count();
+    let (a, b) = (strokes(&flying), strokes(&still));
+    assert!(a > b + 20, "flying: {a} strokes, at rest: {b}");
 }
 
 // ---- a minimal W3C WebDriver client (HTTP/1.1 over a TCP socket, JSON bodies) ---------
@@ -656,6 +857,70 @@ fn check_page(
     Ok(())
 }
 
+/// Loads a flying ball's page and pauses it at two frames (the first and the hit's):
+/// at each the ball is drawn where the page's track puts it, projected through the
+/// page's camera, and it moved between the two.
+fn check_flying(drv: &Driver, page: &Path, data: &Value, shots: &Path) -> Result<(), String> {
+    drv.cmd(
+        "POST",
+        "url",
+        Some(&json!({"url": format!("file://{}", page.display())})),
+    )?;
+    let t0 = Instant::now();
+    while drv
+        .exec(
+            "return window.sdmpView ? window.sdmpView.state().drawn : 0;",
+            json!([]),
+        )?
+        .as_u64()
+        .unwrap_or(0)
+        == 0
+    {
+        if t0.elapsed() > Duration::from_secs(10) {
+            return Err("the flying page never drew a frame".into());
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let tg = &data["targets"][0];
+    let hit = tg["hit"]["frame"].as_u64().unwrap_or(0) as usize;
+    let mut drawn = Vec::new();
+    for f in [0, hit] {
+        let t = tg["times"][f].as_f64().unwrap();
+        drv.exec(
+            "window.sdmpView.seek(arguments[0]); return null;",
+            json!([t]),
+        )?;
+        let s = drv.exec("return window.sdmpView.state();", json!([]))?;
+        if s["frame"].as_u64() != Some(f as u64) {
+            return Err(format!("seek({t}) shows frame {} not {f}", s["frame"]));
+        }
+        let want = project(&camera(&s), vec3(&tg["target"]["track"][f]));
+        let got = [
+            s["ballPx"][0].as_f64().unwrap_or(-1e9),
+            s["ballPx"][1].as_f64().unwrap_or(-1e9),
+        ];
+        let d = ((want[0] - got[0]).powi(2) + (want[1] - got[1]).powi(2)).sqrt();
+        eprintln!("flying ball, frame {f} (t = {t} s): drawn at {got:?}, the track at {want:?}");
+        if d > 0.5 {
+            return Err(format!(
+                "frame {f}: the ball is drawn at {got:?}, its track puts it at {want:?}"
+            ));
+        }
+        drawn.push(got);
+        drv.screenshot(&shots.join(format!("flying-{f}.png")));
+    }
+    let moved = ((drawn[0][0] - drawn[1][0]).powi(2) + (drawn[0][1] - drawn[1][1]).powi(2)).sqrt();
+    if moved < 10.0 {
+        return Err(format!("the ball moved {moved} px between the frames"));
+    }
+    let errs = drv.exec("return window.sdmpErrors;", json!([]))?;
+    let severe = drv.severe_logs();
+    if errs.as_array().is_none_or(|a| !a.is_empty()) || !severe.is_empty() {
+        return Err(format!("console errors: {errs} {severe:?}"));
+    }
+    Ok(())
+}
+
 fn find(env: &str, default: &str) -> Option<PathBuf> {
     let p = PathBuf::from(std::env::var(env).unwrap_or_else(|_| default.to_string()));
     p.is_file().then_some(p)
@@ -745,4 +1010,11 @@ fn the_page_runs_in_chromium_and_draws_the_tip_where_the_fk_says() {
     std::fs::write(&flipped, js).unwrap();
     let e = check_page(&drv, &flipped, &want, None).unwrap_err();
     assert!(e.contains("tip"), "{e}");
+
+    // A flying ball moves with the arm, drawn where its track is.
+    let (arm, vt) = flying_view(r);
+    let flying = r.dir.join("flying.html");
+    sdmp::report::view::write(&flying, &arm, std::slice::from_ref(&vt)).unwrap();
+    let data = sdmp::report::view::page_data(&arm, &[vt]).unwrap();
+    check_flying(&drv, &flying, &data, &shots).unwrap();
 }

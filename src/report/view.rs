@@ -9,7 +9,12 @@
 //! neighbours merged; for a chain without URDF links the base, the joint origins and the
 //! tip), the last point being the tip; the joint angles and velocities; the closest
 //! approach (frame, time, point); the ball or box; the demonstrations' and the top
-//! candidates' tip paths; the measures panel's rows. Numbers are rounded (positions to
+//! candidates' tip paths; the measures panel's rows. A flying ball (issue 22) adds its
+//! centre at every frame time drawn (`target.track`: the page flies the ball in step
+//! with the arm and dashes its track), and a strike's hit adds `hit.strike` (the hit
+//! time between samples, the tip and the racket's normal then, the wanted normal, the
+//! ball's centre then) and the panel rows hit time, racket speed and normal error; a
+//! ball at rest keeps exactly the data it had. Numbers are rounded (positions to
 //! 0.1 mm, angles to 1e-4 rad, velocities to 1e-3 rad/s), which keeps a 7-DoF,
 //! 1000-sample motion at a few hundred kB.
 //!
@@ -32,8 +37,9 @@ use std::path::Path;
 use serde_json::{json, Value};
 
 use crate::arm::Arm;
-use crate::measure::Motion;
-use crate::task::Target;
+use crate::measure::{racket_normal, Measures, Motion};
+use crate::task::ball::DEFAULT_RACKET_AXIS;
+use crate::task::{Ball, Outcome, Target};
 use crate::{Error, Result};
 
 const HTML: &str = include_str!("view/view.html");
@@ -210,13 +216,26 @@ fn tip_path(m: &Motion) -> Value {
     rounded(ks.iter().flat_map(|&k| m.tip[k]), MM10)
 }
 
-fn target_json(t: &Target) -> Value {
+/// The target's part of the data; a flying ball ([`Ball::track`]) adds `track`, its
+/// centre at every frame time drawn (`times`, the motion's clock; `null` where a
+/// predicted track has no position).
+fn target_json(t: &Target, times: &[f64]) -> Value {
     match t {
-        Target::Ball(b) => json!({
-            "kind": "ball",
-            "center": rounded(b.position, MM10),
-            "radius": round(b.radius, 1e5),
-        }),
+        Target::Ball(b) => {
+            let mut v = json!({
+                "kind": "ball",
+                "center": rounded(b.position, MM10),
+                "radius": round(b.radius, 1e5),
+            });
+            if b.track.is_some() {
+                let track: Vec<Value> = times
+                    .iter()
+                    .map(|&t| b.centre_at(t).map_or(Value::Null, |c| rounded(c, MM10)))
+                    .collect();
+                v["track"] = Value::from(track);
+            }
+            v
+        }
         Target::Obstacle(o) => json!({
             "kind": "obstacle",
             "min": rounded(o.footprint_min, MM10),
@@ -226,6 +245,62 @@ fn target_json(t: &Target) -> Value {
             "margin": round(o.margin, MM10),
         }),
     }
+}
+
+/// A strike's hit ([`Ball::is_strike`]) for the page: the hit time (between samples),
+/// the tip then, the racket's normal then (unit; [`racket_normal`] of the segment's two
+/// samples, interpolated as the measures do), the wanted normal and its tolerance when
+/// the ball asks for one (else `null`), and the ball's centre then (`ball_at_hit`).
+fn strike_json(arm: &Arm, b: &Ball, m: &Motion, o: &Outcome, k: usize) -> Value {
+    let tr = &m.trajectory;
+    let w = if k + 1 < tr.len() && tr.t[k + 1] > tr.t[k] && o.time.is_finite() {
+        ((o.time - tr.t[k]) / (tr.t[k + 1] - tr.t[k])).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let k1 = if w > 0.0 { k + 1 } else { k };
+    let lerp = |a: [f64; 3], c: [f64; 3]| -> [f64; 3] {
+        std::array::from_fn(|i| a[i] + w * (c[i] - a[i]))
+    };
+    let axis = b.racket.map_or(DEFAULT_RACKET_AXIS, |r| r.axis);
+    let n = |k: usize| racket_normal(arm, tr.position(k), axis);
+    let normal = lerp(n(k), n(k1));
+    let len = normal.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let unit = normal.map(|x| if len > 0.0 { x / len } else { 0.0 });
+    let time = if o.time.is_finite() { o.time } else { tr.t[k] };
+    json!({
+        "time": round(time - tr.t[0], 1e6),
+        "tip": rounded(lerp(m.tip[k], m.tip[k1]), MM10),
+        "normal": rounded(unit, 1e4),
+        "wanted": b.racket.map_or(Value::Null, |r| rounded(r.normal, 1e4)),
+        "tolerance": b.racket.map_or(Value::Null, |r| Value::from(round(r.tolerance_deg, 1e3))),
+        "ball": b.centre_at(time).map_or(Value::Null, |c| rounded(c, MM10)),
+    })
+}
+
+/// The measures panel's rows of a strike that the caller's rows lack: the hit time, the
+/// racket's speed and the normal's error at the hit ([`Measures`]), each when present.
+fn strike_rows(arm: &Arm, vt: &ViewTarget) -> Vec<(String, String)> {
+    let Target::Ball(b) = &vt.target else {
+        return Vec::new();
+    };
+    if !b.is_strike() {
+        return Vec::new();
+    }
+    let ms = Measures::of_motion(Some(&vt.best), arm, &vt.target, f64::NAN);
+    let mut rows = Vec::new();
+    if let Some(Some(t)) = ms.hit_time {
+        rows.push(("hit time".to_string(), format!("{t:.3} s")));
+    }
+    if let Some(Some(v)) = ms.racket_speed {
+        rows.push(("racket speed".to_string(), format!("{v:.2} m/s")));
+    }
+    if let (Some(Some(e)), Some(r)) = (ms.normal_error_deg, b.racket) {
+        let tol = r.tolerance_deg;
+        rows.push(("normal error".to_string(), format!("{e:.1}° (≤ {tol}°)")));
+    }
+    rows.retain(|(name, _)| vt.measures.iter().all(|(n, _)| n != name));
+    rows
 }
 
 fn motion_json(arm: &Arm, keep: &[usize], vt: &ViewTarget) -> Result<Value> {
@@ -256,19 +331,28 @@ fn motion_json(arm: &Arm, keep: &[usize], vt: &ViewTarget) -> Result<Value> {
     let hit_json = match hit {
         Some(k) => {
             let frame = ks.binary_search(&k).unwrap_or(0);
-            json!({
+            let mut h = json!({
                 "frame": frame,
                 "time": round(tr.t[k] - t0, 1e6),
                 "point": rounded(m.tip[k], MM10),
                 "elbow": rounded(m.elbow[k], MM10),
                 "measure": round(outcome.measure, 1e6),
-            })
+            });
+            if let Target::Ball(b) = &vt.target {
+                if b.is_strike() {
+                    h["strike"] = strike_json(arm, b, m, &outcome, k);
+                }
+            }
+            h
         }
         None => Value::Null,
     };
+    let times: Vec<f64> = ks.iter().map(|&k| tr.t[k]).collect();
+    let mut measures = vt.measures.clone();
+    measures.extend(strike_rows(arm, vt));
     Ok(json!({
         "label": vt.label,
-        "target": target_json(&vt.target),
+        "target": target_json(&vt.target, &times),
         "times": rounded(ks.iter().map(|&k| tr.t[k] - t0), 1e6),
         "pointCount": count,
         "points": rounded(points, MM10),
@@ -277,7 +361,7 @@ fn motion_json(arm: &Arm, keep: &[usize], vt: &ViewTarget) -> Result<Value> {
         "hit": hit_json,
         "demos": vt.demos.iter().map(tip_path).collect::<Vec<_>>(),
         "top": vt.top.iter().map(|(l, m)| json!({"label": l, "tip": tip_path(m)})).collect::<Vec<_>>(),
-        "measures": vt.measures.iter().map(|(a, b)| json!([a, b])).collect::<Vec<_>>(),
+        "measures": measures.iter().map(|(a, b)| json!([a, b])).collect::<Vec<_>>(),
     }))
 }
 

@@ -1,7 +1,8 @@
 //! The two task-space views of the figure: side (x forward, z up) and top (x forward, y
 //! left), both at equal aspect. Each holds the demonstrations' tip paths (faded), the
-//! target (the ball's circle or the obstacle's box), the best tip path with its start
-//! and end marks, and the arm at the time the measure was attained: the upper arm
+//! target (the ball's circle or the obstacle's box; a flying ball's track over the
+//! motion, dashed, with the ball's circle where it is at the hit), the best tip path with
+//! its start and end marks, and the arm at the time the measure was attained: the upper arm
 //! (every link from the base to the elbow point, when the arm is given) and the forearm.
 
 use plotters::coord::Shift;
@@ -9,17 +10,53 @@ use plotters::prelude::*;
 
 use super::axes::{draw_mesh, equal_aspect, Chart, MARGIN, X_LABELS, Y_LABELS};
 use super::{hit_index, s, Fallible, PlotInput, BALL, BLUE, BOX, DEMO, FOREARM, UPPER};
-use crate::task::Target;
+use crate::task::{Ball, Target};
+
+/// Where the ball is drawn: a ball at rest at its position; a flying one where it is at
+/// the measure's time (the hit), else at its start.
+fn ball_centre(b: &Ball, input: &PlotInput<'_>) -> [f64; 3] {
+    input
+        .measure_time
+        .filter(|t| t.is_finite())
+        .and_then(|t| b.centre_at(t))
+        .unwrap_or(b.position)
+}
+
+/// A flying ball's track at the motion's sample times, in runs where it has a position
+/// (a predicted track has none outside its span); empty for a ball at rest.
+fn track_runs(b: &Ball, input: &PlotInput<'_>, axis: usize) -> Vec<Vec<(f64, f64)>> {
+    let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
+    if b.track.is_none() {
+        return runs;
+    }
+    let mut open = false;
+    for &t in &input.best.trajectory.t {
+        let Some(c) = b.centre_at(t) else {
+            open = false;
+            continue;
+        };
+        if !open {
+            runs.push(Vec::new());
+            open = true;
+        }
+        if let Some(r) = runs.last_mut() {
+            r.push((c[0], c[axis]));
+        }
+    }
+    runs
+}
 
 /// The points of the target that the view's range must hold.
-fn target_points(target: &Target, axis: usize) -> Vec<(f64, f64)> {
-    match target {
+fn target_points(input: &PlotInput<'_>, axis: usize) -> Vec<(f64, f64)> {
+    match input.target {
         Target::Ball(b) => {
-            let c = b.position;
-            vec![
+            let c = ball_centre(b, input);
+            let mut pts = vec![
                 (c[0] - b.radius, c[axis] - b.radius),
                 (c[0] + b.radius, c[axis] + b.radius),
-            ]
+            ];
+            pts.extend(track_runs(b, input, axis).into_iter().flatten());
+            pts
         }
         Target::Obstacle(o) => {
             if axis == 2 {
@@ -75,7 +112,7 @@ pub(super) fn view<DB: DrawingBackend>(
     for d in input.demos {
         pts.extend(d.tip.iter().map(|p| (p[0], p[axis])));
     }
-    pts.extend(target_points(input.target, axis));
+    pts.extend(target_points(input, axis));
     let (w, h) = area.dim_in_pixel();
     let pw = (w.saturating_sub(2 * MARGIN + Y_LABELS)).max(10) as f64;
     let ph = (h.saturating_sub(2 * MARGIN + X_LABELS)).max(10) as f64;
@@ -97,20 +134,26 @@ pub(super) fn view<DB: DrawingBackend>(
             ))
             .map_err(s)?;
     }
-    draw_target(&mut chart, input.target, axis)?;
+    draw_target(&mut chart, input, axis)?;
     draw_best(&mut chart, input, axis, hit.is_some(), &upper, &forearm)
 }
 
-/// The ball as its circle (filled, outlined, centre crossed), or the obstacle box (in the
-/// side view with its margin dashed above the top, in the top view its footprint).
+/// The ball as its circle (filled, outlined, centre crossed; a flying ball's track
+/// dashed, the circle where it is at the hit), or the obstacle box (in the side view
+/// with its margin dashed above the top, in the top view its footprint).
 fn draw_target<DB: DrawingBackend>(
     chart: &mut Chart<'_, DB>,
-    target: &Target,
+    input: &PlotInput<'_>,
     axis: usize,
 ) -> Fallible {
-    match target {
+    match input.target {
         Target::Ball(bl) => {
-            let c = bl.position;
+            for run in track_runs(bl, input, axis) {
+                chart
+                    .draw_series(DashedLineSeries::new(run, 6, 4, BALL.stroke_width(1)))
+                    .map_err(s)?;
+            }
+            let c = ball_centre(bl, input);
             let circle: Vec<(f64, f64)> = (0..=64)
                 .map(|i| {
                     let a = i as f64 / 64.0 * std::f64::consts::TAU;

@@ -1,7 +1,8 @@
-// sdmp 3-D view: draws the data that src/io/view.rs computed (stick-figure points per
-// frame from the arm's forward kinematics, joint angles and velocities, the target, the
-// tip paths). Written for this page, no library. The projection is the one documented in
-// src/io/view.rs (orthographic, z up):
+// sdmp 3-D view: draws the data that src/report/view.rs computed (stick-figure points per
+// frame from the arm's forward kinematics, joint angles and velocities, the target, a
+// flying ball's centre per frame, a strike's racket normal at the hit, the tip paths).
+// Written for this page, no library. The projection is the one documented in
+// src/report/view.rs (orthographic, z up):
 //   right = (-sin yaw, cos yaw, 0), up = (-sin pitch cos yaw, -sin pitch sin yaw, cos pitch)
 //   px = W/2 + scale (p - c).right,  py = H/2 - scale (p - c).up
 (function () {
@@ -20,6 +21,8 @@
     ballEdge: "#2a8a45",
     box: "rgba(200,70,40,0.18)",
     boxEdge: "#b04020",
+    normal: "#6a1b9a", // the racket's normal at the hit
+    wanted: "#00897b", // the wanted normal
   };
   var JOINT_COLORS = ["#1f77b4", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#17becf",
     "#bcbd22", "#7f7f7f", "#ff7f0e", "#393b79", "#637939", "#843c39"];
@@ -37,7 +40,7 @@
   var S = {
     ti: 0, t: 0, frame: 0, playing: true, speed: parseFloat(speedSel.value),
     yaw: -Math.PI / 2 + 0.6, pitch: 0.3, scale: 300, center: [0, 0, 0],
-    tipPx: [0, 0], drawn: 0,
+    tipPx: [0, 0], ballPx: null, drawn: 0,
   };
 
   function cur() { return DATA.targets[S.ti]; }
@@ -89,8 +92,11 @@
     for (var i = 0; i < tg.points.length / 3; i++) { add(pt(tg.points, i)); }
     var T = tg.target;
     if (T.kind === "ball") {
-      add([T.center[0] - T.radius, T.center[1] - T.radius, T.center[2] - T.radius]);
-      add([T.center[0] + T.radius, T.center[1] + T.radius, T.center[2] + T.radius]);
+      var cs = T.track ? T.track.filter(function (c) { return c; }) : [T.center];
+      cs.forEach(function (c) {
+        add([c[0] - T.radius, c[1] - T.radius, c[2] - T.radius]);
+        add([c[0] + T.radius, c[1] + T.radius, c[2] + T.radius]);
+      });
     } else {
       add([T.min[0], T.min[1], T.floor]);
       add([T.max[0], T.max[1], T.height + T.margin]);
@@ -134,9 +140,31 @@
     });
   }
 
+  // A flying ball's track: a thin dashed polyline through its centres (gaps where a
+  // predicted track has none).
+  function drawTrack(ctx, T, W, H) {
+    ctx.strokeStyle = COLOR.ballEdge; ctx.lineWidth = 1; ctx.setLineDash([5, 4]);
+    ctx.beginPath();
+    var open = false;
+    T.track.forEach(function (c) {
+      if (!c) { open = false; return; }
+      var q = project(c, W, H);
+      if (open) { ctx.lineTo(q[0], q[1]); } else { ctx.moveTo(q[0], q[1]); open = true; }
+    });
+    ctx.stroke(); ctx.setLineDash([]);
+  }
+
   function drawTarget(ctx, T, W, H) {
+    S.ballPx = null;
     if (T.kind === "ball") {
-      var c = project(T.center, W, H);
+      var centre = T.center;
+      if (T.track) {
+        drawTrack(ctx, T, W, H);
+        centre = T.track[S.frame];
+        if (!centre) { return; }
+      }
+      var c = project(centre, W, H);
+      S.ballPx = c;
       ctx.fillStyle = COLOR.ball; ctx.strokeStyle = COLOR.ballEdge; ctx.lineWidth = 1.5;
       ctx.beginPath(); ctx.arc(c[0], c[1], Math.max(T.radius * S.scale, 1.5), 0, 2 * Math.PI);
       ctx.fill(); ctx.stroke();
@@ -163,6 +191,35 @@
       segment(ctx, [m[0], m[1], zm], [n[0], n[1], zm], W, H);
     }
     ctx.setLineDash([]);
+  }
+
+  // An arrow from a along the unit vector d, len metres, head in screen space.
+  function arrow(ctx, a, d, len, color, W, H) {
+    var b = [a[0] + len * d[0], a[1] + len * d[1], a[2] + len * d[2]];
+    var p = project(a, W, H), q = project(b, W, H);
+    ctx.strokeStyle = color; ctx.fillStyle = color; ctx.lineWidth = 2.5;
+    ctx.beginPath(); ctx.moveTo(p[0], p[1]); ctx.lineTo(q[0], q[1]); ctx.stroke();
+    var dx = q[0] - p[0], dy = q[1] - p[1], L = Math.hypot(dx, dy);
+    if (L < 1e-6) { return; }
+    var ux = dx / L, uy = dy / L, hl = Math.min(10, 0.6 * L), hw = 0.5 * hl;
+    ctx.beginPath(); ctx.moveTo(q[0], q[1]);
+    ctx.lineTo(q[0] - hl * ux - hw * uy, q[1] - hl * uy + hw * ux);
+    ctx.lineTo(q[0] - hl * ux + hw * uy, q[1] - hl * uy - hw * ux);
+    ctx.closePath(); ctx.fill();
+  }
+
+  // A strike's hit: the ball there (dashed outline, centre crossed), the racket's
+  // normal from the tip then, and the wanted normal.
+  function drawStrike(ctx, st, radius, W, H) {
+    if (st.ball) {
+      var c = project(st.ball, W, H), r = Math.max(radius * S.scale, 3);
+      ctx.strokeStyle = COLOR.ballEdge; ctx.lineWidth = 1.2; ctx.setLineDash([2, 2]);
+      ctx.beginPath(); ctx.arc(c[0], c[1], r, 0, 2 * Math.PI); ctx.stroke(); ctx.setLineDash([]);
+      ctx.beginPath(); ctx.moveTo(c[0] - 4, c[1] - 4); ctx.lineTo(c[0] + 4, c[1] + 4);
+      ctx.moveTo(c[0] - 4, c[1] + 4); ctx.lineTo(c[0] + 4, c[1] - 4); ctx.stroke();
+    }
+    if (st.wanted) { arrow(ctx, st.tip, st.wanted, 0.1, COLOR.wanted, W, H); }
+    arrow(ctx, st.tip, st.normal, 0.1, COLOR.normal, W, H);
   }
 
   function drawScene() {
@@ -192,6 +249,7 @@
       ctx.beginPath(); ctx.arc(h[0], h[1], 9, 0, 2 * Math.PI); ctx.stroke();
       ctx.beginPath(); ctx.moveTo(h[0] - 12, h[1]); ctx.lineTo(h[0] + 12, h[1]);
       ctx.moveTo(h[0], h[1] - 12); ctx.lineTo(h[0], h[1] + 12); ctx.stroke();
+      if (tg.hit.strike) { drawStrike(ctx, tg.hit.strike, tg.target.radius, W, H); }
     }
     // the arm at the current frame
     var f = S.frame, base = f * P;
@@ -285,6 +343,12 @@
       [COLOR.tip, "tip"], [COLOR.path, "tip path"], [COLOR.hit, "closest approach, forearm there"],
       [tg.target.kind === "ball" ? COLOR.ballEdge : COLOR.boxEdge, tg.target.kind === "ball" ? "ball" : "obstacle box, footprint, margin"],
       [COLOR.demo, "demonstrations' tip paths"]];
+    if (tg.target.track) { items.push([COLOR.ballEdge, "ball's track (dashed), the ball at the hit (crossed)"]); }
+    var st = tg.hit && tg.hit.strike;
+    if (st) {
+      items.push([COLOR.normal, "racket normal at the hit (10 cm)"]);
+      if (st.wanted) { items.push([COLOR.wanted, "wanted normal (within " + st.tolerance + "°)"]); }
+    }
     if (tg.top.length) { items.push([COLOR.top, "top candidates (" + tg.top.length + ")"]); }
     items.forEach(function (it) {
       var div = document.createElement("div"), sw = document.createElement("i");
@@ -384,7 +448,7 @@
         target: S.ti, targets: DATA.targets.length, t: S.t, frame: S.frame,
         frames: cur().times.length, playing: S.playing, speed: S.speed, drawn: S.drawn,
         camera: { yaw: S.yaw, pitch: S.pitch, scale: S.scale, center: S.center.slice(), width: +css[0], height: +css[1] },
-        tipPx: S.tipPx.slice(), dpr: window.devicePixelRatio || 1, tipColor: COLOR.tip,
+        tipPx: S.tipPx.slice(), ballPx: S.ballPx ? S.ballPx.slice() : null, dpr: window.devicePixelRatio || 1, tipColor: COLOR.tip,
       };
     },
     seek: function (t) { setPlaying(false); seek(t); render(); },
