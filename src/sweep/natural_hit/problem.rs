@@ -155,9 +155,9 @@ impl HitProblem<'_> {
         let times: Vec<f64> = (0..=k1).map(|k| k as f64 * a.dt).collect();
         let mut tips = vec![[0.0; 3]; k1 + 1];
         let mut q = vec![0.0; dn];
-        for k in k0..=k1 {
+        for (k, tip) in tips.iter_mut().enumerate().skip(k0) {
             a.q_at(k, s, &mut q);
-            tips[k] = self.arm.fk(&q).tip;
+            *tip = self.arm.fk(&q).tip;
         }
         let track = self.ball.flight();
         let ap = crate::task::track::closest_approach_at(&track, &times, &tips, (k0, k1));
