@@ -13,7 +13,7 @@
 //!
 //! The engine allocates `m` sets of chunk buffers (`GpuConfig::in_flight`, default 3:
 //! chunk `i` is read back while chunks `i + 1 .. i + m - 1` are queued on the GPU) and
-//! reuses them for every chunk, so GPU memory is `m * c * (4 J + 4 D + 32)` bytes plus
+//! reuses them for every chunk, so GPU memory is `m * c * (4 J + 4 D + 64)` bytes plus
 //! the phase table, independent of the batch size.
 //!
 //! # Call size
@@ -22,7 +22,7 @@
 //! call: enough to fill the ring (`m * c`), so that the stream of chunks overlaps, and
 //! never under [`MIN_CALL`] (a large GPU holds ~2^18 resident threads: an H100 has
 //! 132 SMs x 2048), but bounded by [`HOST_BUDGET`] bytes of the caller's styles and
-//! scores (`n * (4 J + 16)`), so host memory stays bounded too.
+//! scores (`n * (4 J + 32)`), so host memory stays bounded too.
 
 use crate::engine::Score;
 use crate::{Error, Result};
@@ -198,12 +198,13 @@ mod tests {
     fn call_size_fills_the_ring_within_the_host_budget() {
         // small chunks: the floor MIN_CALL
         assert_eq!(call_size(4, 1000, 3), MIN_CALL);
-        // 3 chunks of 2^19 = 1.5 M rollouts, 32 bytes each host side: within 64 MiB
-        assert_eq!(call_size(4, 1 << 19, 3), 3 << 19);
-        // 16 styles, 80 bytes each: 64 MiB / 80 = 838 860 -> multiple of 64
+        // 3 chunks of 2^18 = 786 432 rollouts, 48 bytes each host side (4 styles + the
+        // 32-byte score): within 64 MiB
+        assert_eq!(call_size(4, 1 << 18, 3), 3 << 18);
+        // 16 styles, 96 bytes each: 64 MiB / 96 = 699 050 -> multiple of 64
         let c = call_size(16, 1 << 20, 3);
-        assert_eq!(c, 838_860 - 838_860 % 64);
-        assert!(c as u64 * 80 <= HOST_BUDGET);
+        assert_eq!(c, 699_050 - 699_050 % 64);
+        assert!(c as u64 * 96 <= HOST_BUDGET);
     }
 
     #[test]
