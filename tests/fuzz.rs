@@ -181,3 +181,62 @@ fn fuzz_urdf() {
         sdmp::arm::Arm::from_urdf_str(&text, None, None).map(|_| ())
     });
 }
+
+/// The corpus's `bad_*` target seeds (issue 22's moving balls) are refused with the field
+/// and the reason; every other target seed parses.
+#[test]
+fn target_seeds_parse_or_say_why() {
+    let expected: &[(&str, &str, &str)] = &[
+        (
+            "bad_both.json",
+            "ball.trajectory",
+            "either `position` (a ball at rest) or `trajectory`",
+        ),
+        ("bad_nan_velocity.json", "velocity", "not a finite number"),
+        (
+            "bad_racket_zero.json",
+            "ball.racket_normal",
+            "must be nonzero",
+        ),
+        (
+            "bad_range_tau.json",
+            "[1].tau",
+            "not allowed with a duration range",
+        ),
+        (
+            "bad_three_samples.json",
+            "ball.trajectory.samples",
+            "needs at least 4 samples",
+        ),
+        (
+            "bad_time_order.json",
+            "ball.trajectory.samples",
+            "sample times must increase: sample 2",
+        ),
+    ];
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz_corpus/target");
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let got = sdmp::io::target::load_entries(&path);
+        if !name.starts_with("bad_") {
+            // the other seeds: valid ones, and nan.json / unknown.json (older bad seeds)
+            if let Err(e) = got {
+                readable(&e);
+            }
+            continue;
+        }
+        let (_, field, why) = expected
+            .iter()
+            .find(|(f, _, _)| *f == name)
+            .unwrap_or_else(|| panic!("no expected message for {name}"));
+        let e = got.expect_err(&name).to_string();
+        assert!(
+            e.contains(&name) && e.contains(&format!("field \"{field}\"")) && e.contains(why),
+            "{name}: {e}"
+        );
+    }
+    for good in ["ball.json", "many.json", "moving.json", "obstacle.json"] {
+        sdmp::io::target::load_entries(dir.join(good)).unwrap();
+    }
+}

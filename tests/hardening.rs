@@ -675,3 +675,79 @@ mod cli_property {
         }
     }
 }
+
+// ---- issue 22: `--duration MIN,MAX` is for the search only ----
+
+#[test]
+fn a_duration_range_is_refused_outside_the_search_and_with_tau() {
+    let swing = root().join("examples/demos/swing");
+    let ball = root().join("examples/ball.json");
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("o.csv");
+    let map = dir.path().join("map.json");
+    let model = root().join("tests/fuzz_corpus/model/swing5.json");
+    let model = p(&model);
+    let (swing, ball, csv, map) = (p(&swing), p(&ball), p(&csv), p(&map));
+    let here = "--duration takes one number here: a range is for the search";
+    for args in [
+        vec![
+            "rollout",
+            "--model",
+            model,
+            "--demo",
+            "1",
+            "--duration",
+            "0.6,0.9",
+            "--out",
+            csv,
+        ],
+        vec![
+            "eval",
+            "--demos",
+            swing,
+            "--demo",
+            "2",
+            "--target",
+            ball,
+            "--duration",
+            "0.6,0.9",
+        ],
+        vec!["map", "--duration", "0.6,0.9", "--out", map],
+    ] {
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(1), "{args:?}\n{}", text(&o));
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains(here),
+            "{args:?}\n{}",
+            text(&o)
+        );
+    }
+    // the search: a bad range, a range with --tau, three numbers
+    for (range, extra, what) in [
+        ("0.9,0.6", None, "0 < MIN <= MAX"),
+        ("0,0.6", None, "0 < MIN <= MAX"),
+        ("0.6,0.9", Some("0.7"), "not allowed with --tau"),
+        ("0.6,0.7,0.9", None, "one number (s) or a range MIN,MAX"),
+        ("0.6,abc", None, "`abc` is not a number"),
+    ] {
+        let mut args = vec![
+            "--target",
+            ball,
+            "--duration",
+            range,
+            "--quiet",
+            "--out",
+            "-",
+        ];
+        if let Some(t) = extra {
+            args.extend(["--tau", t]);
+        }
+        let o = run(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            o.status.code() == Some(1) && err.contains("--duration") && err.contains(what),
+            "{args:?}\n{}",
+            text(&o)
+        );
+    }
+}

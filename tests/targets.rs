@@ -305,3 +305,370 @@ fn obstacle_clearance_matches_dense_sampling_of_the_forearm() {
         "both cases exercised: {over} over, {beside} beside"
     );
 }
+
+// ---- issue 22: a flying ball, the racket's face, a duration range ----
+
+use sdmp::io::target::parse_entries;
+use sdmp::task::ball::{RacketNormal, DEFAULT_RACKET_AXIS};
+use sdmp::task::track::{BallTrack, Ballistic, DEFAULT_GRAVITY};
+
+fn ball_of(text: &str) -> Ball {
+    match parse_str(text, "t.json").unwrap().remove(0) {
+        Target::Ball(b) => b,
+        t => panic!("{t:?}"),
+    }
+}
+
+#[test]
+fn a_ballistic_trajectory_parses_with_its_defaults() {
+    let b = ball_of(
+        r#"{"ball": {"trajectory": {"time": 0.1, "position": [0.2, -1.8, -0.6], "velocity": [0.5, 3.5, 3.1]}, "radius": 0.015}}"#,
+    );
+    let flight = Ballistic {
+        t0: 0.1,
+        position: [0.2, -1.8, -0.6],
+        velocity: [0.5, 3.5, 3.1],
+        gravity: DEFAULT_GRAVITY,
+    };
+    assert_eq!(
+        b,
+        Ball {
+            position: [0.2, -1.8, -0.6],
+            radius: 0.015,
+            window: None,
+            hit_velocity: None,
+            track: Some(BallTrack::Ballistic(flight)),
+            racket: None,
+        }
+    );
+    assert!(b.is_strike());
+    let g = ball_of(
+        r#"{"ball": {"trajectory": {"time": 0, "position": [0, 0, 0], "velocity": [1, 0, 0], "gravity": [0, 0, -1.62]}, "radius": 0.01, "window": [0.1, 0.5]}}"#,
+    );
+    match g.track {
+        Some(BallTrack::Ballistic(f)) => assert_eq!(f.gravity, [0.0, 0.0, -1.62]),
+        t => panic!("{t:?}"),
+    }
+    assert_eq!(g.window, Some((0.1, 0.5)));
+}
+
+#[test]
+fn a_sampled_trajectory_parses_and_its_position_is_the_first_sample() {
+    let b = ball_of(
+        r#"{"ball": {"trajectory": {"samples": [[0.0, 0.2, -1.6, -0.5], [0.1, 0.3, -1.3, -0.3], [0.2, 0.3, -1.0, -0.1], [0.3, 0.4, -0.7, -0.05]]}, "radius": 0.02}}"#,
+    );
+    assert_eq!(b.position, [0.2, -1.6, -0.5]);
+    let track = b.track.as_ref().unwrap();
+    assert!(matches!(track, BallTrack::Spline(_)));
+    assert_eq!(track.position(0.2), Some([0.3, -1.0, -0.1]));
+    assert_eq!(track.position(0.31), None);
+}
+
+#[test]
+fn racket_keys_parse_normalised_with_the_default_axis() {
+    let b = ball_of(
+        r#"{"ball": {"position": [0.4, -0.3, -0.2], "radius": 0.02, "racket_normal": [0, -2, 0], "racket_normal_tolerance": 30}}"#,
+    );
+    assert_eq!(
+        b.racket,
+        Some(RacketNormal {
+            normal: [0.0, -1.0, 0.0],
+            axis: DEFAULT_RACKET_AXIS,
+            tolerance_deg: 30.0,
+        })
+    );
+    assert!(b.track.is_none() && b.is_strike());
+    let b = ball_of(
+        r#"{"ball": {"position": [0.4, -0.3, -0.2], "radius": 0.02, "racket_normal": [3, 0, 4], "racket_normal_tolerance": 180, "racket_axis": [0, 5, 0]}}"#,
+    );
+    let r = b.racket.unwrap();
+    assert_eq!((r.axis, r.tolerance_deg), ([0.0, 1.0, 0.0], 180.0));
+    assert!((r.normal[0] - 0.6).abs() < 1e-15 && (r.normal[2] - 0.8).abs() < 1e-15);
+}
+
+#[test]
+fn a_duration_range_goes_to_the_situation() {
+    let e = parse_entries(
+        r#"[{"ball": {"position": [0, 0, 0], "radius": 0.1}, "duration": [0.6, 0.9]},
+            {"ball": {"position": [0, 0, 0], "radius": 0.1}, "duration": 0.7, "tau": 0.8},
+            {"ball": {"position": [0, 0, 0], "radius": 0.1}, "duration": [0.7, 0.7]}]"#,
+        "t.json",
+    )
+    .unwrap();
+    assert_eq!(e[0].situation.duration_range, Some((0.6, 0.9)));
+    assert_eq!(e[0].situation.duration, None);
+    assert_eq!(
+        (e[1].situation.duration, e[1].situation.tau),
+        (Some(0.7), Some(0.8))
+    );
+    assert_eq!(e[1].situation.duration_range, None);
+    assert_eq!(e[2].situation.duration_range, Some((0.7, 0.7)));
+}
+
+#[test]
+fn moving_targets_round_trip_through_the_writer() {
+    let text = r#"[
+        {"ball": {"trajectory": {"time": 0.0, "position": [0.17, -1.81, -0.61524], "velocity": [0.5, 3.5, 3.1202]}, "radius": 0.015}},
+        {"ball": {"trajectory": {"time": -0.05, "position": [0.1, 0.2, 0.3], "velocity": [1e-7, 3.3, 0.1], "gravity": [0.1, 0, -9.8]}, "radius": 0.01, "window": [0.2, 0.6], "speed": [1, 3]}},
+        {"ball": {"trajectory": {"samples": [[0.0, 0.23, -1.65, -0.5448], [0.1, 0.27, -1.35, -0.28145], [0.2, 0.31, -1.05, -0.1162], [0.3, 0.35, -0.75, -0.04905], [0.4, 0.39, -0.45, -0.08]]}, "radius": 0.015,
+                  "racket_normal": [0.3, -1, 0.2], "racket_normal_tolerance": 15, "racket_axis": [1, 1, 0]}},
+        {"ball": {"position": [0.4, -0.3, -0.2], "radius": 0.02, "velocity": [0, 2, 0], "velocity_tolerance": 0.5, "racket_normal": [0.1, 0.7, -0.7], "racket_normal_tolerance": 20}}
+    ]"#;
+    let targets = parse_str(text, "t.json").unwrap();
+    let back = serde_json::to_string(&targets).unwrap();
+    assert_eq!(parse_str(&back, "back.json").unwrap(), targets, "{back}");
+    // the trajectory is written as given: ballistic fields (gravity made explicit), or samples
+    let v: serde_json::Value = serde_json::from_str(&back).unwrap();
+    assert!(v[0]["ball"].get("position").is_none(), "{back}");
+    assert_eq!(
+        v[0]["ball"]["trajectory"],
+        serde_json::json!({"time": 0.0, "position": [0.17, -1.81, -0.61524], "velocity": [0.5, 3.5, 3.1202], "gravity": [0.0, 0.0, -9.81]})
+    );
+    assert_eq!(
+        v[2]["ball"]["trajectory"]["samples"][4],
+        serde_json::json!([0.4, 0.39, -0.45, -0.08])
+    );
+    assert_eq!(v[2]["ball"]["racket_normal_tolerance"], 15.0);
+    assert!(v[3]["ball"]["racket_axis"] == serde_json::json!([0.0, 0.0, 1.0]));
+    // a static ball writes exactly today's keys
+    let s = serde_json::to_string(
+        &parse_str(
+            r#"{"ball": {"position": [0.4, -0.3, -0.2], "radius": 0.02, "window": [0.2, 0.6]}}"#,
+            "t.json",
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    assert_eq!(
+        s,
+        r#"[{"ball":{"position":[0.4,-0.3,-0.2],"radius":0.02,"window":[0.2,0.6]}}]"#
+    );
+}
+
+#[test]
+fn malformed_moving_balls_name_the_field() {
+    let traj = r#""trajectory": {"time": 0, "position": [0, 0, 0], "velocity": [1, 0, 0]}"#;
+    let samples =
+        |s: &str| format!(r#"{{"ball": {{"trajectory": {{"samples": {s}}}, "radius": 0.01}}}}"#);
+    let racket = |s: &str| format!(r#"{{"ball": {{"position": [0, 0, 0], "radius": 0.01, {s}}}}}"#);
+    let cases: Vec<(String, &str, &str)> = vec![
+        (
+            format!(r#"{{"ball": {{"position": [0, 0, 0], {traj}, "radius": 0.01}}}}"#),
+            "ball.trajectory",
+            "not both",
+        ),
+        (
+            r#"{"ball": {"radius": 0.01}}"#.into(),
+            "ball.position",
+            "missing",
+        ),
+        (
+            samples("[[0, 0, 0, 0], [0.1, 0, 0, 0], [0.2, 0, 0, 0]]"),
+            "ball.trajectory.samples",
+            "at least 4",
+        ),
+        (
+            samples("[[0, 0, 0, 0], [0.1, 0, 0, 0], [0.1, 0, 0, 0], [0.2, 0, 0, 0]]"),
+            "ball.trajectory.samples",
+            "must increase",
+        ),
+        (
+            samples("[[0, 0, 0, 0], [0.1, 0, 0], [0.2, 0, 0, 0], [0.3, 0, 0, 0]]"),
+            "ball.trajectory.samples[1]",
+            "expected 4 numbers",
+        ),
+        (
+            samples(r#"{"t": 0}"#),
+            "ball.trajectory.samples",
+            "expected an array of samples",
+        ),
+        (
+            r#"{"ball": {"trajectory": {"time": 0, "position": [0, 0, 0], "velocity": [NaN, 0, 0]}, "radius": 0.01}}"#.into(),
+            "velocity",
+            "not a finite number",
+        ),
+        (
+            r#"{"ball": {"trajectory": {"time": 0, "position": [0, 0, 0], "velocity": [1, 0, 0], "gravity": [0, 0]}, "radius": 0.01}}"#.into(),
+            "ball.trajectory.gravity",
+            "expected 3 numbers",
+        ),
+        (
+            r#"{"ball": {"trajectory": {"position": [0, 0, 0], "velocity": [1, 0, 0]}, "radius": 0.01}}"#.into(),
+            "ball.trajectory.time",
+            "missing",
+        ),
+        (
+            r#"{"ball": {"trajectory": {"time": 0, "position": [0, 0, 0]}, "radius": 0.01}}"#.into(),
+            "ball.trajectory.velocity",
+            "missing",
+        ),
+        (
+            r#"{"ball": {"trajectory": {"time": 0, "position": [0, 0, 0], "velocity": [1, 0, 0], "spin": 1}, "radius": 0.01}}"#.into(),
+            "ball.trajectory.spin",
+            "unknown key",
+        ),
+        (
+            r#"{"ball": {"trajectory": {"time": 0, "samples": [[0, 0, 0, 0], [0.1, 0, 0, 0], [0.2, 0, 0, 0], [0.3, 0, 0, 0]]}, "radius": 0.01}}"#.into(),
+            "ball.trajectory.time",
+            "not both",
+        ),
+        (
+            r#"{"ball": {"trajectory": [0, 0, 0], "radius": 0.01}}"#.into(),
+            "ball.trajectory",
+            "expected an object",
+        ),
+        (
+            racket(r#""racket_normal": [0, 0, 0], "racket_normal_tolerance": 10"#),
+            "ball.racket_normal",
+            "nonzero",
+        ),
+        (
+            racket(r#""racket_normal": [0, 0, 1], "racket_normal_tolerance": 0"#),
+            "ball.racket_normal_tolerance",
+            "> 0",
+        ),
+        (
+            racket(r#""racket_normal": [0, 0, 1], "racket_normal_tolerance": 181"#),
+            "ball.racket_normal_tolerance",
+            "<= 180",
+        ),
+        (
+            racket(r#""racket_normal": [0, 0, 1]"#),
+            "ball.racket_normal_tolerance",
+            "missing",
+        ),
+        (
+            racket(r#""racket_axis": [1, 0, 0]"#),
+            "ball.racket_axis",
+            "only allowed together with `racket_normal`",
+        ),
+        (
+            racket(r#""racket_normal_tolerance": 10"#),
+            "ball.racket_normal_tolerance",
+            "only allowed together with `racket_normal`",
+        ),
+        (
+            racket(r#""racket_normal": [0, 0, 1], "racket_normal_tolerance": 10, "racket_axis": [0, 0, 0]"#),
+            "ball.racket_axis",
+            "nonzero",
+        ),
+        (
+            racket(r#""racket_normal": [0, 1], "racket_normal_tolerance": 10"#),
+            "ball.racket_normal",
+            "expected 3 numbers",
+        ),
+        (
+            r#"{"ball": {"position": [0, 0, 0], "radius": 0.01}, "duration": [0.9, 0.6]}"#.into(),
+            "duration",
+            "0 < min <= max",
+        ),
+        (
+            r#"{"ball": {"position": [0, 0, 0], "radius": 0.01}, "duration": [0, 0.6]}"#.into(),
+            "duration",
+            "0 < min <= max",
+        ),
+        (
+            r#"{"ball": {"position": [0, 0, 0], "radius": 0.01}, "duration": [0.6]}"#.into(),
+            "duration",
+            "expected 2 numbers",
+        ),
+        (
+            r#"{"ball": {"position": [0, 0, 0], "radius": 0.01}, "duration": "long"}"#.into(),
+            "duration",
+            "a number (seconds) or a range [min, max]",
+        ),
+        (
+            r#"[{"ball": {"position": [0, 0, 0], "radius": 0.01}}, {"ball": {"position": [0, 0, 0], "radius": 0.01}, "duration": [0.6, 0.9], "tau": 0.7}]"#.into(),
+            "[1].tau",
+            "not allowed with a duration range",
+        ),
+        (
+            r#"{"ball": {"position": [0, 0, 0], "radius": 0.01}, "tau": 0}"#.into(),
+            "tau",
+            "> 0",
+        ),
+        (
+            format!(r#"[{{"ball": {{"position": [0, 0, 0], "radius": 0.01}}}}, {{"ball": {{{traj}, "radius": 0.01, "racket_normal": [1, 0, 0]}}}}]"#),
+            "[1].ball.racket_normal_tolerance",
+            "missing",
+        ),
+    ];
+    for (text, field, what) in &cases {
+        let e = match parse_entries(text, "t.json") {
+            Err(e @ sdmp::Error::Parse { .. }) => e.to_string(),
+            other => panic!("expected a parse error for {text}, got {other:?}"),
+        };
+        assert!(
+            e.contains(&format!("\"{field}\"")) && e.contains(what) && e.contains("t.json"),
+            "{text}\n -> {e}"
+        );
+    }
+}
+
+#[test]
+fn every_example_target_file_parses() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    files.sort();
+    let names: Vec<_> = files
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    for must in ["ball.json", "moving_ball.json", "incoming.json"] {
+        assert!(names.iter().any(|n| n == must), "{must} in {names:?}");
+    }
+    for f in &files {
+        let entries = sdmp::io::target::load_entries(f).unwrap();
+        let targets: Vec<Target> = entries.iter().map(|e| e.target.clone()).collect();
+        let back = serde_json::to_string(&targets).unwrap();
+        assert_eq!(parse_str(&back, "back.json").unwrap(), targets, "{f:?}");
+    }
+}
+
+/// The incoming balls of the examples pass through the built-in swings' hitting region
+/// at 0.35-0.5 s, at 2-6 m/s, with the duration free in [0.6, 0.9] s.
+#[test]
+fn the_example_incoming_balls_cross_the_hitting_region() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let (lo, hi) = ([0.3454, -0.4925, -0.3123], [0.4191, -0.1908, -0.0249]);
+    let mut entries =
+        sdmp::io::target::load_entries(format!("{root}/examples/moving_ball.json")).unwrap();
+    assert_eq!(entries.len(), 1);
+    entries
+        .extend(sdmp::io::target::load_entries(format!("{root}/examples/incoming.json")).unwrap());
+    assert_eq!(entries.len(), 6);
+    let (mut spline, mut racket) = (0, 0);
+    for (i, e) in entries.iter().enumerate() {
+        assert_eq!(e.situation.duration_range, Some((0.6, 0.9)), "{i}");
+        let Target::Ball(b) = &e.target else {
+            panic!("{i}")
+        };
+        assert_eq!(b.radius, 0.015);
+        let track = b.track.as_ref().unwrap();
+        spline += matches!(track, BallTrack::Spline(_)) as usize;
+        racket += b.racket.is_some() as usize;
+        // the times (1 ms grid) the ball is inside the region
+        let inside: Vec<f64> = (0..=700)
+            .map(|k| k as f64 * 1e-3)
+            .filter(|&t| {
+                track
+                    .position(t)
+                    .is_some_and(|p| (0..3).all(|a| p[a] > lo[a] && p[a] < hi[a]))
+            })
+            .collect();
+        assert!(!inside.is_empty(), "ball {i} never crosses the region");
+        let mid = inside[inside.len() / 2];
+        assert!(
+            (0.33..=0.52).contains(&mid),
+            "ball {i} in the region at {mid} s"
+        );
+        let v = track.velocity(mid).unwrap();
+        let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        assert!((2.0..=6.1).contains(&speed), "ball {i}: {speed} m/s");
+    }
+    assert_eq!((spline, racket), (1, 1));
+}

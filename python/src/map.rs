@@ -84,6 +84,7 @@ impl StyleMap {
             goal: vec1(goal, "goal")?,
             duration,
             tau,
+            duration_range: None,
         };
         let (m, a) = (&model.inner, &arm.inner);
         let situation = Situation::default_for(m)
@@ -180,6 +181,7 @@ impl StyleMap {
             goal: vec1(goal, "goal")?,
             duration,
             tau,
+            duration_range: None,
         };
         let (results, note) = py
             .detach(|| self.answer(entries, &source, &flags, fallback, choice))

@@ -170,6 +170,7 @@ fn situation(
         goal,
         duration,
         tau,
+        duration_range: None,
     };
     let mut sit = Situation::default_for(model)?.with(&spec, FLAGS, "")?;
     if let Some(dt) = dt {

@@ -178,7 +178,8 @@ pub(crate) fn to_dict<'py>(
 /// as a dict (a list for several targets), plus `best["trajectory"]` (numpy arrays).
 /// `backend`: `"auto"`, `"cpu"`, `"gpu"`; `samples`, `rounds`, `top`, `seed`: the CLI's
 /// defaults when None (65536, 4, 5, 1); `start`, `goal`, `duration`, `tau` replace the
-/// situation like the CLI's flags.
+/// situation like the CLI's flags (`duration` a number, or `(min, max)` for the search to
+/// choose it in, as `--duration MIN,MAX`).
 #[pyfunction]
 #[pyo3(signature = (model, arm, target, backend="auto", samples=None, seed=None, rounds=None,
     top=None, start=None, goal=None, duration=None, tau=None))]
@@ -195,10 +196,11 @@ pub fn sweep<'py>(
     top: Option<usize>,
     start: Option<&Bound<'py, PyAny>>,
     goal: Option<&Bound<'py, PyAny>>,
-    duration: Option<f64>,
+    duration: Option<&Bound<'py, PyAny>>,
     tau: Option<f64>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let (entries, source) = entries(py, target)?;
+    let (duration, duration_range) = duration_arg(duration, tau.is_some())?;
     let choice = backend_choice(backend).py()?;
     let d = SweepConfig::default();
     let cfg = SweepConfig {
@@ -213,12 +215,43 @@ pub fn sweep<'py>(
         goal: crate::model::vec1(goal, "goal")?,
         duration,
         tau,
+        duration_range,
     };
     let (m, a, label) = (&model.inner, &arm.inner, arm.label.as_str());
     let (results, note) = py
         .detach(|| run(m, a, label, entries, &source, &flags, &cfg, choice))
         .py()?;
     to_py(py, &results, note.as_deref())
+}
+
+/// The `duration` keyword: a number (s), or `(min, max)` for the search to choose the
+/// duration in (`0 < min <= max`; not with `tau`), as the CLI's `--duration MIN,MAX`.
+fn duration_arg(
+    d: Option<&Bound<'_, PyAny>>,
+    tau: bool,
+) -> PyResult<(Option<f64>, Option<(f64, f64)>)> {
+    let Some(d) = d else {
+        return Ok((None, None));
+    };
+    if let Ok(t) = d.extract::<f64>() {
+        return Ok((Some(t), None));
+    }
+    let Ok((min, max)) = d.extract::<(f64, f64)>() else {
+        return Err(PyValueError::new_err(
+            "invalid duration: expected a number (s) or a range (min, max)",
+        ));
+    };
+    if !(min > 0.0 && min <= max && max.is_finite()) {
+        return Err(PyValueError::new_err(format!(
+            "invalid duration: expected a range (min, max) with 0 < min <= max (s), got ({min}, {max})"
+        )));
+    }
+    if tau {
+        return Err(PyValueError::new_err(
+            "invalid duration: a range (min, max) is not allowed with tau: the search chooses the duration and tau follows it",
+        ));
+    }
+    Ok((None, Some((min, max))))
 }
 
 /// The answers as Python: one target's dict ([`to_dict`]), or a list of them for several.

@@ -10,5 +10,6 @@ pub mod atomic;
 pub mod demos;
 pub mod json;
 pub mod target;
+mod target_ball;
 mod target_entries;
 pub mod trajectory;

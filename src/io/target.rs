@@ -8,18 +8,52 @@
 //! {"obstacle": {"height": -0.10, "floor": -1.45, "footprint": {"min": [0.25, -0.15], "max": [0.40, 0.05]}, "margin": 0.02}}
 //! ```
 //!
-//! * `ball`: `position` (3 finite numbers) and `radius` (> 0) required; `window`
-//!   (`[t0, t1]`, `0 <= t0 <= t1`) optional. Optionally the tip velocity at the closest
-//!   approach ([`crate::task::HitVelocity`]): `velocity` (`[vx, vy, vz]`, m/s) with
+//! * `ball`: `radius` (> 0) required, and where the ball is: exactly one of
+//!   * `position` (3 finite numbers): a ball at rest, or
+//!   * `trajectory`: a flying ball, on the motion's clock (the motion starts at `t = 0`),
+//!     in the base frame ([`crate::task::track`]); either ballistic,
+//!     `{"time": t0, "position": [x, y, z], "velocity": [vx, vy, vz], "gravity": [gx, gy, gz]}`
+//!     (the ball's state at time `t0`, s, any finite number; `time`, `position` and
+//!     `velocity` required, `gravity` optional, default `[0, 0, -9.81]` m/s²,
+//!     [`crate::task::track::DEFAULT_GRAVITY`]), or a predicted track
+//!     `{"samples": [[t, x, y, z], ...]}` (at least 4, `t` strictly increasing; a cubic
+//!     spline through them, the ball known on `[t_first, t_last]` only). The
+//!     [`crate::task::Ball`]'s `position` is then the track's at its reference time
+//!     (ballistic: `position`; samples: the first sample's), a label only.
+//!
+//!   `window` (`[t0, t1]`, `0 <= t0 <= t1`) optional. Optionally the tip velocity at the
+//!   closest approach ([`crate::task::HitVelocity`]): `velocity` (`[vx, vy, vz]`, m/s) with
 //!   `velocity_tolerance` (> 0, m/s, required with `velocity` and only with it), or
-//!   `speed` (`[min, max]`, `0 <= min <= max`, m/s); not both.
+//!   `speed` (`[min, max]`, `0 <= min <= max`, m/s); not both. Optionally the racket's
+//!   face at the hit ([`crate::task::ball::RacketNormal`]): `racket_normal` (`[nx, ny, nz]`,
+//!   base frame, finite and nonzero, normalised) with `racket_normal_tolerance` (degrees,
+//!   `0 < tol <= 180`, required with it), and `racket_axis` (`[ax, ay, az]`, the axis of
+//!   the tip link's own frame that is the racket's normal, finite and nonzero,
+//!   normalised; default `[0, 0, 1]`); the tolerance and the axis only with
+//!   `racket_normal`.
 //! * `obstacle`: `height` and `footprint` (`min`, `max`: 2 numbers each, `min < max`)
 //!   required; `floor` (< height, default -1.45, [`crate::task::obstacle::DEFAULT_FLOOR`])
 //!   and `margin` (>= 0, default 0) optional.
 //!
+//! An incoming ball, passing `[0.38, -0.34, -0.17]` at `t = 0.42` s, to be met with the
+//! racket's `z` axis within 30° of `-y`, the search choosing the duration in 0.6-0.9 s
+//! (as in `examples/moving_ball.json` and `examples/incoming.json`), and a predicted track:
+//!
+//! ```json
+//! {"ball": {"trajectory": {"time": 0.0, "position": [0.17, -1.81, -0.61524], "velocity": [0.5, 3.5, 3.1202]},
+//!           "radius": 0.015, "racket_normal": [0, -1, 0], "racket_normal_tolerance": 30},
+//!  "duration": [0.6, 0.9]}
+//! {"ball": {"trajectory": {"samples": [[0.0, 0.23, -1.65, -0.5448], [0.1, 0.27, -1.35, -0.28145],
+//!           [0.2, 0.31, -1.05, -0.1162], [0.3, 0.35, -0.75, -0.04905], [0.4, 0.39, -0.45, -0.08]]},
+//!           "radius": 0.015}}
+//! ```
+//!
 //! Next to `ball` or `obstacle`, a target object may carry its own situation
 //! ([`crate::sweep::situation`]): `"start": [q1, ..., qD]`, `"goal": [q1, ..., qD]` (one
-//! finite number per DoF of the model, in its DoF order) and `"duration": T` (s, > 0):
+//! finite number per DoF of the model, in its DoF order), `"duration"`: `T` (s, > 0) or a
+//! range `[min, max]` (`0 < min <= max`, s: the search chooses the duration in it,
+//! [`crate::task::SituationSpec::duration_range`]), and `"tau"` (s, > 0; not with a
+//! duration range, which sets tau):
 //!
 //! ```json
 //! {"ball": {"position": [0.72, -0.2, 1.0], "radius": 0.01}, "start": [0.1, 0.2, 0.3, 0.4], "duration": 0.6}
@@ -31,7 +65,8 @@
 //!
 //! Unknown keys, wrong lengths, wrong types, non-positive radius, non-finite numbers
 //! (JSON has no NaN; a bare `NaN`/`Infinity` token is reported with the key before it)
-//! give [`Error::Parse`] naming the field, e.g. `field "[1].ball.radius"`.
+//! give [`Error::Parse`] naming the field, e.g. `field "[1].ball.radius"` or
+//! `field "ball.trajectory.samples"`.
 
 use crate::task::obstacle::DEFAULT_FLOOR;
 use crate::task::{Ball, HitVelocity, Obstacle, Target};
@@ -71,7 +106,7 @@ impl Ctx {
         Error::parse(&self.path, Some(format!("field \"{field}\"")), message)
     }
 
-    fn object<'a>(
+    pub(super) fn object<'a>(
         &self,
         v: &'a Value,
         field: &str,
@@ -102,7 +137,7 @@ impl Ctx {
         }
     }
 
-    fn array<const N: usize>(&self, v: Option<&Value>, field: &str) -> Result<[f64; N]> {
+    pub(super) fn array<const N: usize>(&self, v: Option<&Value>, field: &str) -> Result<[f64; N]> {
         let Some(v) = v else {
             return Err(self.err(
                 field,
@@ -132,7 +167,11 @@ impl Ctx {
             prefix
         };
         let m = self
-            .object(v, here, &["ball", "obstacle", "start", "goal", "duration"])
+            .object(
+                v,
+                here,
+                &["ball", "obstacle", "start", "goal", "duration", "tau"],
+            )
             .map_err(|e| match (e, prefix.is_empty()) {
                 (
                     Error::Parse {
@@ -163,14 +202,18 @@ impl Ctx {
                 &f,
                 &[
                     "position",
+                    "trajectory",
                     "radius",
                     "window",
                     "velocity",
                     "velocity_tolerance",
                     "speed",
+                    "racket_normal",
+                    "racket_normal_tolerance",
+                    "racket_axis",
                 ],
             )?;
-            let position = self.array::<3>(b.get("position"), &join(&f, "position"))?;
+            let (position, track) = self.ball_place(b, &f)?;
             let radius = self.number(b.get("radius"), &join(&f, "radius"))?;
             if radius <= 0.0 {
                 return Err(self.err(
@@ -194,13 +237,14 @@ impl Ctx {
                 }
             };
             let hit_velocity = self.hit_velocity(b, &f)?;
+            let racket = self.racket(b, &f)?;
             return Ok(Target::Ball(Ball {
                 position,
                 radius,
                 window,
                 hit_velocity,
-                track: None,
-                racket: None,
+                track,
+                racket,
             }));
         }
         let o = m.get("obstacle").expect("one key, not ball");

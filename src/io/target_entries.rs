@@ -15,7 +15,8 @@ use crate::{Error, Result};
 pub struct Entry {
     /// The target.
     pub target: Target,
-    /// Its `start`, `goal` and `duration` keys.
+    /// Its `start`, `goal`, `duration` (a number, or `[min, max]`: `duration_range`) and
+    /// `tau` keys.
     pub situation: SituationSpec,
     /// The field prefix of this target in error messages: `""` for a single object,
     /// `"[i]."` for the i-th (0-based) of an array.
@@ -98,15 +99,54 @@ impl Ctx {
                     situation.goal = Some(value);
                 }
             }
+            let f = join(prefix, "duration");
             match m.get("duration") {
                 None | Some(Value::Null) => {}
-                d => {
-                    let f = join(prefix, "duration");
-                    let t = self.number(d, &f)?;
+                Some(d @ Value::Array(_)) => {
+                    let [min, max] = self.array::<2>(Some(d), &f)?;
+                    if !(min > 0.0 && min <= max) {
+                        return Err(self.err(
+                            &f,
+                            format!(
+                                "expected a range [min, max] with 0 < min <= max (seconds), got [{min}, {max}]"
+                            ),
+                        ));
+                    }
+                    situation.duration_range = Some((min, max));
+                }
+                Some(d @ Value::Number(_)) => {
+                    let t = self.number(Some(d), &f)?;
                     if t <= 0.0 {
                         return Err(self.err(&f, format!("must be > 0 (seconds), got {t}")));
                     }
                     situation.duration = Some(t);
+                }
+                Some(other) => {
+                    return Err(self.err(
+                        &f,
+                        format!(
+                            "expected a number (seconds) or a range [min, max], got {}",
+                            kind(other)
+                        ),
+                    ))
+                }
+            }
+            match m.get("tau") {
+                None | Some(Value::Null) => {}
+                v => {
+                    let f = join(prefix, "tau");
+                    if situation.duration_range.is_some() {
+                        return Err(self.err(
+                            &f,
+                            "not allowed with a duration range: the search chooses the duration \
+                             in `duration` [min, max] and tau follows it",
+                        ));
+                    }
+                    let tau = self.number(v, &f)?;
+                    if tau <= 0.0 {
+                        return Err(self.err(&f, format!("must be > 0 (seconds), got {tau}")));
+                    }
+                    situation.tau = Some(tau);
                 }
             }
         }

@@ -19,10 +19,18 @@
 //!
 //! The motion-level measures that combine these (and the joint-limit margin) are in
 //! [`crate::measure`]. A [`Target`] serialises to the target-file format that
-//! [`crate::io::target`] reads (`{"ball": {"position": .., "radius": .., "window": ..,
-//! "velocity": .., "velocity_tolerance": .., "speed": ..}}`
-//! or `{"obstacle": {"height": .., "floor": .., "footprint": {"min": .., "max": ..},
-//! "margin": ..}}`).
+//! [`crate::io::target`] reads, so that a written target (`result.json`'s `target`) reads
+//! back equal: `{"ball": {"position": .., "radius": .., "window": .., "velocity": ..,
+//! "velocity_tolerance": .., "speed": ..}}` for a ball at rest; a flying ball writes
+//! `"trajectory"` instead of `"position"`, as given (ballistic `{"time", "position",
+//! "velocity", "gravity"}`, or `{"samples": [[t, x, y, z], ...]}`); a racket condition
+//! adds `"racket_normal"`, `"racket_normal_tolerance"` and `"racket_axis"`:
+//!
+//! ```json
+//! {"ball": {"trajectory": {"time": 0.0, "position": [0.17, -1.81, -0.61524], "velocity": [0.5, 3.5, 3.1202], "gravity": [0.0, 0.0, -9.81]},
+//!           "radius": 0.015, "racket_normal": [0.0, -1.0, 0.0], "racket_normal_tolerance": 30.0, "racket_axis": [0.0, 0.0, 1.0]}}
+//! {"obstacle": {"height": .., "floor": .., "footprint": {"min": .., "max": ..}, "margin": ..}}
+//! ```
 
 pub mod ball;
 pub mod naturalness;
@@ -34,6 +42,7 @@ pub use ball::{Ball, HitVelocity};
 pub use naturalness::{DemoRange, Naturalness};
 pub use obstacle::Obstacle;
 pub use situation::SituationSpec;
+use track::BallTrack;
 
 /// A task target, all coordinates in metres in the arm's base frame.
 #[derive(Clone, Debug, PartialEq)]
@@ -99,7 +108,10 @@ impl serde::Serialize for Target {
         #[serde(rename_all = "lowercase")]
         enum File<'a> {
             Ball {
-                position: &'a [f64; 3],
+                #[serde(skip_serializing_if = "Option::is_none")]
+                position: Option<&'a [f64; 3]>,
+                #[serde(skip_serializing_if = "Option::is_none")]
+                trajectory: Option<Trajectory<'a>>,
                 radius: f64,
                 #[serde(skip_serializing_if = "Option::is_none")]
                 window: Option<(f64, f64)>,
@@ -109,12 +121,32 @@ impl serde::Serialize for Target {
                 velocity_tolerance: Option<f64>,
                 #[serde(skip_serializing_if = "Option::is_none")]
                 speed: Option<(f64, f64)>,
+                #[serde(skip_serializing_if = "Option::is_none")]
+                racket_normal: Option<&'a [f64; 3]>,
+                #[serde(skip_serializing_if = "Option::is_none")]
+                racket_normal_tolerance: Option<f64>,
+                #[serde(skip_serializing_if = "Option::is_none")]
+                racket_axis: Option<&'a [f64; 3]>,
             },
             Obstacle {
                 height: f64,
                 floor: f64,
                 footprint: Footprint<'a>,
                 margin: f64,
+            },
+        }
+        /// A flying ball's `trajectory`, as the file gives it.
+        #[derive(serde::Serialize)]
+        #[serde(untagged)]
+        enum Trajectory<'a> {
+            Ballistic {
+                time: f64,
+                position: &'a [f64; 3],
+                velocity: &'a [f64; 3],
+                gravity: &'a [f64; 3],
+            },
+            Samples {
+                samples: Vec<[f64; 4]>,
             },
         }
         #[derive(serde::Serialize)]
@@ -136,13 +168,28 @@ impl serde::Serialize for Target {
                     Some(HitVelocity::Speed { min, max }) => speed = Some((min, max)),
                     None => {}
                 }
+                let trajectory = b.track.as_ref().map(|t| match t {
+                    BallTrack::Ballistic(t) => Trajectory::Ballistic {
+                        time: t.t0,
+                        position: &t.position,
+                        velocity: &t.velocity,
+                        gravity: &t.gravity,
+                    },
+                    BallTrack::Spline(t) => Trajectory::Samples {
+                        samples: spline_samples(t),
+                    },
+                });
                 File::Ball {
-                    position: &b.position,
+                    position: trajectory.is_none().then_some(&b.position),
+                    trajectory,
                     radius: b.radius,
                     window: b.window,
                     velocity,
                     velocity_tolerance,
                     speed,
+                    racket_normal: b.racket.as_ref().map(|r| &r.normal),
+                    racket_normal_tolerance: b.racket.map(|r| r.tolerance_deg),
+                    racket_axis: b.racket.as_ref().map(|r| &r.axis),
                 }
             }
             Target::Obstacle(o) => File::Obstacle {
@@ -157,4 +204,29 @@ impl serde::Serialize for Target {
         };
         serde::Serialize::serialize(&file, s)
     }
+}
+
+/// The samples `[t, x, y, z]` a predicted track was built from, for writing it back.
+///
+/// Stopgap until [`track::SplineTrack`] gives its knots itself: read from its `Debug`
+/// form (`SplineTrack { t: [..], p: [[..], ..], m: .. }`), which prints every `f64` in
+/// Rust's shortest round-trip form, so the samples come back bit for bit.
+fn spline_samples(s: &track::SplineTrack) -> Vec<[f64; 4]> {
+    let text = format!("{s:?}");
+    let numbers = |from: &str, to: &str| -> Vec<f64> {
+        let start = text.find(from).map_or(text.len(), |i| i + from.len());
+        let end = text[start..].find(to).map_or(text.len(), |i| start + i);
+        text[start..end]
+            .split([',', '[', ']'])
+            .filter(|x| !x.trim().is_empty())
+            .map(|x| x.trim().parse().expect("a Debug f64"))
+            .collect()
+    };
+    let t = numbers("t: [", "]");
+    let p = numbers("p: [", ", m:");
+    assert_eq!(p.len(), 3 * t.len(), "SplineTrack's Debug form: {text}");
+    t.iter()
+        .enumerate()
+        .map(|(i, &ti)| [ti, p[3 * i], p[3 * i + 1], p[3 * i + 2]])
+        .collect()
 }

@@ -22,18 +22,56 @@ pub struct SituationArgs {
     pub goal: Option<String>,
     /// Duration of the motion, s (> 0). Default: the nominal demonstration's (with --demo
     /// K: demo K's). Sets tau too: tau = tau_nominal * duration / nominal duration (the
-    /// same motion, time-scaled); with --tau as well, both are taken as given.
-    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
-    pub duration: Option<f64>,
+    /// same motion, time-scaled); with --tau as well, both are taken as given. For the
+    /// search, MIN,MAX (0 < MIN <= MAX) lets it choose the duration in that range as well
+    /// as the style (tau follows the chosen duration; not with --tau).
+    #[arg(long, value_name = "SECONDS|MIN,MAX", allow_hyphen_values = true)]
+    pub duration: Option<String>,
     /// Temporal scale tau, s (> 0), instead of --duration: duration = nominal duration *
     /// tau / tau_nominal. Default: the model's (nominal) tau.
     #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
     pub tau: Option<f64>,
 }
 
+/// The error of a duration range given to a command that does not search.
+pub const DURATION_RANGE_HERE: &str = "--duration takes one number here: a range is for the search";
+
 impl SituationArgs {
-    /// The flags as a situation spec (numbers checked; lengths are checked against the model).
+    /// The flags as a situation spec (numbers checked; lengths are checked against the
+    /// model), for the search: `--duration` is one number or a range `MIN,MAX`.
     pub fn spec(&self) -> Result<SituationSpec> {
+        let (duration, duration_range) = match self.duration.as_deref() {
+            None => (None, None),
+            Some(text) => {
+                match parse_list("--duration", text)?[..] {
+                    [t] => (Some(t), None),
+                    [min, max] => {
+                        if !(min > 0.0 && min <= max) {
+                            return Err(Error::invalid(
+                            "--duration",
+                            format!("expected a range MIN,MAX with 0 < MIN <= MAX (s), got {min},{max}"),
+                        ));
+                        }
+                        if self.tau.is_some() {
+                            return Err(Error::invalid(
+                            "--duration",
+                            "a range MIN,MAX is not allowed with --tau: the search chooses the duration and tau follows it",
+                        ));
+                        }
+                        (None, Some((min, max)))
+                    }
+                    ref other => {
+                        return Err(Error::invalid(
+                            "--duration",
+                            format!(
+                                "expected one number (s) or a range MIN,MAX, got {} numbers",
+                                other.len()
+                            ),
+                        ))
+                    }
+                }
+            }
+        };
         Ok(SituationSpec {
             start: self
                 .start
@@ -45,10 +83,20 @@ impl SituationArgs {
                 .as_deref()
                 .map(|t| parse_list("--goal", t))
                 .transpose()?,
-            duration: self.duration,
+            duration,
             tau: self.tau,
-            duration_range: None,
+            duration_range,
         })
+    }
+
+    /// [`SituationArgs::spec`] for a command that does not search (rollout, eval, map):
+    /// a duration range is an error.
+    pub fn spec_one(&self) -> Result<SituationSpec> {
+        let spec = self.spec()?;
+        if spec.duration_range.is_some() {
+            return Err(Error::invalid("--duration", DURATION_RANGE_HERE));
+        }
+        Ok(spec)
     }
 }
 

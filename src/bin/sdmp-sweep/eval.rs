@@ -238,7 +238,7 @@ fn evaluate(
 ) -> Result<Evaluated> {
     let fit = Fitted::new(model, arm)?;
     let (style, base) = style_and_base(a, model)?;
-    let flags = a.situation.spec()?;
+    let flags = a.situation.spec_one()?;
     let stats = Naturalness::from_styles(&model.styles)?;
     let naturalness = stats.distance(&style);
     let demo_range = stats.demo_range(&model.styles);

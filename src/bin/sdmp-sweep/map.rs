@@ -233,7 +233,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         tip: arm.tip_link().to_string(),
         label: arm_label,
     };
-    let situation = Situation::default_for(&model)?.resolve(None, &args.situation.spec()?)?;
+    let situation = Situation::default_for(&model)?.resolve(None, &args.situation.spec_one()?)?;
     let grow = grow_spec(&args, &ball_box)?;
     let input = BuildInput {
         model: &model,

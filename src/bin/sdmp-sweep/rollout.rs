@@ -157,7 +157,7 @@ fn parse_keyframe(text: &str) -> Result<Keyframe> {
 /// Validates the flags into a rollout spec for `model`, with its situation.
 pub fn spec(a: &Args, model: &Model) -> Result<(RolloutSpec, Situation)> {
     let base = demo_pick::base_situation(a.demo, model)?;
-    let mut sit = base.with(&a.situation.spec()?, FLAGS, "--")?;
+    let mut sit = base.with(&a.situation.spec_one()?, FLAGS, "--")?;
     demo_pick::apply_dt(a.dt, &mut sit)?;
     let style = if let Some(s) = &a.style {
         StyleSchedule::Constant(parse_list("--style", s)?)
