@@ -206,3 +206,85 @@ fn a_strike_is_measured_between_samples_at_the_same_time() {
         .fold(f64::INFINITY, f64::min);
     assert!(sampled > 1e-3, "{sampled}");
 }
+
+/// The done-when of issue 22 on the command line: the 20 incoming balls in one target
+/// file, swept with the duration free, each re-measured on its written `--trajectory`
+/// CSV (the tip columns at the CSV's own times) against the ball's own track.
+#[test]
+fn twenty_incoming_balls_are_met_on_their_written_trajectories() {
+    let dir = std::env::temp_dir().join(format!("sdmp-strike-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let balls = incoming(20, 22);
+    let entries: Vec<serde_json::Value> = balls
+        .iter()
+        .map(|b| {
+            let mut v = serde_json::to_value(Target::Ball(b.clone())).unwrap();
+            v["duration"] = serde_json::json!([0.6, 0.9]);
+            v
+        })
+        .collect();
+    let targets = dir.join("incoming.json");
+    std::fs::write(&targets, serde_json::to_string(&entries).unwrap()).unwrap();
+    let out = crate::common::bin()
+        .args(["--target"])
+        .arg(&targets)
+        .args(["--backend", "cpu", "--quiet", "--out"])
+        .arg(dir.join("r.json"))
+        .arg("--trajectory")
+        .arg(dir.join("b.csv"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let result: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("r.json")).unwrap()).unwrap();
+    let results = result
+        .as_array()
+        .expect("an array of results, one per target");
+    assert_eq!(results.len(), 20);
+    for (i, (ball, r)) in balls.iter().zip(results).enumerate() {
+        assert_eq!(r["met"], true, "ball {i}: {}", r["best"]["measures"]);
+        let sit = &r["situation"];
+        assert_eq!(sit["source"]["duration"], "search");
+        let d = sit["duration"].as_f64().unwrap();
+        assert!((0.6..=0.9).contains(&d), "ball {i}: duration {d}");
+        let csv = std::fs::read_to_string(dir.join(format!("b-{}.csv", i + 1))).unwrap();
+        let mut lines = csv.lines();
+        let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+        let (ct, cx) = (col("t"), col("tip_x"));
+        let (mut times, mut tips) = (Vec::new(), Vec::new());
+        for line in lines {
+            let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+            times.push(v[ct]);
+            tips.push([v[cx], v[cx + 1], v[cx + 2]]);
+        }
+        let ap = closest_approach_at(
+            ball.track.as_ref().unwrap(),
+            &times,
+            &tips,
+            (0, tips.len() - 1),
+        );
+        assert!(
+            ap.distance <= ball.radius,
+            "ball {i}: {} m on the CSV",
+            ap.distance
+        );
+        let reported = r["best"]["measures"]["miss_distance"].as_f64().unwrap();
+        assert!(
+            (ap.distance - reported).abs() < 1e-9,
+            "ball {i}: {} vs {reported}",
+            ap.distance
+        );
+        let t_hit = r["best"]["measures"]["hit_time"].as_f64().unwrap();
+        assert!(
+            (ap.time - t_hit).abs() < 1e-6,
+            "ball {i}: {} vs {t_hit}",
+            ap.time
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
