@@ -224,12 +224,12 @@ pub fn sweep<'py>(
     to_py(py, &results, note.as_deref())
 }
 
+/// A `duration` keyword's duration and duration range.
+type DurationArg = (Option<f64>, Option<(f64, f64)>);
+
 /// The `duration` keyword: a number (s), or `(min, max)` for the search to choose the
 /// duration in (`0 < min <= max`; not with `tau`), as the CLI's `--duration MIN,MAX`.
-fn duration_arg(
-    d: Option<&Bound<'_, PyAny>>,
-    tau: bool,
-) -> PyResult<(Option<f64>, Option<(f64, f64)>)> {
+fn duration_arg(d: Option<&Bound<'_, PyAny>>, tau: bool) -> PyResult<DurationArg> {
     let Some(d) = d else {
         return Ok((None, None));
     };
