@@ -1,15 +1,15 @@
-//! Striking flying balls on the built-in swings (issue 22): incoming ballistic balls,
+//! Striking flying balls on the built-in swings (issue 22): the reference measures of a
+//! strike at its hit between samples, and the done-when: 20 incoming ballistic balls,
 //! seeded, 2-6 m/s, each crossing the demos' hitting region (a point between the demo
-//! balls) at 0.38-0.46 s, 1.5 cm radius, the duration free in [0.6, 0.9] s. Every one is
-//! met, and re-measured on the f64 motion of the chosen style and duration against the
-//! ball's own track at the motion's own times.
+//! balls) at 0.38-0.46 s, 1.5 cm radius, the duration free in [0.6, 0.9] s, swept by the
+//! command line; every one is met, re-measured on its written `--trajectory` CSV against
+//! the ball's own track at the CSV's own times.
 
 use sdmp::arm::Arm;
-use sdmp::engine::cpu::CpuEngine;
 use sdmp::learn::{learn, LearnConfig};
 use sdmp::measure;
 use sdmp::model::Model;
-use sdmp::sweep::{self, rng::Rng, Situation, SituationSpec, SweepConfig};
+use sdmp::sweep::{rng::Rng, Situation};
 use sdmp::task::track::{closest_approach_at, BallTrack, Ballistic, DEFAULT_GRAVITY};
 use sdmp::task::{Ball, Target};
 
@@ -75,66 +75,6 @@ pub fn incoming(n: usize, seed: u64) -> Vec<Ball> {
         out.push(ball);
     }
     out
-}
-
-#[test]
-fn incoming_balls_are_met_with_the_duration_chosen() {
-    let model = model();
-    let arm = Arm::builtin();
-    let base = Situation::default_for(&model).unwrap();
-    let spec = SituationSpec {
-        duration_range: Some((0.6, 0.9)),
-        ..Default::default()
-    };
-    let situation = base.with(&spec, "target file", "").unwrap();
-    let cfg = SweepConfig::default();
-    let mut engine = CpuEngine::new();
-    let mut met = 0;
-    let balls = incoming(20, 22);
-    for (i, ball) in balls.iter().enumerate() {
-        let target = Target::Ball(ball.clone());
-        let t = std::time::Instant::now();
-        let (res, chosen) = sweep::strike::sweep_timed(
-            &mut engine,
-            &model,
-            &arm,
-            &target,
-            &situation,
-            &|s| s.setup(),
-            &cfg,
-            &mut |_| {},
-        )
-        .unwrap();
-        assert_eq!(chosen.source.duration, "search");
-        assert!(
-            (0.6..=0.9).contains(&chosen.duration),
-            "{}",
-            chosen.duration
-        );
-        // re-measured on the f64 motion at its own times
-        let setup = chosen.setup();
-        let m = measure::motion(&model, &arm, &setup, &res.best.style).unwrap();
-        let ap = closest_approach_at(
-            ball.track.as_ref().unwrap(),
-            &m.trajectory.t,
-            &m.tip,
-            (0, m.tip.len() - 1),
-        );
-        eprintln!(
-            "ball {i}: met {} miss {:.4} at {:.3} s, duration {:.3}, naturalness {:.2}, {:.2} s",
-            res.met,
-            ap.distance,
-            ap.time,
-            chosen.duration,
-            res.best.measures.naturalness,
-            t.elapsed().as_secs_f64()
-        );
-        if res.met {
-            assert!(ap.distance <= ball.radius, "ball {i}: {}", ap.distance);
-            met += 1;
-        }
-    }
-    assert_eq!(met, balls.len(), "{met} of {} met", balls.len());
 }
 
 #[test]

@@ -217,26 +217,6 @@ impl serde::Serialize for Target {
 }
 
 /// The samples `[t, x, y, z]` a predicted track was built from, for writing it back.
-///
-/// Stopgap until [`track::SplineTrack`] gives its knots itself: read from its `Debug`
-/// form (`SplineTrack { t: [..], p: [[..], ..], m: .. }`), which prints every `f64` in
-/// Rust's shortest round-trip form, so the samples come back bit for bit.
 fn spline_samples(s: &track::SplineTrack) -> Vec<[f64; 4]> {
-    let text = format!("{s:?}");
-    let numbers = |from: &str, to: &str| -> Vec<f64> {
-        let start = text.find(from).map_or(text.len(), |i| i + from.len());
-        let end = text[start..].find(to).map_or(text.len(), |i| start + i);
-        text[start..end]
-            .split([',', '[', ']'])
-            .filter(|x| !x.trim().is_empty())
-            .map(|x| x.trim().parse().expect("a Debug f64"))
-            .collect()
-    };
-    let t = numbers("t: [", "]");
-    let p = numbers("p: [", ", m:");
-    assert_eq!(p.len(), 3 * t.len(), "SplineTrack's Debug form: {text}");
-    t.iter()
-        .enumerate()
-        .map(|(i, &ti)| [ti, p[3 * i], p[3 * i + 1], p[3 * i + 2]])
-        .collect()
+    s.samples()
 }

@@ -128,6 +128,15 @@ impl SplineTrack {
         Ok(SplineTrack { t, p, m })
     }
 
+    /// The samples `[t, x, y, z]` the spline passes through, as given.
+    pub fn samples(&self) -> Vec<[f64; 4]> {
+        self.t
+            .iter()
+            .zip(&self.p)
+            .map(|(&t, p)| [t, p[0], p[1], p[2]])
+            .collect()
+    }
+
     /// The span `[t_0, t_n]` of the samples, s.
     pub fn span(&self) -> (f64, f64) {
         (self.t[0], self.t[self.t.len() - 1])

@@ -248,6 +248,12 @@ fn evaluate(
     for e in entries {
         let field = format!("{}: {}", a.target.display(), e.field);
         let sit = base.clone().resolve(Some((&e.situation, &field)), &flags)?;
+        if let Some((lo, hi)) = sit.duration_range {
+            return Err(sdmp::Error::invalid(
+                format!("{field}.duration"),
+                format!("[{lo}, {hi}] is a range for the search: eval measures one motion, give --duration SECONDS"),
+            ));
+        }
         let k = match motions.iter().position(|(s, _)| *s == sit) {
             Some(k) => k,
             None => {
