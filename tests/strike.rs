@@ -228,3 +228,37 @@ fn twenty_incoming_balls_are_met_on_their_written_trajectories() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A ball that never comes within the arm's reach during the longest motion of the
+/// range is reported out of reach after one reduced search (exit 2), with the distance.
+#[test]
+fn a_flying_ball_out_of_reach_is_reported_so() {
+    let dir = std::env::temp_dir().join(format!("sdmp-strike-far-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let target = dir.join("far.json");
+    std::fs::write(
+        &target,
+        r#"{"ball": {"trajectory": {"time": 0.0, "position": [5.0, -3.0, 0.0], "velocity": [0.0, 4.0, 2.0]},
+            "radius": 0.015}, "duration": [0.6, 0.9]}"#,
+    )
+    .unwrap();
+    let out = crate::common::bin()
+        .args(["--target"])
+        .arg(&target)
+        .args(["--backend", "cpu", "--out"])
+        .arg(dir.join("r.json"))
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("r.json")).unwrap()).unwrap();
+    let why = r["unreachable_reason"].as_str().unwrap();
+    assert!(why.contains("flying ball comes no nearer"), "{why}");
+    assert_eq!(r["situation"]["duration"], 0.9);
+    std::fs::remove_dir_all(&dir).ok();
+}

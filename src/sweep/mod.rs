@@ -32,6 +32,7 @@ pub mod cem;
 pub mod config;
 pub mod cover;
 pub mod fitted;
+pub mod gauss_newton;
 pub mod lowdisc;
 pub mod natural;
 pub mod natural_hit;

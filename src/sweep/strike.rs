@@ -15,7 +15,7 @@
 //!
 //! with `k`, `w` and `t*` held at their values (at the minimum over `t`, `d|r|/dt = 0`,
 //! so moving them changes `|r|` only to second order). Levenberg-Marquardt
-//! ([`super::polish::gauss_newton`]) drives `|r|` to zero where a hit exists; the most
+//! ([`super::gauss_newton`]) drives `|r|` to zero where a hit exists; the most
 //! natural strike then comes from [`super::natural_hit`], whose evaluation of a strike
 //! is this same closest approach.
 //!
@@ -30,13 +30,16 @@
 //! duration and tau in the result's situation (`source: "search"`). The grid makes the
 //! search robust to the several timings at which a swing can meet a ball (early with one
 //! style, late with another); the halving rounds place the timing to
-//! `(T_max - T_min) / ((TIMING_GRID - 1) 2^TIMING_REFINE)`.
+//! `(T_max - T_min) / ((TIMING_GRID - 1) 2^TIMING_REFINE)`. The reachability bound is
+//! checked first at `T_max` (the longest motion sees the most of the ball's track): a
+//! ball out of reach there is out of reach at every duration and gets the sweep's one
+//! reduced search at `T_max`.
 
 // Index loops over small fixed dimensions (DoFs, style components) read like the
 // equations they implement.
 #![allow(clippy::needless_range_loop)]
 
-use super::polish::{gauss_newton, GaussNewtonOptions, GaussNewtonReport};
+use super::gauss_newton::{gauss_newton, GaussNewtonOptions, GaussNewtonReport};
 use crate::arm::Arm;
 use crate::rollout::AffineRollout;
 use crate::task::track::closest_approach_at;
@@ -181,6 +184,21 @@ pub fn sweep_timed(
             "duration",
             "a duration range is for ball targets (the search times the hit); give an obstacle one duration",
         ));
+    }
+    // The ball is checked over the longest motion of the range, which sees the most of
+    // its track: out of reach there, out of reach at every duration (one reduced search).
+    let longest = situation.at_duration(hi);
+    if super::unreachable_reason(arm, target, &setup_of(&longest)).is_some() {
+        let r = super::sweep(
+            engine,
+            model,
+            arm,
+            target,
+            &setup_of(&longest),
+            cfg,
+            progress,
+        )?;
+        return Ok((r, longest));
     }
     let mut sub = cfg.clone();
     sub.samples = (cfg.samples / TIMING_GRID).max(cfg.min_samples.min(cfg.samples));

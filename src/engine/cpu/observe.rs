@@ -205,7 +205,17 @@ impl BatchObserver for ScoreObserver<'_> {
                 }
                 let segment = k > 0 && self.counts(k - 1);
                 let (_, tip, rot) = fk_lanes_rot_simd(plan, y);
-                strike::observe(st, k, tip, rot, self.ball[k], self.axis, segment);
+                strike::observe(
+                    &mut st.best,
+                    &mut st.best_k,
+                    &mut st.strike,
+                    k,
+                    tip,
+                    rot,
+                    self.ball[k],
+                    self.axis,
+                    segment,
+                );
             }
             Objective::Ball(b) => {
                 let kk = k as u32;

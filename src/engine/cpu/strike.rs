@@ -29,8 +29,6 @@
 //! Output: `measure = sqrt(best)`, `time = (segment + w) dt` (in f32, `segment` exact),
 //! `axis` = the kept candidate's (not normalised); nothing counted: `+inf`, NaN, axis 0.
 
-use super::observe::ScoreState;
-
 type W = wide::f32x16;
 
 /// The strike's running values per block (lane = rollout).
@@ -62,12 +60,16 @@ fn dot3(v: [W; 3], a: [W; 3]) -> W {
     v[0] * a[0] + v[1] * a[1] + v[2] * a[2]
 }
 
-/// One counted sample `k` (see the module docs): `tip` and `rot` (rows) of the lane FK,
+/// One counted sample `k` (see the module docs) into the block's best squared miss
+/// `best`, its segment `best_k` and the strike's values `ss`: `tip` and `rot` (rows) of the lane FK,
 /// `ball` the table's entry, `axis` the problem's `a'`, `segment` whether sample `k - 1`
 /// counted too.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 pub(super) fn observe(
-    st: &mut ScoreState,
+    best: &mut W,
+    best_k: &mut W,
+    ss: &mut StrikeState,
     k: usize,
     tip: [W; 3],
     rot: [[W; 3]; 3],
@@ -76,7 +78,6 @@ pub(super) fn observe(
     segment: bool,
 ) {
     let r: [W; 3] = std::array::from_fn(|i| tip[i] - W::splat(ball[i]));
-    let ss = &mut st.strike;
     let a = axis.map(W::splat);
     let n: [W; 3] = std::array::from_fn(|i| dot3(rot[i], a));
     let (d2, kc, w, nc) = if segment {
@@ -95,10 +96,9 @@ pub(super) fn observe(
     } else {
         (dot3(r, r), k as f32, W::splat(0.0), n)
     };
-    let better = d2.simd_lt(st.best);
-    st.best = better.bitselect(d2, st.best);
-    st.best_k = better.bitselect(W::splat(kc), st.best_k);
-    let ss = &mut st.strike;
+    let better = d2.simd_lt(*best);
+    *best = better.bitselect(d2, *best);
+    *best_k = better.bitselect(W::splat(kc), *best_k);
     ss.best_w = better.bitselect(w, ss.best_w);
     for (a, c) in ss.axis.iter_mut().zip(nc) {
         *a = better.bitselect(c, *a);
