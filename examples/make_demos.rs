@@ -50,6 +50,10 @@
 //!   6 decimals); seven files carry one irregular interval (a dropped sample, two dropped
 //!   samples, or a sample stamped 0.7 ms late). The manifest's `ball` of a strike is the
 //!   racket position at its peak racket speed (`hit_time`); `hitting_region` bounds them.
+//!   Next to it, the racket at the hit: `racket_velocity = J_pos(q_h) qdot_h` (m/s, base
+//!   frame, `qdot` by a central difference of the planned path) and `racket_frame`, the
+//!   tip frame's axes `R_tip e_x`, `R_tip e_y`, `R_tip e_z` in the base frame
+//!   (`measure::racket_normal`; `z` is the normal of the default `racket_axis`).
 //!   `STRIKES_DEBUG=1` prints each strike's plan instead of enforcing the checks.
 //!
 //! `--check` learns an SDMP from each written set with the learner's defaults and prints
@@ -650,6 +654,16 @@ impl Strike {
         d / (2.0 * h * self.duration)
     }
 
+    /// Joint velocity `dq/dt` (rad/s) at phase u, by a central difference.
+    fn qdot(&self, u: f64) -> Vec<f64> {
+        let h = 1e-5;
+        let (a, b) = (self.at(u - h), self.at(u + h));
+        a.iter()
+            .zip(&b)
+            .map(|(a, b)| (b - a) / (2.0 * h * self.duration))
+            .collect()
+    }
+
     /// Phase of the peak tip speed (dense scan, then golden-section refinement).
     fn peak_speed_phase(&self, arm: &Arm) -> f64 {
         let n = 2000;
@@ -911,8 +925,12 @@ fn make_strikes(arm: &Arm, dir: &Path) -> Result<(), String> {
                 ..strike
             };
             let u_hit = strike.peak_speed_phase(arm);
-            let ball = arm.fk(&strike.at(u_hit)).tip;
+            let q_hit = strike.at(u_hit);
+            let ball = arm.fk(&q_hit).tip;
             let peak = strike.tip_speed(arm, u_hit);
+            let racket_velocity = sdmp::measure::tip_velocity(arm, &q_hit, &strike.qdot(u_hit));
+            let frame = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+                .map(|e| sdmp::measure::racket_normal(arm, &q_hit, e));
             let margin = (0..=400)
                 .map(|i| arm.limit_margin(&strike.at(i as f64 / 400.0)))
                 .fold(f64::INFINITY, f64::min);
@@ -960,10 +978,14 @@ fn make_strikes(arm: &Arm, dir: &Path) -> Result<(), String> {
                 }
             };
             entries.push(format!(
-                "    {{\"file\": \"{file}\", \"session\": {}, \"ball\": {}, \"hit_time\": {}, \"peak_tip_speed\": {}, \"duration\": {}, \"samples\": {}, \"start\": {}, \"goal\": {}, \"tempo\": {}, \"limit_margin\": {}, \"velocity_ratio\": {}{irregular_note}}}",
+                "    {{\"file\": \"{file}\", \"session\": {}, \"ball\": {}, \"hit_time\": {}, \"racket_velocity\": {}, \"racket_frame\": {{\"x\": {}, \"y\": {}, \"z\": {}}}, \"peak_tip_speed\": {}, \"duration\": {}, \"samples\": {}, \"start\": {}, \"goal\": {}, \"tempo\": {}, \"limit_margin\": {}, \"velocity_ratio\": {}{irregular_note}}}",
                 session + 1,
                 vec_json(&ball),
                 r4(u_hit * motion_t),
+                vec_json(&racket_velocity),
+                vec_json(&frame[0]),
+                vec_json(&frame[1]),
+                vec_json(&frame[2]),
                 r4(peak),
                 r4(motion_t),
                 rows.len(),

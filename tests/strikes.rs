@@ -1,7 +1,8 @@
 //! The strikes set (`examples/demos/strikes/`, written by `examples/make_demos.rs`): data
 //! shaped like recorded table-tennis strikes of a 7-DoF WAM. Checks its shape (count, DoFs,
 //! joint names = `examples/arm7.urdf`'s, durations, sessions, 500 Hz with a few irregular
-//! intervals, rest at the start), that the URDF with fixed base and tool joints loads with
+//! intervals, rest at the start, the ball and the racket's velocity and frame at the hit
+//! as the samples give them), that the URDF with fixed base and tool joints loads with
 //! the single leaf as tip, that the set learns, and that a sweep hits a manifest ball.
 #![allow(clippy::needless_range_loop)]
 
@@ -120,6 +121,46 @@ fn strikes_set_has_the_shape_of_recorded_strikes() {
             miss < 5e-3,
             "{name}: racket {miss} m from its ball at the hit"
         );
+        // the racket at the hit: its velocity J_pos qdot (m/s) and its frame's axes, as
+        // the recorded samples give them (qdot by a central difference over +-4 ms)
+        let v = vec3(&e["racket_velocity"]);
+        let speed = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let peak = e["peak_tip_speed"].as_f64().unwrap();
+        assert!(
+            (speed - peak).abs() < 2e-3,
+            "{name}: |v| {speed} peak {peak}"
+        );
+        let (mut qa, mut qb) = (vec![0.0; 7], vec![0.0; 7]);
+        demo.interpolate(hit - 0.004, &mut qa);
+        demo.interpolate(hit + 0.004, &mut qb);
+        let qdot: Vec<f64> = (0..7).map(|d| (qb[d] - qa[d]) / 0.008).collect();
+        let got = sdmp::measure::tip_velocity(&arm, &q, &qdot);
+        let dv = (0..3).map(|a| (got[a] - v[a]).powi(2)).sum::<f64>().sqrt();
+        assert!(
+            dv < 0.03 * speed,
+            "{name}: velocity {got:?} recorded, {v:?} in the manifest"
+        );
+        let frame: Vec<Vec<f64>> = ["x", "y", "z"]
+            .iter()
+            .map(|a| vec3(&e["racket_frame"][a]))
+            .collect();
+        for (i, f) in frame.iter().enumerate() {
+            let mut axis = [0.0; 3];
+            axis[i] = 1.0;
+            let n = sdmp::measure::racket_normal(&arm, &q, axis);
+            let dot: f64 = (0..3).map(|a| n[a] * f[a]).sum();
+            assert!(
+                dot > 1.0f64.to_radians().cos(),
+                "{name}: axis {i} {n:?} {f:?}"
+            );
+        }
+        // right-handed and orthonormal (to the manifest's 4 decimals)
+        let z = [
+            frame[0][1] * frame[1][2] - frame[0][2] * frame[1][1],
+            frame[0][2] * frame[1][0] - frame[0][0] * frame[1][2],
+            frame[0][0] * frame[1][1] - frame[0][1] * frame[1][0],
+        ];
+        assert!((0..3).all(|a| (z[a] - frame[2][a]).abs() < 1e-3), "{name}");
         // inside the joint limits
         for c in 0..demo.samples() {
             assert!(arm.limit_margin(demo.position(c)) > 0.05, "{name}");
