@@ -1,27 +1,203 @@
-//! Leave-one-out on the strikes set: learn from all strikes but one, sweep for the
-//! left-out strike's ball from its own start to its own goal over its own duration, and
-//! compare the found motion with the left-out strike.
+//! Leave-one-out on the strikes set: learn from all strikes but one, then answer the
+//! left-out strike twice and compare each found motion with the left-out strike.
 //!
-//! `cargo run --release --example strikes_loo [-- --samples N] [--only K]`
+//! `cargo run --release --example strikes_loo [-- --samples N] [--only K] [--own-duration]`
 //!
-//! Per strike it prints: the miss (m), the phase-normalised joint RMSE of the found motion
-//! against the strike (rad), the same for the nearest training strike, the naturalness of
-//! the found style with the demos' range, and the chosen J. The distance is
-//! `sqrt(mean over 200 phase samples u in [0, 1] and joints of (q_a(u T_a) - q_b(u T_b))^2)`.
+//! * **position only**: its ball at rest at the racket position of its hit, from its own
+//!   start to its own goal over its own duration (`sweep::sweep`).
+//! * **flying ball** (issue 22's done-when): the ball flies at `|v_b| = 4 m/s`, arriving
+//!   `theta_k` off the line of the strike's racket velocity `v_r` and passing the hit
+//!   point `p_h` at the hit time `t_h` (ballistic, gravity `g`, from `t0 = 0`):
+//!
+//!   ```text
+//!   d_k   = Rot(a_k, theta_k) (-v_r / |v_r|),  a_k _|_ v_r,  theta_k = 20 + 10 frac(k phi) deg
+//!   v(t_h) = 4 d_k,  v0 = v(t_h) - g t_h,  p0 = p_h - v0 t_h - g t_h^2 / 2
+//!   ```
+//!
+//!   with `phi` the golden ratio and `a_k` at the angle `2 pi frac(k sqrt 2)` in the plane
+//!   normal to `v_r`. The target adds the racket velocity (`|v - v_r| <= 0.5 m/s`) and the
+//!   racket-frame axis `e_(k mod 3)` (x, y, z in turn) within 15 deg of the strike's, and
+//!   the duration is free in `[0.85 T, 1.15 T]` (`sweep::strike::sweep_timed`).
+//!   `--own-duration` pins it to `T` instead (a one-point range, with `TIMING_GRID` times
+//!   the samples so the one search gets the position-only sweep's cover): it separates
+//!   what the free timing does to the distance from what the racket conditions do.
+//!
+//! Per strike it prints, for each answer: the miss (m), the velocity error (m/s) and the
+//! normal error (deg) of the flying ball, the phase-normalised joint RMSE against the strike
+//! (rad), the naturalness with the demos' range, and the chosen duration; then the nearest
+//! training strike's distance; with `--only K` also the timing search's durations and
+//! their rank keys. The distance is `sqrt(mean over 200 phase samples u in
+//! [0, 1] and joints of (q_a(u T_a) - q_b(u T_b))^2)` ([`sdmp::measure::phase_rmse`]).
 
 use sdmp::arm::Arm;
 use sdmp::engine::cpu::CpuEngine;
 use sdmp::io;
 use sdmp::learn::{self, Demonstration, Demonstrations, LearnConfig};
 use sdmp::measure::phase_rmse;
+use sdmp::model::Model;
 use sdmp::sweep::situation::{Situation, SituationSpec};
-use sdmp::sweep::{self, SweepConfig};
-use sdmp::task::{Ball, Naturalness, Target};
+use sdmp::sweep::{self, SweepConfig, SweepResult};
+use sdmp::task::track::{BallTrack, Ballistic, DEFAULT_GRAVITY};
+use sdmp::task::{Ball, HitVelocity, RacketNormal, Target};
+
+/// The flying ball of strike `k` (0-based; see the module docs) from its manifest entry.
+fn incoming(entry: &serde_json::Value, k: usize) -> Ball {
+    let v3 =
+        |v: &serde_json::Value| -> [f64; 3] { std::array::from_fn(|i| v[i].as_f64().unwrap()) };
+    let norm = |a: [f64; 3]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    let cross = |a: [f64; 3], b: [f64; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let unit = |a: [f64; 3]| a.map(|x| x / norm(a));
+    let (p_h, t_h, v_r) = (
+        v3(&entry["ball"]),
+        entry["hit_time"].as_f64().unwrap(),
+        v3(&entry["racket_velocity"]),
+    );
+    let w = unit(v_r);
+    // a_k in the plane normal to v_r: e1, e2 span it
+    let least = (0..3)
+        .min_by(|&i, &j| w[i].abs().total_cmp(&w[j].abs()))
+        .unwrap();
+    let mut e = [0.0; 3];
+    e[least] = 1.0;
+    let e1 = unit(cross(w, e));
+    let e2 = cross(w, e1);
+    let frac = |x: f64| x - x.floor();
+    let psi = 2.0 * std::f64::consts::PI * frac(k as f64 * std::f64::consts::SQRT_2);
+    let a: [f64; 3] = std::array::from_fn(|i| psi.cos() * e1[i] + psi.sin() * e2[i]);
+    let theta = (20.0 + 10.0 * frac(k as f64 * 0.5 * (1.0 + 5f64.sqrt()))).to_radians();
+    // Rodrigues with a _|_ -w: d = cos(theta) (-w) + sin(theta) (a x -w)
+    let back = w.map(|x| -x);
+    let axb = cross(a, back);
+    let d: [f64; 3] = std::array::from_fn(|i| theta.cos() * back[i] + theta.sin() * axb[i]);
+    let g = DEFAULT_GRAVITY;
+    let v0: [f64; 3] = std::array::from_fn(|i| 4.0 * d[i] - g[i] * t_h);
+    let p0: [f64; 3] = std::array::from_fn(|i| p_h[i] - v0[i] * t_h - 0.5 * g[i] * t_h * t_h);
+    let axis_name = ["x", "y", "z"][k % 3];
+    let mut axis = [0.0; 3];
+    axis[k % 3] = 1.0;
+    let mut ball = Ball::at(p0, 0.01);
+    ball.track = Some(BallTrack::Ballistic(Ballistic {
+        t0: 0.0,
+        position: p0,
+        velocity: v0,
+        gravity: g,
+    }));
+    ball.hit_velocity = Some(HitVelocity::Velocity {
+        velocity: v_r,
+        tolerance: 0.5,
+    });
+    ball.racket = Some(RacketNormal {
+        normal: unit(v3(&entry["racket_frame"][axis_name])),
+        axis,
+        tolerance_deg: 15.0,
+    });
+    ball
+}
+
+fn distance(res: &SweepResult, left: &Demonstration, dn: usize) -> f64 {
+    let motion = res.best_motion.as_ref().expect("best motion");
+    phase_rmse(
+        &motion.trajectory.t,
+        &motion.trajectory.positions,
+        left.times(),
+        left.positions(),
+        dn,
+    )
+}
+
+/// Both answers for strike `k` and their wall times (s).
+struct Answers {
+    still: SweepResult,
+    t_still: f64,
+    flying: SweepResult,
+    chosen: Situation,
+    t_flying: f64,
+}
+
+/// The position-only answer and the flying ball's (see the module docs) for strike `k`.
+fn answer(
+    model: &Model,
+    arm: &Arm,
+    left: &Demonstration,
+    entry: &serde_json::Value,
+    k: usize,
+    cfg: &SweepConfig,
+    own_duration: bool,
+) -> sdmp::Result<Answers> {
+    let samples = cfg.samples;
+    let position = [0, 1, 2].map(|i| entry["ball"][i].as_f64().unwrap());
+    let base = Situation::default_for(model)?;
+    let fixed = SituationSpec {
+        start: Some(left.y0().to_vec()),
+        goal: Some(left.goal().to_vec()),
+        duration: Some(left.duration()),
+        tau: None,
+        duration_range: None,
+    };
+    let situation = base.clone().with(&fixed, "left-out strike", "strike")?;
+    let mut engine = CpuEngine::new();
+    let t0 = std::time::Instant::now();
+    let still = sweep::sweep(
+        &mut engine,
+        model,
+        arm,
+        &Target::Ball(Ball::at(position, 0.01)),
+        &situation.setup(),
+        cfg,
+        &mut |_| {},
+    )?;
+    let t_still = t0.elapsed().as_secs_f64();
+    let t = left.duration();
+    let free = SituationSpec {
+        duration: None,
+        duration_range: Some(if own_duration {
+            (t, t)
+        } else {
+            (0.85 * t, 1.15 * t)
+        }),
+        ..fixed
+    };
+    let timed_cfg = SweepConfig {
+        samples: if own_duration {
+            samples * sweep::strike::TIMING_GRID
+        } else {
+            samples
+        },
+        ..cfg.clone()
+    };
+    let situation = base.with(&free, "left-out strike", "strike")?;
+    let t0 = std::time::Instant::now();
+    let (flying, chosen) = sweep::strike::sweep_timed(
+        &mut engine,
+        model,
+        arm,
+        &Target::Ball(incoming(entry, k)),
+        &situation,
+        &|s| s.setup(),
+        &timed_cfg,
+        &mut |_| {},
+    )?;
+    let t_flying = t0.elapsed().as_secs_f64();
+    Ok(Answers {
+        still,
+        t_still,
+        flying,
+        chosen,
+        t_flying,
+    })
+}
 
 fn main() -> sdmp::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut samples = 16_384;
     let mut only: Option<usize> = None;
+    let own_duration = args.iter().any(|a| a == "--own-duration");
     for w in args.windows(2) {
         match w[0].as_str() {
             "--samples" => samples = w[1].parse().expect("--samples N"),
@@ -36,7 +212,13 @@ fn main() -> sdmp::Result<()> {
             .unwrap();
     let arm = Arm::from_urdf_file("examples/arm7.urdf", None, None)?;
     let dn = demos.dofs();
-    let (mut sum_found, mut sum_near, mut hits, mut inside, mut count) = (0.0, 0.0, 0, 0, 0);
+    let cfg = SweepConfig {
+        samples,
+        ..Default::default()
+    };
+    let (mut sum_static, mut sum_flying, mut sum_near) = (0.0, 0.0, 0.0);
+    let (mut hits, mut met, mut closer, mut inside, mut count) = (0, 0, 0, 0, 0);
+    let t_all = std::time::Instant::now();
     for k in 0..demos.len() {
         if only.is_some_and(|o| o != k) {
             continue;
@@ -51,80 +233,79 @@ fn main() -> sdmp::Result<()> {
             .collect();
         let train = Demonstrations::new(demos.dof_names().to_vec(), rest)?;
         let (model, report) = learn::learn(&train, &LearnConfig::default())?;
-        let ball = &manifest["demos"][k]["ball"];
-        let position = [0, 1, 2].map(|i| ball[i].as_f64().unwrap());
-        let target = Target::Ball(Ball {
-            position,
-            radius: 0.01,
-            window: None,
-            hit_velocity: None,
-            track: None,
-            racket: None,
-        });
-        let spec = SituationSpec {
-            start: Some(left.y0().to_vec()),
-            goal: Some(left.goal().to_vec()),
-            duration: Some(left.duration()),
-            tau: None,
-            duration_range: None,
-        };
-        let situation = Situation::default_for(&model)?.with(&spec, "left-out strike", "strike")?;
-        let setup = situation.setup();
-        let cfg = SweepConfig {
-            samples,
-            ..Default::default()
-        };
-        let mut engine = CpuEngine::new();
-        let res = sweep::sweep(
-            &mut engine,
+        let Answers {
+            still,
+            t_still,
+            flying,
+            chosen,
+            t_flying,
+        } = answer(
             &model,
             &arm,
-            &target,
-            &setup,
+            left,
+            &manifest["demos"][k],
+            k,
             &cfg,
-            &mut |_| {},
+            own_duration,
         )?;
-        let motion = res.best_motion.as_ref().expect("best motion");
-        let found = phase_rmse(
-            &motion.trajectory.t,
-            &motion.trajectory.positions,
-            left.times(),
-            left.positions(),
-            dn,
-        );
+        let (d_still, d_flying) = (distance(&still, left, dn), distance(&flying, left, dn));
         let near = train
             .demos()
             .iter()
             .map(|d| phase_rmse(d.times(), d.positions(), left.times(), left.positions(), dn))
             .fold(f64::INFINITY, f64::min);
-        let nat = Naturalness::from_styles(&model.styles)?;
-        let own: Vec<f64> = model.styles.iter().map(|s| nat.distance(s)).collect();
-        let (lo, hi) = own
-            .iter()
-            .fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(*v), b.max(*v)));
-        let n = res.best.measures.naturalness;
-        let miss = res.best.measures.miss_distance.unwrap_or(f64::INFINITY);
+        let range = &flying.naturalness_demos;
+        let (ms, mf) = (&still.best.measures, &flying.best.measures);
+        let flat = |v: Option<Option<f64>>| v.flatten().unwrap_or(f64::NAN);
         println!(
-            "strike {:>2}: J={} miss {:.4} m, found {:.4} rad, nearest training {:.4} rad, naturalness {:.2} (demos {:.2}-{:.2})",
+            "strike {:>2} (J={}, axis {}): at rest: met {} miss {:.4} m, {:.4} rad, naturalness {:.2}, {:.1} s | flying: met {} miss {:.4} m, velocity {:.3} m/s, normal {:.1} deg, {:.4} rad, naturalness {:.2}, T {:.3} s of {:.3}, {:.1} s | demos {:.2}-{:.2}, nearest training {:.4} rad",
             k + 1,
             report.styles,
-            miss,
-            found,
-            near,
-            n,
-            lo,
-            hi
+            ["x", "y", "z"][k % 3],
+            ms.met,
+            ms.miss_distance.unwrap_or(f64::NAN),
+            d_still,
+            ms.naturalness,
+            t_still,
+            mf.met,
+            mf.miss_distance.unwrap_or(f64::NAN),
+            flat(mf.velocity_error),
+            flat(mf.normal_error_deg),
+            d_flying,
+            mf.naturalness,
+            chosen.duration,
+            left.duration(),
+            t_flying,
+            range.min,
+            range.max,
+            near
         );
-        sum_found += found;
+        if only.is_some() {
+            // the timing search: per duration, rank key = unmet * 1e3 + naturalness
+            for st in flying
+                .stages
+                .iter()
+                .filter(|s| s.name.starts_with("timing"))
+            {
+                println!("  {}: key {:.4}", st.name, st.best_cost);
+            }
+        }
+        sum_static += d_still;
+        sum_flying += d_flying;
         sum_near += near;
-        hits += (miss <= 0.01) as usize;
-        inside += (n <= hi) as usize;
+        hits += (ms.met && ms.miss_distance.unwrap_or(f64::INFINITY) <= 0.01) as usize;
+        met += flying.met as usize;
+        closer += (d_flying <= d_still) as usize;
+        inside += (!flying.naturalness_outside_demos) as usize;
         count += 1;
     }
+    let c = count as f64;
     println!(
-        "{count} strikes: {hits} hit within 1 cm, mean found {:.4} rad, mean nearest training {:.4} rad, {inside} inside the demos' naturalness range",
-        sum_found / count as f64,
-        sum_near / count as f64
+        "{count} strikes: at rest {hits} hit within 1 cm, mean {:.4} rad; flying {met} met, mean {:.4} rad, {closer} no farther than at rest, {inside} inside the demos' naturalness range; mean nearest training {:.4} rad; {:.0} s",
+        sum_static / c,
+        sum_flying / c,
+        sum_near / c,
+        t_all.elapsed().as_secs_f64()
     );
     Ok(())
 }
