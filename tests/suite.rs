@@ -27,6 +27,7 @@ mod layers;
 mod learn;
 mod map;
 mod map_grow;
+mod map_strike;
 mod natural_hit;
 mod pinned_best;
 mod rollout;

@@ -7,7 +7,7 @@
 //!
 //! | strategy | when | how a target is answered |
 //! |---|---|---|
-//! | [`Strategy::Map`] | a style map is given | balls: [`crate::map::StyleMap::query`], unmet ones the map's shared fallback, a block at a time ([`blocks::MapBlock`]); obstacles: the query's fallback sweep on an engine made on first need |
+//! | [`Strategy::Map`] | a style map is given | balls at rest: [`crate::map::StyleMap::query`], unmet ones the map's shared fallback, a block at a time ([`blocks::MapBlock`]); flying balls, one by one: [`crate::map::StyleMap::query_strike`], unmet ones the timing sweep ([`crate::map::StyleMap::query_strike_or_sweep`]); other strikes and free durations of balls at rest: the timing sweep; obstacles: the query's fallback sweep on an engine made on first need |
 //! | [`Strategy::Shared`] | `Search::Shared`, or `Search::Auto` with two or more balls and no GPU asked for | balls: the shared search ([`crate::sweep::shared`]) from one cover table per situation ([`SharedTables`]), a block at a time ([`blocks::SharedBlock`]); obstacles: the sweep |
 //! | [`Strategy::Sweep`] | otherwise | the sweep ([`crate::sweep::sweep`]) on the engine |
 //!
@@ -363,9 +363,30 @@ impl<'a> Answerer<'a> {
         // duration is free (the map and the shared search answer balls at rest).
         let timed = situation.duration_range.is_some()
             || matches!(target, Target::Ball(b) if b.is_strike());
+        // A flying ball with a map: the map's strike query (time-scaled warm starts),
+        // then the timing sweep as its fallback.
+        let flying = matches!(target, Target::Ball(b) if b.track.is_some());
         let mut situation = situation;
         let swept = match (self.q.map, pre[ti].take()) {
             (_, Some(r)) => r,
+            (Some(m), None) if flying => {
+                let answered = if self.no_fallback {
+                    m.query_strike(target, &situation, &opts)
+                } else {
+                    m.query_strike_or_sweep(
+                        target,
+                        &situation,
+                        &opts,
+                        &mut self.lazy,
+                        &self.cfg,
+                        &mut on_progress,
+                    )
+                };
+                answered.map(|(r, chosen)| {
+                    situation = chosen;
+                    r
+                })
+            }
             _ if timed => {
                 let e = match &mut self.engine {
                     Some(e) => e,

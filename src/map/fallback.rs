@@ -14,6 +14,14 @@
 //! sweep's engine only when an obstacle needs it ([`LazyEngine`]);
 //! [`StyleMap::prepare_fallback`] and [`StyleMap::fall_back_ball`] let callers answer
 //! balls in parallel.
+//!
+//! A flying ball ([`StyleMap::query_strike_or_sweep`]) falls back to the timing sweep
+//! ([`crate::sweep::strike::sweep_timed`], on the lazy engine), as without a map:
+//!
+//! ```text
+//! query_strike_or_sweep(t) = query_strike(t)                          when it meets t
+//!                          = with_first(query_strike(t), sweep_timed(t))
+//! ```
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -23,6 +31,7 @@ use super::StyleMap;
 use crate::engine::{Engine, RolloutSetup};
 use crate::sweep::report::SweepResult;
 use crate::sweep::shared::SharedCover;
+use crate::sweep::situation::Situation;
 use crate::sweep::{self, rank, Progress, SweepConfig};
 use crate::task::Target;
 use crate::{Error, Result};
@@ -98,6 +107,42 @@ impl StyleMap {
             }
             Err(first) => self.fall_back(first, target, setup, engine.get()?, cfg, progress),
         }
+    }
+
+    /// A flying ball (`ball.track` given) in `situation` (model DoF order, its duration
+    /// free when it has a `duration_range`): [`StyleMap::query_strike`], then, when that
+    /// does not meet it, the timing sweep ([`crate::sweep::strike::sweep_timed`]) on
+    /// `engine` (made on first need), as a strike is answered without a map; the better
+    /// answer by the sweep's ranking is reported, with the query's stages first. Returns
+    /// the result and the situation answered (the chosen duration and tau).
+    pub fn query_strike_or_sweep(
+        &self,
+        target: &Target,
+        situation: &Situation,
+        opts: &QueryOptions,
+        engine: &mut LazyEngine<'_>,
+        cfg: &SweepConfig,
+        progress: &mut dyn FnMut(Progress<'_>),
+    ) -> Result<(SweepResult, Situation)> {
+        let (first, at) = self.query_strike(target, situation, opts)?;
+        if first.met {
+            return Ok((first, at));
+        }
+        let t = Instant::now();
+        let (full, chosen) = sweep::strike::sweep_timed(
+            engine.get()?,
+            self.fitted_model(),
+            self.arm(),
+            target,
+            situation,
+            &|s| self.setup_for(s),
+            cfg,
+            progress,
+        )?;
+        let better = rank::rank_key(target, &first.best.measures)
+            < rank::rank_key(target, &full.best.measures);
+        let answered = if better { at } else { chosen };
+        Ok((with_first(Some(first), full, target, t), answered))
     }
 
     /// Builds the shared search's cover table for `setup` under `cfg` now, if the map has

@@ -38,6 +38,7 @@ pub mod interp;
 pub mod lattice;
 pub mod query;
 pub mod shard;
+pub mod strike;
 
 use std::path::Path;
 

@@ -1,0 +1,243 @@
+//! A style map answers incoming balls (issue 22 item 5): a small map of the built-in
+//! swings (balls at rest), then 20 seeded incoming ballistic balls whose tracks cross the
+//! map's box (the generator of `tests/strike.rs`, here through points of the map's box),
+//! 1.5 cm radius, the duration free in [0.6, 0.9] s, answered by
+//! [`StyleMap::query_strike`] with no fallback: at least 95 % met, every met answer
+//! re-measured on the f64 motion of its chosen style and duration against the ball's own
+//! track at the motion's own times, every chosen duration inside the range. Through the
+//! answering layer the same balls route to the map (stage `map-strike`).
+
+use std::path::Path;
+use std::sync::OnceLock;
+
+use sdmp::arm::Arm;
+use sdmp::io::target::Entry;
+use sdmp::map::strike::STAGE_STRIKE;
+use sdmp::map::{self, InterpolantKind, QueryOptions, StyleMap};
+use sdmp::measure;
+use sdmp::sweep::{rng::Rng, Situation, SituationSpec};
+use sdmp::task::track::{closest_approach_at, BallTrack, Ballistic, DEFAULT_GRAVITY};
+use sdmp::task::{Ball, Target};
+
+use crate::map::{hitting_box, input};
+
+/// Map balls: more than `tests/map.rs`'s 24, so the warm starts are near.
+const POINTS: u32 = 48;
+
+fn loaded() -> &'static StyleMap {
+    static S: OnceLock<StyleMap> = OnceLock::new();
+    S.get_or_init(|| {
+        let f = map::build(&input(None, POINTS, InterpolantKind::Knn), &|_, _| {}).unwrap();
+        StyleMap::from_file(f, Path::new("map.json")).unwrap()
+    })
+}
+
+fn v3(v: &serde_json::Value) -> [f64; 3] {
+    std::array::from_fn(|i| v[i].as_f64().unwrap())
+}
+
+/// `n` incoming balls, seeded (`tests/strike.rs` `incoming()`, with the radius given):
+/// each passes a point between three neighbouring demo balls (inside the map's box) at
+/// 0.38-0.46 s, 2-6 m/s, arriving from +x within about 35 degrees.
+pub(crate) fn incoming(n: usize, seed: u64, radius: f64) -> Vec<Ball> {
+    let p = crate::common::root().join("examples/demos/swing/manifest.json");
+    let man: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
+    let demo_balls: Vec<[f64; 3]> = man["demos"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| v3(&d["ball"]))
+        .collect();
+    let dist = |a: &[f64; 3], b: &[f64; 3]| {
+        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    };
+    let mut rng = Rng::new(seed);
+    let mut out = Vec::new();
+    while out.len() < n {
+        let i = (rng.uniform() * demo_balls.len() as f64) as usize;
+        let a = demo_balls[i];
+        let mut near: Vec<usize> = (0..demo_balls.len()).filter(|&j| j != i).collect();
+        near.sort_by(|&x, &y| dist(&a, &demo_balls[x]).total_cmp(&dist(&a, &demo_balls[y])));
+        let (b, c) = (demo_balls[near[0]], demo_balls[near[1]]);
+        let w: [f64; 3] = std::array::from_fn(|_| rng.uniform() + 1e-3);
+        let ws = w[0] + w[1] + w[2];
+        let p: [f64; 3] = std::array::from_fn(|k| (w[0] * a[k] + w[1] * b[k] + w[2] * c[k]) / ws);
+        let tc = 0.38 + 0.08 * rng.uniform();
+        let speed = 2.0 + 4.0 * rng.uniform();
+        let d = [-1.0, 1.4 * rng.uniform() - 0.7, 1.4 * rng.uniform() - 0.7];
+        let dn = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let vc: [f64; 3] = std::array::from_fn(|k| speed * d[k] / dn);
+        let g = DEFAULT_GRAVITY;
+        let v0: [f64; 3] = std::array::from_fn(|k| vc[k] - g[k] * tc);
+        let p0: [f64; 3] = std::array::from_fn(|k| p[k] - v0[k] * tc - 0.5 * g[k] * tc * tc);
+        assert!(hitting_box().contains(p), "{p:?}");
+        let mut ball = Ball::at(p0, radius);
+        ball.track = Some(BallTrack::Ballistic(Ballistic {
+            t0: 0.0,
+            position: p0,
+            velocity: v0,
+            gravity: g,
+        }));
+        out.push(ball);
+    }
+    out
+}
+
+fn free(m: &StyleMap, range: (f64, f64)) -> Situation {
+    let spec = SituationSpec {
+        duration_range: Some(range),
+        ..Default::default()
+    };
+    m.situation().with(&spec, "test", "").unwrap()
+}
+
+/// The miss of `style` at `situation`, re-measured on the f64 motion against the ball's
+/// track at the motion's own times.
+fn remeasured(m: &StyleMap, ball: &Ball, situation: &Situation, style: &[f64]) -> f64 {
+    let setup = m.setup_for(situation);
+    let mo = measure::motion(m.fitted_model(), m.arm(), &setup, style).unwrap();
+    closest_approach_at(
+        ball.track.as_ref().unwrap(),
+        &mo.trajectory.t,
+        &mo.tip,
+        (0, mo.tip.len() - 1),
+    )
+    .distance
+}
+
+#[test]
+fn incoming_balls_are_answered_from_the_map() {
+    let m = loaded();
+    let situation = free(m, (0.6, 0.9));
+    let opts = QueryOptions::default();
+    let balls = incoming(20, 22, 0.015);
+    let mut met = 0;
+    let mut times = Vec::new();
+    for (i, ball) in balls.iter().enumerate() {
+        let target = Target::Ball(ball.clone());
+        let t = std::time::Instant::now();
+        let (r, chosen) = m.query_strike(&target, &situation, &opts).unwrap();
+        times.push(t.elapsed().as_secs_f64());
+        assert_eq!(chosen.source.duration, "search");
+        assert!(
+            (0.6..=0.9).contains(&chosen.duration),
+            "ball {i}: {}",
+            chosen.duration
+        );
+        assert_eq!(r.best.stage, STAGE_STRIKE);
+        let miss = remeasured(m, ball, &chosen, &r.best.style);
+        eprintln!(
+            "ball {i}: met {} miss {miss:.4}, duration {:.3}, naturalness {:.2}, {:.2} ms",
+            r.met,
+            chosen.duration,
+            r.best.measures.naturalness,
+            times[i] * 1e3
+        );
+        if r.met {
+            assert!(miss <= ball.radius, "ball {i}: {miss}");
+            met += 1;
+        }
+    }
+    assert!(
+        met * 100 >= balls.len() * 95,
+        "{met} of {} met",
+        balls.len()
+    );
+}
+
+#[test]
+fn a_fixed_duration_is_kept_and_the_answer_re_measures() {
+    let m = loaded();
+    let situation = m.situation();
+    let opts = QueryOptions::default();
+    for (i, ball) in incoming(6, 5, 0.015).iter().enumerate() {
+        let target = Target::Ball(ball.clone());
+        let (r, chosen) = m.query_strike(&target, &situation, &opts).unwrap();
+        assert_eq!(chosen.duration.to_bits(), situation.duration.to_bits());
+        assert_eq!(chosen.source.duration, situation.source.duration);
+        if r.met {
+            let miss = remeasured(m, ball, &chosen, &r.best.style);
+            assert!(miss <= ball.radius, "ball {i}: {miss}");
+        }
+    }
+}
+
+#[test]
+fn a_ball_at_rest_is_not_a_strike_query() {
+    let m = loaded();
+    let target = Target::Ball(Ball::at(hitting_box().at(&[0.5; 3]), 0.01));
+    let err = m
+        .query_strike(&target, &m.situation(), &QueryOptions::default())
+        .unwrap_err();
+    assert!(err.to_string().contains("at rest"), "{err}");
+}
+
+#[test]
+fn a_track_that_misses_the_box_is_not_met_without_fallback() {
+    let m = loaded();
+    // far above the arm, flying sideways
+    let mut ball = Ball::at([0.0, 0.0, 3.0], 0.015);
+    ball.track = Some(BallTrack::Ballistic(Ballistic {
+        t0: 0.0,
+        position: [0.0, -2.0, 3.0],
+        velocity: [0.0, 4.0, 0.0],
+        gravity: [0.0; 3],
+    }));
+    let target = Target::Ball(ball);
+    let (r, chosen) = m
+        .query_strike(&target, &free(m, (0.6, 0.9)), &QueryOptions::default())
+        .unwrap();
+    assert!(!r.met);
+    assert!((0.6..=0.9).contains(&chosen.duration));
+}
+
+#[test]
+fn the_answering_layer_routes_a_flying_ball_to_the_map() {
+    let m = loaded();
+    let ball = incoming(1, 22, 0.015).remove(0);
+    let entries = vec![Entry {
+        target: Target::Ball(ball),
+        situation: SituationSpec {
+            duration_range: Some((0.6, 0.9)),
+            ..Default::default()
+        },
+        field: String::new(),
+    }];
+    let entries = sdmp::answer::situated(entries, "targets.json");
+    let arm: Arm = m.arm().clone();
+    let src = sdmp::answer::Source::of_map(m, Path::new("map.json"), &arm).unwrap();
+    let q = sdmp::answer::Question {
+        entries: &entries,
+        flags: &SituationSpec::default(),
+        map: Some(m),
+        sources: sdmp::answer::Sources::one(src),
+        arm: (arm, "built-in".into()),
+        arm_inputs: Default::default(),
+    };
+    let opts = sdmp::answer::Options {
+        no_fallback: true,
+        ..Default::default()
+    };
+    let (mut run, _) = sdmp::answer::Answerer::new(q, opts).unwrap();
+    struct Keep(Vec<(String, bool, Situation)>);
+    impl sdmp::answer::Sink for Keep {
+        fn answer(
+            &mut self,
+            _: usize,
+            a: sdmp::Result<sdmp::answer::Answered<'_>>,
+        ) -> sdmp::Result<()> {
+            let a = a?;
+            let r = a.result;
+            self.0
+                .push((r.best.stage.clone(), r.met, r.situation.clone().unwrap()));
+            Ok(())
+        }
+    }
+    let mut sink = Keep(Vec::new());
+    run.run(&[false], &mut sink).unwrap();
+    let (stage, _, situation) = &sink.0[0];
+    assert_eq!(stage, STAGE_STRIKE);
+    assert_eq!(situation.source.duration, "search");
+    assert!((0.6..=0.9).contains(&situation.duration));
+}
