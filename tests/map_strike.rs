@@ -241,3 +241,44 @@ fn the_answering_layer_routes_a_flying_ball_to_the_map() {
     assert_eq!(situation.source.duration, "search");
     assert!((0.6..=0.9).contains(&situation.duration));
 }
+
+/// A flying ball the map cannot answer (its track never crosses the box) falls back to
+/// the timing sweep: the map's stage first, then the sweep's durations; the duration
+/// chosen is in the range.
+#[test]
+fn an_unanswered_flying_ball_falls_back_to_the_timing_sweep() {
+    let m = loaded();
+    let mut ball = Ball::at([0.0, 0.0, 3.0], 0.015);
+    ball.track = Some(BallTrack::Ballistic(Ballistic {
+        t0: 0.0,
+        position: [0.0, -2.0, 3.0],
+        velocity: [0.0, 4.0, 0.0],
+        gravity: [0.0; 3],
+    }));
+    let target = Target::Ball(ball);
+    let mut cfg = sdmp::sweep::SweepConfig {
+        samples: 1024,
+        rounds: 1,
+        ..Default::default()
+    };
+    cfg.cem.per_mode = 256;
+    let mut lazy = map::LazyEngine::new(|| {
+        Ok(Box::new(sdmp::engine::cpu::CpuEngine::new()) as Box<dyn sdmp::engine::Engine>)
+    });
+    let (r, chosen) = m
+        .query_strike_or_sweep(
+            &target,
+            &free(m, (0.6, 0.9)),
+            &QueryOptions::default(),
+            &mut lazy,
+            &cfg,
+            &mut |_| {},
+        )
+        .unwrap();
+    assert!(lazy.is_made());
+    assert!(!r.met);
+    assert_eq!(r.stages[0].name, STAGE_STRIKE);
+    assert!(r.stages.iter().any(|s| s.name.starts_with("timing")));
+    assert!((0.6..=0.9).contains(&chosen.duration));
+    assert_eq!(chosen.source.duration, "search");
+}
