@@ -18,6 +18,13 @@
 //! polished the same way), then, in [`StyleMap::query_or_sweep`], the full search (a ball: [`crate::sweep::shared`]). The
 //! result says which stage answered (`best.stage`: `map`, `map-local`, or the sweep's).
 //!
+//! A flying ball ([`StyleMap::query_strike`], [`strike`]) is answered from the same map
+//! by time scaling: a style at `tau = lambda tau_m` passes the map's points at `lambda`
+//! times the map's times, so the warm start at a point `b(t)` of the ball's track inside
+//! the box meets the ball at `t` with `lambda = t / t_m(s)`; the best such crossings are
+//! polished at their own `tau` (the duration chosen when it is free), and an unmet one
+//! falls back to the timing sweep ([`StyleMap::query_strike_or_sweep`]).
+//!
 //! With `build.grow` the map goes on past its box where it hits ([`grow`]: rings of
 //! lattice cells outside the box, next to hit balls near its faces, each solved with the
 //! same per-ball rule and kept only when it hits), so a ball just outside the box gets a
@@ -28,7 +35,7 @@
 //! [`build::BallSolver`]), [`lattice`] (the box and its growth lattice), [`grow`] (past
 //! the box), [`interp`] (kNN or RBF), [`query`], [`fallback`] (the full search after a
 //! query that does not meet its target), [`shard`] (`--shard K/N` parts and merging
-//! them).
+//! them), [`strike`] (flying balls).
 
 pub mod build;
 pub mod fallback;

@@ -42,6 +42,10 @@
 //! is made; a candidate whose polish fails is followed by the next (another crossing
 //! time, hence another `tau`), which is the search over `tau` this query makes.
 //!
+//! The hit times `t_m(s)` are measured on the map's own situation; a query whose start
+//! or goal differ from the map's uses them only as a warm start's timing, as the static
+//! query uses the map's styles, and the polish and the confirmation are on its own form.
+//!
 //! The answer is the best confirmed candidate by the sweep's ranking
 //! ([`crate::sweep::rank`]), with its situation: the duration chosen (`source:
 //! "search"`, [`Situation::at_duration`]) when the duration was free, else the given
