@@ -278,7 +278,10 @@ fn an_unanswered_flying_ball_falls_back_to_the_timing_sweep() {
     assert!(lazy.is_made());
     assert!(!r.met);
     assert_eq!(r.stages[0].name, STAGE_STRIKE);
-    assert!(r.stages.iter().any(|s| s.name.starts_with("timing")));
-    assert!((0.6..=0.9).contains(&chosen.duration));
+    // the ball stays 3 m up, out of the arm's reach over the whole range: the timing
+    // sweep makes its one reduced search at the longest duration (no timing grid)
+    assert!(r.stages.iter().any(|s| s.name == "cover"), "{:?}", r.stages);
+    assert!(r.unreachable_reason.is_some());
+    assert_eq!(chosen.duration, 0.9);
     assert_eq!(chosen.source.duration, "search");
 }
