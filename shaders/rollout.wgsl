@@ -90,6 +90,36 @@ fn non_finite(x: f32) -> bool {
     return (bitcast<u32>(x) & INF_BITS) == INF_BITS;
 }
 
+// sin and cos of x exactly as the CPU lanes compute them (src/arm/fk_lanes.rs `sincos`):
+// Cody-Waite reduction by pi/2 in three parts, then minimax polynomials on [-pi/4, pi/4],
+// the same f32 operations in the same order. WGSL's own sin/cos are implementation-defined,
+// so with them the GPU and the CPU f32 twin could differ in the last bits of every FK.
+const FRAC_2_PI: f32 = 0.636619747f;
+const PIO2_1: f32 = 1.5703125f;
+const PIO2_2: f32 = 0.000483751297f;
+const PIO2_3: f32 = 7.54979013e-08f;
+const S1: f32 = -0.166666552f;
+const S2: f32 = 0.00833216123f;
+const S3: f32 = -0.000195152956f;
+const C1: f32 = 0.0416666456f;
+const C2: f32 = -0.00138873165f;
+const C3: f32 = 2.44331568e-05f;
+
+fn sincos(x: f32) -> vec2<f32> {
+    let k = round(x * FRAC_2_PI);
+    let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
+    let z = r * r;
+    let s = r + r * z * (S1 + z * (S2 + z * S3));
+    let c = 1.0 - 0.5 * z + z * z * (C1 + z * (C2 + z * C3));
+    let kq = k - 4.0 * floor(k * 0.25);
+    let odd = kq == 1.0 || kq == 3.0;
+    let ss = select(s, c, odd);
+    let cc = select(c, s, odd);
+    let sn = select(ss, -ss, kq == 2.0 || kq == 3.0);
+    let cn = select(cc, -cc, kq == 1.0 || kq == 2.0);
+    return vec2<f32>(sn, cn);
+}
+
 struct Points {
     elbow: vec3<f32>,
     tip: vec3<f32>,
@@ -151,8 +181,9 @@ fn fk(q: ptr<function, array<f32, MAX_D>>) -> Points {
     if (ELBOW == 0u) {
         out.elbow = p;
     }
-    var cq = cos((*q)[0]);
-    var sq = sin((*q)[0]);
+    var sc = sincos((*q)[0]);
+    var cq = sc.y;
+    var sq = sc.x;
     var r0 = vec3<f32>(cq * m0.x + sq * m0.y, cq * m0.y - sq * m0.x, m0.z);
     var r1 = vec3<f32>(cq * m1.x + sq * m1.y, cq * m1.y - sq * m1.x, m1.z);
     var r2 = vec3<f32>(cq * m2.x + sq * m2.y, cq * m2.y - sq * m2.x, m2.z);
@@ -169,8 +200,9 @@ fn fk(q: ptr<function, array<f32, MAX_D>>) -> Points {
         m0 = row_mul(r0, a, b, c, rc);
         m1 = row_mul(r1, a, b, c, rc);
         m2 = row_mul(r2, a, b, c, rc);
-        cq = cos((*q)[i]);
-        sq = sin((*q)[i]);
+        sc = sincos((*q)[i]);
+        cq = sc.y;
+        sq = sc.x;
         r0 = vec3<f32>(cq * m0.x + sq * m0.y, cq * m0.y - sq * m0.x, m0.z);
         r1 = vec3<f32>(cq * m1.x + sq * m1.y, cq * m1.y - sq * m1.x, m1.z);
         r2 = vec3<f32>(cq * m2.x + sq * m2.y, cq * m2.y - sq * m2.x, m2.z);

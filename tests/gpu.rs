@@ -2,8 +2,9 @@
 //!
 //! The same batches go through the GPU engine, the CPU f32 backend and the f64
 //! reference (`rollout::rollout` + `Arm::fk`):
-//! * GPU vs CPU f32: scores within 1e-5 relative (the shader may contract into FMA and
-//!   uses WGSL `sin`/`cos` instead of the CPU's polynomial, see ARCHITECTURE.md);
+//! * GPU vs CPU f32: scores within 1e-5 relative (a GPU compiler may contract into FMA;
+//!   the shader's sin/cos are the CPU lanes' polynomial, see ARCHITECTURE.md); strikes on
+//!   lavapipe (no contraction) bitwise equal;
 //! * GPU vs f64: distances within 1e-4 m over 1000 steps;
 //! * the same best style, the same divergent styles flagged;
 //! * chunked (tiny forced chunks) and unchunked runs bitwise equal.
@@ -373,6 +374,15 @@ fn gpu_strike_matches_cpu() {
                 .filter(|(a, b)| bytemuck::bytes_of(*a) == bytemuck::bytes_of(*b))
                 .count();
             eprintln!("strike {name}: {same} of {n} scores bitwise equal GPU vs CPU");
+            // On lavapipe (a CPU adapter: no FMA contraction, and the shader's sin/cos are
+            // the CPU lanes' polynomial) every score is the CPU twin's, bit for bit; a real
+            // GPU's compiler may contract a * b + c into one FMA, so there the tolerance.
+            if g.info().device_type == "Cpu" {
+                assert_eq!(
+                    same, n,
+                    "{name}: GPU and CPU scores must be bitwise equal on lavapipe"
+                );
+            }
             assert_scores_close(&sg, &sc, 1e-5, p.dt() as f32, name);
             let mut worst = 0.0f32;
             for (i, (a, b)) in sg.iter().zip(&sc).enumerate() {

@@ -16,8 +16,9 @@
 //! Cody-Waite reduction by `pi/2` (`k = round(2q/pi)`, `r = q - k pi/2` with a three-part
 //! `pi/2`), the Cephes minimax polynomials of `sin` and `cos` on `[-pi/4, pi/4]`, swapped
 //! and signed by `k mod 4` (computed in f32, so the whole step vectorises). Absolute error
-//! <= 2e-7 for `|q| <= 100` (tested against f64); the shader uses WGSL's `sin`/`cos`,
-//! which is why engines are compared to 1e-5, not bitwise.
+//! <= 2e-7 for `|q| <= 100` (tested against f64). The shader computes the same polynomial
+//! with the same f32 operations in the same order (its `sincos`), not WGSL's own
+//! `sin`/`cos`, so on lavapipe (no FMA contraction) the GPU's FK is this one, bit for bit.
 
 #![allow(clippy::needless_range_loop)] // row loops index several arrays in lockstep
 
