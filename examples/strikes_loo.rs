@@ -37,68 +37,11 @@ use sdmp::measure::phase_rmse;
 use sdmp::model::Model;
 use sdmp::sweep::situation::{Situation, SituationSpec};
 use sdmp::sweep::{self, SweepConfig, SweepResult};
-use sdmp::task::track::{BallTrack, Ballistic, DEFAULT_GRAVITY};
-use sdmp::task::{Ball, HitVelocity, RacketNormal, Target};
+use sdmp::task::{Ball, Target};
 
-/// The flying ball of strike `k` (0-based; see the module docs) from its manifest entry.
-fn incoming(entry: &serde_json::Value, k: usize) -> Ball {
-    let v3 =
-        |v: &serde_json::Value| -> [f64; 3] { std::array::from_fn(|i| v[i].as_f64().unwrap()) };
-    let norm = |a: [f64; 3]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-    let cross = |a: [f64; 3], b: [f64; 3]| {
-        [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ]
-    };
-    let unit = |a: [f64; 3]| a.map(|x| x / norm(a));
-    let (p_h, t_h, v_r) = (
-        v3(&entry["ball"]),
-        entry["hit_time"].as_f64().unwrap(),
-        v3(&entry["racket_velocity"]),
-    );
-    let w = unit(v_r);
-    // a_k in the plane normal to v_r: e1, e2 span it
-    let least = (0..3)
-        .min_by(|&i, &j| w[i].abs().total_cmp(&w[j].abs()))
-        .unwrap();
-    let mut e = [0.0; 3];
-    e[least] = 1.0;
-    let e1 = unit(cross(w, e));
-    let e2 = cross(w, e1);
-    let frac = |x: f64| x - x.floor();
-    let psi = 2.0 * std::f64::consts::PI * frac(k as f64 * std::f64::consts::SQRT_2);
-    let a: [f64; 3] = std::array::from_fn(|i| psi.cos() * e1[i] + psi.sin() * e2[i]);
-    let theta = (20.0 + 10.0 * frac(k as f64 * 0.5 * (1.0 + 5f64.sqrt()))).to_radians();
-    // Rodrigues with a _|_ -w: d = cos(theta) (-w) + sin(theta) (a x -w)
-    let back = w.map(|x| -x);
-    let axb = cross(a, back);
-    let d: [f64; 3] = std::array::from_fn(|i| theta.cos() * back[i] + theta.sin() * axb[i]);
-    let g = DEFAULT_GRAVITY;
-    let v0: [f64; 3] = std::array::from_fn(|i| 4.0 * d[i] - g[i] * t_h);
-    let p0: [f64; 3] = std::array::from_fn(|i| p_h[i] - v0[i] * t_h - 0.5 * g[i] * t_h * t_h);
-    let axis_name = ["x", "y", "z"][k % 3];
-    let mut axis = [0.0; 3];
-    axis[k % 3] = 1.0;
-    let mut ball = Ball::at(p0, 0.01);
-    ball.track = Some(BallTrack::Ballistic(Ballistic {
-        t0: 0.0,
-        position: p0,
-        velocity: v0,
-        gravity: g,
-    }));
-    ball.hit_velocity = Some(HitVelocity::Velocity {
-        velocity: v_r,
-        tolerance: 0.5,
-    });
-    ball.racket = Some(RacketNormal {
-        normal: unit(v3(&entry["racket_frame"][axis_name])),
-        axis,
-        tolerance_deg: 15.0,
-    });
-    ball
-}
+#[path = "../tests/common/loo_ball.rs"]
+mod loo_ball;
+use loo_ball::incoming;
 
 fn distance(res: &SweepResult, left: &Demonstration, dn: usize) -> f64 {
     let motion = res.best_motion.as_ref().expect("best motion");

@@ -15,11 +15,12 @@ use sdmp::io::target::Entry;
 use sdmp::map::strike::STAGE_STRIKE;
 use sdmp::map::{self, InterpolantKind, QueryOptions, StyleMap};
 use sdmp::measure;
-use sdmp::sweep::{rng::Rng, Situation, SituationSpec};
-use sdmp::task::track::{closest_approach_at, BallTrack, Ballistic, DEFAULT_GRAVITY};
+use sdmp::sweep::{Situation, SituationSpec};
+use sdmp::task::track::{closest_approach_at, BallTrack, Ballistic};
 use sdmp::task::{Ball, Target};
 
 use crate::map::{hitting_box, input};
+use crate::strike::incoming;
 
 /// Map balls: more than `tests/map.rs`'s 24, so the warm starts are near.
 const POINTS: u32 = 48;
@@ -30,58 +31,6 @@ fn loaded() -> &'static StyleMap {
         let f = map::build(&input(None, POINTS, InterpolantKind::Knn), &|_, _| {}).unwrap();
         StyleMap::from_file(f, Path::new("map.json")).unwrap()
     })
-}
-
-fn v3(v: &serde_json::Value) -> [f64; 3] {
-    std::array::from_fn(|i| v[i].as_f64().unwrap())
-}
-
-/// `n` incoming balls, seeded (`tests/strike.rs` `incoming()`, with the radius given):
-/// each passes a point between three neighbouring demo balls (inside the map's box) at
-/// 0.38-0.46 s, 2-6 m/s, arriving from +x within about 35 degrees.
-pub(crate) fn incoming(n: usize, seed: u64, radius: f64) -> Vec<Ball> {
-    let p = crate::common::root().join("examples/demos/swing/manifest.json");
-    let man: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
-    let demo_balls: Vec<[f64; 3]> = man["demos"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|d| v3(&d["ball"]))
-        .collect();
-    let dist = |a: &[f64; 3], b: &[f64; 3]| {
-        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-    };
-    let mut rng = Rng::new(seed);
-    let mut out = Vec::new();
-    while out.len() < n {
-        let i = (rng.uniform() * demo_balls.len() as f64) as usize;
-        let a = demo_balls[i];
-        let mut near: Vec<usize> = (0..demo_balls.len()).filter(|&j| j != i).collect();
-        near.sort_by(|&x, &y| dist(&a, &demo_balls[x]).total_cmp(&dist(&a, &demo_balls[y])));
-        let (b, c) = (demo_balls[near[0]], demo_balls[near[1]]);
-        let w: [f64; 3] = std::array::from_fn(|_| rng.uniform() + 1e-3);
-        let ws = w[0] + w[1] + w[2];
-        let p: [f64; 3] = std::array::from_fn(|k| (w[0] * a[k] + w[1] * b[k] + w[2] * c[k]) / ws);
-        let tc = 0.38 + 0.08 * rng.uniform();
-        let speed = 2.0 + 4.0 * rng.uniform();
-        let d = [-1.0, 1.4 * rng.uniform() - 0.7, 1.4 * rng.uniform() - 0.7];
-        let dn = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-        let vc: [f64; 3] = std::array::from_fn(|k| speed * d[k] / dn);
-        let g = DEFAULT_GRAVITY;
-        let v0: [f64; 3] = std::array::from_fn(|k| vc[k] - g[k] * tc);
-        let p0: [f64; 3] = std::array::from_fn(|k| p[k] - v0[k] * tc - 0.5 * g[k] * tc * tc);
-        assert!(hitting_box().contains(p), "{p:?}");
-        let mut ball = Ball::at(p0, radius);
-        ball.track = Some(BallTrack::Ballistic(Ballistic {
-            t0: 0.0,
-            position: p0,
-            velocity: v0,
-            gravity: g,
-        }));
-        out.push(ball);
-    }
-    out
 }
 
 fn free(m: &StyleMap, range: (f64, f64)) -> Situation {
@@ -111,7 +60,7 @@ fn incoming_balls_are_answered_from_the_map() {
     let m = loaded();
     let situation = free(m, (0.6, 0.9));
     let opts = QueryOptions::default();
-    let balls = incoming(20, 22, 0.015);
+    let balls = incoming(20, 22);
     let mut met = 0;
     let mut times = Vec::new();
     for (i, ball) in balls.iter().enumerate() {
@@ -151,7 +100,7 @@ fn a_fixed_duration_is_kept_and_the_answer_re_measures() {
     let m = loaded();
     let situation = m.situation();
     let opts = QueryOptions::default();
-    for (i, ball) in incoming(6, 5, 0.015).iter().enumerate() {
+    for (i, ball) in incoming(6, 5).iter().enumerate() {
         let target = Target::Ball(ball.clone());
         let (r, chosen) = m.query_strike(&target, &situation, &opts).unwrap();
         assert_eq!(chosen.duration.to_bits(), situation.duration.to_bits());
@@ -195,7 +144,7 @@ fn a_track_that_misses_the_box_is_not_met_without_fallback() {
 #[test]
 fn the_answering_layer_routes_a_flying_ball_to_the_map() {
     let m = loaded();
-    let ball = incoming(1, 22, 0.015).remove(0);
+    let ball = incoming(1, 22).remove(0);
     let entries = vec![Entry {
         target: Target::Ball(ball),
         situation: SituationSpec {

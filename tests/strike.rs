@@ -63,15 +63,10 @@ pub fn incoming(n: usize, seed: u64) -> Vec<Ball> {
         let dn = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
         let vc: [f64; 3] = std::array::from_fn(|k| speed * d[k] / dn);
         let g = DEFAULT_GRAVITY;
-        let v0: [f64; 3] = std::array::from_fn(|k| vc[k] - g[k] * tc);
-        let p0: [f64; 3] = std::array::from_fn(|k| p[k] - v0[k] * tc - 0.5 * g[k] * tc * tc);
-        let mut ball = Ball::at(p0, 0.015);
-        ball.track = Some(BallTrack::Ballistic(Ballistic {
-            t0: 0.0,
-            position: p0,
-            velocity: v0,
-            gravity: g,
-        }));
+        let ball = Ball::flying(
+            BallTrack::Ballistic(Ballistic::through(p, vc, tc, g)),
+            0.015,
+        );
         out.push(ball);
     }
     out

@@ -387,7 +387,24 @@ impl<'a> Answerer<'a> {
                     r
                 })
             }
-            _ if timed => {
+            (Some(m), None) if self.no_fallback && !timed => match target {
+                Target::Ball(_) => m.query(target, &setup, &opts),
+                Target::Obstacle(_) => Err(Error::invalid(
+                    "target",
+                    "a style map answers ball targets; an obstacle needs fallback=True (the sweep)",
+                )),
+            },
+            (Some(m), None) if !timed => m.query_or_sweep_lazy(
+                target,
+                &setup,
+                &opts,
+                &mut self.lazy,
+                &self.cfg,
+                &mut on_progress,
+            ),
+            // no map (or a strike or free duration without one): the sweep, timed when
+            // the duration is free (`sweep_timed` is the plain sweep otherwise)
+            _ => {
                 let e = match &mut self.engine {
                     Some(e) => e,
                     None => self.engine.insert(engine::select_backend(self.backend)?.0),
@@ -407,37 +424,6 @@ impl<'a> Answerer<'a> {
                     situation = chosen;
                     r
                 })
-            }
-            (Some(m), None) if self.no_fallback => match target {
-                Target::Ball(_) => m.query(target, &setup, &opts),
-                Target::Obstacle(_) => Err(Error::invalid(
-                    "target",
-                    "a style map answers ball targets; an obstacle needs fallback=True (the sweep)",
-                )),
-            },
-            (Some(m), None) => m.query_or_sweep_lazy(
-                target,
-                &setup,
-                &opts,
-                &mut self.lazy,
-                &self.cfg,
-                &mut on_progress,
-            ),
-            (None, None) => {
-                let e = match &mut self.engine {
-                    Some(e) => e,
-                    None => self.engine.insert(engine::select_backend(self.backend)?.0),
-                };
-                let fitted = &src.fit.fitted;
-                sweep::sweep(
-                    e.as_mut(),
-                    fitted,
-                    arm,
-                    target,
-                    &setup,
-                    &self.cfg,
-                    &mut on_progress,
-                )
             }
         };
         sink.search_ended(ti);

@@ -94,7 +94,7 @@ impl From<&Target> for Objective {
                 radius: b.radius,
                 window: b.window,
                 strike: b.is_strike().then(|| StrikeSpec {
-                    track: std::sync::Arc::new(b.flight()),
+                    track: std::sync::Arc::new(b.flight().into_owned()),
                     axis: b
                         .racket
                         .map_or(crate::task::ball::DEFAULT_RACKET_AXIS, |r| r.axis),

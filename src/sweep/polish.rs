@@ -283,19 +283,7 @@ pub(crate) fn polish_ball_seeded(
         });
     }
     // Columns of L: ds/du_i.
-    let mut lcol = vec![0.0; jn * jn];
-    {
-        let mut e = vec![0.0; jn];
-        let mut col = vec![0.0; jn];
-        for i in 0..jn {
-            e.iter_mut().for_each(|v| *v = 0.0);
-            e[i] = 1.0;
-            stats.unwhiten_into(&e, &mut col);
-            for r in 0..jn {
-                lcol[r * jn + i] = col[r] - stats.mean()[r];
-            }
-        }
-    }
+    let lcol = stats.unwhiten_columns();
     let mut u0 = vec![0.0; jn];
     stats.whiten_into(start, &mut u0);
     let mut q = vec![0.0; dn];

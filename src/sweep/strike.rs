@@ -75,22 +75,13 @@ pub fn polish_strike(
         });
     }
     // Columns of L: ds/du_i.
-    let mut lcol = vec![0.0; jn * jn];
-    let mut e = vec![0.0; jn];
-    let mut col = vec![0.0; jn];
-    for i in 0..jn {
-        e.iter_mut().for_each(|v| *v = 0.0);
-        e[i] = 1.0;
-        stats.unwhiten_into(&e, &mut col);
-        for r in 0..jn {
-            lcol[r * jn + i] = col[r] - stats.mean()[r];
-        }
-    }
+    let lcol = stats.unwhiten_columns();
     let track = ball.flight();
     let times: Vec<f64> = (0..=k1).map(|k| k as f64 * aff.dt).collect();
     let mut tips = vec![[0.0; 3]; k1 + 1];
     let mut q = vec![0.0; dn];
     let mut s = vec![0.0; jn];
+    let mut js = vec![0.0; 3 * jn];
     let mut u0 = vec![0.0; jn];
     stats.whiten_into(start, &mut u0);
     let mut rep = gauss_newton(&u0, opts, |u, r, jac| {
@@ -118,18 +109,18 @@ pub fn polish_strike(
         for &(kk, wt) in ends {
             aff.q_at(kk, &s, &mut q);
             let jp = arm.position_jacobian(&q);
+            // d tip / d s = J_pos gain_k, then d / d u = (d tip / d s) L
+            for i in 0..3 {
+                for m in 0..jn {
+                    js[i * jn + m] = (0..dn)
+                        .map(|d| jp[(i, d)] * aff.gain[(kk * dn + d) * jn + m])
+                        .sum();
+                }
+            }
             for i in 0..3 {
                 for jj in 0..jn {
-                    // d tip / d u_jj = J_pos gain_k L e_jj
-                    let mut acc = 0.0;
-                    for m in 0..jn {
-                        let mut g = 0.0;
-                        for d in 0..dn {
-                            g += jp[(i, d)] * aff.gain[(kk * dn + d) * jn + m];
-                        }
-                        acc += g * lcol[m * jn + jj];
-                    }
-                    jac[i * jn + jj] += wt * acc;
+                    let du: f64 = (0..jn).map(|m| js[i * jn + m] * lcol[m * jn + jj]).sum();
+                    jac[i * jn + jj] += wt * du;
                 }
             }
         }

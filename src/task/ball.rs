@@ -14,6 +14,12 @@
 //!
 //! [`HitVelocity::violations`] writes both as constraints `g_i(v) <= 0`, the form the
 //! polish linearises ([`crate::sweep::polish`]).
+//!
+//! A **strike** ([`Ball::is_strike`]: a flying ball, or one that asks for the racket's
+//! face, [`RacketNormal`]) is measured by [`strike`] instead: the closest approach at the
+//! same time between samples ([`crate::task::track`]).
+
+use super::track::{Approach, BallTrack, Ballistic};
 
 /// A ball of radius `radius` (m): at rest at `position` (m, base frame), or flying along
 /// `track` (a **strike**, see [`Ball::is_strike`]).
@@ -90,6 +96,23 @@ impl Ball {
         }
     }
 
+    /// A ball flying along `track` with `radius` and nothing else asked; its label
+    /// `position` is where the track starts (ballistic: at `t0`; predicted: the first
+    /// sample).
+    pub fn flying(track: BallTrack, radius: f64) -> Ball {
+        let position = match &track {
+            BallTrack::Ballistic(b) => b.position,
+            BallTrack::Spline(s) => {
+                let first = s.samples()[0];
+                [first[1], first[2], first[3]]
+            }
+        };
+        Ball {
+            track: Some(track),
+            ..Ball::at(position, radius)
+        }
+    }
+
     /// Whether this ball is a **strike**: it flies (`track`) or asks for the racket's
     /// face (`racket`). A strike's miss is measured between samples at the same time
     /// ([`crate::task::track::closest_approach`]); a plain ball at rest keeps the
@@ -98,16 +121,17 @@ impl Ball {
         self.track.is_some() || self.racket.is_some()
     }
 
-    /// The ball's track: its own, or the resting track at `position` for a ball at rest.
-    pub fn flight(&self) -> BallTrack {
+    /// The ball's track: its own (borrowed), or the resting track at `position` for a
+    /// ball at rest.
+    pub fn flight(&self) -> std::borrow::Cow<'_, BallTrack> {
         match &self.track {
-            Some(t) => t.clone(),
-            None => BallTrack::Ballistic(Ballistic {
+            Some(t) => std::borrow::Cow::Borrowed(t),
+            None => std::borrow::Cow::Owned(BallTrack::Ballistic(Ballistic {
                 t0: 0.0,
                 position: self.position,
                 velocity: [0.0; 3],
                 gravity: [0.0; 3],
-            }),
+            })),
         }
     }
 
@@ -178,8 +202,6 @@ fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 fn norm(a: [f64; 3]) -> f64 {
     (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
-
-use super::track::{Approach, BallTrack, Ballistic};
 
 /// The result of [`miss`].
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -107,6 +107,25 @@ impl Naturalness {
         &self.l
     }
 
+    /// The columns of `L` as [`Naturalness::unwhiten`] maps the unit vectors,
+    /// `ds/du_i = unwhiten(e_i) - mu`, row-major `J x J` (entry `r * J + i` is row `r` of
+    /// column `i`): the chain factor of every derivative taken in whitened coordinates.
+    pub fn unwhiten_columns(&self) -> Vec<f64> {
+        let jn = self.dim();
+        let mut lcol = vec![0.0; jn * jn];
+        let mut e = vec![0.0; jn];
+        let mut col = vec![0.0; jn];
+        for i in 0..jn {
+            e.iter_mut().for_each(|v| *v = 0.0);
+            e[i] = 1.0;
+            self.unwhiten_into(&e, &mut col);
+            for r in 0..jn {
+                lcol[r * jn + i] = col[r] - self.mean()[r];
+            }
+        }
+        lcol
+    }
+
     /// Mahalanobis distance `|L^-1 (s - mu)|` of `s` (length J; panics otherwise).
     /// No allocation for `J <= 16`.
     pub fn distance(&self, s: &[f64]) -> f64 {

@@ -67,6 +67,20 @@ pub struct Ballistic {
 }
 
 impl Ballistic {
+    /// The flight that passes `point` with `velocity` at time `time` under `gravity`,
+    /// given at the motion's start (`t0 = 0`): `v0 = v - g t`, `p0 = p - v0 t - g t^2 / 2`.
+    pub fn through(point: [f64; 3], velocity: [f64; 3], time: f64, gravity: [f64; 3]) -> Ballistic {
+        let v0: [f64; 3] = std::array::from_fn(|k| velocity[k] - gravity[k] * time);
+        let p0: [f64; 3] =
+            std::array::from_fn(|k| point[k] - v0[k] * time - 0.5 * gravity[k] * time * time);
+        Ballistic {
+            t0: 0.0,
+            position: p0,
+            velocity: v0,
+            gravity,
+        }
+    }
+
     /// `b(t)` (see the module docs).
     pub fn position(&self, t: f64) -> [f64; 3] {
         let u = t - self.t0;

@@ -2,6 +2,8 @@
 
 #![allow(dead_code)]
 
+pub mod loo_ball;
+
 use std::path::Path;
 use std::process::Command;
 

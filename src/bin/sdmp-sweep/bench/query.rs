@@ -215,15 +215,11 @@ fn strikes(m: &StyleMap) -> Result<serde_json::Value> {
         let d = [-1.0, 1.4 * rng.uniform() - 0.7, 1.4 * rng.uniform() - 0.7];
         let dn = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
         let g = DEFAULT_GRAVITY;
-        let v0: [f64; 3] = std::array::from_fn(|k| speed * d[k] / dn - g[k] * tc);
-        let p0: [f64; 3] = std::array::from_fn(|k| p[k] - v0[k] * tc - 0.5 * g[k] * tc * tc);
-        let mut ball = Ball::at(p0, 0.015);
-        ball.track = Some(BallTrack::Ballistic(Ballistic {
-            t0: 0.0,
-            position: p0,
-            velocity: v0,
-            gravity: g,
-        }));
+        let vc: [f64; 3] = std::array::from_fn(|k| speed * d[k] / dn);
+        let ball = Ball::flying(
+            BallTrack::Ballistic(Ballistic::through(p, vc, tc, g)),
+            0.015,
+        );
         balls.push((Target::Ball(ball), at_rest.met));
     }
     let spec = SituationSpec {
