@@ -175,6 +175,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             alpha_x: 0.2,
             tau: 0.13,
             form: sdmp::dmp::DmpForm::Paper,
+            start: sdmp::dmp::StartTerm::Linear,
         },
         options: LearnOptions {
             // the paper's experiment, in the paper's form (eq 7)

@@ -279,7 +279,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var f: array<f32, MAX_D>;
     var y: array<f32, MAX_D>;
     var od: array<f32, MAX_D>;
-    let xb = (P.steps + 1u) * D * J;   // x_k follows the table: phase[xb + k]
+    let xb = (P.steps + 1u) * D * J;   // the start weight w(x_k) follows the table: phase[xb + k]
     for (var d = 0u; d < D; d++) {
         let y0 = v4(P.y0, d);
         var gd = v4(P.goal, d);

@@ -41,6 +41,7 @@ fn model() -> Model {
             alpha_x: 0.2,
             tau: 0.13,
             form: sdmp::dmp::DmpForm::Paper,
+            start: sdmp::dmp::StartTerm::Linear,
         },
         options: LearnOptions {
             // the paper's experiment, in the paper's form (eq 7)

@@ -18,17 +18,24 @@
 //! start term of Hoffmann et al. (2009):
 //!
 //! ```text
-//! tau dz/dt = alpha_z (beta_z (g - y) - z) - alpha_z beta_z (g - y0) x + f~(x; s)
+//! tau dz/dt = alpha_z (beta_z (g - y) - z) - alpha_z beta_z (g - y0) w(x) + f~(x; s)
 //! tau dy/dt = z
+//! w(x) = x (1 - ln x)        (StartTerm::Smooth, the default; StartTerm::Linear: w = x)
 //! ```
 //!
 //! The forcing now enters `dz/dt`: the velocity is its integral, and the motion starts with
 //! the velocity it is given, `z(0) = tau dy/dt(0)` (a robot replanning from a moving
 //! state; zero from rest, [`crate::rollout::start_z`]), and the start term cancels the spring's pull
-//! `alpha_z beta_z (g - y0)` at `x = 1`, so no motion starts with an acceleration kick that
-//! depends on where it starts. Both forms are linear in `(e, z)` and in f, so the engines
-//! run them with the same step arithmetic: only the input vector `b` of the FOH
-//! discretisation differs, and the start term is an extra input `o_d x_k`,
+//! `alpha_z beta_z (g - y0)` at `x = 1` (`w(1) = 1`), so no motion starts with an
+//! acceleration kick that depends on where it starts. Hoffmann's weight `w = x` still
+//! leaves a jerk step at t = 0: from rest `tau^3 d3y/dt3(0) = alpha_z beta_z alpha_x (g - y0)
+//! + tau df/dt(0)`, the start term's own slope (about 1270 rad/s^3 on the swing set). The
+//! smooth weight has `dw/dx = -ln x = 0` at `x = 1`, so that step is gone; it still
+//! decays to 0 (`x (1 - ln x) = x (1 + alpha_x t / tau)`), and the learned forcing takes up
+//! the difference (the targets use the same `w`). [`StartTerm`] picks the weight.
+//!
+//! Both forms are linear in `(e, z)` and in f, so the engines run them with the same step arithmetic: only the input vector `b` of the FOH
+//! discretisation differs, and the start term is an extra input `o_d w(x_k)`,
 //! `o_d = alpha_z beta_z (y0_d - g_d)` (zero in the paper form), added to the forcing.
 //! Styles, kernels, eqs (8)-(10) and the learning steps (i)-(iv) are the paper's in both.
 //!
@@ -113,15 +120,67 @@ pub struct DmpConstants {
     /// Where the forcing enters (absent in files written before it existed: the paper's).
     #[serde(default = "paper_form")]
     pub form: DmpForm,
+    /// How the acceleration form's start term fades (absent in files written before it
+    /// existed: [`StartTerm::Linear`]).
+    #[serde(default = "linear_start")]
+    pub start: StartTerm,
 }
 
 fn paper_form() -> DmpForm {
     DmpForm::Paper
 }
 
+fn linear_start() -> StartTerm {
+    StartTerm::Linear
+}
+
+/// The weight `w(x)` of the acceleration form's start term `-alpha_z beta_z (g - y0) w(x)`
+/// (see the module docs). Both have `w(1) = 1`, so the term cancels the spring at the start,
+/// and `w(0) = 0`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StartTerm {
+    /// `w(x) = x` (Hoffmann et al. 2009): `dw/dt = -alpha_x / tau` at the start, a jerk
+    /// step `alpha_z beta_z alpha_x (g - y0) / tau^3` at t = 0.
+    Linear,
+    /// `w(x) = x (1 - ln x)`: `dw/dx = -ln x` vanishes at `x = 1`, so the start term is flat
+    /// at t = 0 and the motion starts without that jerk step (the default).
+    #[default]
+    Smooth,
+}
+
+impl StartTerm {
+    /// Its name in files and flags: `linear` or `smooth`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            StartTerm::Linear => "linear",
+            StartTerm::Smooth => "smooth",
+        }
+    }
+
+    /// `w(x)` for a phase `x` in `(0, 1]` (`w(0) = 0`; `x <= 0` gives 0).
+    pub fn weight(&self, x: f64) -> f64 {
+        match self {
+            StartTerm::Linear => x,
+            StartTerm::Smooth if x > 0.0 => x * (1.0 - x.ln()),
+            StartTerm::Smooth => 0.0,
+        }
+    }
+
+    /// `dw/dx` at `x`: 1, or `-ln x` for the smooth weight (0 at `x <= 0`, where
+    /// `dw/dt = dw/dx dx/dt` with `dx/dt = -alpha_x x / tau` tends to 0).
+    pub fn slope(&self, x: f64) -> f64 {
+        match self {
+            StartTerm::Linear => 1.0,
+            StartTerm::Smooth if x > 0.0 => -x.ln(),
+            StartTerm::Smooth => 0.0,
+        }
+    }
+}
+
 impl Default for DmpConstants {
     /// `alpha_z = 25`, `beta_z = alpha_z / 4` (critically damped), `alpha_x = 3`, `tau = 1`, the
-    /// acceleration form.
+    /// acceleration form with the smooth start term.
     fn default() -> Self {
         DmpConstants {
             alpha_z: 25.0,
@@ -129,6 +188,7 @@ impl Default for DmpConstants {
             alpha_x: 3.0,
             tau: 1.0,
             form: DmpForm::Acceleration,
+            start: StartTerm::Smooth,
         }
     }
 }
@@ -165,6 +225,17 @@ impl DmpConstants {
     /// The gain of the start term (see [`DmpForm::offset_gain`]).
     pub fn offset_gain(&self) -> f64 {
         self.form.offset_gain(self.alpha_z, self.beta_z)
+    }
+
+    /// The start term's weight `w(x(t))` at `t` for this `tau` ([`StartTerm::weight`]).
+    pub fn start_weight(&self, t: f64, tau: f64) -> f64 {
+        self.start.weight(self.phase(t, tau))
+    }
+
+    /// `d/dt w(x(t)) = w'(x) (-alpha_x x / tau)`.
+    pub fn start_weight_rate(&self, t: f64, tau: f64) -> f64 {
+        let x = self.phase(t, tau);
+        self.start.slope(x) * (-self.alpha_x * x / tau)
     }
 }
 
@@ -348,6 +419,43 @@ mod tests {
             let s: f64 = out.iter().sum();
             assert!((s - 1.0).abs() < 1e-12, "x={x} sum={s}");
         }
+    }
+
+    #[test]
+    fn smooth_start_weight_is_one_and_flat_at_the_start_and_its_rate_matches() {
+        let k = DmpConstants::default();
+        assert_eq!(k.start, StartTerm::Smooth);
+        assert_eq!(k.start_weight(0.0, 0.7), 1.0);
+        assert_eq!(k.start_weight_rate(0.0, 0.7), 0.0);
+        // Hoffmann's weight: dw/dt(0) = -alpha_x / tau
+        let lin = DmpConstants {
+            start: StartTerm::Linear,
+            ..k
+        };
+        assert!((lin.start_weight_rate(0.0, 0.5) + 6.0).abs() < 1e-15);
+        for t in [0.01, 0.2, 0.6, 1.5] {
+            let h = 1e-6;
+            let fd = (k.start_weight(t + h, 0.7) - k.start_weight(t - h, 0.7)) / (2.0 * h);
+            let r = k.start_weight_rate(t, 0.7);
+            assert!(
+                (fd - r).abs() < 1e-7 * (1.0 + r.abs()),
+                "t={t}: {fd} vs {r}"
+            );
+            // w = x (1 + alpha_x t / tau), in (0, 1)
+            let x = k.phase(t, 0.7);
+            let w = k.start_weight(t, 0.7);
+            assert!((w - x * (1.0 + 3.0 * t / 0.7)).abs() < 1e-14 && w > 0.0 && w < 1.0);
+        }
+        assert_eq!(StartTerm::Smooth.weight(0.0), 0.0);
+    }
+
+    #[test]
+    fn old_files_keep_the_linear_start_term() {
+        let k: DmpConstants = serde_json::from_str(
+            r#"{"alpha_z":25.0,"beta_z":6.25,"alpha_x":3.0,"tau":0.7,"form":"acceleration"}"#,
+        )
+        .unwrap();
+        assert_eq!(k.start, StartTerm::Linear);
     }
 
     #[test]

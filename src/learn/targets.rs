@@ -10,8 +10,9 @@
 //!   quantisation where raw differences would amplify it (see [`crate::smoothness`]).
 //!   The goal of each demo is its last sample, y0 its first.
 //!   - **Acceleration form** (default): `f_target = tau^2 d2y/dt2 - alpha_z (beta_z (g - y)
-//!     - tau dy/dt) + alpha_z beta_z (g - y0) x`, so that
-//!     `tau dz/dt = alpha_z (beta_z (g - y) - z) - alpha_z beta_z (g - y0) x + f_target`
+//!     - tau dy/dt) + alpha_z beta_z (g - y0) w(x)` (`w` the start weight,
+//!     [`crate::dmp::StartTerm`]), so that
+//!     `tau dz/dt = alpha_z (beta_z (g - y) - z) - alpha_z beta_z (g - y0) w(x) + f_target`
 //!     with `z = tau dy/dt` reproduces the demo. At a start from rest `f_target(0) = 0`.
 //!   - **Paper form**: `f_target(t_c) = tau dy/dt(t_c) - z_demo(t_c)`, where `z_demo`
 //!     integrates eq (6), `tau dz/dt = alpha_z (beta_z (g - y_demo) - z)`, from
@@ -88,9 +89,9 @@ pub(super) fn targets(y: &[f64], dn: usize, dt: f64, k: &DmpConstants, tau: f64)
             DmpForm::Acceleration => {
                 let a = savitzky_golay(&yd, w, 3, 2, dt).unwrap_or_else(|_| vec![0.0; cn]);
                 for c in 0..cn {
-                    let x = k.phase(c as f64 * dt, tau);
+                    let w = k.start_weight(c as f64 * dt, tau);
                     out[d * cn + c] = tau * tau * a[c] - az * (bz * (g - yd[c]) - tau * v[c])
-                        + az * bz * (g - yd[0]) * x;
+                        + az * bz * (g - yd[0]) * w;
                 }
             }
             DmpForm::Paper => {

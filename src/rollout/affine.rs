@@ -6,7 +6,7 @@
 //! [`FinalAffine`] ([`final_affine`]), built from the f32 phase table and step
 //! coefficients the engines integrate with.
 //!
-//! The FOH step is linear in `(e, z, f)` and `f_k = k_d B[k][d] . s + o_d x_k` is affine
+//! The FOH step is linear in `(e, z, f)` and `f_k = k_d B[k][d] . s + o_d w(x_k)` is affine
 //! in `s`, so for a fixed start, goal and tau the final state is
 //!
 //! ```text
@@ -291,7 +291,7 @@ pub fn affine_from(
         .zip(goal)
         .map(|(y, g)| model.constants.offset_gain() * (y - g))
         .collect();
-    let mut xprev = 1.0;
+    let mut wprev = 1.0;
     let n = steps + 1;
     let mut base = vec![0.0; n * dn];
     let mut gain = vec![0.0; n * dn * jn];
@@ -314,11 +314,12 @@ pub fn affine_from(
             break;
         }
         let x = model.constants.phase((k + 1) as f64 * dt, tau);
+        let w = model.constants.start.weight(x);
         model.basis_forcing(x, &mut bnext);
         for d in 0..dn {
             let (e0, z0) = (e[d], z[d]);
-            // the style-free part: the start term o_d x_k is part of the base
-            let (o0, o1) = (offsets[d] * xprev, offsets[d] * x);
+            // the style-free part: the start term o_d w(x_k) is part of the base
+            let (o0, o1) = (offsets[d] * wprev, offsets[d] * w);
             e[d] = c.p00 * e0 + c.p01 * z0 + c.a0 * o0 + c.a1 * o1;
             z[d] = c.p10 * e0 + c.p11 * z0 + c.b0 * o0 + c.b1 * o1;
             for j in 0..jn {
@@ -330,7 +331,7 @@ pub fn affine_from(
             }
         }
         std::mem::swap(&mut bprev, &mut bnext);
-        xprev = x;
+        wprev = w;
     }
     Ok(AffineRollout {
         dofs: dn,

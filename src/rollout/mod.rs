@@ -5,7 +5,7 @@
 //! [`crate::dmp::StepCoeffs`] (see `ARCHITECTURE.md`): with `e = y - g`,
 //!
 //! ```text
-//! f_k     = k_d x_k sum_j s_j(t_k) B_dj(x_k) + o_d x_k,   x_k = exp(-alpha_x k dt / tau)
+//! f_k     = k_d x_k sum_j s_j(t_k) B_dj(x_k) + o_d w(x_k),   x_k = exp(-alpha_x k dt / tau)
 //! e_{k+1} = p00 e_k + p01 z_k + a0 f_k + a1 f_{k+1}
 //! z_{k+1} = p10 e_k + p11 z_k + b0 f_k + b1 f_{k+1}
 //! y_k     = g + e_k,    y_0 = y0,  z_0 = tau v0
@@ -20,7 +20,8 @@
 //! of f within a step (measured in `tests/rollout.rs`: at the default dt, the nominal
 //! sample interval, positions stay within 1e-3 of the range of a 16x finer f64 solution).
 //!
-//! where `o_d = alpha_z beta_z (y0_d - g_d)` is the start term of the acceleration form
+//! where `o_d = alpha_z beta_z (y0_d - g_d)` and the weight `w` ([`crate::dmp::StartTerm`])
+//! make the start term of the acceleration form
 //! (0 in the paper's form; see [`crate::dmp::DmpForm`]), and the coefficients are those of
 //! the model's form.
 //!
@@ -465,9 +466,13 @@ pub fn rollout_with(
                 acc_b[d] += sj * dbasis[d * jn + j] * xdot + dsj * basis[d * jn + j];
             }
         }
+        let (w, wdot) = (
+            model.constants.start_weight(t, tau),
+            model.constants.start_weight_rate(t, tau),
+        );
         for d in 0..dn {
-            f[d] = kd[d] * acc_a[d] + offsets[d] * x;
-            df[d] = kd[d] * acc_b[d] + offsets[d] * xdot;
+            f[d] = kd[d] * acc_a[d] + offsets[d] * w;
+            df[d] = kd[d] * acc_b[d] + offsets[d] * wdot;
         }
     };
 

@@ -4,8 +4,11 @@
 //! every rollout, so the forcing of basis j of DoF d at sample k is one number. The table
 //! is computed in f64 and stored in f32, row-major `[k][d][j]`, `k = 0..=steps`; a
 //! rollout's forcing is then `f_d = k_d * (s_0 B[k][d][0] + s_1 B[k][d][1] + ...)`, plus,
-//! in the acceleration form, the start term `o_d x_k` with `o_d = c (y0_d - g_d)` and
-//! `c` = [`PhaseTable::offset_gain`] (the phases `x_k` are stored too, in f32).
+//! in the acceleration form, the start term `o_d w_k` with `o_d = c (y0_d - g_d)`,
+//! `c` = [`PhaseTable::offset_gain`] and `w_k = w(x_k)` the start weight
+//! ([`crate::dmp::StartTerm`]), stored per sample in f32 ([`PhaseTable::x`]: the weight is
+//! folded into that column, so the engines multiply `o_d` by it and need no other
+//! arithmetic; with [`crate::dmp::StartTerm::Linear`] it is the phase itself).
 //!
 //! The table also carries the rollout's initial `z`, [`PhaseTable::z0`]: `z_0 = tau v0`
 //! for a start velocity `v0` (acceleration form, `tau dy/dt = z`), zero from rest. It
@@ -28,7 +31,8 @@ pub struct PhaseTable {
     pub dt: f64,
     /// `(steps + 1) * D * J` values.
     pub data: Vec<f32>,
-    /// The phases `x_k`, `steps + 1` values (f64 evaluated, f32 stored).
+    /// The start weights `w(x_k)` (the phases `x_k` for the linear start term), `steps + 1`
+    /// values (f64 evaluated, f32 stored).
     pub x: Vec<f32>,
     /// Gain `c` of the start term `o_d = c (y0_d - g_d)` (0 in the paper form), f32.
     pub offset_gain: f32,
@@ -46,7 +50,7 @@ impl PhaseTable {
         let mut xs = Vec::with_capacity(steps + 1);
         for k in 0..=steps {
             let x = model.constants.phase(k as f64 * dt, tau);
-            xs.push(x as f32);
+            xs.push(model.constants.start.weight(x) as f32);
             model.kernels.features(x, &mut feat);
             model.basis_from_features(&feat, &mut row);
             data.extend(row.iter().map(|v| *v as f32));
