@@ -1,11 +1,12 @@
 //! Start and jerk of the demonstrations against the motions the tool makes (issue 23,
 //! section 5), on the built-in sets.
 //!
-//! `cargo run --release --example start_figures [-- --paper] [--width W] [--kernels N] [--balls K] [--cut F]`
+//! `cargo run --release --example start_figures [-- --paper] [--width W] [--kernels N] [--smooth-start] [--gate F] [--balls K] [--cut F]`
 //!
 //! For each set (swing, reach, strikes; with `--cut F` also the strikes with their first
 //! fraction F cut off, so that they start moving): learn with the defaults (or the given
-//! form / kernel width / count), then print, each the median and the worst over the motions
+//! form / kernel width / count / smooth start term / onset gate, see
+//! [`sdmp::dmp::StartTerm`] and [`sdmp::learn::KernelConfig`]), then print, each the median and the worst over the motions
 //! (see [`sdmp::smoothness::jerk_figures`]; every motion resampled onto a uniform grid and
 //! measured by the same Savitzky-Golay estimator):
 //!
@@ -129,6 +130,11 @@ fn main() -> Result<()> {
             "--width" => {
                 i += 1;
                 cfg.kernels.width_factor = args[i].parse().expect("--width W");
+            }
+            "--smooth-start" => cfg.constants.start = sdmp::dmp::StartTerm::Smooth,
+            "--gate" => {
+                i += 1;
+                cfg.kernels.gate = args[i].parse().expect("--gate F");
             }
             "--kernels" => {
                 i += 1;

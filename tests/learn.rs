@@ -299,6 +299,7 @@ fn bad_configurations_are_errors() {
             kernels: KernelConfig {
                 count: 1,
                 width_factor: 1.0,
+                gate: 0.0,
             },
             ..Default::default()
         },

@@ -37,6 +37,7 @@ mod natural_hit;
 mod pinned_best;
 mod rollout;
 mod shared;
+mod smooth_start;
 mod smoothness;
 mod start;
 mod steer;

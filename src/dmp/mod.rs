@@ -32,7 +32,8 @@
 //! + tau df/dt(0)`, the start term's own slope (about 1270 rad/s^3 on the swing set). The
 //! smooth weight has `dw/dx = -ln x = 0` at `x = 1`, so that step is gone; it still
 //! decays to 0 (`x (1 - ln x) = x (1 + alpha_x t / tau)`), and the learned forcing takes up
-//! the difference (the targets use the same `w`). [`StartTerm`] picks the weight.
+//! the difference (the targets use the same `w`). [`StartTerm`] picks the weight (default
+//! the linear one).
 //!
 //! Both forms are linear in `(e, z)` and in f, so the engines run them with the same step arithmetic: only the input vector `b` of the FOH
 //! discretisation differs, and the start term is an extra input `o_d w(x_k)`,
@@ -141,11 +142,13 @@ fn linear_start() -> StartTerm {
 #[serde(rename_all = "snake_case")]
 pub enum StartTerm {
     /// `w(x) = x` (Hoffmann et al. 2009): `dw/dt = -alpha_x / tau` at the start, a jerk
-    /// step `alpha_z beta_z alpha_x (g - y0) / tau^3` at t = 0.
+    /// step `alpha_z beta_z alpha_x (g - y0) / tau^3` at t = 0 (the default).
+    #[default]
     Linear,
     /// `w(x) = x (1 - ln x)`: `dw/dx = -ln x` vanishes at `x = 1`, so the start term is flat
-    /// at t = 0 and the motion starts without that jerk step (the default).
-    #[default]
+    /// at t = 0 and the motion starts without that jerk step. Not the default: on the
+    /// strikes set the leave-one-out then keeps J = 6 (not 4) and the reproductions'
+    /// acceleration ripple rises to 0.27 (`tests/smoothness.rs` bounds it by 0.10).
     Smooth,
 }
 
@@ -180,7 +183,8 @@ impl StartTerm {
 
 impl Default for DmpConstants {
     /// `alpha_z = 25`, `beta_z = alpha_z / 4` (critically damped), `alpha_x = 3`, `tau = 1`, the
-    /// acceleration form with the smooth start term.
+    /// acceleration form with Hoffmann's start term ([`StartTerm::Linear`]; the smooth one
+    /// is an option, see [`StartTerm`]).
     fn default() -> Self {
         DmpConstants {
             alpha_z: 25.0,
@@ -188,7 +192,7 @@ impl Default for DmpConstants {
             alpha_x: 3.0,
             tau: 1.0,
             form: DmpForm::Acceleration,
-            start: StartTerm::Smooth,
+            start: StartTerm::Linear,
         }
     }
 }
@@ -267,6 +271,10 @@ pub struct Kernels {
     pub centers: Vec<f64>,
     /// Widths (bandwidths) `h_i`, > 0.
     pub widths: Vec<f64>,
+    /// The onset gate's width `sigma` (> 0) in the phase's log `u = ln(1/x)`
+    /// ([`Kernels::gate`]); absent: no gate (the paper's eq 9, and files without it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gate: Option<f64>,
 }
 
 impl Kernels {
@@ -316,18 +324,58 @@ impl Kernels {
                 width_factor * 4.0 * std::f64::consts::LN_2 / (gap * gap)
             })
             .collect();
-        Ok(Kernels { centers, widths })
+        Ok(Kernels {
+            centers,
+            widths,
+            gate: None,
+        })
     }
 
     /// Kernels from explicit centres and widths (validated: same length >= 1, finite, widths > 0).
     pub fn from_parts(centers: Vec<f64>, widths: Vec<f64>) -> Result<Kernels> {
-        let k = Kernels { centers, widths };
+        let k = Kernels {
+            centers,
+            widths,
+            gate: None,
+        };
         k.validate()?;
         Ok(k)
     }
 
+    /// The same kernels with the onset gate of width `sigma` (see [`Kernels::gate`]);
+    /// `sigma` must be finite and > 0.
+    pub fn with_gate(mut self, sigma: f64) -> Result<Kernels> {
+        self.gate = Some(sigma);
+        self.validate()?;
+        Ok(self)
+    }
+
+    /// The onset gate `gamma(x) = 1 - exp(-(u / sigma)^2)`, `u = ln(1/x)` (`= alpha_x t / tau`),
+    /// and its derivative `d gamma / dx = -(2 u / sigma^2) exp(-(u / sigma)^2) / x`:
+    /// `gamma = 0` with zero slope at the start, so a gated forcing starts at 0 and flat
+    /// (`q̈(0) = 0` and no forcing jerk at t = 0 from rest); `(1, 0)` without a gate or
+    /// at `x <= 0`.
+    pub fn gate_at(&self, x: f64) -> (f64, f64) {
+        match self.gate {
+            Some(sigma) if x > 0.0 => {
+                let u = -x.ln();
+                let e = (-(u / sigma) * (u / sigma)).exp();
+                (1.0 - e, -2.0 * u / (sigma * sigma) * e / x)
+            }
+            _ => (1.0, 0.0),
+        }
+    }
+
     /// Checks lengths and values.
     pub fn validate(&self) -> Result<()> {
+        if let Some(g) = self.gate {
+            if !(g.is_finite() && g > 0.0) {
+                return Err(Error::invalid(
+                    "kernel gate",
+                    format!("must be finite and > 0, got {g}"),
+                ));
+            }
+        }
         if self.centers.is_empty() {
             return Err(Error::invalid("kernels", "no kernels"));
         }
@@ -382,16 +430,32 @@ impl Kernels {
         }
     }
 
-    /// The regression features of eq (12): `out[i] = x psi_i(x) / sum_l psi_l(x)`.
+    /// The regression features of eq (12): `out[i] = gamma(x) x psi_i(x) / sum_l psi_l(x)`
+    /// (`gamma` the onset gate, [`Kernels::gate_at`]; 1 without one).
     pub fn features(&self, x: f64, out: &mut [f64]) {
         self.normalized(x, out);
+        let gx = self.gate_at(x).0 * x;
         for o in out.iter_mut() {
-            *o *= x;
+            *o *= gx;
         }
     }
 
-    /// `out[i] = d/dx (x psi_i / sum psi)`, for the analytic df/dt of the f64 reference.
+    /// `out[i] = d/dx (gamma x psi_i / sum psi)`, for the analytic df/dt of the f64 reference.
     pub fn features_dx(&self, x: f64, out: &mut [f64]) {
+        if self.gate.is_none() {
+            return self.ungated_features_dx(x, out);
+        }
+        let (g, dg) = self.gate_at(x);
+        // (gamma F)' = gamma F' + gamma' F, F = x psi / sum psi
+        let mut f = vec![0.0; out.len()];
+        self.normalized(x, &mut f);
+        self.ungated_features_dx(x, out);
+        for (o, n) in out.iter_mut().zip(&f) {
+            *o = g * *o + dg * x * n;
+        }
+    }
+
+    fn ungated_features_dx(&self, x: f64, out: &mut [f64]) {
         // n_i = psi_i / S; dn_i/dx = n_i (a_i - sum_l n_l a_l), a_i = -2 h_i (x - c_i).
         self.normalized(x, out);
         let mut mean_a = 0.0;
@@ -423,8 +487,11 @@ mod tests {
 
     #[test]
     fn smooth_start_weight_is_one_and_flat_at_the_start_and_its_rate_matches() {
-        let k = DmpConstants::default();
-        assert_eq!(k.start, StartTerm::Smooth);
+        let k = DmpConstants {
+            start: StartTerm::Smooth,
+            ..DmpConstants::default()
+        };
+        assert_eq!(DmpConstants::default().start, StartTerm::Linear);
         assert_eq!(k.start_weight(0.0, 0.7), 1.0);
         assert_eq!(k.start_weight_rate(0.0, 0.7), 0.0);
         // Hoffmann's weight: dw/dt(0) = -alpha_x / tau
@@ -447,6 +514,35 @@ mod tests {
             assert!((w - x * (1.0 + 3.0 * t / 0.7)).abs() < 1e-14 && w > 0.0 && w < 1.0);
         }
         assert_eq!(StartTerm::Smooth.weight(0.0), 0.0);
+    }
+
+    #[test]
+    fn gated_features_start_at_zero_flat_and_match_their_derivative() {
+        let k = Kernels::new(12, 3.0, 1.0, 1.0, 1.0)
+            .unwrap()
+            .with_gate(0.1)
+            .unwrap();
+        let mut out = vec![0.0; 12];
+        k.features(1.0, &mut out);
+        assert!(out.iter().all(|v| *v == 0.0));
+        assert_eq!(k.gate_at(1.0), (0.0, 0.0));
+        let (mut a, mut b, mut d) = (vec![0.0; 12], vec![0.0; 12], vec![0.0; 12]);
+        for x in [0.99, 0.9, 0.6, 0.2] {
+            let h = 1e-6;
+            k.features(x + h, &mut a);
+            k.features(x - h, &mut b);
+            k.features_dx(x, &mut d);
+            for i in 0..12 {
+                let fd = (a[i] - b[i]) / (2.0 * h);
+                assert!(
+                    (fd - d[i]).abs() < 1e-5 * (1.0 + fd.abs()),
+                    "x={x} {i}: {fd} vs {}",
+                    d[i]
+                );
+            }
+        }
+        assert!(k.clone().with_gate(0.0).is_err());
+        assert!(k.with_gate(f64::NAN).is_err());
     }
 
     #[test]

@@ -8,12 +8,14 @@
 //!   fragile on smooth spectra).
 //! * The form ([`crate::dmp::DmpForm`], [`FormRule`]): by default the acceleration form
 //!   (starting from the demos' own velocity); or either one.
-//! * Kernels: N (default 100) with width factor (default 1), spread over the nominal duration.
-//!   With 50 kernels the fit's normalised-kernel wiggle showed in the jerk at the kernel
-//!   spacing (jerk ripple 0.39 on swept swings against the demos' 0.026); 100 brings it to
-//!   0.025 (`cargo run --release --example start_figures`) with the kernels' overlap, and
-//!   so the fits' locality, unchanged (a wider width factor smooths too but loosens the
-//!   LASA fits). The GPR length stays the same in time (factor 1.0 of the halved spacing).
+//! * Kernels: N (default 50) with width factor (default 1), spread over the nominal
+//!   duration, and an optional onset gate. With 50 kernels the fit's normalised-kernel
+//!   wiggle shows in the jerk at the kernel spacing (jerk ripple 0.39 on swept swings
+//!   against the demos' 0.026); 100 kernels bring it to 0.025
+//!   (`cargo run --release --example start_figures -- --kernels 100`) with the kernels'
+//!   overlap, and so the fits' locality, unchanged (a wider width factor smooths too but
+//!   loosens the LASA fits). Not the default: on the noisy strikes the reproductions'
+//!   acceleration ripple rises from 0.089 to 0.105 (bound 0.10 in `tests/smoothness.rs`).
 //! * tau: [`TauRule::PhaseAtEnd`]`(x_e)` gives `tau = alpha_x T_n / ln(1 / x_e)` (default
 //!   `x_e = 0.05`, the paper's rule); [`TauRule::Fixed`] keeps `constants.tau`.
 //! * The nominal demonstration: median duration (default) or an index.
@@ -48,17 +50,26 @@ impl Default for StyleCount {
 /// The kernels to learn on.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct KernelConfig {
-    /// N (>= 2). Default 100.
+    /// N (>= 2). Default 50.
     pub count: usize,
     /// Width factor (1: neighbours cross at half height). Default 1.
     pub width_factor: f64,
+    /// The forcing's onset gate ([`crate::dmp::Kernels::gate_at`]) as a fraction of the
+    /// nominal duration: `sigma = alpha_x gate T_n / tau`, applied when every
+    /// demonstration starts at rest (speed <= [`REST_FRACTION`] of its peak) in the
+    /// acceleration form; 0: never. Default [`DEFAULT_GATE`].
+    pub gate: f64,
 }
+
+/// The default onset gate, a fraction of the nominal duration (see [`KernelConfig::gate`]).
+pub const DEFAULT_GATE: f64 = 0.0;
 
 impl Default for KernelConfig {
     fn default() -> Self {
         KernelConfig {
-            count: 100,
+            count: 50,
             width_factor: 1.0,
+            gate: DEFAULT_GATE,
         }
     }
 }
@@ -104,8 +115,7 @@ pub struct LearnOptions {
     pub forcing_scale: ForcingScale,
     /// Relative ridge of the LS fit (also used by GPR's projection). Default 1e-9.
     pub ridge: f64,
-    /// GPR length scale in units of the kernel spacing in time. Default 1.0 (with the
-    /// default 100 kernels: `T / 99`, the same as 0.5 of the 50-kernel spacing, `T / 98`).
+    /// GPR length scale in units of the kernel spacing in time. Default 0.5.
     pub gpr_length: f64,
     /// GPR noise variance relative to the unit signal variance. Default 1e-4.
     pub gpr_noise: f64,
@@ -139,7 +149,7 @@ impl Default for LearnOptions {
             dof_scaling: DofScaling::None,
             forcing_scale: ForcingScale::Unit,
             ridge: 1e-9,
-            gpr_length: 1.0,
+            gpr_length: 0.5,
             gpr_noise: 1e-4,
             form: FormRule::Auto,
         }
@@ -189,6 +199,13 @@ impl LearnConfig {
             return Err(Error::invalid(
                 "--kernels",
                 format!("N = {} must be at least 2", self.kernels.count),
+            ));
+        }
+        let g = self.kernels.gate;
+        if !(g.is_finite() && (0.0..1.0).contains(&g)) {
+            return Err(Error::invalid(
+                "kernel gate",
+                format!("fraction of the duration must be in [0, 1), got {g}"),
             ));
         }
         if let TauRule::PhaseAtEnd(x) = self.options.tau_rule {

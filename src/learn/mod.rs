@@ -45,7 +45,7 @@ pub use config::{
 pub use infer::infer_style;
 pub use settings::{form_from_name, regressor_from_name, LearnSettings, MAX_KERNELS};
 
-use crate::dmp::{DmpConstants, DmpForm, ForcingScale, Kernels};
+use crate::dmp::{DmpConstants, DmpForm, ForcingScale, Kernels, StartTerm};
 use crate::model::{DemoInfo, Model, FORMAT_VERSION};
 use crate::{Error, Result};
 use serde::Serialize;
@@ -123,9 +123,18 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
     let aligned: Vec<Vec<f64>> = demos.demos().iter().map(|d| align(d, cn)).collect();
     let start_fraction = start_fraction(&aligned, dn, dt);
     let (form, form_reason) = choose_form(opts.form, start_fraction);
+    // The smooth start weight serves demos that start at rest (their start jerk is ~0);
+    // demos that start moving keep Hoffmann's `w = x` (their fit is closer with it: the
+    // strikes cut to start moving, worst RMSE 0.037 rad against 0.044 with the smooth one).
+    let start = if start_fraction <= REST_FRACTION {
+        cfg.constants.start
+    } else {
+        StartTerm::Linear
+    };
     let constants = DmpConstants {
         tau,
         form,
+        start,
         ..cfg.constants
     };
     constants.validate()?;
@@ -136,6 +145,14 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
         tn,
         cfg.kernels.width_factor,
     )?;
+    let kernels = if cfg.kernels.gate > 0.0
+        && form == DmpForm::Acceleration
+        && start_fraction <= REST_FRACTION
+    {
+        kernels.with_gate(constants.alpha_x * cfg.kernels.gate * tn / tau)?
+    } else {
+        kernels
+    };
     let x: Vec<f64> = (0..cn)
         .map(|c| constants.phase(c as f64 * dt, tau))
         .collect();
