@@ -2,8 +2,10 @@
 //! demos rolled out from their own styles (learn's defaults otherwise), in % of the
 //! shape's extent (largest per-coordinate range over its demos).
 //!
-//! `cargo run --release --example lasa_table [LASA_DIR]` (default `$SDMP_LASA_DIR` or
-//! `target/lasa`; fetch with `bash ../shared/data/lasa/fetch.sh target/lasa`).
+//! `cargo run --release --example lasa_table [LASA_DIR] [--smooth]` (default
+//! `$SDMP_LASA_DIR` or `target/lasa`; fetch with `bash ../shared/data/lasa/fetch.sh
+//! target/lasa`). `--smooth`: the smooth start options of `tests/smooth_start.rs` (smooth
+//! start term, 100 kernels, onset gate 0.02, GPR length 1.0).
 
 use std::path::PathBuf;
 
@@ -26,9 +28,11 @@ fn extent(demos: &Demonstrations) -> f64 {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let smooth = std::env::args().any(|a| a == "--smooth");
     let dir = PathBuf::from(
         std::env::args()
-            .nth(1)
+            .skip(1)
+            .find(|a| a != "--smooth")
             .or_else(|| std::env::var("SDMP_LASA_DIR").ok())
             .unwrap_or_else(|| "target/lasa".into()),
     );
@@ -58,10 +62,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             shape.file_name().unwrap_or_default().to_string_lossy()
         );
         for j in 1..=7usize {
-            let cfg = LearnConfig {
+            let mut cfg = LearnConfig {
                 styles: StyleCount::Fixed(j.min(demos.len())),
                 ..Default::default()
             };
+            if smooth {
+                cfg.constants.start = sdmp::dmp::StartTerm::Smooth;
+                cfg.kernels.count = 100;
+                cfg.kernels.gate = 0.02;
+                cfg.options.gpr_length = 1.0;
+            }
             let (_, report) = learn(&demos, &cfg)?;
             let mean = report.demos.iter().map(|d| d.rmse).sum::<f64>() / report.demos.len() as f64;
             let pct = 100.0 * mean / ext;
