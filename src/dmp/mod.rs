@@ -28,8 +28,8 @@
 //! state; zero from rest, [`crate::rollout::start_z`]), and the start term cancels the spring's pull
 //! `alpha_z beta_z (g - y0)` at `x = 1` (`w(1) = 1`), so no motion starts with an
 //! acceleration kick that depends on where it starts. Hoffmann's weight `w = x` still
-//! leaves a jerk step at t = 0: from rest `tau^3 d3y/dt3(0) = alpha_z beta_z alpha_x (g - y0)
-//! + tau df/dt(0)`, the start term's own slope (about 1270 rad/s^3 on the swing set). The
+//! leaves a jerk step at t = 0: from rest
+//! `tau^3 d3y/dt3(0) = alpha_z beta_z alpha_x (g - y0) + tau df/dt(0)`, the start term's own slope (about 1270 rad/s^3 on the swing set). The
 //! smooth weight has `dw/dx = -ln x = 0` at `x = 1`, so that step is gone; it still
 //! decays to 0 (`x (1 - ln x) = x (1 + alpha_x t / tau)`), and the learned forcing takes up
 //! the difference (the targets use the same `w`). [`StartTerm`] picks the weight (default
