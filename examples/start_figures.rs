@@ -24,7 +24,7 @@ use sdmp::model::Model;
 use sdmp::rollout::{rollout, RolloutSpec, Trajectory};
 use sdmp::smoothness::{jerk_figures, JerkFigures};
 use sdmp::sweep::{self, SweepConfig};
-use sdmp::task::{Ball, Target};
+use sdmp::task::{Ball, Obstacle, Target};
 use sdmp::{io, Result};
 
 fn uniform(d: &Demonstration) -> (Vec<f64>, f64) {
@@ -54,8 +54,9 @@ fn cut(demos: &Demonstrations, frac: f64) -> Result<Demonstrations> {
     Demonstrations::new(demos.dof_names().to_vec(), v)
 }
 
-/// `(median, max)` of each figure, plus of the analytic start acceleration when given.
-fn row(name: &str, f: &[JerkFigures], a0: &[f64]) {
+/// `(median, max)` of each figure, plus of the analytic start acceleration and the
+/// acceleration ripple ([`sdmp::smoothness::measure`]) when given.
+fn row(name: &str, f: &[JerkFigures], a0: &[f64], acc: &[f64]) {
     let stat = |mut v: Vec<f64>| -> (f64, f64) {
         if v.is_empty() {
             return (f64::NAN, f64::NAN);
@@ -68,8 +69,9 @@ fn row(name: &str, f: &[JerkFigures], a0: &[f64]) {
     let pj = stat(f.iter().map(|x| x.peak_jerk).collect());
     let rp = stat(f.iter().map(|x| x.ripple).collect());
     let an = stat(a0.to_vec());
+    let ar = stat(acc.to_vec());
     println!(
-        "| {name} | {} | {:.3} / {:.3} | {:.3} / {:.3} | {:.0} / {:.0} | {:.0} / {:.0} | {:.3} / {:.3} |",
+        "| {name} | {} | {:.3} / {:.3} | {:.3} / {:.3} | {:.0} / {:.0} | {:.0} / {:.0} | {:.3} / {:.3} | {:.3} / {:.3} |",
         f.len(),
         sa.0,
         sa.1,
@@ -80,7 +82,9 @@ fn row(name: &str, f: &[JerkFigures], a0: &[f64]) {
         pj.0,
         pj.1,
         rp.0,
-        rp.1
+        rp.1,
+        ar.0,
+        ar.1
     );
 }
 
@@ -90,7 +94,24 @@ fn max_abs_start(t: &Trajectory, dn: usize) -> f64 {
         .fold(0.0, |m, v| m.max(v.abs()))
 }
 
-fn swept(model: &Model, arm: &Arm, balls: &[[f64; 3]]) -> Result<(Vec<JerkFigures>, Vec<f64>)> {
+/// The figures of a motion: jerk figures, exact `|q̈(0)|`, acceleration ripple.
+fn figures(t: &Trajectory, dn: usize, dt: f64) -> Result<(JerkFigures, f64, f64)> {
+    Ok((
+        jerk_figures(&t.positions, dn, dt)?,
+        max_abs_start(t, dn),
+        sdmp::smoothness::measure(&t.velocities, dn, dt)?.ripple,
+    ))
+}
+
+type Figs = (Vec<JerkFigures>, Vec<f64>, Vec<f64>);
+
+fn push(figs: &mut Figs, f: (JerkFigures, f64, f64)) {
+    figs.0.push(f.0);
+    figs.1.push(f.1);
+    figs.2.push(f.2);
+}
+
+fn swept(model: &Model, arm: &Arm, targets: &[Target]) -> Result<Figs> {
     let setup = sweep::default_setup(model)?;
     let mut cfg = SweepConfig {
         samples: 4096,
@@ -101,22 +122,54 @@ fn swept(model: &Model, arm: &Arm, balls: &[[f64; 3]]) -> Result<(Vec<JerkFigure
     };
     cfg.cem.per_mode = 512;
     let mut engine = CpuEngine::new();
-    let (mut f, mut a0) = (Vec::new(), Vec::new());
-    for b in balls {
-        let target = Target::Ball(Ball {
-            position: *b,
-            radius: 0.01,
-            window: None,
-            hit_velocity: None,
-            track: None,
-            racket: None,
-        });
-        let res = sweep::sweep(&mut engine, model, arm, &target, &setup, &cfg, &mut |_| {})?;
+    let mut figs = Figs::default();
+    for target in targets {
+        let res = sweep::sweep(&mut engine, model, arm, target, &setup, &cfg, &mut |_| {})?;
         let t = rollout(model, &setup.spec(&res.best.style))?;
-        f.push(jerk_figures(&t.positions, model.dofs(), setup.dt)?);
-        a0.push(max_abs_start(&t, model.dofs()));
+        push(&mut figs, figures(&t, model.dofs(), setup.dt)?);
     }
-    Ok((f, a0))
+    Ok(figs)
+}
+
+/// The first `k` targets of a set's manifest: its balls, or (reach) obstacles halfway
+/// between neighbouring demos' heights.
+fn targets(set: &str, k: usize) -> Result<Vec<Target>> {
+    let text = std::fs::read_to_string(format!("examples/demos/{set}/manifest.json"))
+        .map_err(|e| sdmp::Error::invalid("manifest", e.to_string()))?;
+    let man: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| sdmp::Error::invalid("manifest", e.to_string()))?;
+    let demos = man["demos"].as_array().cloned().unwrap_or_default();
+    let num = |v: &serde_json::Value| v.as_f64().unwrap_or(0.0);
+    if set == "reach" {
+        let fp = &man["footprint"];
+        return Ok(demos
+            .windows(2)
+            .take(k)
+            .map(|p| {
+                Target::Obstacle(Obstacle {
+                    height: 0.5 * (num(&p[0]["height"]) + num(&p[1]["height"])),
+                    floor: -1.45,
+                    footprint_min: [num(&fp["min"][0]), num(&fp["min"][1])],
+                    footprint_max: [num(&fp["max"][0]), num(&fp["max"][1])],
+                    margin: num(&man["margin"]),
+                })
+            })
+            .collect());
+    }
+    Ok(demos
+        .iter()
+        .take(k)
+        .map(|d| {
+            Target::Ball(Ball {
+                position: std::array::from_fn(|i| num(&d["ball"][i])),
+                radius: 0.01,
+                window: None,
+                hit_velocity: None,
+                track: None,
+                racket: None,
+            })
+        })
+        .collect())
 }
 
 fn main() -> Result<()> {
@@ -139,6 +192,7 @@ fn main() -> Result<()> {
             "--kernels" => {
                 i += 1;
                 cfg.kernels.count = args[i].parse().expect("--kernels N");
+                cfg.kernels.smooth_count = None; // a count asked for is kept
             }
             "--balls" => {
                 i += 1;
@@ -152,13 +206,13 @@ fn main() -> Result<()> {
         }
         i += 1;
     }
-    println!("| motions | n | q̈(0) SG rad/s² med / max | q̈(0) exact | first jerk rad/s³ | peak jerk | jerk ripple |");
-    println!("|---|---|---|---|---|---|---|");
+    println!("| motions | n | q̈(0) SG rad/s² med / max | q̈(0) exact | first jerk rad/s³ | peak jerk | jerk ripple | acc. ripple |");
+    println!("|---|---|---|---|---|---|---|---|");
     let mut sets: Vec<(String, Demonstrations, Option<Arm>)> = Vec::new();
     for s in ["swing", "reach", "strikes"] {
         let demos = io::demos::load(format!("examples/demos/{s}"))?;
         let arm = match s {
-            "swing" => Some(Arm::builtin()),
+            "swing" | "reach" => Some(Arm::builtin()),
             "strikes" => Some(Arm::from_urdf_file("examples/arm7.urdf", None, None)?),
             _ => None,
         };
@@ -175,39 +229,29 @@ fn main() -> Result<()> {
         let (model, report) = learn::learn(demos, &cfg)?;
         let dn = model.dofs();
         let mut fd = Vec::new();
-        let (mut fr, mut ar) = (Vec::new(), Vec::new());
+        let mut fr = Figs::default();
         for (k, d) in demos.demos().iter().enumerate() {
             let (q, dt) = uniform(d);
             fd.push(jerk_figures(&q, dn, dt)?);
             let spec = RolloutSpec::for_demo(&model, k)?;
             let t = rollout(&model, &spec)?;
-            fr.push(jerk_figures(&t.positions, dn, spec.dt)?);
-            ar.push(max_abs_start(&t, dn));
+            push(&mut fr, figures(&t, dn, spec.dt)?);
         }
         let worst = report.demos.iter().map(|r| r.rmse).fold(0.0, f64::max);
         println!(
-            "| **{name}** ({} form, J = {}, worst RMSE {worst:.4} rad) | | | | | | |",
-            report.form, report.styles
+            "| **{name}** ({} form, J = {}, N = {}, gate {:?}, {} start, worst RMSE {worst:.4} rad) | | | | | | | |",
+            report.form,
+            report.styles,
+            model.kernels.len(),
+            model.kernels.gate,
+            model.constants.start.name()
         );
-        row("demos", &fd, &[]);
-        row("repro", &fr, &ar);
+        row("demos", &fd, &[], &[]);
+        row("repro", &fr.0, &fr.1, &fr.2);
         if let (Some(arm), true) = (arm, balls > 0) {
-            let text = std::fs::read_to_string(format!(
-                "examples/demos/{}/manifest.json",
-                name.split(' ').next().unwrap_or(name)
-            ))
-            .map_err(|e| sdmp::Error::invalid("manifest", e.to_string()))?;
-            let man: serde_json::Value = serde_json::from_str(&text)
-                .map_err(|e| sdmp::Error::invalid("manifest", e.to_string()))?;
-            let bs: Vec<[f64; 3]> = man["demos"]
-                .as_array()
-                .into_iter()
-                .flatten()
-                .take(balls)
-                .map(|d| std::array::from_fn(|i| d["ball"][i].as_f64().unwrap_or(0.0)))
-                .collect();
-            let (fs, a0) = swept(&model, arm, &bs)?;
-            row("swept", &fs, &a0);
+            let set = name.split(' ').next().unwrap_or(name);
+            let fs = swept(&model, arm, &targets(set, balls)?)?;
+            row("swept", &fs.0, &fs.1, &fs.2);
         }
     }
     Ok(())

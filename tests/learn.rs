@@ -300,6 +300,7 @@ fn bad_configurations_are_errors() {
                 count: 1,
                 width_factor: 1.0,
                 gate: 0.0,
+                smooth_count: None,
             },
             ..Default::default()
         },

@@ -99,16 +99,30 @@ fn many_targets_best_styles_are_pinned() {
 //   -0.24407177328347746, 0.22674911985931184] (naturalness 1.2344, now 1.2307),
 //   targets.json ball [0.26108874126479975, -0.09413408961069084, -0.05028442176666832];
 //   the obstacle and the exit codes are unchanged.
+// * the smoothness rule (issue 23 section 5, branch smooth): the swing demos' jerk is
+//   smooth, so the model is learned on 100 kernels (GPR length kept in time) with the
+//   forcing's onset gated (they start at rest); the styles (the SVD of the targets) are
+//   the same, the fitted basis a little different, so the found points move by <= 1e-5:
+//   ball [0.2533626262495788, -0.246138429212939, 0.22378516589110964] ->
+//   [0.2533628535792701, -0.24613432119580905, 0.22377724795505596] (naturalness 1.2307
+//   both), targets.json ball [0.26105406901483613, -0.09362751094526955,
+//   -0.04942749929109439] -> [0.2610540494807167, -0.09362039343365575,
+//   -0.04942916259993047]; the obstacle (reach set, also 100 kernels and gated) and the
+//   exit codes are unchanged.
 const BALL_CODE: i32 = 0;
-const BALL: &[&[f64]] = &[&[0.2533626262495788, -0.246138429212939, 0.22378516589110964]];
+const BALL: &[&[f64]] = &[&[
+    0.2533628535792701,
+    -0.24613432119580905,
+    0.22377724795505596,
+]];
 const OBSTACLE_CODE: i32 = 0;
 const OBSTACLE: &[&[f64]] = &[&[0.2581808567047119, 0.0030507470946758986]];
 const TARGETS_CODE: i32 = 0;
 const TARGETS: &[&[f64]] = &[
     &[
-        0.26105406901483613,
-        -0.09362751094526955,
-        -0.04942749929109439,
+        0.2610540494807167,
+        -0.09362039343365575,
+        -0.04942916259993047,
     ],
     &[0.2581808567047119, 0.0030507470946758986],
 ];

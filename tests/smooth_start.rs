@@ -21,27 +21,34 @@ fn smooth_config() -> LearnConfig {
         count: 100,
         width_factor: 1.0,
         gate: 0.02,
+        smooth_count: None,
     };
     cfg.options.gpr_length = 1.0; // the same length in time as 0.5 of the 50-kernel spacing
     cfg
 }
 
+/// The defaults before the smoothness rule: 50 kernels, no gate.
+fn ungated_50() -> LearnConfig {
+    let mut cfg = LearnConfig::default();
+    cfg.kernels.gate = 0.0;
+    cfg.kernels.smooth_count = None;
+    cfg
+}
+
 /// Worst jerk ripple over the demos, resampled uniformly.
 fn demos_ripple(demos: &Demonstrations) -> f64 {
-    let dn = demos.dofs();
-    demos
-        .demos()
-        .iter()
-        .map(|d| {
-            let n = d.samples();
-            let dt = d.duration() / (n - 1) as f64;
-            let mut q = vec![0.0; n * dn];
-            for c in 0..n {
-                d.interpolate(d.times()[0] + c as f64 * dt, &mut q[c * dn..(c + 1) * dn]);
-            }
-            jerk_figures(&q, dn, dt).unwrap().ripple
-        })
-        .fold(0.0, f64::max)
+    demos.demos().iter().map(demo_ripple).fold(0.0, f64::max)
+}
+
+/// The jerk ripple of one demo, resampled uniformly.
+fn demo_ripple(d: &sdmp::learn::Demonstration) -> f64 {
+    let (n, dn) = (d.samples(), d.dofs());
+    let dt = d.duration() / (n - 1) as f64;
+    let mut q = vec![0.0; n * dn];
+    for c in 0..n {
+        d.interpolate(d.times()[0] + c as f64 * dt, &mut q[c * dn..(c + 1) * dn]);
+    }
+    jerk_figures(&q, dn, dt).unwrap().ripple
 }
 
 /// (worst reproduction jerk ripple, worst exact |q̈(0)|, worst RMSE) of `model`.
@@ -62,7 +69,7 @@ fn reproductions(model: &Model, report: &learn::LearnReport, m: usize) -> (f64, 
 fn the_smooth_options_bring_the_swing_start_and_jerk_ripple_to_the_demos() {
     let demos = swing();
     let worst_demo = demos_ripple(&demos);
-    let (base, base_report) = learn::learn(&demos, &LearnConfig::default()).unwrap();
+    let (base, base_report) = learn::learn(&demos, &ungated_50()).unwrap();
     let (model, report) = learn::learn(&demos, &smooth_config()).unwrap();
     assert_eq!(model.constants.start, StartTerm::Smooth);
     assert!(
@@ -73,9 +80,12 @@ fn the_smooth_options_bring_the_swing_start_and_jerk_ripple_to_the_demos() {
     let (r1, a01, rmse1) = reproductions(&model, &report, demos.len());
     // measured: ripple 0.69 -> 0.028 (demos' worst 0.066); |q̈(0)| 1.36 -> 0 rad/s²
     // (the demos are minimum-jerk from rest: 0); RMSE 0.0007 both
-    assert!(r0 > 5.0 * worst_demo, "default: {r0} vs demos {worst_demo}");
+    assert!(
+        r0 > 5.0 * worst_demo,
+        "50 ungated: {r0} vs demos {worst_demo}"
+    );
     assert!(r1 <= 1.5 * worst_demo, "smooth: {r1} vs demos {worst_demo}");
-    assert!(a00 > 0.5, "default start acceleration {a00}");
+    assert!(a00 > 0.5, "ungated start acceleration {a00}");
     // the gate makes the forcing 0 at x = 1, and the start term cancels the spring there
     assert!(a01 < 1e-9, "gated start acceleration {a01}");
     assert!(rmse1 <= 1.1 * rmse0, "{rmse1} vs {rmse0}");
@@ -155,3 +165,153 @@ fn a_smooth_start_model_runs_bitwise_on_the_gpu() {
         .fold(0.0f32, f32::max);
     assert!(worst < 1e-5, "GPU vs CPU trajectories: {worst} rad");
 }
+
+/// The done-when of issue 23, section 5, with the defaults (the smoothness rule of
+/// [`sdmp::learn::KernelConfig`]): on every built-in set, the most natural swept motions
+/// for a few of its manifest's targets have
+///
+/// * `|q̈(0)|` within 0.1 rad/s² of the demos', compared exact with exact: the rollout's
+///   analytic start acceleration against the demos' generator (`examples/make_demos.rs`:
+///   minimum-jerk profiles, a bump `b(u) ~ u^4` and noise shaped by `u^2`, and, for the
+///   strikes, quintic Hermite segments with zero end accelerations, so `q̈(0) = 0`).
+///   The Savitzky-Golay estimate at the first sample is no measure of it: its edge bias
+///   depends on the motion's higher derivatives (swing demos 0.29 rad/s², their gated
+///   100-kernel reproductions 0.55, both exactly 0) and on the strikes it is encoder noise
+///   (11 rad/s² median);
+/// * a jerk ripple at most 1.5x the demos' median (the same Savitzky-Golay estimator on
+///   both). On the strikes the demos' jerk is encoder noise (ripple ~1), so the bound is
+///   loose there; the reproductions' acceleration ripple is bounded in
+///   `tests/smoothness.rs`.
+#[test]
+fn the_defaults_meet_the_start_and_jerk_figures_on_the_built_in_sets() {
+    use sdmp::arm::Arm;
+    use sdmp::sweep::{self, SweepConfig};
+    use sdmp::task::{Ball, Obstacle, Target};
+    let ball = |p: [f64; 3]| {
+        Target::Ball(Ball {
+            position: p,
+            radius: 0.01,
+            window: None,
+            hit_velocity: None,
+            track: None,
+            racket: None,
+        })
+    };
+    let sets: [(&str, Arm, Vec<Target>); 3] = [
+        (
+            "swing",
+            Arm::builtin(),
+            vec![ball([0.3647, -0.4216, -0.2916]), ball([0.40, -0.30, -0.20])],
+        ),
+        (
+            "reach",
+            Arm::builtin(),
+            [-0.45, -0.3]
+                .iter()
+                .map(|h| {
+                    Target::Obstacle(Obstacle {
+                        height: *h,
+                        floor: -1.45,
+                        footprint_min: [0.29, -0.26],
+                        footprint_max: [0.41, -0.1],
+                        margin: 0.02,
+                    })
+                })
+                .collect(),
+        ),
+        (
+            "strikes",
+            Arm::from_urdf_file("examples/arm7.urdf", None, None).unwrap(),
+            vec![ball([0.7385, -0.2953, 1.0071]), ball([0.72, -0.22, 1.02])],
+        ),
+    ];
+    let mut cfg = SweepConfig {
+        samples: 4096,
+        rounds: 2,
+        top: 4,
+        seed: 3,
+        ..SweepConfig::default()
+    };
+    cfg.cem.per_mode = 512;
+    let mut report = Vec::new();
+    for (set, arm, targets) in &sets {
+        let demos = sdmp::io::demos::load(format!("examples/demos/{set}")).unwrap();
+        let demo_ripple = demos_ripples(&demos);
+        let (model, learned) = learn::learn(&demos, &LearnConfig::default()).unwrap();
+        assert!(
+            model.kernels.gate.is_some(),
+            "{set}: {}",
+            learned.kernels_reason
+        );
+        let setup = sweep::default_setup(&model).unwrap();
+        for target in targets {
+            let res = sweep::sweep(
+                &mut CpuEngine::new(),
+                &model,
+                arm,
+                target,
+                &setup,
+                &cfg,
+                &mut |_| {},
+            )
+            .unwrap();
+            let t = rollout(&model, &setup.spec(&res.best.style)).unwrap();
+            let a0 = t.accelerations[..model.dofs()]
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v.abs()));
+            let ripple = jerk_figures(&t.positions, model.dofs(), setup.dt)
+                .unwrap()
+                .ripple;
+            report.push(format!(
+                "{set}: N = {}, |q̈(0)| {a0:.2e}, jerk ripple {ripple:.3} (demos' median {demo_ripple:.3})",
+                model.n_kernels()
+            ));
+            assert!(a0 <= 0.1, "{}", report.join("\n"));
+            assert!(ripple <= 1.5 * demo_ripple, "{}", report.join("\n"));
+        }
+    }
+    eprintln!("{}", report.join("\n"));
+}
+
+/// The demos' median jerk ripple, each resampled uniformly.
+fn demos_ripples(demos: &Demonstrations) -> f64 {
+    let mut r: Vec<f64> = demos.demos().iter().map(demo_ripple).collect();
+    r.sort_by(f64::total_cmp);
+    r[(r.len() - 1) / 2]
+}
+
+/// A model file written before the start term and the gate existed (the model inside
+/// `tests/data/map-v1.json`: no `constants.start`, no `kernels.gate`) loads with the
+/// linear start term and no gate, and rolls out as before: the start-weight column of the
+/// phase table is the phase itself, bit for bit, and the rollout's positions are those
+/// pinned from this code path, which for the linear term and no gate is main's
+/// (`w(x) = x`, gate factor 1) unchanged.
+#[test]
+fn old_model_files_load_and_roll_out_as_before() {
+    let text = std::fs::read_to_string("tests/data/map-v1.json").unwrap();
+    let map: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let model_text = map["model"].to_string();
+    assert!(!model_text.contains("\"gate\"") && !model_text.contains("\"start\""));
+    let model = Model::from_json(&model_text, std::path::Path::new("map-v1.json")).unwrap();
+    assert_eq!(model.constants.start, StartTerm::Linear);
+    assert_eq!(model.kernels.gate, None);
+    let spec = RolloutSpec::for_demo(&model, 0).unwrap();
+    let steps = (spec.duration / spec.dt).round() as usize;
+    let table = sdmp::rollout::PhaseTable::from_model(&model, spec.tau, spec.dt, steps);
+    for (k, w) in table.x.iter().enumerate() {
+        let x = model.constants.phase(k as f64 * spec.dt, spec.tau) as f32;
+        assert_eq!(w.to_bits(), x.to_bits(), "sample {k}");
+    }
+    let t = rollout(&model, &spec).unwrap();
+    let n = t.positions.len();
+    let probe = [
+        t.positions[4 * 50],
+        t.positions[4 * 150 + 3],
+        t.positions[n - 2],
+    ];
+    assert_eq!(probe, PINNED_OLD_ROLLOUT);
+}
+
+/// Positions of the old model's demo-0 rollout (samples 50 / DoF 0, 150 / DoF 3, last /
+/// DoF 2), from the linear start term and no gate.
+const PINNED_OLD_ROLLOUT: [f64; 3] = [-0.08678585945033457, 0.7774045654976024, 0.6501428703317103];

@@ -411,7 +411,9 @@ mod cli {
 /// built-in swing set (figures of `examples/start_figures.rs`, Savitzky-Golay jerk, see
 /// `sdmp::smoothness::jerk_figures`): the demos' ripple is 0.026 median / 0.066 worst; the
 /// reproductions' 0.37 / 0.69 at the default width, 0.046 / 0.054 at width factor 0.25,
-/// with the same worst reconstruction RMSE (0.0007 rad).
+/// with the same worst reconstruction RMSE (0.0007 rad). Measured at 50 kernels without
+/// the onset gate (the defaults before the smoothness rule, which now learns smooth demos
+/// on 100 kernels instead: `tests/smooth_start.rs`).
 #[test]
 fn wider_kernels_bring_the_jerk_ripple_to_the_demos() {
     let demos = sdmp::io::demos::load("examples/demos/swing").unwrap();
@@ -432,6 +434,8 @@ fn wider_kernels_bring_the_jerk_ripple_to_the_demos() {
     let repro = |width: f64| {
         let mut cfg = LearnConfig::default();
         cfg.kernels.width_factor = width;
+        cfg.kernels.smooth_count = None;
+        cfg.kernels.gate = 0.0;
         let (model, report) = learn::learn(&demos, &cfg).unwrap();
         let ripple = (0..demos.len())
             .map(|k| {

@@ -20,7 +20,7 @@
 //! ```text
 //! tau dz/dt = alpha_z (beta_z (g - y) - z) - alpha_z beta_z (g - y0) w(x) + f~(x; s)
 //! tau dy/dt = z
-//! w(x) = x (1 - ln x)        (StartTerm::Smooth, the default; StartTerm::Linear: w = x)
+//! w(x) = x                   (StartTerm::Linear, the default; StartTerm::Smooth: x (1 - ln x))
 //! ```
 //!
 //! The forcing now enters `dz/dt`: the velocity is its integral, and the motion starts with
@@ -51,6 +51,13 @@
 //!   `h_i = 4 ln 2 / (c_{i+1} - c_i)^2` (neighbouring kernels cross at half height; the
 //!   last kernel reuses the previous gap). Option: [`Kernels::new`] takes any `N >= 2`
 //!   and a width factor; [`Kernels::from_parts`] takes explicit centres and widths.
+//! * **Onset gate** ([`Kernels::gate`], an option of eq 9, set by the learner's
+//!   smoothness rule for demos that start at rest, see [`crate::learn::KernelConfig`]):
+//!   `f~_d(x; s) = gamma(x) k_d x sum_j s_j (...)` with
+//!   `gamma(x) = 1 - exp(-(ln(1/x) / sigma)^2)`, so `gamma(1) = 0` with zero slope: from
+//!   rest the forcing starts at 0 and flat and, the start term cancelling the spring,
+//!   `q̈(0) = 0` exactly. The gate folds into the features (eq 12), so the table, the lanes
+//!   and the shader need no new arithmetic; files without it are ungated.
 //! * **Normalisation** is evaluated in the numerically stable form
 //!   `psi_i / sum psi = exp(-h_i (x-c_i)^2 + m) / sum_l exp(-h_l (x-c_l)^2 + m)` with
 //!   `m = min_l h_l (x-c_l)^2`, identical to eq (9) but never 0/0 far from every centre.
@@ -146,7 +153,10 @@ pub enum StartTerm {
     #[default]
     Linear,
     /// `w(x) = x (1 - ln x)`: `dw/dx = -ln x` vanishes at `x = 1`, so the start term is flat
-    /// at t = 0 and the motion starts without that jerk step. Not the default: on the
+    /// at t = 0 and the motion starts without that jerk step. Not the default (the demos
+    /// from rest start with a jerk step of their own, a minimum-jerk profile's
+    /// `60 (g - y0) / T^3`, and with the onset gate and 100 kernels the linear term gives
+    /// the swing set's jerk ripple 0.020, the smooth one 0.025); on the
     /// strikes set the leave-one-out then keeps J = 6 (not 4) and the reproductions'
     /// acceleration ripple rises to 0.27 (`tests/smoothness.rs` bounds it by 0.10).
     Smooth,

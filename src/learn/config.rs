@@ -9,13 +9,23 @@
 //! * The form ([`crate::dmp::DmpForm`], [`FormRule`]): by default the acceleration form
 //!   (starting from the demos' own velocity); or either one.
 //! * Kernels: N (default 50) with width factor (default 1), spread over the nominal
-//!   duration, and an optional onset gate. With 50 kernels the fit's normalised-kernel
-//!   wiggle shows in the jerk at the kernel spacing (jerk ripple 0.39 on swept swings
-//!   against the demos' 0.026); 100 kernels bring it to 0.025
-//!   (`cargo run --release --example start_figures -- --kernels 100`) with the kernels'
-//!   overlap, and so the fits' locality, unchanged (a wider width factor smooths too but
-//!   loosens the LASA fits). Not the default: on the noisy strikes the reproductions'
-//!   acceleration ripple rises from 0.089 to 0.105 (bound 0.10 in `tests/smoothness.rs`).
+//!   duration, and an onset gate. **The smoothness rule** (issue 23, section 5), from the
+//!   demonstrations themselves:
+//!   - *smooth demos* (median jerk ripple of the demos, resampled to the nominal interval,
+//!     at most [`SMOOTH_JERK_RIPPLE`], [`crate::smoothness::jerk_figures`]) are learned on
+//!     [`KernelConfig::smooth_count`] kernels (default [`DEFAULT_SMOOTH_COUNT`] = 100): with
+//!     50 the fit's normalised-kernel wiggle shows in the jerk at the kernel spacing (jerk
+//!     ripple 0.39 on swept swings against the demos' 0.026), with 100 it is 0.020, the
+//!     kernels' overlap (and so the fits' locality) unchanged and the GPR length kept in
+//!     time. Demos whose jerk is noise (the encoder-quantised strikes: ripple ~1) keep
+//!     [`KernelConfig::count`]: there a finer basis follows the noise (the strikes'
+//!     reproductions' acceleration ripple rises from 0.089 to 0.105, the bound of
+//!     `tests/smoothness.rs` is 0.10).
+//!   - *rest starts* (every demo at rest, [`REST_FRACTION`], acceleration form: the demos
+//!     start with zero acceleration, as a motion from rest that is smooth must) gate the
+//!     forcing's onset ([`KernelConfig::gate`], default [`DEFAULT_GATE`] of the duration):
+//!     `q̈(0) = 0` exactly, where the ungated fit starts with 0.7-3.7 rad/s² (medians)
+//!     (`cargo run --release --example start_figures`).
 //! * tau: [`TauRule::PhaseAtEnd`]`(x_e)` gives `tau = alpha_x T_n / ln(1 / x_e)` (default
 //!   `x_e = 0.05`, the paper's rule); [`TauRule::Fixed`] keeps `constants.tau`.
 //! * The nominal demonstration: median duration (default) or an index.
@@ -59,10 +69,24 @@ pub struct KernelConfig {
     /// demonstration starts at rest (speed <= [`REST_FRACTION`] of its peak) in the
     /// acceleration form; 0: never. Default [`DEFAULT_GATE`].
     pub gate: f64,
+    /// N for demonstrations whose jerk is smooth (the smoothness rule, see the module
+    /// docs): used instead of `count` when the demos' median jerk ripple is at most
+    /// [`SMOOTH_JERK_RIPPLE`] and every demo has at least this many samples; `None`:
+    /// always `count`. Default `Some(`[`DEFAULT_SMOOTH_COUNT`]`)`.
+    pub smooth_count: Option<usize>,
 }
 
-/// The default onset gate, a fraction of the nominal duration (see [`KernelConfig::gate`]).
-pub const DEFAULT_GATE: f64 = 0.0;
+/// The default onset gate, a fraction of the nominal duration (see [`KernelConfig::gate`]):
+/// 5 % (on the strikes, 25 ms; the reproductions' acceleration ripple stays at 0.090,
+/// against 0.089 ungated, where a 2 % gate already gives `q̈(0) = 0`).
+pub const DEFAULT_GATE: f64 = 0.05;
+
+/// The default N for smooth demonstrations ([`KernelConfig::smooth_count`]).
+pub const DEFAULT_SMOOTH_COUNT: usize = 100;
+
+/// The largest median jerk ripple of the demonstrations that counts as smooth (the
+/// built-in swing and reach demos: 0.026 and 0.025; the encoder strikes: 0.98).
+pub const SMOOTH_JERK_RIPPLE: f64 = 0.2;
 
 impl Default for KernelConfig {
     fn default() -> Self {
@@ -70,6 +94,29 @@ impl Default for KernelConfig {
             count: 50,
             width_factor: 1.0,
             gate: DEFAULT_GATE,
+            smooth_count: Some(DEFAULT_SMOOTH_COUNT),
+        }
+    }
+}
+
+impl KernelConfig {
+    /// N by the smoothness rule (see the module docs) for demonstrations whose median jerk
+    /// ripple is `ripple` (`None`: not measurable, too few samples) and whose shortest one
+    /// has `shortest` samples, with the reason (one line).
+    pub fn count_for(&self, ripple: Option<f64>, shortest: usize) -> (usize, String) {
+        match (self.smooth_count, ripple) {
+            (Some(n), Some(r)) if r <= SMOOTH_JERK_RIPPLE && n <= shortest => (
+                n,
+                format!("{n} kernels: the demos' jerk is smooth (median ripple {r:.3} <= {SMOOTH_JERK_RIPPLE})"),
+            ),
+            (Some(_), Some(r)) if r > SMOOTH_JERK_RIPPLE => (
+                self.count,
+                format!(
+                    "{} kernels: the demos' jerk is noisy (median ripple {r:.3} > {SMOOTH_JERK_RIPPLE})",
+                    self.count
+                ),
+            ),
+            _ => (self.count, format!("{} kernels", self.count)),
         }
     }
 }
@@ -199,6 +246,12 @@ impl LearnConfig {
             return Err(Error::invalid(
                 "--kernels",
                 format!("N = {} must be at least 2", self.kernels.count),
+            ));
+        }
+        if let Some(n) = self.kernels.smooth_count.filter(|n| *n < 2) {
+            return Err(Error::invalid(
+                "kernels",
+                format!("the smooth demos' N = {n} must be at least 2"),
             ));
         }
         let g = self.kernels.gate;

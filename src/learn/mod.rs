@@ -40,7 +40,7 @@ pub use crate::demo::{Demonstration, Demonstrations, MIN_SAMPLES};
 pub use crate::model::Regressor;
 pub use config::{
     DofScaling, FormRule, KernelConfig, LearnConfig, LearnOptions, Nominal, StyleCount, TauRule,
-    MAX_GPR_SAMPLES, REST_FRACTION,
+    DEFAULT_GATE, DEFAULT_SMOOTH_COUNT, MAX_GPR_SAMPLES, REST_FRACTION, SMOOTH_JERK_RIPPLE,
 };
 pub use infer::infer_style;
 pub use settings::{form_from_name, regressor_from_name, LearnSettings, MAX_KERNELS};
@@ -86,6 +86,9 @@ pub struct LearnReport {
     pub form: crate::dmp::DmpForm,
     /// Why this form (one line).
     pub form_reason: String,
+    /// Why this many kernels and whether the onset is gated (one line; the smoothness
+    /// rule, see [`KernelConfig`]).
+    pub kernels_reason: String,
     /// The nominal demo (0-based).
     pub nominal: usize,
     /// The nominal tau, s.
@@ -127,17 +130,19 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
         ..cfg.constants
     };
     constants.validate()?;
-    let kernels = Kernels::new(
-        cfg.kernels.count,
-        constants.alpha_x,
-        tau,
-        tn,
-        cfg.kernels.width_factor,
-    )?;
+    let shortest = demos.demos().iter().map(|d| d.samples()).min().unwrap_or(0);
+    let (count, mut kernels_reason) = cfg
+        .kernels
+        .count_for(median_jerk_ripple(&aligned, dn, dt), shortest);
+    let kernels = Kernels::new(count, constants.alpha_x, tau, tn, cfg.kernels.width_factor)?;
     let kernels = if cfg.kernels.gate > 0.0
         && form == DmpForm::Acceleration
         && start_fraction <= REST_FRACTION
     {
+        kernels_reason += &format!(
+            "; the demos start at rest: onset gated over {} of the duration",
+            cfg.kernels.gate
+        );
         kernels.with_gate(constants.alpha_x * cfg.kernels.gate * tn / tau)?
     } else {
         kernels
@@ -191,6 +196,7 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
                 ));
             }
             let u: Vec<f64> = (0..cn).map(|c| c as f64 * dt).collect();
+            // in spacings of the configured N: the smoothness rule keeps the length in time
             let length = opts.gpr_length * tn / (cfg.kernels.count - 1) as f64;
             regress::gpr(&kernels, &x, &u, &basis, length, opts.gpr_noise, opts.ridge)?
         }
@@ -251,6 +257,7 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
         styles_reason: reason,
         form: model.constants.form,
         form_reason,
+        kernels_reason,
         nominal,
         tau,
         demos: reports,
@@ -381,6 +388,18 @@ fn start_fraction(aligned: &[Vec<f64>], dn: usize, dt: f64) -> f64 {
         }
     }
     worst
+}
+
+/// The median jerk ripple ([`crate::smoothness::jerk_figures`]) of the aligned demos
+/// (uniform at `dt`), `None` when they are too short to measure.
+fn median_jerk_ripple(aligned: &[Vec<f64>], dn: usize, dt: f64) -> Option<f64> {
+    let mut r = aligned
+        .iter()
+        .map(|y| crate::smoothness::jerk_figures(y, dn, dt).map(|f| f.ripple))
+        .collect::<Result<Vec<f64>>>()
+        .ok()?;
+    r.sort_by(f64::total_cmp);
+    r.get(r.len().checked_sub(1)? / 2).copied()
 }
 
 /// The form to learn under `rule`, with the reason (see [`FormRule::Auto`]); `worst` is

@@ -32,7 +32,8 @@ pub struct LearnSettings {
     pub styles: Option<usize>,
     /// E, or `None`.
     pub energy: Option<f64>,
-    /// N. Default 50.
+    /// N. Default 50 (left at 50, smooth demos get
+    /// [`crate::learn::DEFAULT_SMOOTH_COUNT`], see [`KernelConfig::smooth_count`]).
     pub kernels: usize,
     /// The regressor of step (iv). Default GPR.
     pub regressor: Regressor,
@@ -121,6 +122,10 @@ impl LearnSettings {
             styles,
             kernels: KernelConfig {
                 count: self.kernels,
+                // a count asked for is kept; the default one follows the smoothness rule
+                smooth_count: KernelConfig::default()
+                    .smooth_count
+                    .filter(|_| self.kernels == KernelConfig::default().count),
                 ..Default::default()
             },
             regressor: self.regressor,
