@@ -26,9 +26,12 @@
 //! [`SG_SPAN`] = 50 ms, three kernel spacings of the built-in sets): a jerk that swings
 //! from one kernel to the next (ripple at about the kernel spacing, 10-20 ms) leaves a
 //! residual (a 15 ms wiggle as large as the jerk shows as `rho_j ~ 0.16` at 2.5 ms, the
-//! jerk window passing part of it; the built-in swings' default reproductions measure
-//! 0.37), a jerk that follows the motion's own time scale almost none (the built-in
-//! demos: 0.026 median). The estimator's floor is ~0.003 on positions of order 1.
+//! jerk window passing part of it; the built-in swings' reproductions measure 0.37 on
+//! 50 kernels, 0.019 on the 100 that the learner's smoothness rule gives smooth demos,
+//! [`crate::learn::KernelConfig`]), a jerk that follows the motion's own time scale
+//! almost none (the built-in demos: 0.026 median). The rule measures the demos with this
+//! figure: on encoder-quantised recordings (the built-in strikes) the jerk is noise and
+//! `rho_j ~ 1`. The estimator's floor is ~0.003 on positions of order 1.
 //!
 //! **Savitzky-Golay.** On a window of `w = 2m + 1` uniform samples the least-squares
 //! polynomial of degree `p` has, at offset `i` from the centre, the value

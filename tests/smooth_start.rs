@@ -243,6 +243,9 @@ fn the_defaults_meet_the_start_and_jerk_figures_on_the_built_in_sets() {
             "{set}: {}",
             learned.kernels_reason
         );
+        // the smoothness rule: the encoder strikes' jerk is noise, they keep 50 kernels
+        let n = if *set == "strikes" { 50 } else { 100 };
+        assert_eq!(model.n_kernels(), n, "{set}: {}", learned.kernels_reason);
         let setup = sweep::default_setup(&model).unwrap();
         for target in targets {
             let res = sweep::sweep(
@@ -271,6 +274,21 @@ fn the_defaults_meet_the_start_and_jerk_figures_on_the_built_in_sets() {
         }
     }
     eprintln!("{}", report.join("\n"));
+}
+
+/// A kernel count asked for (`learn --kernels N`, `LearnSettings::kernels`) is kept on
+/// smooth demos; the default count follows the smoothness rule.
+#[test]
+fn an_asked_kernel_count_is_kept() {
+    let demos = swing();
+    for (asked, got) in [(30, 30), (50, 100)] {
+        let settings = sdmp::learn::LearnSettings {
+            kernels: asked,
+            ..Default::default()
+        };
+        let (model, report) = learn::learn(&demos, &settings.config().unwrap()).unwrap();
+        assert_eq!(model.n_kernels(), got, "{}", report.kernels_reason);
+    }
 }
 
 /// The demos' median jerk ripple, each resampled uniformly.
