@@ -18,17 +18,25 @@
 //! start term of Hoffmann et al. (2009):
 //!
 //! ```text
-//! tau dz/dt = alpha_z (beta_z (g - y) - z) - alpha_z beta_z (g - y0) x + f~(x; s)
+//! tau dz/dt = alpha_z (beta_z (g - y) - z) - alpha_z beta_z (g - y0) w(x) + f~(x; s)
 //! tau dy/dt = z
+//! w(x) = x                   (StartTerm::Linear, the default; StartTerm::Smooth: x (1 - ln x))
 //! ```
 //!
 //! The forcing now enters `dz/dt`: the velocity is its integral, and the motion starts with
 //! the velocity it is given, `z(0) = tau dy/dt(0)` (a robot replanning from a moving
 //! state; zero from rest, [`crate::rollout::start_z`]), and the start term cancels the spring's pull
-//! `alpha_z beta_z (g - y0)` at `x = 1`, so no motion starts with an acceleration kick that
-//! depends on where it starts. Both forms are linear in `(e, z)` and in f, so the engines
-//! run them with the same step arithmetic: only the input vector `b` of the FOH
-//! discretisation differs, and the start term is an extra input `o_d x_k`,
+//! `alpha_z beta_z (g - y0)` at `x = 1` (`w(1) = 1`), so no motion starts with an
+//! acceleration kick that depends on where it starts. Hoffmann's weight `w = x` still
+//! leaves a jerk step at t = 0: from rest
+//! `tau^3 d3y/dt3(0) = alpha_z beta_z alpha_x (g - y0) + tau df/dt(0)`, the start term's own slope (about 1270 rad/s^3 on the swing set). The
+//! smooth weight has `dw/dx = -ln x = 0` at `x = 1`, so that step is gone; it still
+//! decays to 0 (`x (1 - ln x) = x (1 + alpha_x t / tau)`), and the learned forcing takes up
+//! the difference (the targets use the same `w`). [`StartTerm`] picks the weight (default
+//! the linear one).
+//!
+//! Both forms are linear in `(e, z)` and in f, so the engines run them with the same step arithmetic: only the input vector `b` of the FOH
+//! discretisation differs, and the start term is an extra input `o_d w(x_k)`,
 //! `o_d = alpha_z beta_z (y0_d - g_d)` (zero in the paper form), added to the forcing.
 //! Styles, kernels, eqs (8)-(10) and the learning steps (i)-(iv) are the paper's in both.
 //!
@@ -43,6 +51,13 @@
 //!   `h_i = 4 ln 2 / (c_{i+1} - c_i)^2` (neighbouring kernels cross at half height; the
 //!   last kernel reuses the previous gap). Option: [`Kernels::new`] takes any `N >= 2`
 //!   and a width factor; [`Kernels::from_parts`] takes explicit centres and widths.
+//! * **Onset gate** ([`Kernels::gate`], an option of eq 9, set by the learner's
+//!   smoothness rule for demos that start at rest, see [`crate::learn::KernelConfig`]):
+//!   `f~_d(x; s) = gamma(x) k_d x sum_j s_j (...)` with
+//!   `gamma(x) = 1 - exp(-(ln(1/x) / sigma)^2)`, so `gamma(1) = 0` with zero slope: from
+//!   rest the forcing starts at 0 and flat and, the start term cancelling the spring,
+//!   `q̈(0) = 0` exactly. The gate folds into the features (eq 12), so the table, the lanes
+//!   and the shader need no new arithmetic; files without it are ungated.
 //! * **Normalisation** is evaluated in the numerically stable form
 //!   `psi_i / sum psi = exp(-h_i (x-c_i)^2 + m) / sum_l exp(-h_l (x-c_l)^2 + m)` with
 //!   `m = min_l h_l (x-c_l)^2`, identical to eq (9) but never 0/0 far from every centre.
@@ -113,15 +128,73 @@ pub struct DmpConstants {
     /// Where the forcing enters (absent in files written before it existed: the paper's).
     #[serde(default = "paper_form")]
     pub form: DmpForm,
+    /// How the acceleration form's start term fades (absent in files written before it
+    /// existed: [`StartTerm::Linear`]).
+    #[serde(default = "linear_start")]
+    pub start: StartTerm,
 }
 
 fn paper_form() -> DmpForm {
     DmpForm::Paper
 }
 
+fn linear_start() -> StartTerm {
+    StartTerm::Linear
+}
+
+/// The weight `w(x)` of the acceleration form's start term `-alpha_z beta_z (g - y0) w(x)`
+/// (see the module docs). Both have `w(1) = 1`, so the term cancels the spring at the start,
+/// and `w(0) = 0`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StartTerm {
+    /// `w(x) = x` (Hoffmann et al. 2009): `dw/dt = -alpha_x / tau` at the start, a jerk
+    /// step `alpha_z beta_z alpha_x (g - y0) / tau^3` at t = 0 (the default).
+    #[default]
+    Linear,
+    /// `w(x) = x (1 - ln x)`: `dw/dx = -ln x` vanishes at `x = 1`, so the start term is flat
+    /// at t = 0 and the motion starts without that jerk step. Not the default (the demos
+    /// from rest start with a jerk step of their own, a minimum-jerk profile's
+    /// `60 (g - y0) / T^3`, and with the onset gate and 100 kernels the linear term gives
+    /// the swing set's jerk ripple 0.020, the smooth one 0.025); on the
+    /// strikes set the leave-one-out then keeps J = 6 (not 4) and the reproductions'
+    /// acceleration ripple rises to 0.27 (`tests/smoothness.rs` bounds it by 0.10).
+    Smooth,
+}
+
+impl StartTerm {
+    /// Its name in files and flags: `linear` or `smooth`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            StartTerm::Linear => "linear",
+            StartTerm::Smooth => "smooth",
+        }
+    }
+
+    /// `w(x)` for a phase `x` in `(0, 1]` (`w(0) = 0`; `x <= 0` gives 0).
+    pub fn weight(&self, x: f64) -> f64 {
+        match self {
+            StartTerm::Linear => x,
+            StartTerm::Smooth if x > 0.0 => x * (1.0 - x.ln()),
+            StartTerm::Smooth => 0.0,
+        }
+    }
+
+    /// `dw/dx` at `x`: 1, or `-ln x` for the smooth weight (0 at `x <= 0`, where
+    /// `dw/dt = dw/dx dx/dt` with `dx/dt = -alpha_x x / tau` tends to 0).
+    pub fn slope(&self, x: f64) -> f64 {
+        match self {
+            StartTerm::Linear => 1.0,
+            StartTerm::Smooth if x > 0.0 => -x.ln(),
+            StartTerm::Smooth => 0.0,
+        }
+    }
+}
+
 impl Default for DmpConstants {
     /// `alpha_z = 25`, `beta_z = alpha_z / 4` (critically damped), `alpha_x = 3`, `tau = 1`, the
-    /// acceleration form.
+    /// acceleration form with Hoffmann's start term ([`StartTerm::Linear`]; the smooth one
+    /// is an option, see [`StartTerm`]).
     fn default() -> Self {
         DmpConstants {
             alpha_z: 25.0,
@@ -129,6 +202,7 @@ impl Default for DmpConstants {
             alpha_x: 3.0,
             tau: 1.0,
             form: DmpForm::Acceleration,
+            start: StartTerm::Linear,
         }
     }
 }
@@ -166,6 +240,17 @@ impl DmpConstants {
     pub fn offset_gain(&self) -> f64 {
         self.form.offset_gain(self.alpha_z, self.beta_z)
     }
+
+    /// The start term's weight `w(x(t))` at `t` for this `tau` ([`StartTerm::weight`]).
+    pub fn start_weight(&self, t: f64, tau: f64) -> f64 {
+        self.start.weight(self.phase(t, tau))
+    }
+
+    /// `d/dt w(x(t)) = w'(x) (-alpha_x x / tau)`.
+    pub fn start_weight_rate(&self, t: f64, tau: f64) -> f64 {
+        let x = self.phase(t, tau);
+        self.start.slope(x) * (-self.alpha_x * x / tau)
+    }
 }
 
 /// How the forcing term is scaled per DoF (`k_d` of eq 9).
@@ -196,6 +281,10 @@ pub struct Kernels {
     pub centers: Vec<f64>,
     /// Widths (bandwidths) `h_i`, > 0.
     pub widths: Vec<f64>,
+    /// The onset gate's width `sigma` (> 0) in the phase's log `u = ln(1/x)`
+    /// ([`Kernels::gate`]); absent: no gate (the paper's eq 9, and files without it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gate: Option<f64>,
 }
 
 impl Kernels {
@@ -245,18 +334,58 @@ impl Kernels {
                 width_factor * 4.0 * std::f64::consts::LN_2 / (gap * gap)
             })
             .collect();
-        Ok(Kernels { centers, widths })
+        Ok(Kernels {
+            centers,
+            widths,
+            gate: None,
+        })
     }
 
     /// Kernels from explicit centres and widths (validated: same length >= 1, finite, widths > 0).
     pub fn from_parts(centers: Vec<f64>, widths: Vec<f64>) -> Result<Kernels> {
-        let k = Kernels { centers, widths };
+        let k = Kernels {
+            centers,
+            widths,
+            gate: None,
+        };
         k.validate()?;
         Ok(k)
     }
 
+    /// The same kernels with the onset gate of width `sigma` (see [`Kernels::gate`]);
+    /// `sigma` must be finite and > 0.
+    pub fn with_gate(mut self, sigma: f64) -> Result<Kernels> {
+        self.gate = Some(sigma);
+        self.validate()?;
+        Ok(self)
+    }
+
+    /// The onset gate `gamma(x) = 1 - exp(-(u / sigma)^2)`, `u = ln(1/x)` (`= alpha_x t / tau`),
+    /// and its derivative `d gamma / dx = -(2 u / sigma^2) exp(-(u / sigma)^2) / x`:
+    /// `gamma = 0` with zero slope at the start, so a gated forcing starts at 0 and flat
+    /// (`q̈(0) = 0` and no forcing jerk at t = 0 from rest); `(1, 0)` without a gate or
+    /// at `x <= 0`.
+    pub fn gate_at(&self, x: f64) -> (f64, f64) {
+        match self.gate {
+            Some(sigma) if x > 0.0 => {
+                let u = -x.ln();
+                let e = (-(u / sigma) * (u / sigma)).exp();
+                (1.0 - e, -2.0 * u / (sigma * sigma) * e / x)
+            }
+            _ => (1.0, 0.0),
+        }
+    }
+
     /// Checks lengths and values.
     pub fn validate(&self) -> Result<()> {
+        if let Some(g) = self.gate {
+            if !(g.is_finite() && g > 0.0) {
+                return Err(Error::invalid(
+                    "kernel gate",
+                    format!("must be finite and > 0, got {g}"),
+                ));
+            }
+        }
         if self.centers.is_empty() {
             return Err(Error::invalid("kernels", "no kernels"));
         }
@@ -311,16 +440,32 @@ impl Kernels {
         }
     }
 
-    /// The regression features of eq (12): `out[i] = x psi_i(x) / sum_l psi_l(x)`.
+    /// The regression features of eq (12): `out[i] = gamma(x) x psi_i(x) / sum_l psi_l(x)`
+    /// (`gamma` the onset gate, [`Kernels::gate_at`]; 1 without one).
     pub fn features(&self, x: f64, out: &mut [f64]) {
         self.normalized(x, out);
+        let gx = self.gate_at(x).0 * x;
         for o in out.iter_mut() {
-            *o *= x;
+            *o *= gx;
         }
     }
 
-    /// `out[i] = d/dx (x psi_i / sum psi)`, for the analytic df/dt of the f64 reference.
+    /// `out[i] = d/dx (gamma x psi_i / sum psi)`, for the analytic df/dt of the f64 reference.
     pub fn features_dx(&self, x: f64, out: &mut [f64]) {
+        if self.gate.is_none() {
+            return self.ungated_features_dx(x, out);
+        }
+        let (g, dg) = self.gate_at(x);
+        // (gamma F)' = gamma F' + gamma' F, F = x psi / sum psi
+        let mut f = vec![0.0; out.len()];
+        self.normalized(x, &mut f);
+        self.ungated_features_dx(x, out);
+        for (o, n) in out.iter_mut().zip(&f) {
+            *o = g * *o + dg * x * n;
+        }
+    }
+
+    fn ungated_features_dx(&self, x: f64, out: &mut [f64]) {
         // n_i = psi_i / S; dn_i/dx = n_i (a_i - sum_l n_l a_l), a_i = -2 h_i (x - c_i).
         self.normalized(x, out);
         let mut mean_a = 0.0;
@@ -348,6 +493,75 @@ mod tests {
             let s: f64 = out.iter().sum();
             assert!((s - 1.0).abs() < 1e-12, "x={x} sum={s}");
         }
+    }
+
+    #[test]
+    fn smooth_start_weight_is_one_and_flat_at_the_start_and_its_rate_matches() {
+        let k = DmpConstants {
+            start: StartTerm::Smooth,
+            ..DmpConstants::default()
+        };
+        assert_eq!(DmpConstants::default().start, StartTerm::Linear);
+        assert_eq!(k.start_weight(0.0, 0.7), 1.0);
+        assert_eq!(k.start_weight_rate(0.0, 0.7), 0.0);
+        // Hoffmann's weight: dw/dt(0) = -alpha_x / tau
+        let lin = DmpConstants {
+            start: StartTerm::Linear,
+            ..k
+        };
+        assert!((lin.start_weight_rate(0.0, 0.5) + 6.0).abs() < 1e-15);
+        for t in [0.01, 0.2, 0.6, 1.5] {
+            let h = 1e-6;
+            let fd = (k.start_weight(t + h, 0.7) - k.start_weight(t - h, 0.7)) / (2.0 * h);
+            let r = k.start_weight_rate(t, 0.7);
+            assert!(
+                (fd - r).abs() < 1e-7 * (1.0 + r.abs()),
+                "t={t}: {fd} vs {r}"
+            );
+            // w = x (1 + alpha_x t / tau), in (0, 1)
+            let x = k.phase(t, 0.7);
+            let w = k.start_weight(t, 0.7);
+            assert!((w - x * (1.0 + 3.0 * t / 0.7)).abs() < 1e-14 && w > 0.0 && w < 1.0);
+        }
+        assert_eq!(StartTerm::Smooth.weight(0.0), 0.0);
+    }
+
+    #[test]
+    fn gated_features_start_at_zero_flat_and_match_their_derivative() {
+        let k = Kernels::new(12, 3.0, 1.0, 1.0, 1.0)
+            .unwrap()
+            .with_gate(0.1)
+            .unwrap();
+        let mut out = vec![0.0; 12];
+        k.features(1.0, &mut out);
+        assert!(out.iter().all(|v| *v == 0.0));
+        assert_eq!(k.gate_at(1.0), (0.0, 0.0));
+        let (mut a, mut b, mut d) = (vec![0.0; 12], vec![0.0; 12], vec![0.0; 12]);
+        for x in [0.99, 0.9, 0.6, 0.2] {
+            let h = 1e-6;
+            k.features(x + h, &mut a);
+            k.features(x - h, &mut b);
+            k.features_dx(x, &mut d);
+            for i in 0..12 {
+                let fd = (a[i] - b[i]) / (2.0 * h);
+                assert!(
+                    (fd - d[i]).abs() < 1e-5 * (1.0 + fd.abs()),
+                    "x={x} {i}: {fd} vs {}",
+                    d[i]
+                );
+            }
+        }
+        assert!(k.clone().with_gate(0.0).is_err());
+        assert!(k.with_gate(f64::NAN).is_err());
+    }
+
+    #[test]
+    fn old_files_keep_the_linear_start_term() {
+        let k: DmpConstants = serde_json::from_str(
+            r#"{"alpha_z":25.0,"beta_z":6.25,"alpha_x":3.0,"tau":0.7,"form":"acceleration"}"#,
+        )
+        .unwrap();
+        assert_eq!(k.start, StartTerm::Linear);
     }
 
     #[test]
