@@ -21,6 +21,7 @@ mod executable;
 mod export;
 mod fig4;
 mod fk_k;
+mod gait_leg;
 mod gpu;
 mod gpu_cli;
 mod gpu_stream;
