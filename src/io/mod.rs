@@ -13,4 +13,5 @@ pub mod json;
 pub mod target;
 mod target_ball;
 mod target_entries;
+pub mod target_step;
 pub mod trajectory;

@@ -36,6 +36,7 @@ pub mod ball;
 pub mod naturalness;
 pub mod obstacle;
 pub mod situation;
+pub mod step_over;
 pub mod track;
 
 pub use ball::{Ball, HitVelocity, RacketNormal};
