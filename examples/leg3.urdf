@@ -25,7 +25,9 @@
   heel; principal moments from de Leva's radii of gyration (sagittal about x, transverse
   about y, longitudinal along the segment) on this file's lengths, products neglected.
   Efforts (N m): above the peak sagittal moments of walking (hip and knee ~1 N m/kg, ankle
-  ~1.5 N m/kg); velocities (rad/s) above what walking and running reach (knee ~7 in swing).
+  ~1.5 N m/kg); velocities (rad/s): of the order of what sprinting reaches (hip ~12, knee
+  ~16, ankle ~12); normal walking stays near half of them (knee ~5-7 in swing), the
+  fastest high steps of examples/demos/gait reach hip 7.6, knee 11.4, ankle 6.1.
   Collision: capsules (cylinders, read as their capsules) on the thigh, the shank and the
   foot (the sole: heel to toe, its bottom at the sole).
 -->
@@ -79,7 +81,7 @@
     <child link="thigh"/>
     <origin xyz="0 0 0.93" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-0.52" upper="2.0" effort="150" velocity="8"/>
+    <limit lower="-0.52" upper="2.0" effort="150" velocity="12"/>
   </joint>
 
   <!-- Knee flexion (+) at the end of the 0.44 m thigh, about +y (slight hyperextension allowed). -->
@@ -88,7 +90,7 @@
     <child link="shank"/>
     <origin xyz="0 0 -0.44" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-0.09" upper="2.3" effort="150" velocity="12"/>
+    <limit lower="-0.09" upper="2.3" effort="150" velocity="16"/>
   </joint>
 
   <!-- Ankle dorsiflexion (+) / plantarflexion (-) at the end of the 0.42 m shank, about -y. -->
@@ -97,7 +99,7 @@
     <child link="foot"/>
     <origin xyz="0 0 -0.42" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-0.87" upper="0.52" effort="150" velocity="10"/>
+    <limit lower="-0.87" upper="0.52" effort="150" velocity="12"/>
   </joint>
 
   <!-- The toe: the front end of the sole. -->

@@ -27,8 +27,14 @@
 //!
 //! `--check` re-reads the written set and checks it against the manifest: the rate and
 //! sample count, the period (from the hip's mean crossings), the library's FK of
-//! `examples/leg3.urdf` against the demonstrator's planar FK, and the step height and band
-//! clearance re-measured on the written (noisy) samples.
+//! `examples/leg3.urdf` against the demonstrator's planar FK, the step height and band
+//! clearance re-measured on the written (noisy) samples, the joint speeds (at most 80 % of
+//! the leg's velocity limits) and the position limits.
+//!
+//! Motion (noise-free paths, over the corners of the factor cube, standing starts
+//! included): peak |q'| hip 7.6, knee 11.4, ankle 6.1 rad/s, peak |q''| 111, 184, 155
+//! rad/s^2 (the fastest high steps); the middle walk (`v = e = s = 0.5`, T = 1.2 s):
+//! 3.6, 5.5, 2.4 rad/s and 31, 56, 44 rad/s^2, as in human walking.
 
 #[path = "make_gait/walk.rs"]
 mod walk;

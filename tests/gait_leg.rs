@@ -34,7 +34,7 @@ fn leg3_loads_with_its_joints_limits_and_standing_posture() {
     assert_eq!(leg.tip_link(), "toe");
     assert_eq!(leg.elbow_joint(), 1, "the elbow point is the knee");
     assert_eq!(leg.limits(), [(-0.52, 2.0), (-0.09, 2.3), (-0.87, 0.52)]);
-    assert_eq!(leg.velocity_limits(), [Some(8.0), Some(12.0), Some(10.0)]);
+    assert_eq!(leg.velocity_limits(), [Some(12.0), Some(16.0), Some(12.0)]);
     // Standing: the knee 0.49 m, the ankle 0.07 m above the ground, the toe on it.
     let p = leg.fk(&[0.0; 3]);
     let close = |a: [f64; 3], b: [f64; 3]| (0..3).all(|i| (a[i] - b[i]).abs() < 1e-12);

@@ -50,6 +50,23 @@ pub fn hip_period(t: &[f64], q: &[[f64; 3]]) -> Option<f64> {
     Some(d[d.len() / 2])
 }
 
+/// The highest joint speed (central differences) as a fraction of the leg's velocity
+/// limit, and the smallest position-limit margin, over a walk.
+fn execution(leg: &Arm, t: &[f64], q: &[[f64; 3]]) -> (f64, f64) {
+    let mut speed = 0.0f64;
+    for k in 1..q.len() - 1 {
+        for (d, lim) in leg.velocity_limits().iter().enumerate() {
+            let v = (q[k + 1][d] - q[k - 1][d]) / (t[k + 1] - t[k - 1]);
+            speed = speed.max(v.abs() / lim.unwrap_or(f64::INFINITY));
+        }
+    }
+    let margin = q
+        .iter()
+        .map(|r| leg.limit_margin(r))
+        .fold(f64::INFINITY, f64::min);
+    (speed, margin)
+}
+
 fn num(v: &serde_json::Value, key: &str) -> f64 {
     v[key].as_f64().unwrap_or(f64::NAN)
 }
@@ -82,6 +99,7 @@ pub fn check(leg: &Arm, dir: &Path) -> Result<(), String> {
                     .max((lib[2] - mine[1]).abs())
             })
             .fold(0.0, f64::max);
+        let (speed, margin) = execution(leg, &t, &q);
         let from = if d["standing_start"] == true {
             period
         } else {
@@ -94,10 +112,12 @@ pub fn check(leg: &Arm, dir: &Path) -> Result<(), String> {
         );
         println!(
             "  {file}: {} samples at {rate} Hz, period {p:.4} s (manifest {period}), fk {fk_err:.1e} m, \
-             step height {:.4} m ({dh:+.4}), band low {:.4} m ({db:+.4})",
+             step height {:.4} m ({dh:+.4}), band low {:.4} m ({db:+.4}), \
+             peak speed {:.0} % of the limit, limit margin {margin:.2} rad",
             t.len(),
             m.step_height,
-            m.band_low
+            m.band_low,
+            100.0 * speed
         );
         if !count_ok
             || (p / period - 1.0).abs() > 0.01
