@@ -20,7 +20,8 @@
 //! set: hip -0.24..0.73, knee 0.05..1.47 (the standing start from 0.05), ankle
 //! -0.27..0.22 rad; the middle walk (`v = e = s = 0.5`) hip -0.17..0.56, knee 0.10..1.17,
 //! ankle -0.14..0.17.
-//! plus a per-walk offset of each joint (the person's posture, <= 15 mrad). A standing
+//!
+//! Each joint gets a per-walk offset (the person's posture, <= 15 mrad). A standing
 //! start blends from the standing posture `q_s` into the cycle over the first period:
 //! `q(t) = q_s + m(t / T) (q_cycle(t) - q_s)` with the minimum-jerk ramp
 //! `m(u) = 10u^3 - 15u^4 + 6u^5` (C2: velocity and acceleration continuous at `t = T`).
@@ -39,7 +40,7 @@ pub const TOE: [f64; 2] = [0.17, -0.07];
 pub const HEEL: [f64; 2] = [-0.05, -0.07];
 /// Swing: the toe moves forward in the base (hip-fixed) frame faster than this, m/s
 /// (`sdmp::task::step_over::DEFAULT_SWING_SPEED`).
-pub const SWING_SPEED: f64 = 0.1;
+pub const SWING_SPEED: f64 = sdmp::task::step_over::DEFAULT_SWING_SPEED;
 
 /// The standing posture (hip, knee, ankle), rad.
 pub const STANDING: [f64; 3] = [0.0, 0.05, 0.0];
