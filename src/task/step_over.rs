@@ -266,7 +266,8 @@ pub fn sample_low(p: &LegPoints, band: [f64; 2]) -> Option<(f64, Body, f64)> {
     best
 }
 
-/// The clearance of a motion given its sample times and leg points (same lengths).
+/// The clearance of a motion given its sample times and leg points (same lengths; with
+/// different lengths the longer one's tail is left out).
 pub fn clearance(s: &StepOver, times: &[f64], points: &[LegPoints]) -> StepClearance {
     let toe_x: Vec<f64> = points.iter().map(|p| p.toe[0]).collect();
     let in_swing = swing(times, &toe_x, s.swing_speed);
@@ -279,7 +280,14 @@ pub fn clearance(s: &StepOver, times: &[f64], points: &[LegPoints]) -> StepClear
         swing_samples: in_swing.iter().filter(|&&w| w).count(),
         met: true,
     };
-    for (k, p) in points.iter().enumerate().filter(|(k, _)| in_swing[*k]) {
+    // `in_swing` has the shorter length of the two (a mismatch never indexes past it).
+    for (k, p) in points
+        .iter()
+        .zip(&in_swing)
+        .enumerate()
+        .filter(|(_, (_, w))| **w)
+        .map(|(k, (p, _))| (k, p))
+    {
         if let Some((z, body, x)) = sample_low(p, s.x) {
             let c = z - s.height;
             if c < out.clearance || out.index.is_none() {
