@@ -9,6 +9,17 @@ use crate::{Error, Result};
 /// The fewest samples a demonstration may have.
 pub const MIN_SAMPLES: usize = 10;
 
+/// The shortest sample interval, s (a 1 GHz recorder). Below it the finite differences
+/// `(y_{c+1} - y_c) / dt` and `/ dt^2` leave f64's range for any motion (times scaled by
+/// `1e-300` gave `inf` forcing, and an SVD that "did not converge").
+pub const MIN_INTERVAL: f64 = 1e-9;
+/// The longest demonstration, s (about 30 years).
+pub const MAX_DURATION: f64 = 1e9;
+/// The largest position magnitude, in the demos' units (rad or m). Above it the
+/// forcing's energy `sum f^2` overflows (a value of `1.1e300` read as the demos "being
+/// the same motion").
+pub const MAX_VALUE: f64 = 1e9;
+
 /// One demonstration: sample times and positions `[c][d]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Demonstration {
@@ -18,9 +29,52 @@ pub struct Demonstration {
     positions: Vec<f64>,
 }
 
+/// The scale checks of [`Demonstration::new`] (times and positions already finite).
+fn check_scale(what: &str, times: &[f64], positions: &[f64], dofs: usize) -> Result<()> {
+    let duration = times[times.len() - 1] - times[0];
+    if let Some(c) = (1..times.len()).find(|&c| times[c] - times[c - 1] < MIN_INTERVAL) {
+        return Err(Error::invalid(
+            what,
+            format!(
+                "the scale of its times is too small: samples {} and {} are {:.3e} s apart \
+                 (the whole demonstration {duration:.3e} s), below the shortest interval \
+                 {MIN_INTERVAL:.0e} s; times are in seconds",
+                c,
+                c + 1,
+                times[c] - times[c - 1]
+            ),
+        ));
+    }
+    if duration > MAX_DURATION {
+        return Err(Error::invalid(
+            what,
+            format!(
+                "the scale of its times is too large: it lasts {duration:.3e} s, more than \
+                 {MAX_DURATION:.0e} s; times are in seconds"
+            ),
+        ));
+    }
+    if let Some(i) = positions.iter().position(|v| v.abs() > MAX_VALUE) {
+        return Err(Error::invalid(
+            what,
+            format!(
+                "the scale of its values is too large: DoF {} at sample {} is {:.3e}, \
+                 beyond +-{MAX_VALUE:.0e} (positions are in rad or m)",
+                i % dofs + 1,
+                i / dofs + 1,
+                positions[i]
+            ),
+        ));
+    }
+    Ok(())
+}
+
 impl Demonstration {
     /// Validates and builds a demonstration: at least [`MIN_SAMPLES`] samples, strictly
-    /// increasing finite times, finite positions, `positions.len() = times.len() * dofs`.
+    /// increasing finite times, finite positions, `positions.len() = times.len() * dofs`,
+    /// and a scale f64 can differentiate twice: sample intervals of at least
+    /// [`MIN_INTERVAL`], a duration of at most [`MAX_DURATION`], `|positions|` at most
+    /// [`MAX_VALUE`] (each refusal names the scale, before any learning).
     pub fn new(
         name: impl Into<String>,
         dofs: usize,
@@ -76,6 +130,7 @@ impl Demonstration {
                 ),
             ));
         }
+        check_scale(&what, &times, &positions, dofs)?;
         Ok(Demonstration {
             name,
             dofs,

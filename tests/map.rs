@@ -324,12 +324,12 @@ fn three_shards_merge_to_the_one_process_map() {
     for p in &parts {
         assert_eq!(p.balls.len(), 4);
     }
-    let merged = map::shard::merge(parts.clone(), &|_, _| {}).unwrap();
+    let merged = map::shard::merge(parts.clone(), false, &|_, _| {}).unwrap();
     assert_eq!(merged.to_json().unwrap(), whole.to_json().unwrap());
     // Missing and duplicated parts are errors.
-    assert!(map::shard::merge(parts[..2].to_vec(), &|_, _| {}).is_err());
+    assert!(map::shard::merge(parts[..2].to_vec(), false, &|_, _| {}).is_err());
     let dup = vec![parts[0].clone(), parts[0].clone(), parts[1].clone()];
-    assert!(map::shard::merge(dup, &|_, _| {}).is_err());
+    assert!(map::shard::merge(dup, false, &|_, _| {}).is_err());
     assert!(Shard::parse("3/3").is_err() && Shard::parse("1/0").is_err());
     assert_eq!(Shard::parse("1/3").unwrap(), Shard { index: 1, count: 3 });
 }

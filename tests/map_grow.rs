@@ -249,7 +249,7 @@ fn shards_merged_and_grown_equal_one_process() {
     let mut part = parts[0].clone();
     assert!(map::build::grow_file(&mut part, &|_, _| {}).is_err());
     let calls = std::sync::atomic::AtomicUsize::new(0);
-    let merged = map::shard::merge(parts.clone(), &|_, _| {
+    let merged = map::shard::merge(parts.clone(), false, &|_, _| {
         calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     })
     .unwrap();
@@ -258,7 +258,7 @@ fn shards_merged_and_grown_equal_one_process() {
     // A part that holds grown balls is refused.
     let mut bad = parts.clone();
     bad[0].grown = whole.grown.clone();
-    assert!(map::shard::merge(bad, &|_, _| {}).is_err());
+    assert!(map::shard::merge(bad, false, &|_, _| {}).is_err());
 }
 
 /// The CLI: `map --grow` in one process and as two shards joined by `map merge` write the

@@ -24,6 +24,7 @@ mod fk_k;
 mod gpu;
 mod gpu_cli;
 mod gpu_stream;
+mod harden_outputs;
 mod hardening;
 mod io_demos;
 mod lasa;

@@ -14,7 +14,10 @@
 //!   s(x) = sum_i w_i |x - x_i| + c_0 + c^T x,   [Phi P; P^T 0] [w; c] = [S; 0]
 //!   ```
 //!
-//!   (one dense LU of size `n + 4` when the map is loaded).
+//!   (one dense LU of size `n + 4` when the map is loaded). Where that system is
+//!   singular (the hits on one plane leave the affine tail rank-deficient, or repeated
+//!   positions) or larger than [`MAX_RBF`] hits, the map answers with kNN instead and
+//!   says so ([`Interpolant::note`]).
 //!
 //! Both answer only a *warm start*: the query ([`super::query`]) polishes it on the exact
 //! affine form, so the interpolant has to land in the right basin, not on the answer.
@@ -43,6 +46,13 @@ use crate::{Error, Result};
 pub const KNN: usize = 4;
 /// `eps` of the kNN weights, m (keeps an exact hit finite).
 const EPS: f64 = 1e-6;
+/// Most hit balls of an RBF fit: one dense `(n + 4)^2` LU (4096 hits: 134 MB and a few
+/// seconds); a larger map falls back to kNN and says so.
+pub const MAX_RBF: usize = 4096;
+/// Smallest spread of the hit positions off their best plane, relative to the largest
+/// (the smallest over the largest eigenvalue of their scatter): below it the affine tail
+/// `[1 x y z]` is rank-deficient and the RBF system singular.
+const FLAT: f64 = 1e-12;
 
 /// A fitted interpolant over the hit balls of a map.
 #[derive(Debug, Clone)]
@@ -55,6 +65,73 @@ pub struct Interpolant {
     dims: usize,
     /// RBF: weights `(n + 4) x J`, row-major.
     rbf: Vec<f64>,
+    /// Why an RBF fit fell back to kNN.
+    note: Option<String>,
+}
+
+/// The RBF weights `(n + 4) x J` (row-major) of the hits, or why there are none: fewer
+/// than 4 hits, more than [`MAX_RBF`], hits on one plane (the affine tail is singular),
+/// or a singular or non-finite solve (repeated positions).
+fn rbf_weights(
+    points: &[[f64; 3]],
+    styles: &[f64],
+    dims: usize,
+) -> std::result::Result<Vec<f64>, String> {
+    let n = points.len();
+    if n < 4 {
+        return Err(format!(
+            "{n} hit balls, fewer than the 4 its affine tail needs"
+        ));
+    }
+    if n > MAX_RBF {
+        return Err(format!(
+            "{n} hit balls, more than the {MAX_RBF} of one dense solve"
+        ));
+    }
+    let mean: [f64; 3] = [0, 1, 2].map(|a| points.iter().map(|p| p[a]).sum::<f64>() / n as f64);
+    let mut scatter = nalgebra::Matrix3::<f64>::zeros();
+    for p in points {
+        let d = nalgebra::Vector3::new(p[0] - mean[0], p[1] - mean[1], p[2] - mean[2]);
+        scatter += d * d.transpose();
+    }
+    let ev = scatter.symmetric_eigenvalues();
+    let (lo, hi) = (ev.min(), ev.max());
+    if lo.is_nan() || lo <= FLAT * hi {
+        return Err(format!(
+            "singular system: the {n} hit balls lie on one plane (spread off it {:.1e} of \
+             the largest), so the affine tail is singular",
+            (lo.max(0.0) / hi.max(f64::MIN_POSITIVE)).sqrt()
+        ));
+    }
+    let m = n + 4;
+    let mut a = DMatrix::<f64>::zeros(m, m);
+    for i in 0..n {
+        for k in 0..n {
+            a[(i, k)] = dist(points[i], points[k]);
+        }
+        a[(i, n)] = 1.0;
+        a[(n, i)] = 1.0;
+        for c in 0..3 {
+            a[(i, n + 1 + c)] = points[i][c];
+            a[(n + 1 + c, i)] = points[i][c];
+        }
+    }
+    let lu = a.lu();
+    let mut rbf = vec![0.0; m * dims];
+    for j in 0..dims {
+        let mut rhs = DVector::<f64>::zeros(m);
+        for i in 0..n {
+            rhs[i] = styles[i * dims + j];
+        }
+        let w = lu
+            .solve(&rhs)
+            .filter(|w| w.iter().all(|v| v.is_finite()))
+            .ok_or("singular system (repeated ball positions)")?;
+        for i in 0..m {
+            rbf[i * dims + j] = w[i];
+        }
+    }
+    Ok(rbf)
 }
 
 fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -81,35 +158,15 @@ impl Interpolant {
             points.push(p);
             styles.extend_from_slice(s);
         }
-        let n = points.len();
-        let mut rbf = Vec::new();
-        if kind == InterpolantKind::Rbf && n >= 4 {
-            let m = n + 4;
-            let mut a = DMatrix::<f64>::zeros(m, m);
-            for i in 0..n {
-                for k in 0..n {
-                    a[(i, k)] = dist(points[i], points[k]);
-                }
-                a[(i, n)] = 1.0;
-                a[(n, i)] = 1.0;
-                for c in 0..3 {
-                    a[(i, n + 1 + c)] = points[i][c];
-                    a[(n + 1 + c, i)] = points[i][c];
-                }
-            }
-            let lu = a.lu();
-            rbf = vec![0.0; m * dims];
-            for j in 0..dims {
-                let mut rhs = DVector::<f64>::zeros(m);
-                for i in 0..n {
-                    rhs[i] = styles[i * dims + j];
-                }
-                let w = lu.solve(&rhs).ok_or_else(|| Error::Numerical {
-                    what: "RBF interpolant".into(),
-                    message: "singular system (coplanar or repeated ball positions)".into(),
-                })?;
-                for i in 0..m {
-                    rbf[i * dims + j] = w[i];
+        let (mut kind, mut rbf, mut note) = (kind, Vec::new(), None);
+        if kind == InterpolantKind::Rbf {
+            match rbf_weights(&points, &styles, dims) {
+                Ok(w) => rbf = w,
+                Err(why) => {
+                    kind = InterpolantKind::Knn;
+                    note = Some(format!(
+                        "RBF interpolant: {why}; using kNN (K = {KNN}) instead"
+                    ));
                 }
             }
         }
@@ -119,7 +176,14 @@ impl Interpolant {
             styles,
             dims,
             rbf,
+            note,
         })
+    }
+
+    /// Why the RBF asked for is not used (its system is singular or too large): the
+    /// interpolant is then kNN, and this says so.
+    pub fn note(&self) -> Option<&str> {
+        self.note.as_deref()
     }
 
     /// Hit balls the interpolant holds.
@@ -233,6 +297,7 @@ mod tests {
             .map(|(i, p)| ball(i as u32, *p, f(*p)))
             .collect();
         let rbf = Interpolant::fit(InterpolantKind::Rbf, hits(&balls), 2).unwrap();
+        assert!(rbf.note().is_none());
         let x = [0.4, 0.2, 0.9];
         let s = rbf.eval(x).unwrap();
         assert!((s[0] - f(x)).abs() < 1e-9, "{s:?}");
@@ -243,6 +308,23 @@ mod tests {
         let mut near = Vec::new();
         knn.nearest([0.9, 0.1, 0.0], 2, &mut near);
         assert_eq!(near[0].1, 1);
+    }
+
+    /// Coplanar hits (all at z = 0.2, the singular case) fall back to kNN and say so:
+    /// the interpolant then answers kNN's value, exact at a hit.
+    #[test]
+    fn coplanar_hits_fall_back_to_knn() {
+        let balls: Vec<MapBall> = (0..9)
+            .map(|i| {
+                let p = [(i % 3) as f64 * 0.1, (i / 3) as f64 * 0.1, 0.2];
+                ball(i, p, i as f64)
+            })
+            .collect();
+        let r = Interpolant::fit(InterpolantKind::Rbf, hits(&balls), 2).unwrap();
+        let note = r.note().unwrap();
+        assert!(note.contains("one plane") && note.contains("kNN"), "{note}");
+        let s = r.eval(balls[4].position).unwrap();
+        assert!((s[0] - 4.0).abs() < 1e-6, "{s:?}");
     }
 
     #[test]

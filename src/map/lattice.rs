@@ -204,8 +204,29 @@ pub fn check_spec(b: &BallBox, g: &GrowSpec, what: &str) -> Result<Lattice> {
             ),
         ));
     }
+    let rings = (g.distance / lat.h.iter().copied().fold(f64::INFINITY, f64::min)).ceil();
+    let cells = (0..3)
+        .map(|a| lat.n[a] as f64 + 2.0 * rings)
+        .product::<f64>()
+        - (0..3).map(|a| lat.n[a] as f64).product::<f64>();
+    if cells > MAX_GROW_CELLS as f64 {
+        return Err(Error::invalid(
+            what,
+            format!(
+                "growing {} m past the box in cells of {} m is about {cells:.3e} lattice cells, \
+                 more than {MAX_GROW_CELLS} (each may be a ball's sweep): use a larger spacing \
+                 or a shorter distance",
+                g.distance, g.spacing
+            ),
+        ));
+    }
     Ok(lat)
 }
+
+/// Most lattice cells in the region a growth may cover (outside the box, within its
+/// distance): bounds the work and memory of growing, whatever the spacing.
+pub const MAX_GROW_CELLS: usize = 1 << 20;
+
 /// Checks that the grown balls `grown` (`(cell, position)`, in file order) are what
 /// growth ([`super::grow::grow`]) can produce from the box's hit balls at `box_hits`
 /// (up to the per-ball rule): every cell in the grown region, the position its centre

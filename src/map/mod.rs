@@ -146,6 +146,12 @@ impl StyleMap {
         })
     }
 
+    /// Why the file's RBF interpolant is not used (a singular or too large system): the
+    /// map then answers with kNN ([`Interpolant::note`]).
+    pub fn interpolant_note(&self) -> Option<&str> {
+        self.interp.note()
+    }
+
     /// The file content.
     pub fn file(&self) -> &MapFile {
         &self.file

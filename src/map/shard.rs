@@ -15,10 +15,31 @@
 use super::file::MapFile;
 use crate::{Error, Result};
 
+/// The balls of the build that `map` lacks: the indices `i < build.points` it holds no
+/// ball for (each part holds the `i` with `i % N == K`, so a part cut short, or a file
+/// edited, lacks some). Empty for a complete map.
+pub fn missing_balls(map: &MapFile) -> Vec<u32> {
+    let mut have = vec![false; map.build.points as usize];
+    for b in &map.balls {
+        if let Some(h) = have.get_mut(b.index as usize) {
+            *h = true;
+        }
+    }
+    (0..map.build.points)
+        .filter(|&i| !have[i as usize] && map.shard.is_none_or(|s| s.owns(i)))
+        .collect()
+}
+
 /// Merges the parts of one sharded build (any order), then grows the merged map past its
 /// box when the build asks for it (`progress(done, total)` over the grown balls, as in
-/// [`super::grow::grow`]; not called without growth).
-pub fn merge(parts: Vec<MapFile>, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<MapFile> {
+/// [`super::grow::grow`]; not called without growth). A part that lacks some of its
+/// balls ([`missing_balls`]) is an error naming it and how many it lacks, unless
+/// `allow_incomplete` (the merged map then lacks them too: [`missing_balls`] says which).
+pub fn merge(
+    parts: Vec<MapFile>,
+    allow_incomplete: bool,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<MapFile> {
     let Some(first) = parts.first() else {
         return Err(Error::invalid("map merge", "no parts given"));
     };
@@ -81,6 +102,34 @@ pub fn merge(parts: Vec<MapFile>, progress: &(dyn Fn(usize, usize) + Sync)) -> R
                 format!(
                     "part {} was built with another model, arm, situation or build settings than part 1",
                     p + 1
+                ),
+            ));
+        }
+    }
+    if !allow_incomplete {
+        let short: Vec<String> = parts
+            .iter()
+            .enumerate()
+            .filter_map(|(p, part)| {
+                let lacks = missing_balls(part).len();
+                let s = part.shard?;
+                (lacks > 0).then(|| {
+                    format!(
+                        "part {} (shard {}/{count}) lacks {lacks} of its {} balls",
+                        p + 1,
+                        s.index,
+                        lacks + part.balls.len()
+                    )
+                })
+            })
+            .collect();
+        if !short.is_empty() {
+            return Err(Error::invalid(
+                "map merge",
+                format!(
+                    "the merged map would be incomplete: {}; rebuild those shards, or pass \
+                     --allow-incomplete to merge what there is",
+                    short.join(", ")
                 ),
             ));
         }

@@ -64,6 +64,14 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // A write cut by the file-size limit (RLIMIT_FSIZE) must return EFBIG, so the writer
+    // removes its temporary file and says so (exit 1), instead of SIGXFSZ's default
+    // (kill, core dump) leaving the temporary file behind.
+    #[cfg(unix)]
+    let _ = signal_hook::flag::register(
+        signal_hook::consts::SIGXFSZ,
+        std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false)),
+    );
     // Usage errors exit 1 (clap's default 2 means "target not met" here); --help and
     // --version exit 0.
     let cli = match Cli::try_parse() {

@@ -67,16 +67,17 @@ pub struct Args {
         allow_hyphen_values = true
     )]
     pub ball_box: Option<String>,
-    /// Balls in the map (a scrambled Sobol set in the box).
-    #[arg(long, value_name = "N", default_value_t = 256)]
+    /// Balls in the map (a scrambled Sobol set in the box): 1..=2^20 (1048576), and
+    /// --points x --samples at most 2^36 rollouts.
+    #[arg(long, value_name = "N", default_value_t = 256, value_parser = points_parser)]
     pub points: u32,
     /// Radius of every map ball, m.
     #[arg(long, value_name = "M", default_value_t = DEFAULT_MAP_RADIUS)]
     pub radius: f64,
-    /// Cover samples of every ball's sweep.
+    /// Cover samples of every ball's sweep (1..=2^24).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_MAP_SAMPLES)]
     pub samples: usize,
-    /// Refine rounds of every ball's sweep.
+    /// Refine rounds of every ball's sweep (at most 100).
     #[arg(long, value_name = "K", default_value_t = DEFAULT_MAP_ROUNDS)]
     pub rounds: usize,
     /// Seed of the ball positions and of every ball's sweep.
@@ -87,10 +88,11 @@ pub struct Args {
     pub interpolant: InterpChoice,
     /// Grow the map past its box where it hits, up to L metres out (0: no growth): rings
     /// of lattice cells next to the hit balls near the box's faces, kept where they hit.
+    /// The region grown may hold at most 2^20 (1048576) lattice cells.
     #[arg(long, value_name = "L", default_value_t = DEFAULT_GROW)]
     pub grow: f64,
     /// Cell size of the growth lattice, m (default: the box balls' mean spacing,
-    /// (box volume / points)^(1/3)).
+    /// (box volume / points)^(1/3)); at most 2^20 cells in the region grown.
     #[arg(long, value_name = "H")]
     pub grow_spacing: Option<f64>,
     /// Build only part K of N (balls i with i % N == K); join the parts with `map merge`.
@@ -106,6 +108,42 @@ pub struct Args {
 
 /// Default `--grow`, m.
 pub const DEFAULT_GROW: f64 = 0.0;
+
+/// Largest `--points` (2^20): the balls' answers stay under about 100 MB, and the build
+/// under about a day on 16 cores at the default `--samples`.
+pub const MAX_POINTS: u32 = 1 << 20;
+/// Largest `--points` x `--samples` (2^36 rollouts, about a day on 16 cores): a bound on
+/// the build's time.
+pub const MAX_BUILD_ROLLOUTS: u128 = 1 << 36;
+
+/// `--points` (1..=[`MAX_POINTS`]), `--points x --samples` (at most
+/// [`MAX_BUILD_ROLLOUTS`]) and `--samples`, `--rounds` (the sweep's caps), before any work.
+fn check_sizes(args: &Args) -> Result<()> {
+    if args.points == 0 || args.points > MAX_POINTS {
+        return Err(Error::invalid(
+            "--points",
+            format!("must be in 1..={MAX_POINTS} (2^20), got {}", args.points),
+        ));
+    }
+    sdmp::sweep::SweepConfig {
+        samples: args.samples,
+        rounds: args.rounds,
+        ..sdmp::sweep::SweepConfig::default()
+    }
+    .validate()?;
+    let work = args.points as u128 * args.samples as u128;
+    if work > MAX_BUILD_ROLLOUTS {
+        return Err(Error::invalid(
+            "--points",
+            format!(
+                "{} balls x {} samples is {work} rollouts, more than the build's cap of 2^36 \
+                 ({MAX_BUILD_ROLLOUTS}); use fewer balls or samples, or --shard K/N",
+                args.points, args.samples
+            ),
+        ));
+    }
+    Ok(())
+}
 
 /// Subcommands of `sdmp-sweep map`.
 #[derive(clap::Subcommand, Debug)]
@@ -123,6 +161,11 @@ pub struct MergeArgs {
     /// The merged map file.
     #[arg(long, value_name = "FILE", default_value = "map.json")]
     pub out: PathBuf,
+    /// Merge even when a part lacks some of its balls (a shard cut short); the merged map
+    /// then lacks them too, and the merge says how many. Without it such a merge is
+    /// refused (exit 1).
+    #[arg(long)]
+    pub allow_incomplete: bool,
 }
 
 /// The default box of a demonstration folder: the manifest's `hitting_region`, else the
@@ -195,18 +238,11 @@ pub fn run(args: Args) -> Result<ExitCode> {
     crate::output::check_output("--out", &args.out, &inputs)?;
     let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
     let explicit_box = args.ball_box.as_deref().map(parse_box).transpose()?;
-    let (model, model_label, dir): (Model, String, Option<PathBuf>) =
-        match (&args.model, &args.demos) {
-            (Some(p), _) => (Model::load(p)?, p.display().to_string(), None),
-            (None, d) => {
-                let dir = match d {
-                    Some(d) => d.clone(),
-                    None => answer::builtin_demos("swing")?,
-                };
-                let model = answer::learn_default(&dir)?;
-                (model, format!("learned from {}", dir.display()), Some(dir))
-            }
-        };
+    let dir = match (&args.model, &args.demos) {
+        (Some(_), _) => None,
+        (None, Some(d)) => Some(d.clone()),
+        (None, None) => Some(answer::builtin_demos("swing")?),
+    };
     let ball_box = match explicit_box {
         Some(b) => b,
         None => {
@@ -222,6 +258,19 @@ pub fn run(args: Args) -> Result<ExitCode> {
             })?
         }
     };
+    // Every size is checked before any work (learning included).
+    check_sizes(&args)?;
+    let grow = grow_spec(&args, &ball_box)?;
+    let (model, model_label): (Model, String) = match (&args.model, &dir) {
+        (Some(p), _) => (Model::load(p)?, p.display().to_string()),
+        (None, d) => {
+            let d = d.as_deref().unwrap_or(Path::new("."));
+            (
+                answer::learn_default(d)?,
+                format!("learned from {}", d.display()),
+            )
+        }
+    };
     let (arm, arm_label) = args.arm.load_or_builtin()?;
     let urdf = match &args.arm.arm {
         Some(p) => std::fs::read_to_string(p).map_err(|e| Error::io(p, e))?,
@@ -234,7 +283,6 @@ pub fn run(args: Args) -> Result<ExitCode> {
         label: arm_label,
     };
     let situation = Situation::default_for(&model)?.resolve(None, &args.situation.spec_one()?)?;
-    let grow = grow_spec(&args, &ball_box)?;
     let input = BuildInput {
         model: &model,
         arm: &arm,
@@ -270,6 +318,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
     })?;
     bar.finish_and_clear();
     file.save(&args.out)?;
+    if file.interpolant == InterpolantKind::Rbf && !args.quiet {
+        let fit = map::interp::Interpolant::fit(file.interpolant, file.hits(), model.n_styles())?;
+        if let Some(n) = fit.note() {
+            eprintln!("warning: {n} (queries of this map will do the same)");
+        }
+    }
     if !args.quiet {
         let hits = file.balls.iter().filter(|b| b.style.is_some()).count();
         let grown = match (grow, shard) {
@@ -317,7 +371,14 @@ fn parse_box(t: &str) -> Result<BallBox> {
     Ok(b)
 }
 
-/// `--grow L [--grow-spacing S]`, checked (`None`: no growth).
+/// `--points` as a count (`1e6` allowed), kept in `u32` range with the cap's message.
+fn points_parser(text: &str) -> std::result::Result<u32, String> {
+    let n = crate::limits::parse_count(text)?;
+    u32::try_from(n).map_err(|_| format!("must be in 1..={MAX_POINTS} (2^20), got {n}"))
+}
+
+/// `--grow L [--grow-spacing S]`, checked (`None`: no growth; the lattice and its cell
+/// count: [`map::grow::check_spec`]).
 fn grow_spec(args: &Args, ball_box: &BallBox) -> Result<Option<GrowSpec>> {
     if !(args.grow.is_finite() && args.grow >= 0.0) {
         return Err(Error::invalid(
@@ -331,12 +392,16 @@ fn grow_spec(args: &Args, ball_box: &BallBox) -> Result<Option<GrowSpec>> {
             "needs --grow L with L > 0",
         ));
     }
-    Ok((args.grow > 0.0).then(|| GrowSpec {
+    let spec = (args.grow > 0.0).then(|| GrowSpec {
         distance: args.grow,
         spacing: args
             .grow_spacing
             .unwrap_or_else(|| GrowSpec::default_spacing(ball_box, args.points)),
-    }))
+    });
+    if let Some(g) = &spec {
+        map::grow::check_spec(ball_box, g, "--grow")?;
+    }
+    Ok(spec)
 }
 
 fn merge(args: MergeArgs) -> Result<ExitCode> {
@@ -356,7 +421,7 @@ fn merge(args: MergeArgs) -> Result<ExitCode> {
     if let Ok(style) = ProgressStyle::with_template("grow [{bar:30}] {pos}/{len} balls {eta}") {
         bar.set_style(style.progress_chars("=> "));
     }
-    let merged = map::shard::merge(parts, &|done, total| {
+    let merged = map::shard::merge(parts, args.allow_incomplete, &|done, total| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
     })?;
@@ -370,6 +435,7 @@ fn merge(args: MergeArgs) -> Result<ExitCode> {
         ),
         None => String::new(),
     };
+    let missing = map::shard::missing_balls(&merged);
     eprintln!(
         "merged {} parts: {} balls{grown}; {:.1} s; wrote {}",
         args.parts.len(),
@@ -377,5 +443,12 @@ fn merge(args: MergeArgs) -> Result<ExitCode> {
         t0.elapsed().as_secs_f64(),
         args.out.display()
     );
+    if !missing.is_empty() {
+        eprintln!(
+            "warning: the merged map is incomplete: {} of its {} balls are missing (--allow-incomplete)",
+            missing.len(),
+            merged.build.points
+        );
+    }
     Ok(ExitCode::SUCCESS)
 }

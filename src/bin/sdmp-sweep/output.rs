@@ -22,10 +22,18 @@ use sdmp::task::Target;
 use sdmp::{Error, Result};
 use serde_json::Value;
 
-/// Whether two paths name the same file (by canonical path when both exist, else by
-/// canonical folder and file name).
+/// Whether two paths name the same file: the same canonical path (by canonical folder
+/// and file name for a file not yet there), or the same file by device and inode when
+/// both exist (a hard link, a symbolic link, `-` and `/dev/stdout`). Two names of one
+/// character device (`/dev/null` twice) are not the same output: a device takes both.
 fn same_file(a: &Path, b: &Path) -> bool {
+    if atomic::is_stdout(a) && atomic::is_stdout(b) {
+        return true;
+    }
     let canon = |p: &Path| -> Option<PathBuf> {
+        if atomic::is_stdout(p) {
+            return None;
+        }
         if let Ok(c) = p.canonicalize() {
             return Some(c);
         }
@@ -35,14 +43,58 @@ fn same_file(a: &Path, b: &Path) -> bool {
         };
         Some(dir.canonicalize().ok()?.join(p.file_name()?))
     };
-    match (canon(a), canon(b)) {
-        (Some(x), Some(y)) => x == y,
-        _ => a == b,
+    if let (Some(x), Some(y)) = (canon(a), canon(b)) {
+        if x == y {
+            return true;
+        }
     }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::{FileTypeExt, MetadataExt};
+        let id = |p: &Path| {
+            let p = if atomic::is_stdout(p) {
+                Path::new("/dev/stdout")
+            } else {
+                p
+            };
+            std::fs::metadata(p).ok()
+        };
+        if let (Some(x), Some(y)) = (id(a), id(b)) {
+            return x.dev() == y.dev() && x.ino() == y.ino() && !x.file_type().is_char_device();
+        }
+    }
+    false
 }
 
-/// Checks the output `path` of `flag` before any work: not equal to an input, its folder
-/// exists and is writable. `-` (stdout) passes.
+/// Checks that no two of the `outputs` (flag, path) name the same file (see
+/// [`same_file`]; `-` twice is standard output twice), before any work: one would
+/// silently replace the other, or two documents be glued together.
+pub fn check_distinct(outputs: &[(&str, &Path)]) -> Result<()> {
+    for (i, (fa, a)) in outputs.iter().enumerate() {
+        for (fb, b) in &outputs[i + 1..] {
+            if same_file(a, b) {
+                let what = if atomic::is_stdout(a) && atomic::is_stdout(b) {
+                    "standard output (-): the two documents would be glued together".to_string()
+                } else {
+                    format!(
+                        "the same file ({} and {}): one would replace the other",
+                        a.display(),
+                        b.display()
+                    )
+                };
+                return Err(Error::invalid(
+                    format!("{fa} and {fb}"),
+                    format!("both write to {what}; give each output its own name"),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Checks the output `path` of `flag` before any work: not equal to an input, not a
+/// folder, and (for a file replaced atomically, [`atomic::destination`]) its folder
+/// exists and is writable. `-` (stdout), devices and FIFOs (written through) pass.
 pub fn check_output(flag: &str, path: &Path, inputs: &[Option<&Path>]) -> Result<()> {
     if atomic::is_stdout(path) {
         return Ok(());
@@ -61,13 +113,18 @@ pub fn check_output(flag: &str, path: &Path, inputs: &[Option<&Path>]) -> Result
             ));
         }
     }
-    if path.is_dir() {
-        return Err(Error::invalid(
-            flag,
-            format!("{} is a folder; name a file", path.display()),
-        ));
-    }
-    let dir = match path.parent() {
+    let target = match atomic::destination(path) {
+        Ok(atomic::Dest::Replace(t)) => t,
+        Ok(_) => return Ok(()),
+        Err(_) if path.is_dir() => {
+            return Err(Error::invalid(
+                flag,
+                format!("{} is a folder; name a file", path.display()),
+            ))
+        }
+        Err(e) => return Err(Error::invalid(flag, e.to_string())),
+    };
+    let dir = match target.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
@@ -77,7 +134,7 @@ pub fn check_output(flag: &str, path: &Path, inputs: &[Option<&Path>]) -> Result
             format!("the folder {} does not exist", dir.display()),
         ));
     }
-    let probe = atomic::temp_path(path);
+    let probe = atomic::temp_path(&target);
     match std::fs::File::create(&probe) {
         Ok(_) => {
             let _ = std::fs::remove_file(&probe);
@@ -90,7 +147,8 @@ pub fn check_output(flag: &str, path: &Path, inputs: &[Option<&Path>]) -> Result
     }
 }
 
-/// Writes `text` to `path` atomically (`-`: stdout).
+/// Writes `text` to `path` through the one writer ([`atomic::write_bytes`]: atomic for
+/// a file, written through for `-`, a device or a FIFO).
 pub fn write_text(path: &Path, text: &str) -> Result<()> {
     atomic::write_bytes(path, text.as_bytes())
 }

@@ -58,7 +58,7 @@ pub mod table;
 pub use cache::SharedTables;
 pub use search::sweep_balls;
 pub use starts::Starts;
-pub use table::SharedCover;
+pub use table::{SharedCover, MAX_TABLE_BYTES};
 
 /// Miss that weighs as much as one unit of naturalness in the second set of starts, m.
 pub const NEAR_SCALE: f64 = 0.01;

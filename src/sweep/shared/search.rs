@@ -206,10 +206,9 @@ impl SharedCover {
         BackendInfo {
             backend: "cpu".into(),
             adapter: format!(
-                "shared cover table ({} styles x {} samples, f64 affine form; built once in {:.3} s)",
+                "shared cover table ({} styles x {} samples, f64 affine form)",
                 self.len(),
                 self.samples,
-                self.seconds
             ),
             device_type: "Cpu".into(),
         }

@@ -33,6 +33,29 @@ use crate::{Error, Result};
 /// Samples per tip box of the table ([`SharedCover::starts`]' lower bounds).
 pub(super) const TIP_BLOCK: usize = 16;
 
+/// Most bytes of one table (1 GiB): its tip paths (3 x f32 per rollout sample), tip
+/// boxes, styles, naturalness and margins, checked before any is allocated.
+pub const MAX_TABLE_BYTES: usize = 1 << 30;
+
+/// The bytes a table of `styles` styles (`j` components, `ns` samples each) takes; an
+/// error naming `--shared-samples` above [`MAX_TABLE_BYTES`].
+fn check_table_bytes(styles: usize, ns: usize, j: usize) -> Result<()> {
+    let per_style = 12 * ns + 24 * ns.div_ceil(TIP_BLOCK) + 8 * j + 16;
+    let bytes = styles as u128 * per_style as u128;
+    if bytes > MAX_TABLE_BYTES as u128 {
+        return Err(Error::invalid(
+            "--shared-samples",
+            format!(
+                "a cover table of {styles} styles x {ns} samples takes {:.2} GiB, more than \
+                 its cap of 1 GiB: use at most {} styles",
+                bytes as f64 / (1u64 << 30) as f64,
+                MAX_TABLE_BYTES / per_style
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Indices in increasing order of an exact key (ties by index), from lower bounds of it:
 /// a min-heap of `(key, index, exact)`; a popped bound is replaced by its exact key, a
 /// popped exact key is next, since every other entry's key is a lower bound of its own
@@ -155,6 +178,7 @@ impl SharedCover {
             ));
         }
         let j = model.n_styles();
+        check_table_bytes(samples + model.styles.len(), setup.steps + 1, j)?;
         let demo_styles: Vec<f64> = model.styles.iter().flatten().copied().collect();
         let region = Region::from_styles(&demo_styles, j, cfg.growth)?;
         let stats = Naturalness::from_styles(&model.styles)?;

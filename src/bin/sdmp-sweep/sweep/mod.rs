@@ -63,17 +63,17 @@ pub struct Args {
     /// The situation: flags win over the target file's keys, which win over the defaults.
     #[command(flatten)]
     pub situation: SituationArgs,
-    /// Cover samples (low-discrepancy styles).
+    /// Cover samples (low-discrepancy styles): 1..=2^24 (16777216), streamed.
     #[arg(long, value_name = "N", default_value_t = sweep::DEFAULT_SAMPLES)]
     pub samples: usize,
     /// Smallest adaptive cover: grow from N0 by doubling up to --samples until the best
     /// cost stops improving (N0 >= --samples: a fixed cover of --samples).
     #[arg(long, value_name = "N0", default_value_t = sweep::DEFAULT_MIN_SAMPLES)]
     pub min_samples: usize,
-    /// Cross-entropy refine rounds.
+    /// Cross-entropy refine rounds (at most 100).
     #[arg(long, value_name = "K", default_value_t = 4)]
     pub rounds: usize,
-    /// Distinct candidates refined and reported.
+    /// Distinct candidates refined and reported (1..=256).
     #[arg(long, value_name = "K", default_value_t = 5)]
     pub top: usize,
     /// Seed of the cover scrambling and the refine draws.
@@ -89,7 +89,8 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = Search::Auto)]
     pub search: Search,
     /// Styles in the shared cover table (default: --min-samples, or --samples when that
-    /// is smaller).
+    /// is smaller): 1..=2^20 (1048576), and the table (12 bytes per style per rollout
+    /// sample) at most 1 GiB.
     #[arg(long, value_name = "N")]
     pub shared_samples: Option<usize>,
     /// Result JSON (`-`: stdout); a name ending in `.jsonl` gets one line per finished target.
@@ -107,8 +108,8 @@ pub struct Args {
     /// joint velocity limits; with several targets, file K is `<stem>-K.<ext>`.
     #[arg(long, value_name = "FILE")]
     pub export: Option<PathBuf>,
-    /// Resample the `--export` at this rate, Hz (quintic Hermite through the rollout's
-    /// samples; default: one point per rollout step).
+    /// Resample the `--export` at this rate, Hz, at most 100000 (quintic Hermite through
+    /// the rollout's samples; default: one point per rollout step).
     #[arg(long, value_name = "HZ", requires = "export")]
     pub rate: Option<f64>,
     /// A joint velocity over its URDF limit in the `--export` is an error (exit 1, the
@@ -128,6 +129,12 @@ pub struct Args {
     #[arg(long)]
     pub quiet: bool,
 }
+
+/// Largest `--shared-samples` (2^20): the table holds every style's tip path; the
+/// library also refuses a table over 1 GiB ([`sdmp::sweep::shared::MAX_TABLE_BYTES`]).
+pub const MAX_SHARED_SAMPLES: usize = 1 << 20;
+/// Largest `--rate`, Hz (a 1 s motion: 100 000 exported points).
+pub const MAX_RATE: f64 = 1e5;
 
 /// How ball targets are searched (`--search`).
 #[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -152,7 +159,8 @@ impl From<Search> for answer::Search {
 }
 
 /// Checks the flags that need no file read: the search settings, every output path
-/// against the inputs ([`crate::output::check_output`]), `--rate` and `--plot`'s format.
+/// against the inputs ([`crate::output::check_output`]) and against the other outputs
+/// ([`crate::output::check_distinct`]), `--rate` and `--plot`'s format.
 fn check_flags(args: &Args, cfg: &SweepConfig) -> Result<()> {
     cfg.validate()?;
     let inputs = [
@@ -163,7 +171,7 @@ fn check_flags(args: &Args, cfg: &SweepConfig) -> Result<()> {
         args.arm.arm.as_deref(),
         args.map.as_deref(),
     ];
-    crate::output::check_output("--out", &args.out, &inputs)?;
+    let mut outputs = vec![("--out", args.out.as_path())];
     for (flag, p) in [
         ("--trajectory", &args.trajectory),
         ("--plot", &args.plot),
@@ -171,14 +179,26 @@ fn check_flags(args: &Args, cfg: &SweepConfig) -> Result<()> {
         ("--view", &args.view),
     ] {
         if let Some(p) = p {
-            crate::output::check_output(flag, p, &inputs)?;
+            outputs.push((flag, p.as_path()));
         }
     }
+    for (flag, p) in &outputs {
+        crate::output::check_output(flag, p, &inputs)?;
+    }
+    crate::output::check_distinct(&outputs)?;
     if let Some(r) = args.rate {
-        if !(r.is_finite() && r > 0.0) {
+        if !(r.is_finite() && r > 0.0 && r <= MAX_RATE) {
             return Err(Error::invalid(
                 "--rate",
-                format!("{r} is not a positive number of Hz"),
+                format!("{r} is not a number of Hz in (0, {MAX_RATE}]"),
+            ));
+        }
+    }
+    if let Some(n) = args.shared_samples {
+        if n == 0 || n > MAX_SHARED_SAMPLES {
+            return Err(Error::invalid(
+                "--shared-samples",
+                format!("must be in 1..={MAX_SHARED_SAMPLES} (2^20), got {n}"),
             ));
         }
     }
@@ -227,6 +247,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
         Some(p) => Some(answer::load_map(p, args.model.as_deref(), &arm_spec)?),
         None => None,
     };
+    if let (Some(n), false) = (
+        style_map.as_ref().and_then(|m| m.interpolant_note()),
+        args.quiet,
+    ) {
+        eprintln!("--map: {n}");
+    }
     let map = style_map.as_ref().zip(args.map.as_deref());
     let (arm, sources) =
         answer::sources(map, args.model.as_deref(), args.demos.as_deref(), &arm_spec)?;

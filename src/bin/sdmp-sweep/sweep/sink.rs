@@ -231,20 +231,19 @@ impl answer::Sink for CliSink<'_> {
                 (Some(res), failure)
             }
         };
-        if !self.args.quiet {
-            if let Some(res) = &kept {
-                super::summary::summary(res, ti, n_targets);
-            }
-            if let Some(e) = &failure {
-                eprintln!(
-                    "{}FAILED: {e}",
-                    if n_targets > 1 {
-                        format!("target {}/{}: ", ti + 1, n_targets)
-                    } else {
-                        String::new()
-                    }
-                );
-            }
+        if let (Some(res), false) = (&kept, self.args.quiet) {
+            super::summary::summary(res, ti, n_targets);
+        }
+        // `--quiet` hides progress and summaries, never an error.
+        if let Some(e) = &failure {
+            eprintln!(
+                "{}FAILED: {e}",
+                if n_targets > 1 {
+                    format!("target {}/{}: ", ti + 1, n_targets)
+                } else {
+                    String::new()
+                }
+            );
         }
         self.results
             .record(ti, &self.targets[ti], kept.as_ref(), failure.as_ref())?;
