@@ -8,6 +8,7 @@
 mod affine_final;
 mod cli_backend;
 mod cli_core;
+mod cli_property;
 mod cli_situation;
 mod cli_sweep;
 mod collision;
@@ -24,7 +25,10 @@ mod fk_k;
 mod gpu;
 mod gpu_cli;
 mod gpu_stream;
+mod harden_answers;
 mod harden_outputs;
+mod harden_sizes;
+mod harden_streams;
 mod hardening;
 mod io_demos;
 mod lasa;

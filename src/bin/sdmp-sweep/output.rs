@@ -1,18 +1,24 @@
-//! Where results go: checks before any work, and the many-target result sink.
+//! Where results go: checks before any work, the many-target result sink, and reading
+//! a result file back (`view`).
 //!
 //! * [`check_output`]: `-` (stdout) is always fine; otherwise the path must not be one of
 //!   the inputs, and its folder must exist and take a new file (probed by creating and
 //!   removing a temporary file), so a bad `--out` fails in milliseconds, before learning
-//!   and the search.
+//!   and the search. Devices and FIFOs (written through, [`sdmp::io::atomic`]) pass.
+//! * [`check_distinct`]: no two outputs of one run name the same file (one would replace
+//!   the other) or both standard output (two documents glued together).
 //! * [`Results`]: every finished target is recorded as it ends. A `.jsonl` `--out` gets
-//!   one compact line per target at once (flushed; `--resume` skips the targets already
-//!   there); any other `--out` is written at the end, atomically ([`sdmp::io::atomic`]):
-//!   one object for a single target, a top-level array for several. A target that failed
+//!   one compact line per target at once (one appended write per line, under an
+//!   exclusive lock that refuses a second run; `--resume` repairs a torn last line and
+//!   skips the targets already there); any other `--out` is written at the end,
+//!   atomically ([`sdmp::io::atomic`]): one object for a single target, a top-level array for several. A target that failed
 //!   is an object with `"met": false` and `"error"` (plus its result when the search
 //!   itself succeeded). Exit code: 130 interrupted, else 1 when a target failed, else 2
 //!   when one was not met, else 0.
+//! * [`read_results`]: a result file as its records; a `.jsonl` line that is not a whole
+//!   record (torn by an interruption) is skipped and named.
 
-use std::io::{BufRead, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -22,8 +28,8 @@ use sdmp::task::Target;
 use sdmp::{Error, Result};
 use serde_json::Value;
 
-/// Whether two paths name the same file: the same canonical path (by canonical folder
-/// and file name for a file not yet there), or the same file by device and inode when
+/// Whether two paths name the same file: the same canonical path after their symbolic
+/// links (by canonical folder and file name for a file not yet there), or the same file by device and inode when
 /// both exist (a hard link, a symbolic link, `-` and `/dev/stdout`). Two names of one
 /// character device (`/dev/null` twice) are not the same output: a device takes both.
 fn same_file(a: &Path, b: &Path) -> bool {
@@ -31,9 +37,13 @@ fn same_file(a: &Path, b: &Path) -> bool {
         return true;
     }
     let canon = |p: &Path| -> Option<PathBuf> {
-        if atomic::is_stdout(p) {
-            return None;
-        }
+        // through its symbolic links, also to a target not yet there
+        let p = match atomic::destination(p) {
+            Ok(atomic::Dest::Stdout) => return None,
+            Ok(atomic::Dest::Replace(t) | atomic::Dest::Through(t)) => t,
+            Err(_) => p.to_path_buf(),
+        };
+        let p = p.as_path();
         if let Ok(c) = p.canonicalize() {
             return Some(c);
         }
@@ -211,33 +221,97 @@ pub fn is_jsonl(path: &Path) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case("jsonl"))
 }
 
+/// Takes an exclusive lock on the `.jsonl` `f` (`flock`, released when the file is
+/// closed, also by a kill), or says which file another run is streaming into.
+fn lock(f: &std::fs::File, out: &Path) -> Result<()> {
+    #[cfg(unix)]
+    {
+        use std::os::fd::AsRawFd;
+        // SAFETY: flock on a descriptor this File owns; no memory is passed.
+        let r = unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) };
+        if r != 0 {
+            let e = std::io::Error::last_os_error();
+            if e.raw_os_error() == Some(libc::EWOULDBLOCK) {
+                return Err(Error::invalid(
+                    "--out",
+                    format!(
+                        "another run is streaming into {} (it holds the file's lock); \
+                         wait for it or choose another --out",
+                        out.display()
+                    ),
+                ));
+            }
+            // Files that take no lock (a FIFO on some systems): nothing to share.
+        }
+    }
+    #[cfg(not(unix))]
+    let _ = (f, out);
+    Ok(())
+}
+
+/// The targets recorded without an error in the `.jsonl` `f` (`--resume`), after
+/// repairing a torn last line (a kill between a record and its newline): a last line
+/// that is whole JSON gets its newline; one that is not is cut off. Says what it did.
+fn resume_records(f: &mut std::fs::File, out: &Path) -> Result<Vec<Value>> {
+    use std::io::{Read, Seek};
+    let io = |e| Error::io(out, e);
+    let mut bytes = Vec::new();
+    f.seek(std::io::SeekFrom::Start(0)).map_err(io)?;
+    f.read_to_end(&mut bytes).map_err(io)?;
+    let whole = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    if whole < bytes.len() {
+        let tail = &bytes[whole..];
+        if serde_json::from_slice::<Value>(tail).is_ok_and(|v| v.is_object()) {
+            f.write_all(b"\n").map_err(io)?;
+            bytes.push(b'\n');
+            eprintln!(
+                "--resume: the last record of {} had no newline; finished it",
+                out.display()
+            );
+        } else {
+            f.set_len(whole as u64).map_err(io)?;
+            eprintln!(
+                "--resume: dropped the torn last line of {} ({} bytes, cut by an interruption); its target runs again",
+                out.display(),
+                tail.len()
+            );
+            bytes.truncate(whole);
+        }
+    }
+    let mut done = Vec::new();
+    for line in bytes.split(|&b| b == b'\n') {
+        if let Ok(v) = serde_json::from_slice::<Value>(line) {
+            if v.get("error").is_none() {
+                if let Some(t) = v.get("target") {
+                    done.push(t.clone());
+                }
+            }
+        }
+    }
+    Ok(done)
+}
+
 impl Results {
-    /// Opens the sink for `out`. With `resume` (a `.jsonl` `out` only) the targets
-    /// already recorded there without an error are remembered, and new lines are appended.
+    /// Opens the sink for `out`. A `.jsonl` `out` is opened for appending whole lines
+    /// (`O_APPEND`, one write per line) under an exclusive lock (a second run streaming
+    /// into it is refused), and emptied unless `resume`; with `resume` its torn last line
+    /// is repaired and the targets already recorded without an error are remembered.
     pub fn open(out: &Path, resume: bool, backend_choice: Option<String>) -> Result<Results> {
         let mut done = Vec::new();
         let sink = if is_jsonl(out) {
-            if resume && out.is_file() {
-                let f = std::fs::File::open(out).map_err(|e| Error::io(out, e))?;
-                for line in std::io::BufReader::new(f).lines() {
-                    let line = line.map_err(|e| Error::io(out, e))?;
-                    // a line cut by an interruption is simply not done
-                    if let Ok(v) = serde_json::from_str::<Value>(&line) {
-                        if v.get("error").is_none() {
-                            if let Some(t) = v.get("target") {
-                                done.push(t.clone());
-                            }
-                        }
-                    }
-                }
-            }
-            let f = std::fs::OpenOptions::new()
+            let mut f = std::fs::OpenOptions::new()
                 .create(true)
-                .append(resume)
-                .write(true)
-                .truncate(!resume)
+                .read(true)
+                .append(true)
                 .open(out)
                 .map_err(|e| Error::io(out, e))?;
+            lock(&f, out)?;
+            let regular = f.metadata().is_ok_and(|m| m.is_file());
+            if resume && regular {
+                done = resume_records(&mut f, out)?;
+            } else if regular {
+                f.set_len(0).map_err(|e| Error::io(out, e))?;
+            }
             Sink::Lines(f)
         } else {
             if resume {
@@ -258,6 +332,12 @@ impl Results {
             unmet: 0,
             met: 0,
         })
+    }
+
+    /// Sets the backend note every record carries (`backend.choice`), known once the
+    /// engine is chosen (after the sink is opened and locked).
+    pub fn set_backend_choice(&mut self, choice: Option<String>) {
+        self.backend_choice = choice;
     }
 
     /// Whether `target` is already recorded (`--resume`); each record is used once.
@@ -306,8 +386,10 @@ impl Results {
             (None, Some(_)) => self.unmet += 1,
         }
         if let Sink::Lines(f) = &mut self.sink {
-            let line = serde_json::to_string(&v).map_err(ser)?;
-            writeln!(f, "{line}")
+            // One write of the whole line and its newline (appended: never torn by a
+            // second writer; a kill leaves a line whole or cut, repaired by --resume).
+            let line = serde_json::to_string(&v).map_err(ser)? + "\n";
+            f.write_all(line.as_bytes())
                 .and_then(|()| f.flush())
                 .map_err(|e| Error::io(&self.out, e))?;
         }
@@ -347,6 +429,54 @@ impl Results {
         } else {
             ExitCode::SUCCESS
         }
+    }
+}
+
+/// The records of a `.jsonl` result: every line that is a JSON object; the others (a
+/// last line torn by an interruption, a line glued from two) are skipped and named on
+/// stderr. No record at all is an error.
+fn jsonl_records(path: &Path, text: &str) -> Result<Vec<Value>> {
+    let mut values = Vec::new();
+    let mut skipped = Vec::new();
+    for (i, l) in text.lines().enumerate() {
+        if l.trim().is_empty() {
+            continue;
+        }
+        match serde_json::from_str::<Value>(l) {
+            Ok(v) if v.is_object() => values.push(v),
+            Ok(_) => skipped.push(format!("line {}: not a result object", i + 1)),
+            Err(e) => skipped.push(format!("line {}: not JSON ({e})", i + 1)),
+        }
+    }
+    if !skipped.is_empty() {
+        eprintln!(
+            "view: {}: skipped {} line(s) that are not whole records (torn by an interruption?): {}",
+            path.display(),
+            skipped.len(),
+            skipped.join("; ")
+        );
+    }
+    if values.is_empty() {
+        return Err(Error::invalid(
+            "view",
+            format!("{}: no whole record to draw", path.display()),
+        ));
+    }
+    Ok(values)
+}
+
+/// The records of a sweep's result file (`view --result`): a `.json` object or array,
+/// or the lines of a `.jsonl` ([`jsonl_records`]).
+pub fn read_results(path: &Path) -> Result<Vec<Value>> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let bad = |e: String| Error::invalid("view", format!("{}: {e}", path.display()));
+    if is_jsonl(path) {
+        return jsonl_records(path, &text);
+    }
+    match serde_json::from_str::<Value>(&text).map_err(|e| bad(format!("not JSON: {e}")))? {
+        Value::Array(v) => Ok(v),
+        v @ Value::Object(_) => Ok(vec![v]),
+        _ => Err(bad("expected a sweep result (an object or an array)".into())),
     }
 }
 

@@ -62,7 +62,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         args.arm.arm.as_deref(),
     ];
     crate::output::check_output("--out", &args.out, &inputs)?;
-    let values = read_results(&args.result)?;
+    let values = crate::output::read_results(&args.result)?;
     let over = Overrides {
         model: args.model.clone(),
         demos: args.demos.clone(),
@@ -157,26 +157,6 @@ impl Overrides {
     fn recorded(&self, inputs: &Value, key: &str) -> Option<String> {
         report::result::recorded_input(inputs, key, &self.result_file)
             .map(|p| p.display().to_string())
-    }
-}
-
-fn read_results(path: &Path) -> Result<Vec<Value>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    let bad = |e: String| Error::invalid("view", format!("{}: {e}", path.display()));
-    if crate::output::is_jsonl(path) {
-        return text
-            .lines()
-            .filter(|l| !l.trim().is_empty())
-            .enumerate()
-            .map(|(i, l)| {
-                serde_json::from_str(l).map_err(|e| bad(format!("line {}: not JSON: {e}", i + 1)))
-            })
-            .collect();
-    }
-    match serde_json::from_str::<Value>(&text).map_err(|e| bad(format!("not JSON: {e}")))? {
-        Value::Array(v) => Ok(v),
-        v @ Value::Object(_) => Ok(vec![v]),
-        _ => Err(bad("expected a sweep result (an object or an array)".into())),
     }
 }
 

@@ -242,6 +242,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
         ..SweepConfig::default()
     };
     check_flags(&args, &cfg)?;
+    // Opened (and a `.jsonl` locked) before any work: a second run streaming into the
+    // same file is refused at once.
+    let mut results = crate::output::Results::open(&args.out, args.resume, None)?;
     let arm_spec = args.arm.spec()?;
     let style_map = match &args.map {
         Some(p) => Some(answer::load_map(p, args.model.as_deref(), &arm_spec)?),
@@ -276,7 +279,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     if let (Some(n), false) = (&note, args.quiet) {
         eprintln!("{n}");
     }
-    let results = crate::output::Results::open(&args.out, args.resume, note.clone())?;
+    results.set_backend_choice(note.clone());
     let interrupted = crate::output::interrupt_flag();
     let mut sink = sink::CliSink::new(&args, &targets, results, show, interrupted);
     // `--resume`: each record is used once, in target order.
