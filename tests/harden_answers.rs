@@ -219,3 +219,18 @@ fn the_scale_bounds_are_the_stated_ones() {
     let e = Demonstration::new("a", 1, times(0.01), pos(1.000001e9)).unwrap_err();
     assert!(e.to_string().contains("values is too large"), "{e}");
 }
+
+/// A map file asking for more balls than the cap (`build.points` = 2^32 - 1, whose
+/// missing-ball list alone would take 4 GB) is refused by the reader, naming the field.
+#[test]
+fn a_map_file_over_the_points_cap_is_refused() {
+    let src = root().join("tests/fuzz_corpus/map/small.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(src).unwrap()).unwrap();
+    v["build"]["points"] = serde_json::json!(4294967295u32);
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("m.json");
+    std::fs::write(&f, v.to_string()).unwrap();
+    let e = MapFile::load(&f).unwrap_err().to_string();
+    assert!(e.contains("build.points") && e.contains("2^20"), "{e}");
+}

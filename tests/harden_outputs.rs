@@ -261,20 +261,36 @@ fn devices_are_written_through_and_a_full_one_is_exit_1() {
         );
         assert!(is_char_device(&full), "{flag}: the full twin was replaced");
     }
-    let o = bin()
-        .current_dir(root())
-        .args([
+    // the other writers: learn, map, and the plot (a twin with the .svg the flag needs)
+    let full_svg = dir.path().join("full.svg");
+    let s = Command::new("mknod")
+        .args([p(&full_svg), "c", "1", "7"])
+        .status()
+        .unwrap();
+    assert!(s.success());
+    let plot = [&FAST[..], &["--out", "-", "--plot", p(&full_svg)]].concat();
+    let others: [&[&str]; 3] = [
+        &[
             "learn",
             "--demos",
             "examples/demos/swing",
             "--out",
             p(&full),
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(1), "learn: {}", text(&o));
-    assert!(is_char_device(&full));
-    let mut want = vec!["full", "null", "t.csv"];
+        ],
+        &["map", "--points", "2", "--samples", "64", "--out", p(&full)],
+        &plot,
+    ];
+    for args in others {
+        let o = bin().current_dir(root()).args(args).output().unwrap();
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {}", text(&o));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("No space left"), "{args:?}: {err}");
+        assert!(
+            is_char_device(&full) && is_char_device(&full_svg),
+            "{args:?}"
+        );
+    }
+    let mut want = vec!["full", "full.svg", "null", "t.csv"];
     want.sort();
     assert_eq!(names(dir.path()), want);
 }

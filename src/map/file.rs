@@ -25,7 +25,7 @@
 //!   are distinct, below `points`, and belong to the shard (`index % count == shard`).
 //! * `style: null` (with `naturalness: null`) records "no hit": the full sweep found no
 //!   style that meets that ball.
-//! * `situation.duration / situation.dt <= MAX_STEPS`.
+//! * `situation.duration / situation.dt <= MAX_STEPS`; `1 <= build.points <= MAX_POINTS`.
 //! * The model is validated by the model reader, the arm is rebuilt from its URDF text.
 //!   `situation` is in the model's own DoF order.
 //! * `shard` is absent in a whole map; a part written with `--shard K/N` carries it, and
@@ -53,6 +53,9 @@ pub const MAP_FORMAT_VERSIONS_READ: [u32; 2] = [1, 2];
 /// Most steps (`duration / dt`) of a map's situation (a bound on the memory of its
 /// affine form).
 pub const MAX_STEPS: usize = 100_000;
+/// Most balls of a map's box (`build.points`, `sdmp-sweep map --points`): 2^20, so the
+/// answers stay under about 100 MB and a build under about a day on 16 cores.
+pub const MAX_POINTS: u32 = 1 << 20;
 /// The `kind` key's value.
 pub const MAP_KIND: &str = "sdmp-style-map";
 
@@ -334,11 +337,14 @@ impl MapFile {
             .ball_box
             .validate("box")
             .map_err(|e| Error::parse(path, Some("field \"build.box\"".into()), e.to_string()))?;
-        if self.build.points == 0 {
+        if self.build.points == 0 || self.build.points > MAX_POINTS {
             return Err(Error::parse(
                 path,
                 Some("field \"build.points\"".into()),
-                "must be at least 1",
+                format!(
+                    "must be in 1..={MAX_POINTS} (2^20), got {}",
+                    self.build.points
+                ),
             ));
         }
         if let Some(sh) = self.shard {

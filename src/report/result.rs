@@ -19,6 +19,11 @@
 //! when infeasible, `binding` (`{subject, quantity, value, limit, unit, time, ratio}`,
 //! [`crate::measure::limits`]); a non-finite number is written as `null`.
 //!
+//! **Timings** are the fields `seconds` (top level) and `stages[].seconds`, and only
+//! those: every other field is a function of the inputs and the seed, so two runs with
+//! the same seed write the same `result.json` once these are set aside (`backend.adapter`
+//! names the engine, e.g. the shared cover table's size, never its build time).
+//!
 //! **Motion CSV** (`--trajectory`): the rollout CSV of [`crate::report::trajectory`] (`t`, the
 //! joint angles, their velocities `<name>_dot` and accelerations `<name>_ddot`) with the
 //! arm columns `tip_x,tip_y,tip_z,elbow_x,elbow_y,elbow_z` ([`arm_columns`], metres, base

@@ -24,6 +24,7 @@ use sdmp::answer;
 use sdmp::arm::BUILTIN_URDF;
 use sdmp::io;
 use sdmp::map::build::{DEFAULT_MAP_RADIUS, DEFAULT_MAP_ROUNDS, DEFAULT_MAP_SAMPLES};
+use sdmp::map::file::MAX_POINTS;
 use sdmp::map::{
     self, ArmSource, BallBox, BuildInput, BuildSpec, GrowSpec, InterpolantKind, MapFile, Shard,
 };
@@ -109,9 +110,6 @@ pub struct Args {
 /// Default `--grow`, m.
 pub const DEFAULT_GROW: f64 = 0.0;
 
-/// Largest `--points` (2^20): the balls' answers stay under about 100 MB, and the build
-/// under about a day on 16 cores at the default `--samples`.
-pub const MAX_POINTS: u32 = 1 << 20;
 /// Largest `--points` x `--samples` (2^36 rollouts, about a day on 16 cores): a bound on
 /// the build's time.
 pub const MAX_BUILD_ROLLOUTS: u128 = 1 << 36;
