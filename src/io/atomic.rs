@@ -148,6 +148,17 @@ fn open_through(path: &Path, target: &Path) -> Result<std::fs::File> {
     opts.open(target).map_err(|e| Error::io(path, e))
 }
 
+/// Opens `path` for writing in place when it is not a regular file (a device, a FIFO,
+/// a link into a process's open files: [`Dest::Through`]; a FIFO without a reader is an
+/// error, not a hang), `None` for a file to be replaced or standard output. For streams
+/// that append as they go (the `.jsonl` results).
+pub fn open_in_place(path: &Path) -> Result<Option<std::fs::File>> {
+    match destination(path)? {
+        Dest::Through(t) => open_through(path, &t).map(Some),
+        _ => Ok(None),
+    }
+}
+
 /// Sends `bytes` to a destination that is written through (`path` labels errors).
 fn send(path: &Path, dest: &Dest, bytes: &[u8]) -> Result<()> {
     let io = |e| Error::io(path, e);

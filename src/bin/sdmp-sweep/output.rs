@@ -299,12 +299,15 @@ impl Results {
     pub fn open(out: &Path, resume: bool, backend_choice: Option<String>) -> Result<Results> {
         let mut done = Vec::new();
         let sink = if is_jsonl(out) {
-            let mut f = std::fs::OpenOptions::new()
-                .create(true)
-                .read(true)
-                .append(true)
-                .open(out)
-                .map_err(|e| Error::io(out, e))?;
+            let mut f = match atomic::open_in_place(out)? {
+                Some(f) => f,
+                None => std::fs::OpenOptions::new()
+                    .create(true)
+                    .read(resume)
+                    .append(true)
+                    .open(out)
+                    .map_err(|e| Error::io(out, e))?,
+            };
             lock(&f, out)?;
             let regular = f.metadata().is_ok_and(|m| m.is_file());
             if resume && regular {
