@@ -174,3 +174,45 @@ fn a_second_run_into_the_same_jsonl_is_refused() {
         "{idx:?}"
     );
 }
+
+/// A `.jsonl` `--out` that is a FIFO is streamed into in place (a reader gets every
+/// line, the FIFO stays); without a reader it is exit 1 at once, not a hang.
+#[test]
+fn a_jsonl_fifo_is_streamed_into_and_one_without_a_reader_is_refused() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = tempfile::tempdir().unwrap();
+    let t = three_targets(dir.path());
+    let fifo = dir.path().join("r.jsonl");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let t0 = Instant::now();
+    let o = sweep(&t, &fifo, &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(t0.elapsed() < Duration::from_secs(2), "{:?}", t0.elapsed());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no reader"));
+    let reader = {
+        let f = fifo.clone();
+        std::thread::spawn(move || std::fs::read_to_string(f).unwrap())
+    };
+    // the reader is waiting in its open before the run looks for it (at once)
+    std::thread::sleep(Duration::from_millis(300));
+    let o = sweep(&t, &fifo, &[]);
+    let got = reader.join().unwrap();
+    assert!(matches!(o.status.code(), Some(0 | 2)), "{}", text(&o));
+    let idx: Vec<u64> = got
+        .lines()
+        .map(|l| {
+            serde_json::from_str::<serde_json::Value>(l).unwrap()["target_index"]
+                .as_u64()
+                .unwrap()
+        })
+        .collect();
+    assert_eq!(idx, [0, 1, 2]);
+    assert!(std::fs::symlink_metadata(&fifo)
+        .unwrap()
+        .file_type()
+        .is_fifo());
+}
