@@ -235,27 +235,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
     ];
     crate::output::check_output("--out", &args.out, &inputs)?;
     let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
-    let explicit_box = args.ball_box.as_deref().map(parse_box).transpose()?;
     let dir = match (&args.model, &args.demos) {
         (Some(_), _) => None,
         (None, Some(d)) => Some(d.clone()),
         (None, None) => Some(answer::builtin_demos("swing")?),
     };
-    let ball_box = match explicit_box {
-        Some(b) => b,
-        None => {
-            let found = match &dir {
-                Some(d) if d.is_dir() => manifest_box(d)?,
-                _ => None,
-            };
-            found.ok_or_else(|| {
-                Error::invalid(
-                    "--box",
-                    "no default box: the demonstrations have no manifest.json with a hitting_region or ball points; pass --box xmin,ymin,zmin,xmax,ymax,zmax",
-                )
-            })?
-        }
-    };
+    let ball_box = ball_box(&args, dir.as_deref())?;
     // Every size is checked before any work (learning included).
     check_sizes(&args)?;
     let grow = grow_spec(&args, &ball_box)?;
@@ -347,6 +332,23 @@ pub fn run(args: Args) -> Result<ExitCode> {
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The box: `--box`, else the demonstration folder's default ([`manifest_box`]).
+fn ball_box(args: &Args, dir: Option<&Path>) -> Result<BallBox> {
+    if let Some(b) = args.ball_box.as_deref().map(parse_box).transpose()? {
+        return Ok(b);
+    }
+    let found = match dir {
+        Some(d) if d.is_dir() => manifest_box(d)?,
+        _ => None,
+    };
+    found.ok_or_else(|| {
+        Error::invalid(
+            "--box",
+            "no default box: the demonstrations have no manifest.json with a hitting_region or ball points; pass --box xmin,ymin,zmin,xmax,ymax,zmax",
+        )
+    })
 }
 
 /// `--box xmin,ymin,zmin,xmax,ymax,zmax`, checked.
