@@ -70,7 +70,7 @@
 //! `field "ball.trajectory.samples"`.
 
 use crate::task::obstacle::DEFAULT_FLOOR;
-use crate::task::{Ball, HitVelocity, Obstacle, Target};
+use crate::task::{HitVelocity, Obstacle, Target};
 use crate::{Error, Result};
 use serde_json::{Map, Value};
 use std::path::{Path, PathBuf};
@@ -161,6 +161,8 @@ impl Ctx {
         Ok(out)
     }
 
+    /// One target object at field `prefix` (empty: the top level): its keys checked, then
+    /// exactly one of `ball` ([`Ctx::ball`]) or `obstacle` ([`Ctx::obstacle`]).
     pub(super) fn target(&self, v: &Value, prefix: &str) -> Result<Target> {
         let here = if prefix.is_empty() {
             "(top level)"
@@ -205,82 +207,39 @@ impl Ctx {
             ));
         }
         if let Some(b) = m.get("ball") {
-            let f = join(prefix, "ball");
-            let b = self.object(
-                b,
-                &f,
-                &[
-                    "position",
-                    "trajectory",
-                    "radius",
-                    "window",
-                    "velocity",
-                    "velocity_tolerance",
-                    "speed",
-                    "racket_normal",
-                    "racket_normal_tolerance",
-                    "racket_axis",
-                ],
-            )?;
-            let (position, track) = self.ball_place(b, &f)?;
-            let radius = self.number(b.get("radius"), &join(&f, "radius"))?;
-            if radius <= 0.0 {
-                return Err(self.err(
-                    &join(&f, "radius"),
-                    format!("must be > 0 (metres), got {radius}"),
-                ));
-            }
-            let window = match b.get("window") {
-                None | Some(Value::Null) => None,
-                w => {
-                    let [t0, t1] = self.array::<2>(w, &join(&f, "window"))?;
-                    if t0 < 0.0 || t1 < t0 {
-                        return Err(self.err(
-                            &join(&f, "window"),
-                            format!(
-                                "expected [t0, t1] with 0 <= t0 <= t1 (seconds), got [{t0}, {t1}]"
-                            ),
-                        ));
-                    }
-                    Some((t0, t1))
-                }
-            };
-            let hit_velocity = self.hit_velocity(b, &f)?;
-            let racket = self.racket(b, &f)?;
-            return Ok(Target::Ball(Ball {
-                position,
-                radius,
-                window,
-                hit_velocity,
-                track,
-                racket,
-            }));
+            return self.ball(b, &join(prefix, "ball")).map(Target::Ball);
         }
         let o = m.get("obstacle").expect("one key, not ball");
-        let f = join(prefix, "obstacle");
-        let o = self.object(o, &f, &["height", "floor", "footprint", "margin"])?;
-        let height = self.number(o.get("height"), &join(&f, "height"))?;
+        self.obstacle(o, &join(prefix, "obstacle"))
+            .map(Target::Obstacle)
+    }
+
+    /// An `obstacle` object at field `f`: `height`, optional `floor` (below the height)
+    /// and `margin` (`>= 0`), and the `footprint` `{min, max}` (min below max).
+    fn obstacle(&self, o: &Value, f: &str) -> Result<Obstacle> {
+        let o = self.object(o, f, &["height", "floor", "footprint", "margin"])?;
+        let height = self.number(o.get("height"), &join(f, "height"))?;
         let floor = match o.get("floor") {
             None => DEFAULT_FLOOR,
-            v => self.number(v, &join(&f, "floor"))?,
+            v => self.number(v, &join(f, "floor"))?,
         };
         if floor >= height {
             return Err(self.err(
-                &join(&f, "floor"),
+                &join(f, "floor"),
                 format!("must be below height {height}, got {floor}"),
             ));
         }
         let margin = match o.get("margin") {
             None => 0.0,
-            v => self.number(v, &join(&f, "margin"))?,
+            v => self.number(v, &join(f, "margin"))?,
         };
         if margin < 0.0 {
             return Err(self.err(
-                &join(&f, "margin"),
+                &join(f, "margin"),
                 format!("must be >= 0 (metres), got {margin}"),
             ));
         }
-        let ff = join(&f, "footprint");
+        let ff = join(f, "footprint");
         let Some(fp) = o.get("footprint") else {
             return Err(self.err(
                 &ff,
@@ -298,20 +257,24 @@ impl Ctx {
                 ));
             }
         }
-        Ok(Target::Obstacle(Obstacle {
+        Ok(Obstacle {
             height,
             floor,
             footprint_min,
             footprint_max,
             margin,
-        }))
+        })
     }
 }
 
 impl Ctx {
     /// The optional `velocity` + `velocity_tolerance` or `speed` of a ball object `b`
     /// (field prefix `f`).
-    fn hit_velocity(&self, b: &Map<String, Value>, f: &str) -> Result<Option<HitVelocity>> {
+    pub(super) fn hit_velocity(
+        &self,
+        b: &Map<String, Value>,
+        f: &str,
+    ) -> Result<Option<HitVelocity>> {
         let present = |k: &str| !matches!(b.get(k), None | Some(Value::Null));
         let (vel, tol, speed) = (
             present("velocity"),
@@ -374,6 +337,7 @@ pub(super) fn kind(v: &Value) -> &'static str {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::task::Ball;
 
     #[test]
     fn a_serialised_target_parses_back_to_itself() {

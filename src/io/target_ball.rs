@@ -8,6 +8,7 @@ use serde_json::{Map, Value};
 use super::target::{join, kind, Ctx};
 use crate::task::ball::{RacketNormal, DEFAULT_RACKET_AXIS};
 use crate::task::track::{BallTrack, Ballistic, SplineTrack, DEFAULT_GRAVITY};
+use crate::task::Ball;
 use crate::{Error, Result};
 
 /// The keys of a ballistic `trajectory`.
@@ -19,6 +20,58 @@ pub(super) fn present(m: &Map<String, Value>, key: &str) -> bool {
 }
 
 impl Ctx {
+    /// A `ball` object at field `f`: where it is ([`Ctx::ball_place`]), its `radius`
+    /// (`> 0`), an optional time `window` `[t0, t1]`, the hit velocity and the racket face.
+    pub(super) fn ball(&self, b: &Value, f: &str) -> Result<Ball> {
+        let b = self.object(
+            b,
+            f,
+            &[
+                "position",
+                "trajectory",
+                "radius",
+                "window",
+                "velocity",
+                "velocity_tolerance",
+                "speed",
+                "racket_normal",
+                "racket_normal_tolerance",
+                "racket_axis",
+            ],
+        )?;
+        let (position, track) = self.ball_place(b, f)?;
+        let radius = self.number(b.get("radius"), &join(f, "radius"))?;
+        if radius <= 0.0 {
+            return Err(self.err(
+                &join(f, "radius"),
+                format!("must be > 0 (metres), got {radius}"),
+            ));
+        }
+        let window = match b.get("window") {
+            None | Some(Value::Null) => None,
+            w => {
+                let [t0, t1] = self.array::<2>(w, &join(f, "window"))?;
+                if t0 < 0.0 || t1 < t0 {
+                    return Err(self.err(
+                        &join(f, "window"),
+                        format!("expected [t0, t1] with 0 <= t0 <= t1 (seconds), got [{t0}, {t1}]"),
+                    ));
+                }
+                Some((t0, t1))
+            }
+        };
+        let hit_velocity = self.hit_velocity(b, f)?;
+        let racket = self.racket(b, f)?;
+        Ok(Ball {
+            position,
+            radius,
+            window,
+            hit_velocity,
+            track,
+            racket,
+        })
+    }
+
     /// A ball's centre and track from its `position` (at rest) or `trajectory` (flying):
     /// exactly one of them. A flying ball's `position` is the track's at its reference
     /// time (ballistic: `time`; samples: the first), for labels only.
