@@ -3,9 +3,22 @@
 //! Only `disable_collisions` elements are read (anywhere under the root); the other SRDF
 //! elements (groups, states, end effectors) are ignored. A missing `link1`/`link2`, or a
 //! link the URDF lacks, is an error naming the element's line and the link.
+//!
+//! **Discovery** ([`beside`]): an arm's SRDF is `<stem>.srdf` in the URDF's own folder
+//! (`examples/arm7.urdf` -> `examples/arm7.srdf`, MoveIt's naming); the command-line tool
+//! uses it when no `--srdf` is given and the execution checks are on, and says so on
+//! stderr once. `--srdf FILE` always wins.
 
 use crate::{Error, Result};
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// The SRDF that sits beside `urdf` as `<stem>.srdf` (same folder, the URDF's file stem),
+/// when that file exists; `None` otherwise (also for a path without a file stem).
+pub fn beside(urdf: &Path) -> Option<PathBuf> {
+    urdf.file_stem()?;
+    let p = urdf.with_extension("srdf");
+    (p != urdf && p.is_file()).then_some(p)
+}
 
 fn err(path: Option<&Path>, line: Option<u32>, message: impl Into<String>) -> Error {
     let loc = line.map(|l| format!("line {l}"));

@@ -150,10 +150,14 @@ pub struct ArmArgs {
     /// Collision spheres per link (cuRobo's `collision_spheres` yaml).
     #[arg(long, value_name = "FILE")]
     pub spheres: Option<PathBuf>,
-    /// An SRDF: its `<disable_collisions>` pairs are not checked.
+    /// An SRDF: its `<disable_collisions>` pairs are not checked. Default, when any other
+    /// execution flag is given: `<stem>.srdf` beside the `--arm` URDF, if it exists.
     #[arg(long, value_name = "FILE")]
     pub srdf: Option<PathBuf>,
 }
+
+/// Whether the discovered SRDF was already announced on stderr (once per process).
+static SRDF_SAID: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 impl ArmArgs {
     /// The flags as the library's arm spec (`--gravity` checked: three finite numbers).
@@ -170,21 +174,39 @@ impl ArmArgs {
                 }
             },
         };
+        let mut execution = ExecutionSpec {
+            limits: self.limits.clone(),
+            velocity_scale: self.velocity_scale,
+            acceleration_scale: self.acceleration_scale,
+            collision_margin: self.collision_margin,
+            gravity,
+            payload: self.payload,
+            spheres: self.spheres.clone(),
+            srdf: self.srdf.clone(),
+        };
+        execution.srdf = self.srdf_or_beside(&execution);
         Ok(ArmSpec {
             urdf: self.arm.clone(),
             base: self.base.clone(),
             tip: self.tip.clone(),
-            execution: ExecutionSpec {
-                limits: self.limits.clone(),
-                velocity_scale: self.velocity_scale,
-                acceleration_scale: self.acceleration_scale,
-                collision_margin: self.collision_margin,
-                gravity,
-                payload: self.payload,
-                spheres: self.spheres.clone(),
-                srdf: self.srdf.clone(),
-            },
+            execution,
         })
+    }
+
+    /// `--srdf`, else (when another execution flag is on) the URDF's `<stem>.srdf`
+    /// ([`sdmp::arm::collision::srdf::beside`]), said on stderr once.
+    fn srdf_or_beside(&self, execution: &ExecutionSpec) -> Option<PathBuf> {
+        if self.srdf.is_some() || execution.is_empty() {
+            return self.srdf.clone();
+        }
+        let found = sdmp::arm::collision::srdf::beside(self.arm.as_deref()?)?;
+        if !SRDF_SAID.swap(true, std::sync::atomic::Ordering::Relaxed) {
+            eprintln!(
+                "srdf: using {} (beside the URDF; --srdf FILE to choose another)",
+                found.display()
+            );
+        }
+        Some(found)
     }
 
     /// The arm and a label for it (`None` without `--arm`, for commands whose arm is optional).
