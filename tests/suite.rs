@@ -33,6 +33,7 @@ mod limits;
 mod map;
 mod map_grow;
 mod map_strike;
+mod meshes;
 mod natural_hit;
 mod pinned_best;
 mod rollout;

@@ -149,10 +149,11 @@ impl ExecutionSpec {
             None => {}
         }
         let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| Error::io(p, e));
-        let mut cm = CollisionModel::from_arm(arm)?;
-        if let Some(p) = &self.spheres {
-            cm = cm.with_spheres(arm, &read(p)?, Some(p))?;
-        }
+        // The sphere file's links never read their meshes (a mesh they lack is no error).
+        let mut cm = match &self.spheres {
+            Some(p) => CollisionModel::from_arm_with_spheres(arm, &read(p)?, Some(p))?,
+            None => CollisionModel::from_arm(arm)?,
+        };
         if let Some(p) = &self.srdf {
             cm = cm.with_srdf(&read(p)?, Some(p))?;
         }

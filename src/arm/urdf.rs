@@ -61,17 +61,31 @@ fn robot_err(path: Option<&Path>, message: impl Into<String>) -> Error {
     }
 }
 
-/// Parses URDF text and extracts the chain `base -> tip`. `path` only labels errors.
+/// Parses URDF text and extracts the chain `base -> tip`. `path` labels errors, and its
+/// folder is where the collision meshes' relative and `package://` file names are
+/// resolved ([`super::collision::mesh::resolve`]; the current folder without a path): the
+/// kept [`ParsedChain::robot_description`] holds the resolved names.
 pub fn parse_chain(
     text: &str,
     path: Option<&Path>,
     base: Option<&str>,
     tip: Option<&str>,
 ) -> Result<ParsedChain> {
-    let robot = urdf_rs::read_from_string(text)
+    let mut robot = urdf_rs::read_from_string(text)
         .map_err(|e| robot_err(path, format!("not a valid URDF: {e}")))?;
+    resolve_meshes(&mut robot, path.and_then(Path::parent));
     let robot = std::sync::Arc::new(robot);
     extract(&robot, path, base, tip)
+}
+
+/// Every `<collision>` mesh file name of `robot` resolved against `dir`.
+fn resolve_meshes(robot: &mut urdf_rs::Robot, dir: Option<&Path>) {
+    for c in robot.links.iter_mut().flat_map(|l| l.collision.iter_mut()) {
+        if let urdf_rs::Geometry::Mesh { filename, .. } = &mut c.geometry {
+            let p = super::collision::mesh::resolve(filename, dir);
+            *filename = p.to_string_lossy().into_owned();
+        }
+    }
 }
 
 fn extract(

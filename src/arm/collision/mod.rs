@@ -25,6 +25,7 @@
 
 pub mod distance;
 pub mod distance_f32;
+pub mod mesh;
 pub mod shapes;
 pub mod spheres;
 pub mod srdf;
@@ -128,8 +129,9 @@ pub fn body_frames(chain: &ZChain, q: &[f64], out: &mut Vec<Fixed>) {
 
 impl CollisionModel {
     /// The arm's URDF `<collision>` elements ([`shapes`]); empty for an arm without a URDF
-    /// or without collision elements. A mesh is an error naming the link and the file (see
-    /// [`CollisionModel::from_arm_with_spheres`]).
+    /// or without collision elements. A mesh is the capsule of its vertices' bounds
+    /// ([`mesh`]); a missing or unreadable one is an error naming the link and the file
+    /// (see [`CollisionModel::from_arm_with_spheres`] for links whose spheres are given).
     pub fn from_arm(arm: &Arm) -> Result<CollisionModel> {
         Self::build(arm, &[])
     }

@@ -12,8 +12,10 @@
 //! * `<box size="x y z">`: its **bounding** capsule along the longest side: the segment is
 //!   the long side through the centre (full length), the radius the half-diagonal of the
 //!   other two sides. It contains the box (generously for flat boxes).
-//! * `<mesh>`: an error naming the link and the file, unless a sphere file
-//!   ([`super::spheres`]) gives that link's spheres.
+//! * `<mesh filename scale>`: the capsule of its vertices' bounds ([`super::mesh`]: STL or
+//!   OBJ, the file found beside the URDF), unless a sphere file ([`super::spheres`])
+//!   gives that link's spheres; a missing or unreadable mesh is an error naming the link
+//!   and the file.
 //!
 //! Sizes must be finite and non-negative; anything else is an error naming the link.
 
@@ -129,9 +131,8 @@ fn size(link: &str, what: &str, v: f64, path: Option<&Path>) -> Result<f64> {
     }
 }
 
-/// One URDF geometry as a shape in its element frame; `Ok(None)` for a mesh (the caller
-/// decides: error, or spheres from a file), with the mesh's file name in the `Err` side of
-/// [`MeshRef`].
+/// One URDF geometry as a shape in its element frame; for a mesh the inner `Err` holds
+/// its [`MeshRef`] (the caller reads it, or takes the link's spheres from a file).
 pub fn from_geometry(
     link: &str,
     g: &urdf_rs::Geometry,
@@ -154,32 +155,44 @@ pub fn from_geometry(
             for (i, axis) in ["x", "y", "z"].iter().enumerate() {
                 v[i] = size(link, &format!("box size {axis}"), s[i], path)?;
             }
-            let k = (0..3).fold(0, |k, i| if v[i] > v[k] { i } else { k });
-            let (i, j) = ((k + 1) % 3, (k + 2) % 3);
-            let radius = 0.5 * (v[i] * v[i] + v[j] * v[j]).sqrt();
-            let mut a = [0.0; 3];
-            let mut b = [0.0; 3];
-            a[k] = -0.5 * v[k];
-            b[k] = 0.5 * v[k];
-            Shape::Capsule { a, b, radius }
+            box_capsule(v)
         }
-        urdf_rs::Geometry::Mesh { filename, .. } => {
+        urdf_rs::Geometry::Mesh { filename, scale } => {
             return Ok(Err(MeshRef {
                 filename: filename.clone(),
+                scale: scale.map(|v| *v),
             }))
         }
     }))
 }
 
-/// A `<mesh>` that has no sphere or capsule form.
+/// The bounding capsule of a box of side lengths `v` centred at the origin: the segment
+/// is the longest side (the first of equal ones) through the centre, full length, the
+/// radius the half-diagonal of the other two sides.
+pub fn box_capsule(v: V3) -> Shape {
+    let k = (0..3).fold(0, |k, i| if v[i] > v[k] { i } else { k });
+    let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+    let radius = 0.5 * (v[i] * v[i] + v[j] * v[j]).sqrt();
+    let mut a = [0.0; 3];
+    let mut b = [0.0; 3];
+    a[k] = -0.5 * v[k];
+    b[k] = 0.5 * v[k];
+    Shape::Capsule { a, b, radius }
+}
+
+/// A `<mesh>` element: read by [`super::mesh`], not here.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MeshRef {
-    /// The mesh's `filename`.
+    /// The mesh's `filename` (resolved against the URDF's folder when the URDF was
+    /// loaded: [`crate::arm::urdf`]).
     pub filename: String,
+    /// The `scale` attribute (`None`: `1 1 1`).
+    pub scale: Option<V3>,
 }
 
 /// A link's collision elements as shapes in its body frame (`offset * origin * local`);
-/// a mesh is an error naming the link and the file.
+/// a mesh is the capsule of its bounds ([`super::mesh::mesh_shape`]), its file missing or
+/// unreadable an error naming the link and the file.
 pub fn link_shapes(
     link: &urdf_rs::Link,
     offset: &Fixed,
@@ -198,13 +211,8 @@ pub fn link_shapes(
         match from_geometry(&link.name, &c.geometry, path)? {
             Ok(s) => out.push(s.transformed(&f)),
             Err(m) => {
-                return Err(robot_err(
-                    path,
-                    format!(
-                        "link `{}`: <collision> is the mesh `{}`, which has no sphere or capsule form; give the link's spheres in a cuRobo-style file (--spheres FILE: collision_spheres: {{{}: [{{center: [x, y, z], radius: r}}]}})",
-                        link.name, m.filename, link.name
-                    ),
-                ))
+                let local = super::mesh::mesh_shape(&link.name, Path::new(&m.filename), m.scale)?;
+                out.push(local.transformed(&f));
             }
         }
     }
