@@ -237,11 +237,13 @@ const MESH_URDF: &str = r#"<robot name="m">
 </robot>"#;
 
 #[test]
-fn shapes_from_urdf_and_mesh_needs_spheres() {
+fn shapes_from_urdf_and_a_missing_mesh_needs_spheres() {
     let a = Arm::from_urdf_str(MESH_URDF, None, None).unwrap();
     let e = CollisionModel::from_arm(&a).unwrap_err().to_string();
     assert!(
-        e.contains("`l1`") && e.contains("package://m/l1.stl") && e.contains("--spheres"),
+        // (the mesh is read now: package://m/ resolves to the current folder, no `m`
+        // above it, where there is no l1.stl)
+        e.contains("`l1`") && e.contains("l1.stl") && e.contains("--spheres"),
         "{e}"
     );
     let yaml = "collision_spheres:\n  l1:\n    - center: [0, 0, 0.1]\n      radius: 0.04\n    - {center: [0, 0, 0.2], radius: 0.03}\n";
