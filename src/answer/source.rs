@@ -233,7 +233,13 @@ impl ArmSpec {
 /// `model` file or `arm` must be the same (the same model, the same chain,
 /// [`map::same_arm`]), else the error names the difference.
 pub fn load_map(path: &Path, model: Option<&Path>, arm: &ArmSpec) -> Result<StyleMap> {
-    let m = StyleMap::load(path)?;
+    let mut m = StyleMap::load(path)?;
+    // The execution flags hold for the map's answers too.
+    if !arm.execution.is_empty() {
+        let mut a = m.arm().clone();
+        arm.execution.apply(&mut a)?;
+        m.set_execution_of(&a)?;
+    }
     if let Some(p) = model {
         if &Model::load(p)? != m.model() {
             return Err(Error::invalid(

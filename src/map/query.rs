@@ -37,6 +37,13 @@
 //! The ball's sample window is the engine's ([`crate::engine::problem::ball_window`]),
 //! validated: an invalid one is an error here as in the sweep.
 //!
+//! On an arm with an [`crate::arm::Execution`] ([`StyleMap::set_execution_of`]) the most
+//! natural hits keep its limits as constraint rows
+//! ([`crate::sweep::natural_hit::ExecutionRows`]), and the f64 confirmation measures
+//! them: a stored style (built with or without limits) that breaks one is never met, so
+//! never answered as executable; with none executable, the answer is the least violating
+//! candidate, not met (the caller exits 2 naming the binding limit).
+//!
 //! Only ball targets have a map; an obstacle goes straight to the sweep.
 
 use std::borrow::Cow;
@@ -127,6 +134,8 @@ struct Ask<'a> {
     /// for the query) and, for a velocity constraint, velocities.
     positions: Cow<'a, rollout::AffineRollout>,
     velocities: Option<rollout::AffineRollout>,
+    /// The execution rows of the map's arm in this situation (`None`: no execution).
+    execution: Option<natural_hit::ExecutionRows<'a>>,
 }
 
 /// Which polish a start gets.
@@ -162,6 +171,20 @@ struct Polished {
 }
 
 impl StyleMap {
+    /// Gives the map's arm the execution of `from` (its limits, torques and distances;
+    /// `from` is the map's arm with the execution flags applied, [`super::same_arm`]):
+    /// every query then polishes under those limits and confirms them in f64, so a
+    /// stored style that is not executable on it is never answered as met.
+    pub fn set_execution_of(&mut self, from: &crate::arm::Arm) -> Result<()> {
+        match from.execution() {
+            Some(e) => self.arm.set_execution(e.clone()),
+            None => {
+                self.arm.clear_execution();
+                Ok(())
+            }
+        }
+    }
+
     fn backend(&self) -> BackendInfo {
         BackendInfo {
             backend: "map".into(),
@@ -221,7 +244,7 @@ impl StyleMap {
                 ball,
                 window: *win,
                 stats: self.stats(),
-                execution: None,
+                execution: ask.execution.as_ref(),
             };
             let mut natural = |from: &[f64],
                                memo: &mut natural_hit::ClosestMemo,
@@ -359,6 +382,7 @@ impl StyleMap {
             window,
             positions,
             velocities,
+            execution: natural_hit::ExecutionRows::of(model, setup, self.arm()),
         })
     }
 

@@ -366,6 +366,7 @@ impl StyleMap {
             None => None,
         };
         let bounds = natural_hit::LimitBounds::new(&aff, self.arm());
+        let execution = natural_hit::ExecutionRows::of(model, &setup, self.arm());
         let hp = HitProblem {
             positions: &aff,
             velocities: vel.as_ref(),
@@ -373,7 +374,7 @@ impl StyleMap {
             ball,
             window,
             stats: self.stats(),
-            execution: None,
+            execution: execution.as_ref(),
         };
         let plausible = 2.0 * c.naturalness + 2.0;
         let confirm = |style: Vec<f64>, out: &mut Vec<Confirmed>| -> bool {

@@ -8,6 +8,12 @@
 //! answer      = distinct_top(rank(pool))           (f64 reference measures, rank::rank_key)
 //! ```
 //!
+//! On an arm with an [`crate::arm::Execution`] the most natural hits keep its limits as
+//! constraint rows ([`natural_hit::ExecutionRows`], as the sweep's polish), and the
+//! ranking puts every executable candidate (re-measured in f64) before every other one,
+//! so the answer is the most natural executable hit found, or, when none is, the one
+//! whose binding limit is broken least (the caller exits 2 naming it).
+//!
 //! `GN` is `polish::polish_ball_seeded`, `MNH`
 //! `natural_hit::most_natural_hit_seeded` (from `best`, seeded by
 //! Gauss-Newton's closest-sample scans) or `most_natural_hit_in` (from a near start).
@@ -141,6 +147,8 @@ impl SharedCover {
         let mut pool: Vec<(Vec<f64>, &'static str)> = Vec::new();
         let mut evaluations = 0;
         let hit_opts = HitOptions::default();
+        // With an execution, the most natural hits also keep its limits (as the sweep's).
+        let execution = natural_hit::ExecutionRows::of(model, &self.setup, arm);
         let hp = HitProblem {
             positions: &self.positions,
             velocities,
@@ -148,7 +156,7 @@ impl SharedCover {
             ball,
             window,
             stats: &self.stats,
-            execution: None,
+            execution: execution.as_ref(),
         };
         let scored = window.0 <= window.1;
         if let Some(m) = &starts.best {
