@@ -14,7 +14,10 @@
 //! A peak violates its limit when `peak > limit` (a NaN peak always does). With a
 //! [`crate::arm::limits::DistanceModel`]: `self_distance = min_k` of the closest allowed
 //! link pair (with its time and the pair), and for an obstacle target `link_clearance =
-//! min_k` of the closest link to the box (with its link); each violates when `< margin`.
+//! min_k` of the closest link to the box (with its link); the self-distance violates when
+//! `< margin` (the collision margin), the link clearance when `< max(obstacle margin,
+//! margin)` ([`clearance_margin`]: the reach's own margin holds for every moving link, not
+//! only for the forearm the engines score).
 //!
 //! The **binding** violation is the worst one by `ratio`: `peak / limit` for a joint limit,
 //! `1 + (margin - d) / 0.01 m` for a distance (1 cm short counts as 100 % over), `1 + (-m_q)
@@ -325,19 +328,36 @@ pub fn violations(
             ratio: short(s.distance),
         });
     }
-    if let Some(c) = link_clearance.filter(|c| c.distance < margin || c.distance.is_nan()) {
-        out.push(Violation {
-            subject: c.link.clone(),
-            quantity: "clearance".into(),
-            value: c.distance,
-            limit: margin,
-            unit: "m".into(),
-            time: c.time,
-            ratio: short(c.distance),
-        });
-    }
+    out.extend(link_clearance.and_then(|c| clearance_violation(c, margin)));
     out.extend(position);
     out
+}
+
+/// The link clearance's violation when it is under `margin` (or NaN), ratio as a
+/// distance's (see the module docs).
+pub fn clearance_violation(c: &LinkClearance, margin: f64) -> Option<Violation> {
+    (c.distance < margin || c.distance.is_nan()).then(|| Violation {
+        subject: c.link.clone(),
+        quantity: "clearance".into(),
+        value: c.distance,
+        limit: margin,
+        unit: "m".into(),
+        time: c.time,
+        ratio: if c.distance.is_nan() {
+            f64::INFINITY
+        } else {
+            1.0 + (margin - c.distance) / DISTANCE_SCALE
+        },
+    })
+}
+
+/// The distance every moving link keeps from `target`'s box: the larger of the
+/// obstacle's own margin and the collision margin (`margin`); `margin` for a ball.
+pub fn clearance_margin(target: &Target, margin: f64) -> f64 {
+    match target {
+        Target::Obstacle(o) => o.margin.max(margin),
+        Target::Ball(_) => margin,
+    }
 }
 
 /// The worst violation of `all` by ratio (`None`: none).
@@ -416,12 +436,13 @@ impl Executable {
         let position = (limit_margin < 0.0 || limit_margin.is_nan())
             .then(|| position_violation(arm, tr))
             .flatten();
-        let all = violations(
-            &table,
-            self_distance.as_ref(),
-            link_clearance.as_ref(),
-            exec.margin,
-            position,
+        let mut all = violations(&table, self_distance.as_ref(), None, exec.margin, position);
+        // Every moving link keeps the obstacle's margin too, not only the forearm.
+        let cm = clearance_margin(target, exec.margin);
+        all.extend(
+            link_clearance
+                .as_ref()
+                .and_then(|c| clearance_violation(c, cm)),
         );
         let feasible = !diverged && all.iter().all(|v| v.quantity == "position");
         Executable {

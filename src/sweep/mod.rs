@@ -31,6 +31,7 @@
 pub mod cem;
 pub mod config;
 pub mod cover;
+pub mod executable;
 pub mod fitted;
 pub mod gauss_newton;
 pub mod lowdisc;

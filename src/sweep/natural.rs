@@ -10,6 +10,7 @@
 //! [`polish_obstacle`] runs it from every clearing mode of the sweep.
 
 use super::cem::Candidate;
+use super::executable::F64Check;
 use super::objective;
 use super::rng::Rng;
 use super::scorer::{Progress, Scorer};
@@ -130,12 +131,16 @@ where
 /// most natural style that still meets the target with `clearance >= margin + SAFETY`,
 /// searched in whitened coordinates and scored on the engine. Returns the polished styles
 /// (rounded to f32, exactly as scored) and the rollouts used.
+///
+/// With `check` (an arm with an execution, [`super::executable`]) a mode that is not met
+/// in f64 is first restored, and every point the search would accept is checked in f64.
 pub fn polish_obstacle(
     run: &mut Scorer<'_>,
     margin: f64,
     modes: &[Candidate],
     opts: &NaturalOptions,
     rng: &mut Rng,
+    check: Option<&F64Check<'_>>,
     progress: &mut dyn FnMut(Progress<'_>),
 ) -> Result<(Vec<Vec<f64>>, usize)> {
     let j = run.n_styles();
@@ -148,9 +153,20 @@ pub fn polish_obstacle(
         }
         let mut u0 = vec![0.0; j];
         run.stats.whiten_into(&m.style, &mut u0);
+        let stats = run.stats.clone();
+        if let Some(c) = check {
+            let (u, e) = super::executable::restore(&u0, c, opts, rng);
+            rollouts += e;
+            u0 = u;
+            if !c.met_u(&u0) {
+                // Not executable anywhere near: the least violating point, for the ranking.
+                styles.push(f32_style(&stats, &u0));
+                continue;
+            }
+        }
+        let mut best = u0.iter().map(|v| v * v).sum::<f64>().sqrt();
         let total = opts.iterations * (opts.line_points + opts.random_points);
         let mut done = 0;
-        let stats = run.stats.clone();
         let rep = most_natural_feasible(&u0, opts, rng, |us| {
             let mut batch = vec![0f32; us.len()];
             let mut s = vec![0.0; j];
@@ -168,20 +184,29 @@ pub fn polish_obstacle(
                 progress,
             )?;
             done += sc.len();
-            Ok(sc
+            let mut ok: Vec<bool> = sc
                 .iter()
                 .map(|x| {
                     objective::met(target, x) && x.measure as f64 >= margin + objective::SAFETY
                 })
-                .collect())
+                .collect();
+            if let Some(c) = check {
+                c.filter(us, &mut ok, &mut best);
+            }
+            Ok(ok)
         })?;
         rollouts += rep.evaluations;
-        let mut s = vec![0.0; j];
-        stats.unwhiten_into(&rep.u, &mut s);
-        // The engine saw f32 styles: keep exactly what was scored.
-        styles.push(s.iter().map(|&v| v as f32 as f64).collect());
+        styles.push(f32_style(&stats, &rep.u));
     }
     Ok((styles, rollouts))
+}
+
+/// The style of whitened `u`, rounded to f32 (the engine saw f32 styles: keep exactly
+/// what was scored).
+fn f32_style(stats: &crate::task::Naturalness, u: &[f64]) -> Vec<f64> {
+    let mut s = vec![0.0; u.len()];
+    stats.unwhiten_into(u, &mut s);
+    s.iter().map(|&v| v as f32 as f64).collect()
 }
 
 #[cfg(test)]

@@ -26,7 +26,9 @@
 //!   verdict ([`crate::measure`]).
 //! * **Obstacle: the most natural clearing style** from every clearing mode
 //!   ([`super::natural`], in whitened style space), scored on the engine; a style counts
-//!   as clearing when it meets the target with `clearance >= margin + SAFETY`.
+//!   as clearing when it meets the target with `clearance >= margin + SAFETY`; on an arm
+//!   with an execution, also when it meets the target in f64 (every limit, every link's
+//!   clearance: [`super::executable`]), after a restoration of a mode that does not.
 
 // Index loops over small fixed dimensions (DoFs, style components) read like the
 // equations they implement.
@@ -169,8 +171,24 @@ pub fn polish(
             }
         }
         Target::Obstacle(o) => {
-            let (styles, evaluations) =
-                natural::polish_obstacle(run, o.margin, modes, input.natural, rng, progress)?;
+            // With an execution, every accepted point is checked in f64 (`executable`).
+            let stats = run.stats.clone();
+            let check = arm.execution().map(|_| super::executable::F64Check {
+                model,
+                arm,
+                target,
+                setup,
+                stats: &stats,
+            });
+            let (styles, evaluations) = natural::polish_obstacle(
+                run,
+                o.margin,
+                modes,
+                input.natural,
+                rng,
+                check.as_ref(),
+                progress,
+            )?;
             rollouts += evaluations;
             pool.extend(styles.into_iter().map(|s| (s, "polish")));
         }
