@@ -15,19 +15,19 @@ use sdmp::arm::Arm;
 use crate::common::{bin, root};
 
 /// `examples/limits/<arm>_joint_limits.yaml`.
-fn example_limits(arm: &str) -> String {
+pub(crate) fn example_limits(arm: &str) -> String {
     std::fs::read_to_string(root().join(format!("examples/limits/{arm}_joint_limits.yaml")))
         .unwrap()
 }
 
 /// A CSV: its header and rows.
-struct Csv {
+pub(crate) struct Csv {
     header: Vec<String>,
     rows: Vec<Vec<f64>>,
 }
 
 impl Csv {
-    fn read(p: &Path) -> Csv {
+    pub(crate) fn read(p: &Path) -> Csv {
         let text = std::fs::read_to_string(p).unwrap();
         let mut lines = text.lines();
         let header = lines.next().unwrap().split(',').map(String::from).collect();
@@ -37,7 +37,7 @@ impl Csv {
         Csv { header, rows }
     }
 
-    fn col(&self, name: &str) -> Vec<f64> {
+    pub(crate) fn col(&self, name: &str) -> Vec<f64> {
         let i = self
             .header
             .iter()
@@ -72,7 +72,7 @@ fn urdf_velocity(urdf: &str, joint: &str) -> Option<f64> {
 /// so the jerk jumps at every sample: `q(t+h) + q(t-h) - 2q(t) = h² q'' + h³/6 (q'''+ -
 /// q'''-) + O(h⁴)`; the jump is bounded by `h max|(jerk_k - jerk_{k-1}) / h|`. Each peak is within its limit; the
 /// jerk `(qdd_k - qdd_{k-1}) / h` of the `_ddot` column is within the jerk limit.
-fn check_executable(csv: &Csv, joints: &[String], yaml: &str, urdf: &str) -> usize {
+pub(crate) fn check_executable(csv: &Csv, joints: &[String], yaml: &str, urdf: &str) -> usize {
     let t = csv.col("t");
     let n = t.len();
     assert!(n > 50, "{n} samples");
@@ -139,7 +139,7 @@ fn check_executable(csv: &Csv, joints: &[String], yaml: &str, urdf: &str) -> usi
 /// The `_tau` columns are the library's RNEA (Pinocchio-tested, tests/dynamics.rs) on the
 /// CSV's own `q`, `_dot`, `_ddot` columns (default gravity, no payload), to 1e-9
 /// relative, and each joint's peak is within the URDF's effort.
-fn check_torques(csv: &Csv, joints: &[String], arm: &Arm) {
+pub(crate) fn check_torques(csv: &Csv, joints: &[String], arm: &Arm) {
     let dynamics = Dynamics::from_arm(arm)
         .unwrap()
         .expect("the arm has inertials");
@@ -180,7 +180,7 @@ fn check_torques(csv: &Csv, joints: &[String], arm: &Arm) {
     }
 }
 
-fn run(args: &[&str], dir: &Path) -> Output {
+pub(crate) fn run(args: &[&str], dir: &Path) -> Output {
     bin()
         .current_dir(root())
         .args(args)
@@ -191,7 +191,7 @@ fn run(args: &[&str], dir: &Path) -> Output {
         .expect("sdmp-sweep runs")
 }
 
-fn text(o: &Output) -> String {
+pub(crate) fn text(o: &Output) -> String {
     format!(
         "exit {:?}\n{}\n{}",
         o.status.code(),
@@ -200,13 +200,13 @@ fn text(o: &Output) -> String {
     )
 }
 
-fn write(dir: &Path, name: &str, body: &str) -> PathBuf {
+pub(crate) fn write(dir: &Path, name: &str, body: &str) -> PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, body).unwrap();
     p
 }
 
-fn result(dir: &Path) -> serde_json::Value {
+pub(crate) fn result(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("result.json")).unwrap()).unwrap()
 }
 

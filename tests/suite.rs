@@ -19,6 +19,7 @@ mod dynamics;
 mod engine;
 mod executable;
 mod export;
+mod feasible_search;
 mod fig4;
 mod fk_k;
 mod gpu;
