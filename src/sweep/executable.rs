@@ -22,7 +22,6 @@
 //! before it are taken as failing. A batch costs about `log2(L + P)` f64 rollouts, not one
 //! per point.
 
-use super::natural::NaturalOptions;
 use super::rank;
 use super::rng::Rng;
 use crate::arm::Arm;
@@ -125,12 +124,25 @@ pub fn first_passing(len: usize, mut pass: impl FnMut(usize) -> bool) -> usize {
     hi
 }
 
+/// How long a restoration runs: at most `iterations` rounds of [`RESTORE_POINTS`] points,
+/// from radius `radius`, until the radius falls below `tolerance` (whitened units; the
+/// obstacle polish passes its own [`super::natural::NaturalOptions`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RestoreOptions {
+    /// Most rounds.
+    pub iterations: usize,
+    /// Initial radius of the random points.
+    pub radius: f64,
+    /// Stop when the radius falls below this.
+    pub tolerance: f64,
+}
+
 /// Restoration from whitened `u0` (see the module docs): the point of least f64
 /// violation found, and the f64 evaluations made; `u0` itself when it is met.
 pub fn restore(
     u0: &[f64],
     check: &F64Check<'_>,
-    opts: &NaturalOptions,
+    opts: &RestoreOptions,
     rng: &mut Rng,
 ) -> (Vec<f64>, usize) {
     restore_with(u0, opts, rng, |u| check.key_u(u))
@@ -139,7 +151,7 @@ pub fn restore(
 /// [`restore`] over any key (class 0: feasible; class 1: the violation to lower).
 pub fn restore_with<F>(
     u0: &[f64],
-    opts: &NaturalOptions,
+    opts: &RestoreOptions,
     rng: &mut Rng,
     mut key: F,
 ) -> (Vec<f64>, usize)
@@ -150,7 +162,7 @@ where
     let mut u = u0.to_vec();
     let mut cur = key(&u);
     let mut evaluations = 1;
-    let mut radius = opts.initial_radius.max(opts.tolerance);
+    let mut radius = opts.radius.max(opts.tolerance);
     let mut p = vec![0.0; n];
     for _ in 0..opts.iterations {
         if cur.0 == 0 || radius < opts.tolerance {
@@ -214,10 +226,15 @@ mod tests {
                 (1, v)
             }
         };
-        let (u, e) = restore_with(&[-1.0, -1.0], &NaturalOptions::default(), &mut rng, key);
+        let opts = RestoreOptions {
+            iterations: 30,
+            radius: 0.5,
+            tolerance: 1e-3,
+        };
+        let (u, e) = restore_with(&[-1.0, -1.0], &opts, &mut rng, key);
         assert_eq!(key(&u).0, 0, "{u:?} after {e}");
         // From a feasible point: itself, one evaluation.
-        let (u, e) = restore_with(&[2.0, 2.0], &NaturalOptions::default(), &mut rng, key);
+        let (u, e) = restore_with(&[2.0, 2.0], &opts, &mut rng, key);
         assert_eq!((u, e), (vec![2.0, 2.0], 1));
     }
 }

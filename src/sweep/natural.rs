@@ -155,7 +155,12 @@ pub fn polish_obstacle(
         run.stats.whiten_into(&m.style, &mut u0);
         let stats = run.stats.clone();
         if let Some(c) = check {
-            let (u, e) = super::executable::restore(&u0, c, opts, rng);
+            let restore = super::executable::RestoreOptions {
+                iterations: opts.iterations,
+                radius: opts.initial_radius,
+                tolerance: opts.tolerance,
+            };
+            let (u, e) = super::executable::restore(&u0, c, &restore, rng);
             rollouts += e;
             u0 = u;
             if !c.met_u(&u0) {

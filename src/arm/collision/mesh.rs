@@ -2,8 +2,8 @@
 //!
 //! The mesh file's vertices `v_i` (its own frame) are scaled, `w_i = scale ⊙ v_i`, and
 //! bounded by the box `[lo, hi]`, `lo = min_i w_i`, `hi = max_i w_i` (per axis, in the
-//! mesh's frame). That box becomes its bounding capsule exactly as a `<box>`
-//! ([`super::shapes`]): the segment is the box's longest side through its centre
+//! mesh's frame; [`bounds`]). That box becomes its bounding capsule exactly as a `<box>`
+//! ([`super::shapes::box_capsule`], moved to the box's centre): the segment is the box's longest side through its centre
 //! `c = (lo + hi) / 2`, the radius the half-diagonal of the other two sides. The
 //! element's `<origin>` then places it in the link frame like any other geometry, so a
 //! rotated origin turns the tight box of the mesh, not the link-frame bounds of the
@@ -26,7 +26,6 @@
 //! ```
 
 use super::distance::V3;
-use super::shapes::{box_capsule, Shape};
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 
@@ -136,9 +135,9 @@ fn text_vertices(link: &str, file: &Path, b: &[u8], key: &str) -> Result<Vec<V3>
     Ok(v)
 }
 
-/// The capsule of the scaled vertices' bounds, in the mesh's frame (see the module docs).
-/// `vertices` must not be empty.
-pub fn bounds_capsule(vertices: &[V3], scale: V3) -> Shape {
+/// The box of the scaled vertices' bounds in the mesh's frame: its centre
+/// `(lo + hi) / 2` and side lengths `hi - lo`. `vertices` must not be empty.
+pub fn bounds(vertices: &[V3], scale: V3) -> (V3, V3) {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     for p in vertices {
@@ -148,22 +147,16 @@ pub fn bounds_capsule(vertices: &[V3], scale: V3) -> Shape {
             hi[a] = hi[a].max(w);
         }
     }
-    let centre = [0, 1, 2].map(|a| 0.5 * (lo[a] + hi[a]));
-    let size = [0, 1, 2].map(|a| hi[a] - lo[a]);
-    match box_capsule(size) {
-        Shape::Capsule { a, b, radius } => Shape::Capsule {
-            a: [0, 1, 2].map(|i| a[i] + centre[i]),
-            b: [0, 1, 2].map(|i| b[i] + centre[i]),
-            radius,
-        },
-        s @ Shape::Sphere { .. } => s,
-    }
+    (
+        [0, 1, 2].map(|a| 0.5 * (lo[a] + hi[a])),
+        [0, 1, 2].map(|a| hi[a] - lo[a]),
+    )
 }
 
-/// A `<mesh>` element of `link` as its bounds' capsule in the element frame: the file
-/// (already resolved, [`resolve`]) read, `scale` applied (default `1 1 1`; every
-/// component finite).
-pub fn mesh_shape(link: &str, file: &Path, scale: Option<V3>) -> Result<Shape> {
+/// A `<mesh>` element of `link` as the box of its bounds (centre, sides) in the element
+/// frame: the file (already resolved, [`resolve`]) read, `scale` applied (default
+/// `1 1 1`; every component finite). [`super::shapes`] makes it the box's capsule.
+pub fn mesh_box(link: &str, file: &Path, scale: Option<V3>) -> Result<(V3, V3)> {
     let scale = scale.unwrap_or([1.0; 3]);
     if scale.iter().any(|s| !s.is_finite()) {
         return Err(mesh_err(
@@ -172,7 +165,7 @@ pub fn mesh_shape(link: &str, file: &Path, scale: Option<V3>) -> Result<Shape> {
             format!("scale {scale:?}: expected finite numbers"),
         ));
     }
-    Ok(bounds_capsule(&read_vertices(link, file)?, scale))
+    Ok(bounds(&read_vertices(link, file)?, scale))
 }
 
 #[cfg(test)]
@@ -193,7 +186,7 @@ mod tests {
     }
 
     #[test]
-    fn a_flat_box_bounds_its_long_side() {
+    fn a_scaled_box_has_the_scaled_bounds() {
         let v: Vec<V3> = (0..8)
             .map(|i| {
                 [
@@ -203,11 +196,8 @@ mod tests {
                 ]
             })
             .collect();
-        let Shape::Capsule { a, b, radius } = bounds_capsule(&v, [1.0, 2.0, 1.0]) else {
-            panic!("a capsule")
-        };
-        // size (2, 2, 0.2): x is the first longest side; centre (2, 0, 0.1)
-        assert_eq!((a, b), ([1.0, 0.0, 0.1], [3.0, 0.0, 0.1]));
-        assert!((radius - 0.5 * (4.0f64 + 0.04).sqrt()).abs() < 1e-15);
+        let (c, size) = bounds(&v, [1.0, 2.0, -1.0]);
+        assert_eq!(c, [2.0, 0.0, -0.1]);
+        assert_eq!(size, [2.0, 2.0, 0.2]);
     }
 }

@@ -191,7 +191,7 @@ pub struct MeshRef {
 }
 
 /// A link's collision elements as shapes in its body frame (`offset * origin * local`);
-/// a mesh is the capsule of its bounds ([`super::mesh::mesh_shape`]), its file missing or
+/// a mesh is the capsule of its bounds' box ([`super::mesh::mesh_box`]), its file missing or
 /// unreadable an error naming the link and the file.
 pub fn link_shapes(
     link: &urdf_rs::Link,
@@ -211,8 +211,10 @@ pub fn link_shapes(
         match from_geometry(&link.name, &c.geometry, path)? {
             Ok(s) => out.push(s.transformed(&f)),
             Err(m) => {
-                let local = super::mesh::mesh_shape(&link.name, Path::new(&m.filename), m.scale)?;
-                out.push(local.transformed(&f));
+                let (c, sides) =
+                    super::mesh::mesh_box(&link.name, Path::new(&m.filename), m.scale)?;
+                let at = f.then(&Fixed::from_xyz_rpy(c, [0.0; 3]));
+                out.push(box_capsule(sides).transformed(&at));
             }
         }
     }
