@@ -149,10 +149,11 @@ impl ExecutionSpec {
             None => {}
         }
         let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| Error::io(p, e));
-        let mut cm = CollisionModel::from_arm(arm)?;
-        if let Some(p) = &self.spheres {
-            cm = cm.with_spheres(arm, &read(p)?, Some(p))?;
-        }
+        // The sphere file's links never read their meshes (a mesh they lack is no error).
+        let mut cm = match &self.spheres {
+            Some(p) => CollisionModel::from_arm_with_spheres(arm, &read(p)?, Some(p))?,
+            None => CollisionModel::from_arm(arm)?,
+        };
         if let Some(p) = &self.srdf {
             cm = cm.with_srdf(&read(p)?, Some(p))?;
         }
@@ -232,7 +233,13 @@ impl ArmSpec {
 /// `model` file or `arm` must be the same (the same model, the same chain,
 /// [`map::same_arm`]), else the error names the difference.
 pub fn load_map(path: &Path, model: Option<&Path>, arm: &ArmSpec) -> Result<StyleMap> {
-    let m = StyleMap::load(path)?;
+    let mut m = StyleMap::load(path)?;
+    // The execution flags hold for the map's answers too.
+    if !arm.execution.is_empty() {
+        let mut a = m.arm().clone();
+        arm.execution.apply(&mut a)?;
+        m.set_execution_of(&a)?;
+    }
     if let Some(p) = model {
         if &Model::load(p)? != m.model() {
             return Err(Error::invalid(
