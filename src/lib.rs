@@ -24,6 +24,7 @@
 //! | [`arm`] | serial revolute chains: FK, Jacobian, limits, URDF loading |
 //! | [`task`] | targets (ball, obstacle) and their measures, the style statistics (naturalness) |
 //! | [`measure`] | the f64 reference motion of a style and all its measures, in one place |
+//! | [`rhythmic`] | the rhythmic (periodic) SDMP: model, learning from periodic demos, rollouts on every engine, style of a new cycle |
 //! | [`engine`] | scoring batches of styles: the CPU backend and the GPU (WGSL) backend |
 //! | [`sweep`] | style-space search: cover, refine, polish |
 //! | [`map`] | the style map: ball position -> style, built offline, queried in ~1 ms |
@@ -44,6 +45,7 @@ pub mod map;
 pub mod measure;
 pub mod model;
 pub mod report;
+pub mod rhythmic;
 pub mod rollout;
 pub mod smoothness;
 pub mod sweep;

@@ -20,6 +20,57 @@ use crate::{Error, Result};
 /// The model file format this build reads and writes.
 pub const FORMAT_VERSION: u32 = 1;
 
+/// Which primitive a model file holds: its `"kind"` field, `"discrete"` (the paper's
+/// point-to-point SDMP, [`Model`]; a file without `kind` is one) or `"rhythmic"` (the
+/// periodic SDMP, `crate::rhythmic::RhythmicModel`). Each loader refuses the other kind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ModelKind {
+    /// A discrete (point-to-point) model; the default when `kind` is missing.
+    #[default]
+    Discrete,
+    /// A rhythmic (periodic) model.
+    Rhythmic,
+}
+
+impl ModelKind {
+    /// The kind named by a parsed model file's `"kind"` field (missing: discrete); an
+    /// unknown kind is an error naming the field and `path`.
+    pub fn of_value(value: &serde_json::Value, path: &Path) -> Result<ModelKind> {
+        match value.get("kind") {
+            None => Ok(ModelKind::Discrete),
+            Some(v) => match v.as_str() {
+                Some("discrete") => Ok(ModelKind::Discrete),
+                Some("rhythmic") => Ok(ModelKind::Rhythmic),
+                _ => Err(Error::parse(
+                    path,
+                    Some("field \"kind\"".into()),
+                    format!("expected \"discrete\" or \"rhythmic\", got {v}"),
+                )),
+            },
+        }
+    }
+
+    /// The kind of the model file at `path` (read and parsed as JSON, nothing validated).
+    pub fn of_file(path: impl AsRef<Path>) -> Result<ModelKind> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::io::json::strip_bom(&text);
+        let value: serde_json::Value = serde_json::from_str(text)
+            .map_err(|e| crate::io::json::syntax_error(path, text, &e))?;
+        ModelKind::of_value(&value, path)
+    }
+
+    /// The error of a loader given a model of this (the wrong) kind.
+    pub fn refusal(self, path: &Path) -> Error {
+        let message = match self {
+            ModelKind::Rhythmic => "this is a rhythmic model (\"kind\": \"rhythmic\"), and this command takes a discrete one; a rhythmic model is rolled out with `sdmp-sweep rollout --model FILE --style S --period P --cycles N` and its style inferred with `sdmp-sweep style`",
+            ModelKind::Discrete => "this is a discrete model (no \"kind\", or \"kind\": \"discrete\"), and this command takes a rhythmic one (`sdmp-sweep learn --rhythmic`)",
+        };
+        Error::parse(path, Some("field \"kind\"".into()), message)
+    }
+}
+
 /// The regressor of learning step (iv) that produced a model's weights (see
 /// [`crate::learn::regress`]); stored in the model file as `"lwr"`, `"ls"` or `"gpr"`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -375,6 +426,14 @@ impl Model {
             None => {
                 return Err(Error::parse(path, Some("field \"format_version\"".into()), "missing or not an integer; is this an sdmp model file?"))
             }
+        }
+        let mut value = value;
+        if ModelKind::of_value(&value, path)? == ModelKind::Rhythmic {
+            return Err(ModelKind::Rhythmic.refusal(path));
+        }
+        if let Some(map) = value.as_object_mut() {
+            // `"kind": "discrete"` is the default, written out or not
+            map.remove("kind");
         }
         let model: Model =
             serde_json::from_value(value).map_err(|e| Error::parse(path, None, e.to_string()))?;

@@ -31,6 +31,7 @@ const ROOMS: &[&str] = &[
     "rollout",
     "learn",
     "engine",
+    "rhythmic",
     "measure",
     "sweep",
     "map",

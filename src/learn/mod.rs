@@ -31,7 +31,7 @@ mod infer;
 pub mod rank;
 pub mod regress;
 mod settings;
-mod svd;
+pub(crate) mod svd;
 mod targets;
 
 /// The demonstrations learning reads; they live below `io`, in [`crate::demo`].

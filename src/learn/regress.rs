@@ -48,7 +48,14 @@ pub(crate) fn features(kernels: &Kernels, x: &[f64]) -> (Mat<f64>, Mat<f64>) {
 /// LWR weights for every column of `targets` (C x R); returns N x R.
 pub(crate) fn lwr(kernels: &Kernels, x: &[f64], targets: &Mat<f64>) -> Mat<f64> {
     let (_, psi) = features(kernels, x);
-    let n = kernels.len();
+    lwr_on(&psi, x, targets)
+}
+
+/// LWR from the raw kernel values `psi` (C x N) and the gate `x_c` of each sample (the
+/// phase in the discrete form, 1 where the forcing is not gated):
+/// `w_i = sum_c psi_ci x_c f_c / (sum_c psi_ci x_c^2 + eps)`; returns N x R.
+pub(crate) fn lwr_on(psi: &Mat<f64>, x: &[f64], targets: &Mat<f64>) -> Mat<f64> {
+    let n = psi.ncols();
     let mut w = Mat::<f64>::zeros(n, targets.ncols());
     for i in 0..n {
         let den: f64 = x
@@ -77,8 +84,13 @@ pub(crate) fn least_squares(
     ridge: f64,
 ) -> Result<Mat<f64>> {
     let (phi, _) = features(kernels, x);
-    let n = kernels.len();
-    let mut a: Mat<f64> = phi.transpose() * &phi;
+    least_squares_on(&phi, targets, ridge)
+}
+
+/// [`least_squares`] on a feature matrix `phi` (C x N) of any kernels.
+pub(crate) fn least_squares_on(phi: &Mat<f64>, targets: &Mat<f64>, ridge: f64) -> Result<Mat<f64>> {
+    let n = phi.ncols();
+    let mut a: Mat<f64> = phi.transpose() * phi;
     let trace: f64 = (0..n).map(|i| a[(i, i)]).sum();
     let lambda = ridge * trace / n as f64;
     for i in 0..n {
@@ -104,13 +116,31 @@ pub(crate) fn gpr(
     noise: f64,
     ridge: f64,
 ) -> Result<Mat<f64>> {
-    let c = u.len();
-    let mut k = Mat::<f64>::zeros(c, c);
     let inv = 1.0 / (2.0 * length * length);
+    let mean = gp_mean(
+        u.len(),
+        |a, b| {
+            let d = u[a] - u[b];
+            (-d * d * inv).exp()
+        },
+        targets,
+        noise,
+    )?;
+    least_squares(kernels, x, &mean, ridge)
+}
+
+/// The GP posterior mean at the C training inputs, `m = f - sigma_n^2 (K + sigma_n^2 I)^{-1} f`,
+/// for the covariance `cov(a, b)` of inputs a and b (symmetric; evaluated for `b <= a`).
+pub(crate) fn gp_mean(
+    c: usize,
+    cov: impl Fn(usize, usize) -> f64,
+    targets: &Mat<f64>,
+    noise: f64,
+) -> Result<Mat<f64>> {
+    let mut k = Mat::<f64>::zeros(c, c);
     for a in 0..c {
         for b in 0..=a {
-            let d = u[a] - u[b];
-            let v = (-d * d * inv).exp();
+            let v = cov(a, b);
             k[(a, b)] = v;
             k[(b, a)] = v;
         }
@@ -127,5 +157,5 @@ pub(crate) fn gpr(
             mean[(i, r)] -= noise * alpha[(i, r)];
         }
     }
-    least_squares(kernels, x, &mean, ridge)
+    Ok(mean)
 }

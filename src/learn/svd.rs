@@ -20,7 +20,7 @@ use super::{DofScaling, StyleCount};
 use crate::{Error, Result};
 
 /// What step (iii) hands to step (iv) and the model.
-pub(super) struct StyleBasis {
+pub(crate) struct StyleBasis {
     /// Every singular value of `F_target^all`, non-increasing.
     pub sigma: Vec<f64>,
     /// The chosen J.
@@ -60,7 +60,7 @@ fn dof_scale(rows: &[Vec<f64>], dn: usize, cn: usize, scaling: DofScaling) -> Ve
 }
 
 /// Factors the targets `rows[m][d*C + c]` of M demos with D DoFs on C samples.
-pub(super) fn decompose(
+pub(crate) fn decompose(
     rows: &[Vec<f64>],
     dn: usize,
     cn: usize,

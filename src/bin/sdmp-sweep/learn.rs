@@ -67,6 +67,20 @@ pub struct Args {
     /// Scale the forcing term by g - y0 per DoF (classic DMP form) instead of the paper's unit scale.
     #[arg(long)]
     pub goal_scaling: bool,
+    /// Learn a rhythmic (periodic) model: each demo's period, steady cycles and phase are
+    /// estimated, its forcing folded onto phase, styles and periodic kernels learned
+    /// (`sdmp::rhythmic`).
+    #[arg(long)]
+    pub rhythmic: bool,
+    /// With --rhythmic: leave the first K cycles of every demo out (default: detect the
+    /// start transient, where one cycle differs from the next by more than 1 % of a
+    /// joint's range RMS).
+    #[arg(long, value_name = "K", requires = "rhythmic")]
+    pub skip_cycles: Option<usize>,
+    /// With --rhythmic: phase 0 at a joint's maximum or minimum in every demo,
+    /// `JOINT:max|min` (default: the nominal demo's cycle, others by cross-correlation).
+    #[arg(long, value_name = "JOINT:max|min", requires = "rhythmic")]
+    pub phase_origin: Option<String>,
     /// Where to write the model JSON (`-`: stdout, and the report goes to stderr).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
@@ -101,6 +115,9 @@ impl Args {
 
 /// Runs `sdmp-sweep learn`.
 pub fn run(a: Args) -> Result<ExitCode> {
+    if a.rhythmic {
+        return crate::rhythmic::learn(&a);
+    }
     let cfg = a.settings().config()?;
     crate::output::check_output("--out", &a.out, &[Some(a.demos.as_path())])?;
     let demos = sdmp::io::demos::load(&a.demos)?;

@@ -16,6 +16,7 @@ mod learn;
 mod limits;
 mod map;
 mod output;
+mod rhythmic;
 mod rollout;
 mod style;
 mod sweep;

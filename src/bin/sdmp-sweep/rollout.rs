@@ -16,7 +16,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use sdmp::engine::{self, BackendInfo, Batch, Engine, Objective, Problem, RolloutSetup};
-use sdmp::model::Model;
+use sdmp::model::{Model, ModelKind};
 use sdmp::report::trajectory::write_csv;
 use sdmp::rollout::{rollout, Keyframe, RolloutSpec, StyleSchedule, Trajectory};
 use sdmp::{Error, Result};
@@ -62,6 +62,45 @@ pub struct Args {
     /// backend and adapter are printed on stderr. `--keyframe` needs `cpu`.
     #[arg(long, value_enum, default_value_t = BackendChoice::Cpu)]
     pub backend: BackendChoice,
+    /// A rhythmic model's period, s (default: the nominal demonstration's).
+    #[arg(long, value_name = "SECONDS")]
+    pub period: Option<f64>,
+    /// A period change while moving, `TIME:PERIOD` (s); repeat for a schedule, blended
+    /// linearly between keyframes and held outside them (rhythmic models).
+    #[arg(long, value_name = "T:P")]
+    pub period_keyframe: Vec<String>,
+    /// Cycles to roll out (rhythmic models; default 3).
+    #[arg(long, value_name = "N")]
+    pub cycles: Option<f64>,
+    /// Phase at the start, rad (rhythmic models; default 0). Without --start the motion
+    /// starts on the cycle at this phase.
+    #[arg(long, value_name = "PHI0", allow_hyphen_values = true)]
+    pub phase: Option<f64>,
+    /// The cycle's anchor g, one value per DoF (rhythmic models; default the model's, the
+    /// mean of the demonstrations' cycle centres).
+    #[arg(long, value_name = "G1,...,GD", allow_hyphen_values = true)]
+    pub anchor: Option<String>,
+    /// Pass the style keyframes through a critically damped filter of this time constant,
+    /// s (rhythmic models): a style change without an acceleration spike.
+    #[arg(long, value_name = "SECONDS")]
+    pub style_filter: Option<f64>,
+}
+
+impl Args {
+    /// The flags only a rhythmic model takes, that are given.
+    fn rhythmic_flags(&self) -> Vec<&'static str> {
+        [
+            (self.period.is_some(), "--period"),
+            (!self.period_keyframe.is_empty(), "--period-keyframe"),
+            (self.cycles.is_some(), "--cycles"),
+            (self.phase.is_some(), "--phase"),
+            (self.anchor.is_some(), "--anchor"),
+            (self.style_filter.is_some(), "--style-filter"),
+        ]
+        .into_iter()
+        .filter_map(|(given, flag)| given.then_some(flag))
+        .collect()
+    }
 }
 
 /// The f32 trajectory of the GPU engine for `sp` (constant style only), with finite
@@ -138,7 +177,7 @@ fn finite_diff(x: &[f64], n: usize, d: usize, dt: f64) -> Vec<f64> {
     v
 }
 
-fn parse_keyframe(text: &str) -> Result<Keyframe> {
+pub(crate) fn parse_keyframe(text: &str) -> Result<Keyframe> {
     let (t, s) = text.split_once(':').ok_or_else(|| {
         Error::invalid(
             "--keyframe",
@@ -213,6 +252,18 @@ pub fn run(a: Args) -> Result<ExitCode> {
         &a.out,
         &[Some(a.model.as_path()), a.arm.arm.as_deref()],
     )?;
+    if ModelKind::of_file(&a.model)? == ModelKind::Rhythmic {
+        return crate::rhythmic::rollout(&a);
+    }
+    if let Some(flag) = a.rhythmic_flags().first() {
+        return Err(Error::invalid(
+            *flag,
+            format!(
+                "is for a rhythmic model, and {} is a discrete one",
+                a.model.display()
+            ),
+        ));
+    }
     let model = Model::load(&a.model)?;
     let (sp, sit) = spec(&a, &model)?;
     let traj = match a.backend {

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use sdmp::model::Model;
+use sdmp::model::{Model, ModelKind};
 use sdmp::Result;
 
 /// Flags of `sdmp-sweep style`.
@@ -17,15 +17,26 @@ pub struct Args {
     /// `rollout` or `--trajectory`: its `_dot`, `_ddot` and tip/elbow columns are ignored).
     #[arg(long, value_name = "FILE")]
     pub motion: PathBuf,
+    /// Write JSON on stdout: `{"style": [...]}` (a rhythmic model: `{"style": [...],
+    /// "period": P, "phase": PHI0}`, PHI0 the phase at the motion's first sample, rad).
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Runs `sdmp-sweep style`.
 pub fn run(a: Args) -> Result<ExitCode> {
+    if ModelKind::of_file(&a.model)? == ModelKind::Rhythmic {
+        return crate::rhythmic::style(&a);
+    }
     let model = Model::load(&a.model)?;
     let demo = sdmp::io::trajectory::read_motion(&a.motion, &model.dof_names)?;
     let s = sdmp::learn::infer_style(&model, &demo)?;
-    let text: Vec<String> = s.iter().map(|v| format!("{v}")).collect();
-    println!("{}", text.join(","));
+    if a.json {
+        println!("{}", serde_json::json!({ "style": s }));
+    } else {
+        let text: Vec<String> = s.iter().map(|v| format!("{v}")).collect();
+        println!("{}", text.join(","));
+    }
     // nearest demonstration, for orientation
     if let Some((k, d)) = model
         .styles
