@@ -112,9 +112,10 @@ fn learn_rollout_and_style_of_a_rhythmic_model() {
         "{head:?}"
     );
     let dt = data[1][0] - data[0][0];
+    let end = data.last().unwrap()[0];
     assert!(
-        ((data.len() - 1) as f64 * dt - 4.8).abs() < 1e-6,
-        "{} samples",
+        (end - 4.8).abs() < 0.5 * dt,
+        "{} samples, last at {end} s",
         data.len()
     );
     // its style, period and phase, inferred back

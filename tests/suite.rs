@@ -37,6 +37,7 @@ mod natural_hit;
 mod pinned_best;
 mod rhythmic;
 mod rhythmic_cli;
+mod rhythmic_gait;
 mod rhythmic_rollout;
 mod rollout;
 mod shared;

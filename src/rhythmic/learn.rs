@@ -11,8 +11,8 @@
 //! energy, and the rule keeps only it (J = 1, measured on the synthetic walks of
 //! `tests/rhythmic.rs`: reproductions 3-15 % of a joint's range off). The rhythmic rule
 //! applies the same leave-one-out test to the rows' **deviations from their mean**: J is 1
-//! (the mean cycle) plus the number of variation styles that each explain at least 1 % of
-//! an unseen demonstration's deviation. `--styles J` and `--energy E` work as in the
+//! (the mean cycle) plus the number of leading variation styles that each explain at least
+//! [`MIN_VARIATION_GAIN`] (0.1 %) of an unseen demonstration's deviation. `--styles J` and `--energy E` work as in the
 //! discrete case.
 //!
 //! GPR uses the periodic covariance
@@ -271,6 +271,11 @@ fn check(cfg: &RhythmicConfig, demos: &Demonstrations) -> Result<()> {
     Ok(())
 }
 
+/// Least fraction of an unseen demonstration's deviation from the mean cycle that a kept
+/// style of variation must explain. (At the discrete rule's 1 % the gait set kept 3 and
+/// its walks' own joint offsets were left out: reproductions up to 3 % of a joint's range.)
+pub const MIN_VARIATION_GAIN: f64 = 0.001;
+
 /// J by the leave-one-out rule on the variation (see the module docs), or as configured.
 fn style_count(rows: &[Vec<f64>], count: StyleCount) -> Result<(StyleCount, Option<String>)> {
     if count != StyleCount::CrossValidated {
@@ -293,19 +298,27 @@ fn style_count(rows: &[Vec<f64>], count: StyleCount) -> Result<(StyleCount, Opti
             )),
         ));
     }
-    let choice = crate::learn::rank::choose(&centred)?;
-    let gain1 = 1.0 - choice.left_out_error[1];
-    let varying = if gain1 >= crate::learn::rank::MIN_GAIN {
-        choice.styles
-    } else {
-        0
-    };
+    let e = crate::learn::rank::choose(&centred)?.left_out_error;
+    let varying = (1..e.len())
+        .take_while(|&j| e[j - 1] - e[j] >= MIN_VARIATION_GAIN)
+        .count();
     let j = (1 + varying).min(m);
+    let next = e.get(varying + 1).map_or(
+        String::from("no further style can be cross-validated"),
+        |v| {
+            format!(
+                "style {} would explain {:.3} %",
+                varying + 2,
+                100.0 * (e[varying] - v)
+            )
+        },
+    );
     Ok((
         StyleCount::Fixed(j),
         Some(format!(
-            "the mean cycle, and {varying} styles of variation by the leave-one-out rule on the demonstrations' deviations from their mean ({})",
-            choice.reason()
+            "the mean cycle and {varying} styles of variation, each explaining >= {:.1} % of an unseen demonstration's deviation from the mean cycle (leave-one-out); {next}; left-out deviation {:.2} %",
+            100.0 * MIN_VARIATION_GAIN,
+            100.0 * e[varying]
         )),
     ))
 }

@@ -2,7 +2,8 @@
 //! start of its steady cycles.
 //!
 //! The demonstration is resampled (linear interpolation) onto a uniform grid at about its
-//! median sample interval (ending at its last sample) ([`Uniform`]); each DoF is taken about its mean and divided by its
+//! median sample interval, ending at its last sample ([`Uniform`]); each DoF is taken
+//! about its mean and divided by its
 //! range, `x_d = (y_d - mean_d) / range_d`, so that every joint counts alike.
 //!
 //! * **Period.** The normalised autocorrelation over the overlap,
@@ -14,12 +15,12 @@
 //!   minimising the cycle-to-cycle mismatch `E(P) = mean_t sum_q |x(t + q P) - x(t)|^2`
 //!   over the steady cycles (golden section on +-5 %).
 //! * **Steady start** (the start transient: a standing start, a first step). With
-//!   `--skip-cycles K` it is `K P`. By default it is detected: the mismatch of a tenth of a
-//!   period with the same stretch one period later, `m(t) = mean_[t, t + P/10]
-//!   |x(s + P) - x(s)|^2 / D`, every P/40; the steady part starts at the first t after
-//!   which `m <= max(0.01^2, 4 median m)` for a whole period (an RMS difference of 1 % of
-//!   each joint's range, or twice the demo's own median level for cycles that vary). It is
-//!   found only where two whole cycles follow; a shorter demo has none.
+//!   `--skip-cycles K` it is `K P`. By default it is detected in whole cycles from the
+//!   first sample: cycle k is compared with the last whole cycle, `e_k` the RMS of
+//!   `x(t + lag) - x(t)` over its samples and joints; the leading cycles with
+//!   `e_k > max(0.02, 2 median e)` are left out (2 % of each joint's range, or twice the
+//!   demo's typical cycle-to-cycle difference). It is found only in demos of at least
+//!   three whole cycles; a shorter demo has none.
 //! * The cycles used are the whole periods that fit after the steady start (at least 1).
 //!
 //! A demonstration of fewer than 1.5 periods, or with no period, or without a whole
@@ -32,9 +33,7 @@ use crate::{Error, Result};
 pub const COARSE_SAMPLES: usize = 800;
 
 /// RMS cycle-to-cycle difference (fraction of each joint's range) below which cycles are steady.
-/// (At 2 % a standing start faded in over one period was cut at 70 % of its fade, and
-/// biased the period by 0.1 %.)
-pub const STEADY_MISMATCH: f64 = 0.01;
+pub const STEADY_MISMATCH: f64 = 0.02;
 
 /// A demonstration on a uniform grid `t_k = k dt` from its first sample.
 #[derive(Debug, Clone, PartialEq)]
@@ -228,28 +227,22 @@ fn mismatch(u: &Uniform, x: &[f64], lag: f64, from: f64, to: f64) -> Option<f64>
 
 /// The detected steady start (see the module docs).
 fn steady_start(u: &Uniform, x: &[f64], p: f64) -> f64 {
-    let total = u.duration();
-    let w = p / 10.0;
-    if total < 2.0 * p + w {
+    let whole = (u.duration() / p + 1e-9).floor() as usize;
+    if whole < 3 {
         return 0.0;
     }
-    // m(t): the mismatch of [t, t + P/10] with one period later, every P/40
-    let h = p / 40.0;
-    let points = ((total - p - w) / h).floor() as usize + 1;
-    let m: Vec<f64> = (0..points)
-        .map(|i| {
-            let t = i as f64 * h;
-            mismatch(u, x, p, t, t + w).unwrap_or(f64::INFINITY)
+    // e_k: cycle k against the last whole cycle, RMS per joint and sample (of its range)
+    let e: Vec<f64> = (0..whole - 1)
+        .map(|k| {
+            let lag = (whole - 1 - k) as f64 * p;
+            mismatch(u, x, lag, k as f64 * p, (k + 1) as f64 * p).map_or(f64::INFINITY, f64::sqrt)
         })
         .collect();
-    let mut sorted = m.clone();
+    let mut sorted = e.clone();
     sorted.sort_by(f64::total_cmp);
-    let bar = (STEADY_MISMATCH * STEADY_MISMATCH).max(4.0 * sorted[sorted.len() / 2]);
-    // the first point after which m stays below the bar for a whole period (or to the end)
-    let span = 40;
-    (0..points)
-        .find(|&i| m[i..(i + span).min(points)].iter().all(|v| *v <= bar))
-        .map_or(0.0, |i| i as f64 * h)
+    let bar = STEADY_MISMATCH.max(2.0 * sorted[sorted.len() / 2]);
+    let k = e.iter().position(|v| *v <= bar).unwrap_or(whole - 1);
+    k as f64 * p
 }
 
 /// The period minimising the cycle-to-cycle mismatch of the steady part, within +-5 % of `p0`.

@@ -73,7 +73,7 @@ pub struct Args {
     #[arg(long)]
     pub rhythmic: bool,
     /// With --rhythmic: leave the first K cycles of every demo out (default: detect the
-    /// start transient, where one cycle differs from the next by more than 1 % of a
+    /// start transient: the leading whole cycles that differ from the last one by more than 2 % of a
     /// joint's range RMS).
     #[arg(long, value_name = "K", requires = "rhythmic")]
     pub skip_cycles: Option<usize>,
