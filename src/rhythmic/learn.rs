@@ -12,8 +12,8 @@
 //! `tests/rhythmic.rs`: reproductions 3-15 % of a joint's range off). The rhythmic rule
 //! applies the same leave-one-out test to the rows' **deviations from their mean**: J is 1
 //! (the mean cycle) plus the number of leading variation styles that each explain at least
-//! [`MIN_VARIATION_GAIN`] (0.1 %) of an unseen demonstration's deviation. `--styles J` and `--energy E` work as in the
-//! discrete case.
+//! [`MIN_VARIATION_GAIN`] (0.1 %) of an unseen demonstration's deviation. `--styles J`
+//! and `--energy E` work as in the discrete case.
 //!
 //! GPR uses the periodic covariance
 //! `k(phi, phi') = exp(-2 sin^2((phi - phi') / 2) / l^2)`, `l = length_factor 2 pi / N`.

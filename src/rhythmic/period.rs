@@ -3,13 +3,13 @@
 //!
 //! The demonstration is resampled (linear interpolation) onto a uniform grid at about its
 //! median sample interval, ending at its last sample ([`Uniform`]); each DoF is taken
-//! about its mean and divided by its
-//! range, `x_d = (y_d - mean_d) / range_d`, so that every joint counts alike.
+//! about its mean and divided by its range, `x_d = (y_d - mean_d) / range_d`, so that
+//! every joint counts alike.
 //!
 //! * **Period.** The normalised autocorrelation over the overlap,
 //!   `r(L) = sum_k x_k . x_{k+L} / sqrt(sum_k |x_k|^2 sum_k |x_{k+L}|^2)`, for lags up to
-//!   3/4 of the demonstration (on a grid decimated to at most [`COARSE_SAMPLES`] points). After its
-//!   main lobe (the first lag with `r < 0.5`), the period is the first local maximum
+//!   3/4 of the demonstration (on a grid decimated to at most [`COARSE_SAMPLES`] points).
+//!   After its main lobe (the first lag with `r < 0.5`), the period is the first local maximum
 //!   within 0.1 of the highest one (and at least 0.5; none: "no detectable period"),
 //!   refined by a parabola through its neighbours, then to sub-sample precision by
 //!   minimising the cycle-to-cycle mismatch `E(P) = mean_t sum_q |x(t + q P) - x(t)|^2`
@@ -18,8 +18,8 @@
 //!   `--skip-cycles K` it is `K P`. By default it is detected in whole cycles from the
 //!   first sample: cycle k is compared with the last whole cycle, `e_k` the RMS of
 //!   `x(t + lag) - x(t)` over its samples and joints; the leading cycles with
-//!   `e_k > max(0.02, 2 median e)` are left out (2 % of each joint's range, or twice the
-//!   demo's typical cycle-to-cycle difference). It is found only in demos of at least
+//!   `e_k > max(0.02, 2 min e)` are left out (2 % of each joint's range, or twice the
+//!   demo's steadiest cycle-to-cycle difference). It is found only in demos of at least
 //!   three whole cycles; a shorter demo has none.
 //! * The cycles used are the whole periods that fit after the steady start (at least 1).
 //!
@@ -238,9 +238,8 @@ fn steady_start(u: &Uniform, x: &[f64], p: f64) -> f64 {
             mismatch(u, x, lag, k as f64 * p, (k + 1) as f64 * p).map_or(f64::INFINITY, f64::sqrt)
         })
         .collect();
-    let mut sorted = e.clone();
-    sorted.sort_by(f64::total_cmp);
-    let bar = STEADY_MISMATCH.max(2.0 * sorted[sorted.len() / 2]);
+    // the steadiest comparison's level: with few cycles a median would be the transient's
+    let bar = STEADY_MISMATCH.max(2.0 * e.iter().copied().fold(f64::INFINITY, f64::min));
     let k = e.iter().position(|v| *v <= bar).unwrap_or(whole - 1);
     k as f64 * p
 }
