@@ -160,7 +160,7 @@ fn a_left_out_walks_style_from_two_cycles_beats_the_nearest_training_walk() {
         "the inferred style predicts the remaining cycles better on {wins} of {scored} walks"
     );
     assert!(scored * 3 >= demos.len() * 2, "only {scored} walks scored");
-    // the done-when asks for every walk; measured before the last steady-start fix: 17 of
-    // 24 (the walks that lose are reported above). The floor held here is two thirds.
+    // the done-when asks for every walk; measured: 21 of 22 (walk05, a standing start
+    // with dropped samples, loses). The floor held here is two thirds.
     assert!(wins * 3 >= scored * 2, "{wins} of {scored}");
 }
