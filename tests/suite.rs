@@ -23,6 +23,7 @@ mod fig4;
 mod fk_k;
 mod gpu;
 mod gpu_cli;
+mod gpu_execution;
 mod gpu_stream;
 mod hardening;
 mod io_demos;

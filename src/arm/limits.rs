@@ -85,6 +85,11 @@ pub trait DistanceModel: Send + Sync + Debug {
     fn self_distance(&self, arm: &Arm, q: &[f64]) -> Option<PairGap>;
     /// The smallest distance of any link to the box `[lo, hi]` (`None`: no geometry).
     fn box_distance(&self, arm: &Arm, q: &[f64], lo: [f64; 3], hi: [f64; 3]) -> Option<LinkGap>;
+    /// The collision model behind these distances, when it is one (the engines tabulate
+    /// its shapes in f32; `None`: the engines cannot observe these distances).
+    fn collision_model(&self) -> Option<&super::collision::CollisionModel> {
+        None
+    }
 }
 
 /// What makes a motion executable on an arm (see the module docs).
@@ -218,6 +223,10 @@ impl DistanceModel for super::collision::CollisionModel {
             distance: l.distance,
             link: self.link_name(l.link).to_string(),
         })
+    }
+
+    fn collision_model(&self) -> Option<&super::collision::CollisionModel> {
+        Some(self)
     }
 }
 

@@ -11,6 +11,7 @@
 //! arm's f32 chain ([`crate::arm::plan`]).
 
 pub mod cpu;
+pub mod execution;
 pub mod gpu;
 pub mod objective;
 pub mod problem;
@@ -18,6 +19,7 @@ pub mod score;
 mod tables;
 pub mod workload;
 
+pub use execution::{ExecScore, ExecTables, Executed, Judgement};
 pub use objective::{BallSpec, Objective, ObstacleSpec, StrikeSpec};
 pub use problem::{Batch, ChainF32, Problem, RolloutSetup, TauTables};
 pub use score::Score;
@@ -43,6 +45,17 @@ pub trait Engine {
     /// Integrates every rollout of `batch` under `problem` and scores it against the
     /// problem's target. Returns one [`Score`] per rollout, in batch order.
     fn score(&mut self, problem: &Problem, batch: &Batch<'_>) -> Result<Vec<Score>>;
+
+    /// [`Engine::score`] plus the execution measures of a problem made
+    /// [`Problem::with_execution`] ([`execution`]): one [`Executed`] per rollout, in
+    /// batch order, its score bit for bit the one [`Engine::score`] returns. An error
+    /// when the problem observes no execution or the backend cannot observe it.
+    fn score_executed(&mut self, _problem: &Problem, _batch: &Batch<'_>) -> Result<Vec<Executed>> {
+        Err(crate::Error::invalid(
+            "engine",
+            "this backend does not observe execution measures",
+        ))
+    }
 
     /// Where the time of the last [`Engine::score`] call went.
     fn timing(&self) -> PhaseTiming {

@@ -21,15 +21,20 @@
 //! [`CpuEngine::trajectories`] integrates the chosen rollouts with the f32 twin, which is
 //! bit-identical to the batch integrator.
 
+mod execute;
 pub mod observe;
 mod strike;
 
 use rayon::prelude::*;
 
+use self::execute::ExecObserver;
 pub use self::observe::{
     clearance_f32, FinalObserver, Observed, ScoreObserver, ScoreState, WithFinal,
 };
-use super::{BackendInfo, Batch, Engine, Objective, PhaseTiming, Problem, Score, TauTables};
+use super::{
+    BackendInfo, Batch, Engine, ExecTables, Executed, Objective, PhaseTiming, Problem, Score,
+    TauTables,
+};
 use crate::dmp::{ForcingScale, StepCoeffsF32};
 use crate::engine::score::FLAG_DIVERGED;
 use crate::rollout::batch::{self, GoalSpec, LANES};
@@ -194,18 +199,104 @@ impl CpuEngine {
                 let mut s = o.score;
                 if joint {
                     let g = goals.map_or(problem.goal(), |g| &g[i * dn..(i + 1) * dn]);
-                    // max_d |y_d(T) - g_d|, in d order
-                    s.measure = o.y_final[1..dn]
-                        .iter()
-                        .zip(&g[1..])
-                        .fold((o.y_final[0] - g[0]).abs(), |m, (y, g)| {
-                            m.max((y - g).abs())
-                        });
+                    s.measure = joint_measure(&o.y_final[..dn], g);
                 }
                 s
             })
             .collect())
     }
+}
+
+/// `max_d |y_d(T) - g_d|`, in d order (the `joint` measure).
+fn joint_measure(y_final: &[f32], g: &[f32]) -> f32 {
+    y_final[1..]
+        .iter()
+        .zip(&g[1..])
+        .fold((y_final[0] - g[0]).abs(), |m, (y, g)| m.max((y - g).abs()))
+}
+
+impl CpuEngine {
+    /// [`Engine::score_executed`] for rollouts sharing one tau (styles/goals gathered).
+    fn executed_group(
+        problem: &Problem,
+        exec: &ExecTables,
+        tables: &TauTables,
+        styles: &[f32],
+        goals: Option<&[f32]>,
+    ) -> Result<Vec<Executed>> {
+        let chain = problem
+            .chain()
+            .ok_or_else(|| crate::Error::invalid("execution", "the problem has no arm"))?;
+        let table = phase_table(problem, tables);
+        let goal_spec = match goals {
+            Some(g) => GoalSpec::PerRollout(g),
+            None => GoalSpec::Shared(problem.goal()),
+        };
+        let obs = ExecObserver::new(
+            ScoreObserver::new(problem),
+            exec,
+            chain,
+            tables.tau,
+            problem.dt(),
+            problem.steps(),
+        );
+        let out = batch::run(
+            &table,
+            &coeffs(tables),
+            styles,
+            goal_spec,
+            problem.y0(),
+            scale_of(problem),
+            &obs,
+        )?;
+        let dn = problem.dofs();
+        let joint = matches!(problem.objective(), Objective::Joint);
+        Ok(out
+            .iter()
+            .enumerate()
+            .map(|(i, o)| {
+                let mut x = o.executed;
+                if joint {
+                    let g = goals.map_or(problem.goal(), |g| &g[i * dn..(i + 1) * dn]);
+                    x.score.measure = joint_measure(&o.y_final[..dn], g);
+                }
+                x
+            })
+            .collect())
+    }
+}
+
+/// The forcing scale of a problem.
+fn scale_of(problem: &Problem) -> ForcingScale {
+    if problem.goal_offset_scale() {
+        ForcingScale::GoalOffset
+    } else {
+        ForcingScale::Unit
+    }
+}
+
+/// Runs `f` once per tau group of `batch` (once for the whole batch without per-rollout
+/// tau) and scatters the results back into batch order.
+fn by_tau<T: Clone + Default>(
+    problem: &Problem,
+    batch: &Batch<'_>,
+    n: usize,
+    mut f: impl FnMut(&TauTables, &[f32], Option<&[f32]>) -> Result<Vec<T>>,
+) -> Result<Vec<T>> {
+    let Some(groups) = problem.tau_groups(batch) else {
+        return f(problem.tables(), batch.styles, batch.goals);
+    };
+    let mut out = vec![T::default(); n];
+    let (j, d) = (problem.n_styles(), problem.dofs());
+    for (tau, idx) in groups {
+        let tables = problem.tables_for(tau)?;
+        let s = gather(batch.styles, j, &idx);
+        let g = batch.goals.map(|g| gather(g, d, &idx));
+        for (r, &i) in f(&tables, &s, g.as_deref())?.into_iter().zip(&idx) {
+            out[i as usize] = r;
+        }
+    }
+    Ok(out)
 }
 
 fn gather(src: &[f32], width: usize, idx: &[u32]) -> Vec<f32> {
@@ -238,23 +329,9 @@ impl Engine for CpuEngine {
     fn score(&mut self, problem: &Problem, batch: &Batch<'_>) -> Result<Vec<Score>> {
         let t0 = std::time::Instant::now();
         let n = problem.check_batch(batch)?;
-        let out = match problem.tau_groups(batch) {
-            None => self.score_group(problem, problem.tables(), batch.styles, batch.goals)?,
-            Some(groups) => {
-                let mut out = vec![Score::default(); n];
-                let (j, d) = (problem.n_styles(), problem.dofs());
-                for (tau, idx) in groups {
-                    let tables = problem.tables_for(tau)?;
-                    let s = gather(batch.styles, j, &idx);
-                    let g = batch.goals.map(|g| gather(g, d, &idx));
-                    let res = self.score_group(problem, &tables, &s, g.as_deref())?;
-                    for (r, &i) in res.into_iter().zip(&idx) {
-                        out[i as usize] = r;
-                    }
-                }
-                out
-            }
-        };
+        let out = by_tau(problem, batch, n, |t, s, g| {
+            self.score_group(problem, t, s, g)
+        })?;
         self.timing = PhaseTiming {
             dispatch: t0.elapsed().as_secs_f64(),
             ..Default::default()
@@ -264,6 +341,22 @@ impl Engine for CpuEngine {
 
     fn timing(&self) -> PhaseTiming {
         self.timing
+    }
+
+    fn score_executed(&mut self, problem: &Problem, batch: &Batch<'_>) -> Result<Vec<Executed>> {
+        let t0 = std::time::Instant::now();
+        let n = problem.check_batch(batch)?;
+        let exec = problem.execution().ok_or_else(|| {
+            crate::Error::invalid("execution", "the problem observes no execution")
+        })?;
+        let out = by_tau(problem, batch, n, |t, s, g| {
+            CpuEngine::executed_group(problem, exec, t, s, g)
+        })?;
+        self.timing = PhaseTiming {
+            dispatch: t0.elapsed().as_secs_f64(),
+            ..Default::default()
+        };
+        Ok(out)
     }
 
     fn trajectories(

@@ -67,7 +67,15 @@ pub(super) fn run_block<O: BatchObserver>(
         }
     }
     let mut state = observer.init(lanes);
-    observer.observe(&mut state, 0, &y[..dn]);
+    observe_at(
+        observer,
+        &mut state,
+        0,
+        &y[..dn],
+        &e[..dn],
+        &z[..dn],
+        &f[..dn],
+    );
     for k in 0..table.steps {
         let row = table.row(k + 1);
         for d in 0..dn {
@@ -89,7 +97,15 @@ pub(super) fn run_block<O: BatchObserver>(
                     y[d][l] = g[d][l] + e[d][l];
                 }
             }
-            observer.observe(&mut state, k + 1, &y[..dn]);
+            observe_at(
+                observer,
+                &mut state,
+                k + 1,
+                &y[..dn],
+                &e[..dn],
+                &z[..dn],
+                &f[..dn],
+            );
         }
     }
     observer.finish(state, out);
@@ -169,7 +185,11 @@ pub(super) fn run_block_fixed<O: BatchObserver, const D: usize, const J: usize>(
         y[d] = (g[d] + e[d]).to_array();
     }
     let mut state = observer.init(lanes);
-    observer.observe(&mut state, 0, &y);
+    if O::STATE {
+        observer.observe_state(&mut state, 0, &y, &e, &z, &f);
+    } else {
+        observer.observe(&mut state, 0, &y);
+    }
     for (k, row) in rows.chunks_exact(D * J).skip(1).enumerate() {
         for d in 0..D {
             let mut fnv = kd[d] * forcing_simd::<J>(&s, &row[d * J..(d + 1) * J]);
@@ -185,10 +205,38 @@ pub(super) fn run_block_fixed<O: BatchObserver, const D: usize, const J: usize>(
             for d in 0..D {
                 y[d] = (g[d] + e[d]).to_array();
             }
-            observer.observe(&mut state, k + 1, &y);
+            if O::STATE {
+                observer.observe_state(&mut state, k + 1, &y, &e, &z, &f);
+            } else {
+                observer.observe(&mut state, k + 1, &y);
+            }
         }
     }
     observer.finish(state, out);
+}
+
+/// The generic path's hand-over: `observe`, or `observe_state` with the state as SIMD
+/// registers when the observer asks for it (`O::STATE`, compiled away otherwise).
+#[inline(always)]
+fn observe_at<O: BatchObserver>(
+    observer: &O,
+    state: &mut O::State,
+    k: usize,
+    y: &[[f32; LANES]],
+    e: &[[f32; LANES]],
+    z: &[[f32; LANES]],
+    f: &[[f32; LANES]],
+) {
+    if O::STATE {
+        let v = |a: &[[f32; LANES]]| -> [V; MAX_DOFS] {
+            std::array::from_fn(|d| V::from(a.get(d).copied().unwrap_or([0.0; LANES])))
+        };
+        let (ev, zv, fv) = (v(e), v(z), v(f));
+        let n = y.len();
+        observer.observe_state(state, k, y, &ev[..n], &zv[..n], &fv[..n]);
+    } else {
+        observer.observe(state, k, y);
+    }
 }
 
 /// One SIMD register of lanes (`wide::f32x16`: AVX-512 when the target has it; separate

@@ -57,8 +57,26 @@ pub trait BatchObserver: Sync {
     const EVERY_STEP: bool = true;
     /// A fresh state for a block with `lanes` valid rollouts.
     fn init(&self, lanes: usize) -> Self::State;
+    /// When true, the integrator calls [`BatchObserver::observe_state`] instead of
+    /// [`BatchObserver::observe`] (every step), with the block's state `e`, `z`, `f`.
+    /// False (the default) compiles the state hand-over away.
+    const STATE: bool = false;
     /// Called at sample k with absolute positions `y[d][lane]` (length D) of one block.
     fn observe(&self, state: &mut Self::State, k: usize, y: &[[f32; LANES]]);
+    /// Called instead of [`BatchObserver::observe`] when `STATE` is true: also the
+    /// block's `e_d = y_d - g_d` (the integrator's own, not recomputed), `z_d` and the
+    /// forcing `f_d` at sample k (each length D, one SIMD register per DoF).
+    fn observe_state(
+        &self,
+        state: &mut Self::State,
+        k: usize,
+        y: &[[f32; LANES]],
+        _e: &[wide::f32x16],
+        _z: &[wide::f32x16],
+        _f: &[wide::f32x16],
+    ) {
+        self.observe(state, k, y);
+    }
     /// Writes the results of the block's valid lanes.
     fn finish(&self, state: Self::State, out: &mut [Self::Output]);
 }

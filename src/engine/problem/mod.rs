@@ -28,14 +28,22 @@
 //! cheap as the shared-tau case; a batch where every rollout has its own tau pays one
 //! table per rollout, which is documented rather than hidden.
 
+use std::sync::Arc;
+
+use super::execution::ExecTables;
 use crate::arm::{Arm, ZChainF32};
+use crate::dmp::DmpForm;
 use crate::dmp::ForcingScale;
 use crate::model::Model;
+use crate::task::Target;
 use crate::{Error, Result};
+
+mod check;
 
 use super::objective::Objective;
 use super::tables::model_tabulator;
 pub use super::tables::{Tabulator, TauTables};
+pub use check::ball_window;
 
 /// Sentinel for "unlimited" joint limits and "nothing found yet" (finite, so that
 /// finite-math shader compilers cannot fold it away). Results `>= 1e38` are reported as `+inf`.
@@ -94,6 +102,8 @@ pub struct Problem {
     k_window: (u32, u32),
     ball_table: Vec<[f32; 4]>,
     racket_axis: [f32; 3],
+    gains: Option<(f64, f64, DmpForm)>,
+    exec: Option<Arc<ExecTables>>,
 }
 
 impl std::fmt::Debug for Problem {
@@ -115,16 +125,6 @@ pub const MAX_DOFS: usize = 8;
 pub const MAX_STEPS: usize = 1 << 24;
 /// The largest style dimension the engines support.
 pub const MAX_STYLES: usize = 16;
-
-fn finite_all(what: &str, v: &[f64]) -> Result<()> {
-    match v.iter().position(|x| !x.is_finite()) {
-        Some(i) => Err(Error::invalid(
-            what,
-            format!("entry {i} is {} (expected a finite number)", v[i]),
-        )),
-        None => Ok(()),
-    }
-}
 
 /// `z0_d = (tau * v0_d) as f32` (zeros when `v0` is empty: at rest), the start state of
 /// every engine for a rollout of temporal scale `tau`.
@@ -153,6 +153,8 @@ impl Problem {
         crate::rollout::start_z(model, &setup.v0, setup.tau)?;
         let tabulator = model_tabulator(model, setup.dt, setup.steps);
         let scaled = model.forcing_scale != ForcingScale::Unit;
+        let c = &model.constants;
+        let gains = Some((c.alpha_z, c.beta_z, c.form));
         Problem::from_parts(
             model.dofs(),
             model.n_styles(),
@@ -162,6 +164,37 @@ impl Problem {
             arm.map(ChainF32::from_arm),
             objective,
         )
+        .map(|p| Problem { gains, ..p })
+    }
+
+    /// This problem with the execution measures of `arm`'s [`crate::arm::Execution`]
+    /// observed in the engines ([`crate::engine::execution`]; `target` gives the
+    /// obstacle box). Needs the model's gains (a problem made by [`Problem::new`]), an
+    /// arm on the problem with the same joints, and the acceleration form.
+    pub fn with_execution(self, arm: &Arm, target: Option<&Target>) -> Result<Problem> {
+        let gains = self.gains.ok_or_else(|| {
+            Error::invalid(
+                "execution",
+                "a problem from parts has no model gains (use Problem::new)",
+            )
+        })?;
+        let tables = ExecTables::new(arm, target, gains)?;
+        self.with_exec_tables(tables)
+    }
+
+    /// This problem with given execution tables (checked against the problem's arm).
+    pub fn with_exec_tables(mut self, tables: ExecTables) -> Result<Problem> {
+        let Some(c) = &self.chain else {
+            return Err(Error::invalid("execution", "the problem has no arm"));
+        };
+        check::exec(&tables, c)?;
+        self.exec = Some(Arc::new(tables));
+        Ok(self)
+    }
+
+    /// The execution tables, when the engines observe the execution measures.
+    pub fn execution(&self) -> Option<&ExecTables> {
+        self.exec.as_deref()
     }
 
     /// Builds a problem from its parts (the low-level constructor behind `Problem::new`).
@@ -179,119 +212,12 @@ impl Problem {
         chain: Option<ChainF32>,
         objective: Objective,
     ) -> Result<Problem> {
-        if dofs == 0 || dofs > MAX_DOFS {
-            return Err(Error::invalid(
-                "dofs",
-                format!("{dofs} DoFs (expected 1..={MAX_DOFS})"),
-            ));
-        }
-        if n_styles == 0 || n_styles > MAX_STYLES {
-            return Err(Error::invalid(
-                "styles",
-                format!("{n_styles} style dimensions (expected 1..={MAX_STYLES})"),
-            ));
-        }
-        if setup.y0.len() != dofs {
-            return Err(Error::Dimension {
-                what: "y0".into(),
-                expected: dofs,
-                got: setup.y0.len(),
-            });
-        }
-        if setup.goal.len() != dofs {
-            return Err(Error::Dimension {
-                what: "goal".into(),
-                expected: dofs,
-                got: setup.goal.len(),
-            });
-        }
-        finite_all("y0", &setup.y0)?;
-        finite_all("goal", &setup.goal)?;
-        if !setup.v0.is_empty() && setup.v0.len() != dofs {
-            return Err(Error::Dimension {
-                what: "start_velocity".into(),
-                expected: dofs,
-                got: setup.v0.len(),
-            });
-        }
-        finite_all("start_velocity", &setup.v0)?;
-        if !(setup.tau.is_finite() && setup.tau > 0.0) {
-            return Err(Error::invalid(
-                "tau",
-                format!("{} (expected a finite tau > 0)", setup.tau),
-            ));
-        }
-        if !(setup.dt.is_finite() && setup.dt > 0.0) {
-            return Err(Error::invalid(
-                "dt",
-                format!("{} (expected a finite dt > 0)", setup.dt),
-            ));
-        }
-        // sample indices are carried in f32 lanes on the CPU backend: exact up to 2^24
-        if setup.steps == 0 || setup.steps > MAX_STEPS {
-            return Err(Error::invalid(
-                "steps",
-                format!("{} (expected 1..={MAX_STEPS})", setup.steps),
-            ));
-        }
+        check::setup(dofs, n_styles, &setup)?;
         if let Some(c) = &chain {
-            if c.joints() != dofs {
-                return Err(Error::Dimension {
-                    what: "arm joints (must equal the model's DoFs)".into(),
-                    expected: dofs,
-                    got: c.joints(),
-                });
-            }
-            if c.lo.len() != dofs || c.hi.len() != dofs {
-                return Err(Error::Dimension {
-                    what: "joint limits".into(),
-                    expected: dofs,
-                    got: c.lo.len().min(c.hi.len()),
-                });
-            }
-            if c.elbow() >= dofs {
-                return Err(Error::invalid(
-                    "elbow",
-                    format!("elbow joint {} of a {dofs}-joint arm", c.elbow()),
-                ));
-            }
+            check::chain(c, dofs)?;
         }
-        let mut k_window = (0u32, setup.steps as u32);
-        let mut ball_table = Vec::new();
-        let mut racket_axis = [0.0f32; 3];
-        match &objective {
-            Objective::Joint => {}
-            Objective::Ball(b) => {
-                if chain.is_none() {
-                    return Err(Error::invalid("target", "a ball target needs an arm"));
-                }
-                finite_all("ball position", &b.position)?;
-                if !(b.radius.is_finite() && b.radius >= 0.0) {
-                    return Err(Error::invalid(
-                        "ball radius",
-                        format!("{} (expected >= 0)", b.radius),
-                    ));
-                }
-                let (k0, k1) = ball_window(&setup, b.window)?;
-                k_window = (k0 as u32, k1 as u32);
-                if let (Some(st), Some(c)) = (&b.strike, &chain) {
-                    ball_table = strike_table(&st.track, &setup)?;
-                    racket_axis = tip_axis(c, st.axis)?;
-                }
-            }
-            Objective::Obstacle(o) => {
-                if chain.is_none() {
-                    return Err(Error::invalid("target", "an obstacle target needs an arm"));
-                }
-                finite_all("obstacle", &[o.x.0, o.x.1, o.y.0, o.y.1, o.top, o.margin])?;
-                if !(o.x.0 < o.x.1 && o.y.0 < o.y.1) {
-                    return Err(Error::invalid(
-                        "obstacle footprint",
-                        "expected x_lo < x_hi and y_lo < y_hi",
-                    ));
-                }
-            }
-        }
+        let (k_window, ball_table, racket_axis) =
+            check::objective(&objective, chain.as_ref(), &setup)?;
         let mut tables = tabulator(setup.tau)?;
         tables.z0 = start_z_f32(&setup.v0, setup.tau, dofs);
         let expect = (setup.steps + 1) * dofs * n_styles;
@@ -318,6 +244,8 @@ impl Problem {
             k_window,
             ball_table,
             racket_axis,
+            gains: None,
+            exec: None,
         })
     }
 
@@ -503,72 +431,5 @@ impl<'a> Batch<'a> {
             goals: None,
             taus: None,
         }
-    }
-}
-
-/// A strike's ball per sample, `[x, y, z, valid]` in f32 from the f64 track (see the
-/// module docs); a non-finite position where the track has one is an error.
-fn strike_table(
-    track: &crate::task::track::BallTrack,
-    setup: &RolloutSetup,
-) -> Result<Vec<[f32; 4]>> {
-    (0..=setup.steps)
-        .map(|k| {
-            let t = k as f64 * setup.dt;
-            match track.position(t) {
-                None => Ok([0.0; 4]),
-                Some(b) if b.iter().all(|v| v.is_finite()) => {
-                    Ok([b[0] as f32, b[1] as f32, b[2] as f32, 1.0])
-                }
-                Some(b) => Err(Error::invalid(
-                    "ball track",
-                    format!("position {b:?} at t = {t} s (sample {k}) is not finite"),
-                )),
-            }
-        })
-        .collect()
-}
-
-/// `a' = F_tip.R axis` (axis normalised in f64; it must be finite and within 1e-3 of
-/// unit length), rounded to f32.
-fn tip_axis(chain: &ChainF32, axis: [f64; 3]) -> Result<[f32; 3]> {
-    let len = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
-    if !(len.is_finite() && (len - 1.0).abs() <= 1e-3) {
-        return Err(Error::invalid(
-            "racket axis",
-            format!("{axis:?} (expected a finite unit vector)"),
-        ));
-    }
-    let a = axis.map(|v| v / len);
-    let rot = match chain.zchain.fixed.last() {
-        Some(f) => f.rot,
-        None => return Err(Error::invalid("arm", "a chain without a tip frame")),
-    };
-    Ok(std::array::from_fn(|r| {
-        (rot[r][0] as f64 * a[0] + rot[r][1] as f64 * a[1] + rot[r][2] as f64 * a[2]) as f32
-    }))
-}
-
-/// The samples `(k0, k1)` (inclusive) a ball with time `window` `[t0, t1]` (s) scores
-/// under `setup`: those with `t0 <= k dt <= t1` (a slack of `1e-9 dt`, so that
-/// `k dt == t0` counts); no window: every sample; an empty window: `(1, 0)` (no sample
-/// scored, measure `+inf`). An invalid window (non-finite, `t0 > t1`) is an error.
-pub fn ball_window(setup: &RolloutSetup, window: Option<(f64, f64)>) -> Result<(usize, usize)> {
-    let Some((t0, t1)) = window else {
-        return Ok((0, setup.steps));
-    };
-    if !(t0.is_finite() && t1.is_finite() && t0 <= t1) {
-        return Err(Error::invalid(
-            "ball window",
-            format!("[{t0}, {t1}] (expected finite t0 <= t1)"),
-        ));
-    }
-    let eps = 1e-9 * setup.dt;
-    let lo = ((t0 - eps) / setup.dt).ceil().max(0.0);
-    let hi = ((t1 + eps) / setup.dt).floor().min(setup.steps as f64);
-    if hi < lo {
-        Ok((1, 0))
-    } else {
-        Ok((lo as usize, hi as usize))
     }
 }

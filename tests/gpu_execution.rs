@@ -1,0 +1,284 @@
+//! The execution measures inside the engines (`sdmp::engine::execution`): the CPU f32
+//! lanes against the f64 reference of `sdmp::measure::limits` and the collision model on
+//! the same rollouts (rates within a stated relative bound, distances within 1e-5 m, the
+//! same pair / link), the task score bit for bit the plain `score`'s, the verdict against
+//! the limits, and the errors (paper form, no execution).
+
+use std::sync::Arc;
+
+use sdmp::arm::collision::{Aabb, CollisionModel};
+use sdmp::arm::{Arm, Execution};
+use sdmp::dmp::DmpForm;
+use sdmp::engine::cpu::CpuEngine;
+use sdmp::engine::workload::{self, WorkloadKind};
+use sdmp::engine::{Batch, Engine, Executed, Objective, Problem, RolloutSetup};
+use sdmp::model::Model;
+use sdmp::rollout::{rollout, RolloutSpec, StyleSchedule, Trajectory};
+use sdmp::task::Target;
+
+use crate::common::root;
+
+/// arm4 with its SRDF's collision model and the URDF's velocity limits, plus
+/// acceleration and jerk limits (so every kind of limit is judged).
+fn arm4() -> (Arm, Arc<CollisionModel>) {
+    let mut arm = Arm::from_urdf_file(root().join("examples/arm4.urdf"), None, None).expect("arm4");
+    let path = root().join("examples/arm4.srdf");
+    let srdf = std::fs::read_to_string(&path).unwrap();
+    let cm = Arc::new(
+        CollisionModel::from_arm(&arm)
+            .unwrap()
+            .with_srdf(&srdf, Some(&path))
+            .unwrap(),
+    );
+    let mut e = Execution::from_urdf(&arm);
+    for j in &mut e.joints {
+        j.acceleration = Some(40.0);
+        j.jerk = Some(2000.0);
+    }
+    e.distances = Some(cm.clone());
+    e.margin = 0.01;
+    arm.set_execution(e).unwrap();
+    (arm, cm)
+}
+
+fn model() -> Model {
+    let m = workload::synthetic_model();
+    assert_eq!(m.constants.form, DmpForm::Acceleration);
+    m
+}
+
+const STEPS: usize = 200;
+
+fn problem(model: &Model, arm: &Arm, kind: WorkloadKind) -> (Problem, Option<Target>) {
+    let p = workload::problem(model, arm, kind, STEPS).unwrap();
+    let target = workload::target(model, arm, kind);
+    let p = p.with_execution(arm, target.as_ref()).unwrap();
+    (p, target)
+}
+
+fn f64_rollout(model: &Model, s: &RolloutSetup, style: &[f32]) -> Trajectory {
+    rollout(
+        model,
+        &RolloutSpec {
+            style: StyleSchedule::Constant(style.iter().map(|&v| v as f64).collect()),
+            y0: s.y0.clone(),
+            v0: s.v0.clone(),
+            goal: s.goal.clone(),
+            tau: s.tau,
+            dt: s.dt,
+            duration: s.dt * s.steps as f64,
+        },
+    )
+    .unwrap()
+}
+
+/// Relative bound of an f32 rate peak against f64: the f32 and f64 rollouts themselves
+/// differ by f32 round-off accumulated over the steps (relative ~1e-6 of the state), and
+/// the jerk divides a difference of accelerations by dt, which multiplies the
+/// acceleration's round-off by `|a| / (dt |jerk|)`; 1e-3 of the peak covers both with a
+/// margin (the measured worst is printed).
+const RATE_REL: f64 = 1e-3;
+/// Distances: f32 body frames and closed forms within 1e-5 m of f64 (issue 23).
+const DIST_TOL: f64 = 1e-5;
+
+/// Compares the CPU lanes' observations of `styles` with the f64 reference; returns the
+/// worst relative rate error and distance error seen.
+fn compare_with_f64(
+    model: &Model,
+    arm: &Arm,
+    cm: &CollisionModel,
+    p: &Problem,
+    target: Option<&Target>,
+    styles: &[f32],
+    got: &[Executed],
+) -> (f64, f64) {
+    let exec = arm.execution().unwrap();
+    let (mut worst_rate, mut worst_dist) = (0.0f64, 0.0f64);
+    for (i, x) in got.iter().enumerate() {
+        let s = &styles[i * 4..(i + 1) * 4];
+        let tr = f64_rollout(model, p.setup(), s);
+        let table = sdmp::measure::limits::table(arm, exec, &tr);
+        for (d, row) in table.joints.iter().enumerate() {
+            let pairs = [
+                (row.velocity.peak, x.exec.velocity[d]),
+                (row.acceleration.peak, x.exec.acceleration[d]),
+                (row.jerk.peak, x.exec.jerk[d]),
+            ];
+            for (k, (want, have)) in pairs.into_iter().enumerate() {
+                let rel = (have as f64 - want).abs() / want.abs().max(1e-6);
+                worst_rate = worst_rate.max(rel);
+                assert!(
+                    rel <= RATE_REL,
+                    "rollout {i} joint {d} rate {k}: f32 {have} vs f64 {want} (rel {rel:e})"
+                );
+            }
+        }
+        let want = cm
+            .motion_self_distance(arm, &tr.t, &tr.positions)
+            .unwrap()
+            .unwrap();
+        let err = (x.exec.self_distance as f64 - want.pair.distance).abs();
+        worst_dist = worst_dist.max(err);
+        assert!(err <= DIST_TOL, "rollout {i}: self-distance {err:e} m off");
+        let (a, b) = p.execution().unwrap().pairs[x.exec.self_pair as usize];
+        assert_eq!(
+            (a as usize, b as usize),
+            (want.pair.a, want.pair.b),
+            "rollout {i}"
+        );
+        if let Some(Target::Obstacle(o)) = target {
+            let bx = Aabb::new(
+                [o.footprint_min[0], o.footprint_min[1], o.floor],
+                [o.footprint_max[0], o.footprint_max[1], o.height],
+            )
+            .unwrap();
+            let want = cm
+                .motion_box_distance(arm, &tr.t, &tr.positions, &bx)
+                .unwrap()
+                .unwrap();
+            let err = (x.exec.clearance as f64 - want.link.distance).abs();
+            worst_dist = worst_dist.max(err);
+            assert!(err <= DIST_TOL, "rollout {i}: clearance {err:e} m off");
+            assert_eq!(
+                x.exec.clearance_link as usize, want.link.link,
+                "rollout {i}"
+            );
+        } else {
+            assert!(x.exec.clearance.is_infinite());
+        }
+    }
+    (worst_rate, worst_dist)
+}
+
+#[test]
+fn cpu_lanes_match_f64_measures_and_keep_the_score() {
+    let model = model();
+    let (arm, cm) = arm4();
+    let styles = workload::styles(40, 4, 1.0);
+    for kind in [
+        WorkloadKind::Ball,
+        WorkloadKind::Obstacle,
+        WorkloadKind::Strike,
+    ] {
+        let (p, target) = problem(&model, &arm, kind);
+        let mut cpu = CpuEngine::new();
+        let got = cpu.score_executed(&p, &Batch::new(&styles)).unwrap();
+        let plain = cpu.score(&p, &Batch::new(&styles)).unwrap();
+        for (x, s) in got.iter().zip(&plain) {
+            assert_eq!(
+                bytemuck::bytes_of(&x.score),
+                bytemuck::bytes_of(s),
+                "{kind:?}"
+            );
+        }
+        let (r, d) = compare_with_f64(&model, &arm, &cm, &p, target.as_ref(), &styles, &got);
+        eprintln!("{kind:?}: worst rate rel {r:.2e}, worst distance {d:.2e} m");
+    }
+}
+
+#[test]
+fn per_rollout_tau_and_goals_match_separate_problems() {
+    let model = model();
+    let (arm, _) = arm4();
+    let (p, _) = problem(&model, &arm, WorkloadKind::Ball);
+    let styles = workload::styles(20, 4, 1.0);
+    let tau0 = p.setup().tau as f32;
+    let taus: Vec<f32> = (0..20)
+        .map(|i| tau0 * if i % 2 == 0 { 1.0 } else { 1.25 })
+        .collect();
+    let mut cpu = CpuEngine::new();
+    let batch = Batch {
+        styles: &styles,
+        goals: None,
+        taus: Some(&taus),
+    };
+    let got = cpu.score_executed(&p, &batch).unwrap();
+    for (i, x) in got.iter().enumerate() {
+        let mut setup = p.setup().clone();
+        setup.tau = taus[i] as f64;
+        let one = Problem::new(&model, Some(&arm), p.objective().clone(), setup)
+            .unwrap()
+            .with_execution(&arm, None)
+            .unwrap();
+        let s = &styles[i * 4..(i + 1) * 4];
+        let want = cpu.score_executed(&one, &Batch::new(s)).unwrap()[0];
+        assert_eq!(
+            bytemuck::bytes_of(&x.exec),
+            bytemuck::bytes_of(&want.exec),
+            "{i}"
+        );
+    }
+}
+
+#[test]
+fn judgement_names_feasibility_and_the_worst_ratio() {
+    let model = model();
+    let (arm, _) = arm4();
+    let (p, _) = problem(&model, &arm, WorkloadKind::Ball);
+    let styles = workload::styles(64, 4, 1.0);
+    let got = CpuEngine::new()
+        .score_executed(&p, &Batch::new(&styles))
+        .unwrap();
+    // acceleration limits at the median observed peak of each joint: some rollouts are
+    // over them, some are not
+    let mut t = p.execution().unwrap().clone();
+    for d in 0..4 {
+        let mut a: Vec<f32> = got.iter().map(|x| x.exec.acceleration[d]).collect();
+        a.sort_by(f32::total_cmp);
+        t.limits[d][1] = Some(a[a.len() / 2] as f64);
+    }
+    let (mut feasible, mut not) = (0, 0);
+    for x in &got {
+        let j = t.judge(&x.score, &x.exec);
+        // the worst ratio recomputed here from the limits and the margin
+        let mut worst = 0.0f64;
+        for (d, l) in t.limits.iter().enumerate() {
+            let peaks = [x.exec.velocity[d], x.exec.acceleration[d], x.exec.jerk[d]];
+            for (pk, l) in peaks.iter().zip(l) {
+                worst = worst.max(*pk as f64 / l.unwrap_or(f64::INFINITY));
+            }
+        }
+        worst = worst.max(1.0 + (t.margin - x.exec.self_distance as f64) / 0.01);
+        if x.score.limit_margin < 0.0 {
+            worst = worst.max(1.0 - x.score.limit_margin as f64 / 0.01);
+        }
+        assert_eq!(j.worst_ratio, worst);
+        let over = (0..4).any(|d| {
+            let l = &t.limits[d];
+            [x.exec.velocity[d], x.exec.acceleration[d], x.exec.jerk[d]]
+                .iter()
+                .zip(l)
+                .any(|(pk, l)| l.is_some_and(|l| *pk as f64 > l))
+        }) || (x.exec.self_distance as f64) < t.margin;
+        assert_eq!(j.feasible, !over);
+        if j.feasible {
+            feasible += 1;
+        } else {
+            not += 1;
+        }
+    }
+    eprintln!("{feasible} feasible, {not} not");
+    assert!(
+        feasible > 0 && not > 0,
+        "both verdicts occur: {feasible}/{not}"
+    );
+}
+
+#[test]
+fn execution_errors() {
+    let (arm, _) = arm4();
+    let mut paper = model();
+    paper.constants.form = DmpForm::Paper;
+    let p = workload::problem(&paper, &arm, WorkloadKind::Ball, 50).unwrap();
+    let e = p.with_execution(&arm, None).unwrap_err().to_string();
+    assert!(e.contains("acceleration form"), "{e}");
+    let bare = Arm::from_urdf_file(root().join("examples/arm4.urdf"), None, None).unwrap();
+    let p = workload::problem(&model(), &bare, WorkloadKind::Ball, 50).unwrap();
+    assert!(p.clone().with_execution(&bare, None).is_err());
+    let e = CpuEngine::new()
+        .score_executed(&p, &Batch::new(&[0.0; 4]))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no execution"), "{e}");
+    assert!(matches!(p.objective(), Objective::Ball(_)));
+}
