@@ -38,6 +38,9 @@ override OBJECTIVE: u32 = 0u;  // 0 joint, 1 ball, 2 obstacle, 3 strike
 override ROT_A: u32 = 0u;
 override ROT_B: u32 = 0u;
 override TRANS: u32 = 0u;
+// Execution measures (shaders/execute.wgsl, appended by the host): off in the plain kernel,
+// whose calls then fold away.
+override EXEC: bool = false;
 
 struct Params {
     n: u32,          // rollouts in this dispatch
@@ -50,8 +53,8 @@ struct Params {
     _pad0: u32,
     dt: f32,
     offset_gain: f32, // start term o_d = offset_gain * (y0_d - g_d) (0: paper form)
-    _pad2: f32,
-    _pad3: f32,
+    tau: f32,         // execution measures: tau (f32) and tau * tau rounded once
+    tt: f32,
     c0: vec4<f32>,   // p00 p01 p10 p11
     c1: vec4<f32>,   // a0 a1 b0 b1
     t0: vec4<f32>,   // ball: cx cy cz -;    obstacle: x_lo x_hi y_lo y_hi
@@ -309,6 +312,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var margin = BIG;
     var flags = 0u;
     let rec_base = i * (P.steps + 1u) * D;
+    if (EXEC) {
+        exec_init();
+    }
 
     for (var k = 0u; k <= P.steps; k++) {
         if (k > 0u) {
@@ -327,6 +333,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
                 f[d] = fnew;
                 y[d] = g[d] + en;
             }
+        }
+        if (EXEC) {
+            exec_rates(k, e, z, f);
+            exec_distances(k, y);
         }
         // divergence: sum of |y_d| in d order is non-finite
         var chk = abs(y[0]);
@@ -430,4 +440,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     out.pad = 0u;
     scores[i] = out;
+    if (EXEC) {
+        exec_write(i, out);
+    }
 }

@@ -2,7 +2,10 @@
 //! lanes against the f64 reference of `sdmp::measure::limits` and the collision model on
 //! the same rollouts (rates within a stated relative bound, distances within 1e-5 m, the
 //! same pair / link), the task score bit for bit the plain `score`'s, the verdict against
-//! the limits, and the errors (paper form, no execution).
+//! the limits, and the errors (paper form, no execution); and the shader
+//! (`shaders/execute.wgsl`) against the CPU lanes, bit for bit on every field (the GPU
+//! test is `#[ignore = "needs a Vulkan adapter"]` like tests/gpu.rs': CI runs it with
+//! `--include-ignored`, and there a missing adapter fails it).
 
 use std::sync::Arc;
 
@@ -10,13 +13,15 @@ use sdmp::arm::collision::{Aabb, CollisionModel};
 use sdmp::arm::{Arm, Execution};
 use sdmp::dmp::DmpForm;
 use sdmp::engine::cpu::CpuEngine;
+use sdmp::engine::gpu::chunk::ChunkConfig;
+use sdmp::engine::gpu::GpuConfig;
 use sdmp::engine::workload::{self, WorkloadKind};
 use sdmp::engine::{Batch, Engine, Executed, Objective, Problem, RolloutSetup};
 use sdmp::model::Model;
 use sdmp::rollout::{rollout, RolloutSpec, StyleSchedule, Trajectory};
 use sdmp::task::Target;
 
-use crate::common::root;
+use crate::common::{require_gpu, root};
 
 /// arm4 with its SRDF's collision model and the URDF's velocity limits, plus
 /// acceleration and jerk limits (so every kind of limit is judged).
@@ -281,4 +286,132 @@ fn execution_errors() {
         .to_string();
     assert!(e.contains("no execution"), "{e}");
     assert!(matches!(p.objective(), Objective::Ball(_)));
+}
+
+/// The first field where two observations differ, or `None` when they are equal bit for
+/// bit (every byte of the score and of the execution record).
+fn first_difference(a: &Executed, b: &Executed) -> Option<String> {
+    let (x, y) = (&a.exec, &b.exec);
+    let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+    let fields = [
+        (
+            "score",
+            bytemuck::bytes_of(&a.score) == bytemuck::bytes_of(&b.score),
+        ),
+        ("velocity", bits(&x.velocity) == bits(&y.velocity)),
+        (
+            "acceleration",
+            bits(&x.acceleration) == bits(&y.acceleration),
+        ),
+        ("jerk", bits(&x.jerk) == bits(&y.jerk)),
+        (
+            "self_distance",
+            x.self_distance.to_bits() == y.self_distance.to_bits(),
+        ),
+        ("self_pair", x.self_pair == y.self_pair),
+        ("self_step", x.self_step == y.self_step),
+        ("clearance", x.clearance.to_bits() == y.clearance.to_bits()),
+        ("clearance_link", x.clearance_link == y.clearance_link),
+        ("clearance_step", x.clearance_step == y.clearance_step),
+        ("pad", x.pad == y.pad),
+    ];
+    let bad: Vec<&str> = fields.iter().filter(|f| !f.1).map(|f| f.0).collect();
+    (!bad.is_empty()).then(|| format!("{bad:?}: cpu {a:?} vs gpu {b:?}"))
+}
+
+fn assert_bitwise(cpu: &[Executed], gpu: &[Executed], what: &str) {
+    assert_eq!(cpu.len(), gpu.len(), "{what}");
+    for (i, (a, b)) in cpu.iter().zip(gpu).enumerate() {
+        if let Some(d) = first_difference(a, b) {
+            panic!("{what}: rollout {i} differs in {d}");
+        }
+    }
+}
+
+#[test]
+#[ignore = "needs a Vulkan adapter"]
+fn gpu_execution_equals_cpu_lanes_bitwise() {
+    let model = model();
+    let (arm, _) = arm4();
+    let styles = workload::styles(32, 4, 1.0);
+    let mut cpu = CpuEngine::new();
+    let mut gpu = require_gpu(GpuConfig::default());
+    // tiny chunks: chunk boundaries change nothing
+    let mut tiny = require_gpu(GpuConfig {
+        chunk: ChunkConfig {
+            max_chunk_rollouts: Some(5),
+            ..Default::default()
+        },
+        ..Default::default()
+    });
+    for kind in [
+        WorkloadKind::Ball,
+        WorkloadKind::Obstacle,
+        WorkloadKind::Strike,
+    ] {
+        let (p, target) = problem(&model, &arm, kind);
+        let batch = Batch::new(&styles);
+        let want = cpu.score_executed(&p, &batch).unwrap();
+        let got = gpu.score_executed(&p, &batch).unwrap();
+        assert_bitwise(&want, &got, &format!("{kind:?}"));
+        let small = tiny.score_executed(&p, &batch).unwrap();
+        assert_bitwise(&want, &small, &format!("{kind:?}, chunks of 5"));
+        // the execution kernel's scores are the plain kernel's, bit for bit
+        let plain = gpu.score(&p, &batch).unwrap();
+        for (i, (x, s)) in got.iter().zip(&plain).enumerate() {
+            assert_eq!(
+                bytemuck::bytes_of(&x.score),
+                bytemuck::bytes_of(s),
+                "{kind:?} rollout {i}"
+            );
+        }
+        // every measure was observed (not left at its sentinel)
+        for (i, x) in got.iter().enumerate() {
+            assert!(x.exec.self_distance.is_finite(), "{kind:?} rollout {i}");
+            assert!(x.exec.jerk[..4].iter().any(|&j| j > 0.0), "{kind:?} {i}");
+            let boxed = matches!(target, Some(Target::Obstacle(_)));
+            assert_eq!(x.exec.clearance.is_finite(), boxed, "{kind:?} rollout {i}");
+        }
+        eprintln!(
+            "{kind:?}: {} rollouts bitwise equal; self-distance {:.4}..{:.4} m",
+            got.len(),
+            got.iter()
+                .map(|x| x.exec.self_distance)
+                .fold(f32::INFINITY, f32::min),
+            got.iter()
+                .map(|x| x.exec.self_distance)
+                .fold(f32::NEG_INFINITY, f32::max),
+        );
+    }
+    // per-rollout tau and goals: tau groups and gathered chunks
+    let (p, _) = problem(&model, &arm, WorkloadKind::Ball);
+    let tau0 = p.setup().tau as f32;
+    let taus: Vec<f32> = (0..32).map(|i| tau0 * [1.0, 1.25, 0.8][i % 3]).collect();
+    let goals: Vec<f32> = (0..32)
+        .flat_map(|i| p.goal().iter().map(move |g| g + 0.01 * (i % 4) as f32))
+        .collect();
+    let batch = Batch {
+        styles: &styles,
+        goals: Some(&goals),
+        taus: Some(&taus),
+    };
+    let want = cpu.score_executed(&p, &batch).unwrap();
+    assert_bitwise(
+        &want,
+        &gpu.score_executed(&p, &batch).unwrap(),
+        "tau groups",
+    );
+    assert_bitwise(
+        &want,
+        &tiny.score_executed(&p, &batch).unwrap(),
+        "tau groups, chunks of 5",
+    );
+    // the same errors as the CPU engine's
+    let bare = Arm::from_urdf_file(root().join("examples/arm4.urdf"), None, None).unwrap();
+    let p = workload::problem(&model, &bare, WorkloadKind::Ball, 50).unwrap();
+    let e = gpu
+        .score_executed(&p, &Batch::new(&[0.0; 4]))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no execution"), "{e}");
 }

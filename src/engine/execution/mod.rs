@@ -54,7 +54,7 @@ pub use geometry::{BodyFrames, ShapeF32};
 pub const DISTANCE_SCALE: f64 = 0.01;
 
 /// What an engine observes of one rollout's execution (f32; see the module docs). The
-/// same 112-byte layout on the CPU and in WGSL.
+/// same 128-byte layout on the CPU and in WGSL (`shaders/execute.wgsl`).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct ExecScore {

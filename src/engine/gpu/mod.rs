@@ -20,6 +20,12 @@
 //! and writes one [`Score`]. Full trajectories come back only through
 //! [`GpuEngine::trajectories`] (`record = 1`, chosen rollouts only).
 //!
+//! [`GpuEngine::score_executed`] ([`execute`]) runs the same kernel specialised with the
+//! override `EXEC = true`: it also observes the execution measures of
+//! [`crate::engine::execution`] (`shaders/execute.wgsl`, the CPU lanes' f32 operations in
+//! their order) and writes the score and the [`crate::engine::ExecScore`] per rollout.
+//! The plain kernel (`EXEC = false`) compiles those calls away.
+//!
 //! The chain's structure (which rotations are signed permutations, which offsets lie on
 //! one axis, [`crate::arm::chain_codes`]) is passed as override constants (`ROT_A`,
 //! `ROT_B`, `TRANS`), so once the driver unrolls the joint loop the exact zeros and ones
@@ -61,6 +67,7 @@
 pub mod cache;
 pub mod chunk;
 pub mod device;
+pub mod execute;
 pub mod pipeline;
 pub mod stream;
 
@@ -74,7 +81,7 @@ use self::pipeline::{Params, PipelineKey, RolloutPipeline, ShaderChecks};
 pub use self::stream::ring::StreamStats;
 use self::stream::ring::{Dest, Ring};
 use self::stream::Stream;
-use super::{BackendInfo, Batch, Engine, PhaseTiming, Problem, Score};
+use super::{BackendInfo, Batch, Engine, Executed, PhaseTiming, Problem, Score};
 use crate::engine::TauTables;
 use crate::Result;
 
@@ -237,30 +244,8 @@ impl GpuEngine {
             let n = cap.min(total - start);
             let si = self.ring.free_slot(&self.stream, out, &mut self.timing)?;
             let t0 = Instant::now();
-            let (styles, goals, dest): (&[f32], Option<&[f32]>, Dest) = match indices {
-                None => (
-                    &batch.styles[start * j..(start + n) * j],
-                    batch.goals.map(|g| &g[start * d..(start + n) * d]),
-                    Dest::Range(start),
-                ),
-                Some(idx) => {
-                    let idx = &idx[start..start + n];
-                    gs.clear();
-                    gg.clear();
-                    for &i in idx {
-                        let i = i as usize;
-                        gs.extend_from_slice(&batch.styles[i * j..(i + 1) * j]);
-                        if let Some(g) = batch.goals {
-                            gg.extend_from_slice(&g[i * d..(i + 1) * d]);
-                        }
-                    }
-                    (
-                        &gs,
-                        batch.goals.map(|_| &gg[..]),
-                        Dest::Indices(idx.to_vec()),
-                    )
-                }
-            };
+            let (styles, goals, dest) =
+                chunk_of(batch, indices, start, n, (j, d), &mut gs, &mut gg);
             params.n = n as u32;
             params.record = 0;
             self.ring
@@ -342,6 +327,44 @@ impl GpuEngine {
     }
 }
 
+/// The styles, goals and destination of the chunk `start..start + n` of a tau group: all
+/// rollouts of `batch` (`indices == None`, slices of it) or the listed ones (gathered
+/// into `gs`, `gg`).
+fn chunk_of<'a>(
+    batch: &'a Batch<'_>,
+    indices: Option<&[u32]>,
+    start: usize,
+    n: usize,
+    (j, d): (usize, usize),
+    gs: &'a mut Vec<f32>,
+    gg: &'a mut Vec<f32>,
+) -> (&'a [f32], Option<&'a [f32]>, Dest) {
+    match indices {
+        None => (
+            &batch.styles[start * j..(start + n) * j],
+            batch.goals.map(|g| &g[start * d..(start + n) * d]),
+            Dest::Range(start),
+        ),
+        Some(idx) => {
+            let idx = &idx[start..start + n];
+            gs.clear();
+            gg.clear();
+            for &i in idx {
+                let i = i as usize;
+                gs.extend_from_slice(&batch.styles[i * j..(i + 1) * j]);
+                if let Some(g) = batch.goals {
+                    gg.extend_from_slice(&g[i * d..(i + 1) * d]);
+                }
+            }
+            (
+                &gs[..],
+                batch.goals.map(|_| &gg[..]),
+                Dest::Indices(idx.to_vec()),
+            )
+        }
+    }
+}
+
 impl Engine for GpuEngine {
     fn info(&self) -> BackendInfo {
         let i = &self.ctx.info;
@@ -399,6 +422,10 @@ impl Engine for GpuEngine {
 
     fn call_size(&self, problem: &Problem) -> Option<usize> {
         GpuEngine::call_size(self, problem).ok()
+    }
+
+    fn score_executed(&mut self, problem: &Problem, batch: &Batch<'_>) -> Result<Vec<Executed>> {
+        GpuEngine::score_executed(self, problem, batch)
     }
 
     fn timing(&self) -> PhaseTiming {

@@ -43,6 +43,15 @@
 //!   before `k` could wrap: no loop is infinite, which is what loop bounding guards.
 //! * **Integer division.** Only by the constants 4, 8 and unsigned: never by zero, no
 //!   signed overflow.
+//! * **Execution kernel** (`EXEC = true`, `shaders/execute.wgsl`). `executed[i]`
+//!   (binding 7) is bound to [`super::execute`]'s buffer of `cap` records; `geom[r]`
+//!   (binding 8) reads rows of the table [`super::execute::geometry_table`] builds and
+//!   checks: every link's shape range lies inside the shape list, every body is
+//!   `<= MAX_DOFS` (so `FR[3 b + 2]`, `FP[b]` stay inside their 27 and 9 entries), every
+//!   pair names a link of the table; the segment-box clip writes at most 6 breakpoints
+//!   after `ts[0]` (indices 1..=6 of 8, then reads up to index 7), and its insertion
+//!   sort stops at `j = 1`.
+//!   The plain kernel binds 160- and 64-byte dummies there and never reads them.
 //!
 //! `tests/gpu.rs` checks the trusted and the checked module bitwise equal on every
 //! objective. [`ShaderChecks::Checked`] (or `SDMP_GPU_SHADER_CHECKS=checked` in the
@@ -56,8 +65,13 @@ use crate::engine::problem::{Problem, BIG, MAX_DOFS};
 use crate::engine::TauTables;
 use crate::{Error, Result};
 
-/// The WGSL source of the rollout kernel.
-pub const ROLLOUT_WGSL: &str = include_str!("../../../shaders/rollout.wgsl");
+/// The WGSL source of the rollout kernel: `shaders/rollout.wgsl` followed by
+/// `shaders/execute.wgsl` (the execution measures, compiled in only when the override
+/// `EXEC` is true, [`PipelineKey::exec`]).
+pub const ROLLOUT_WGSL: &str = concat!(
+    include_str!("../../../shaders/rollout.wgsl"),
+    include_str!("../../../shaders/execute.wgsl")
+);
 
 /// Workgroup size of the kernel (must match `@workgroup_size` in the shader).
 pub const WORKGROUP: u32 = 64;
@@ -101,6 +115,9 @@ pub struct PipelineKey {
     pub codes: (u32, u32, u32),
     /// Runtime checks of the module.
     pub checks: ShaderChecks,
+    /// Whether the kernel also observes the execution measures (override `EXEC`, output
+    /// binding 7, geometry binding 8; [`super::execute`]).
+    pub exec: bool,
 }
 
 impl PipelineKey {
@@ -121,6 +138,7 @@ impl PipelineKey {
             objective: problem.objective().code(),
             codes,
             checks,
+            exec: false,
         }
     }
 }
@@ -129,7 +147,7 @@ impl PipelineKey {
 pub struct RolloutPipeline {
     /// The pipeline.
     pub pipeline: wgpu::ComputePipeline,
-    /// Group 0: params, phase, styles, goals, scores, traj, ball.
+    /// Group 0: params, phase, styles, goals, scores, traj, ball, executed, geometry.
     pub layout: wgpu::BindGroupLayout,
     /// Whether the kernel scores a strike (binding 6 must be the problem's ball table).
     pub strike: bool,
@@ -159,8 +177,10 @@ pub struct Params {
     pub dt: f32,
     /// Gain of the start term `o_d = c (y0_d - g_d)` (0: the paper form).
     pub offset_gain: f32,
-    /// Padding.
-    pub pad1: [f32; 2],
+    /// Execution measures: `tau` in f32 (the tau group's).
+    pub tau: f32,
+    /// `tau * tau`, rounded once in f32.
+    pub tt: f32,
     /// `p00 p01 p10 p11`.
     pub c0: [f32; 4],
     /// `a0 a1 b0 b1`.
@@ -200,6 +220,8 @@ impl Params {
         p.scale_mode = problem.goal_offset_scale() as u32;
         p.dt = problem.dt() as f32;
         p.offset_gain = problem.tables().offset_gain;
+        p.tau = tables.tau as f32;
+        p.tt = p.tau * p.tau;
         p.c0.copy_from_slice(&coeffs[0..4]);
         p.c1.copy_from_slice(&coeffs[4..8]);
         for (d, (&y, &g)) in problem.y0().iter().zip(problem.goal()).enumerate() {
@@ -309,6 +331,8 @@ pub fn pipeline(
             storage(4, false),
             storage(5, false),
             storage(6, true),
+            storage(7, false),
+            storage(8, true),
         ],
     });
     let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -325,6 +349,7 @@ pub fn pipeline(
         ("ROT_A", key.codes.0 as f64),
         ("ROT_B", key.codes.1 as f64),
         ("TRANS", key.codes.2 as f64),
+        ("EXEC", if key.exec { 1.0 } else { 0.0 }),
     ];
     let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some("rollout"),

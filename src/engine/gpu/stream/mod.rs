@@ -79,7 +79,15 @@ pub struct Stream {
     /// Binding 6 of a non-strike kernel (read-only: it cannot share `dummy`, which is
     /// bound read-write as `traj` in the same dispatch).
     ball_dummy: wgpu::Buffer,
+    /// Bindings 7 and 8 of a plain kernel (the execution record and geometry, unused).
+    exec_dummy: (wgpu::Buffer, wgpu::Buffer),
 }
+
+/// Bytes of one execution record (binding 7): the [`Score`] and the
+/// [`crate::engine::execution::ExecScore`].
+pub const EXECUTED_BYTES: usize =
+    SCORE_BYTES + std::mem::size_of::<crate::engine::execution::ExecScore>();
+const _: () = assert!(EXECUTED_BYTES == 160);
 
 /// How a [`Stream::collect`] went.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -97,6 +105,11 @@ impl Stream {
     pub fn new(ctx: Arc<GpuContext>) -> Stream {
         let dummy = buffer(&ctx, "dummy", 16, wgpu::BufferUsages::STORAGE);
         let ball_dummy = buffer(&ctx, "ball dummy", 16, wgpu::BufferUsages::STORAGE);
+        let st = wgpu::BufferUsages::STORAGE;
+        let exec_dummy = (
+            buffer(&ctx, "executed dummy", EXECUTED_BYTES as u64, st),
+            buffer(&ctx, "geometry dummy", 64, st),
+        );
         Stream {
             ctx,
             phase: None,
@@ -104,6 +117,7 @@ impl Stream {
             ball: None,
             dummy,
             ball_dummy,
+            exec_dummy,
         }
     }
 
@@ -186,6 +200,35 @@ impl Stream {
         output: &wgpu::Buffer,
         recording: bool,
     ) -> Result<wgpu::BindGroup> {
+        self.bind_with(pipe, inputs, output, recording, None)
+    }
+
+    /// The bind group of an execution kernel: the scores go to `inputs.scores`, the
+    /// records ([`EXECUTED_BYTES`] each) to `executed`, the geometry table is `geometry`.
+    pub fn bind_exec(
+        &self,
+        pipe: &RolloutPipeline,
+        inputs: &Inputs,
+        executed: &wgpu::Buffer,
+        geometry: &wgpu::Buffer,
+    ) -> Result<wgpu::BindGroup> {
+        self.bind_with(
+            pipe,
+            inputs,
+            &inputs.scores,
+            false,
+            Some((executed, geometry)),
+        )
+    }
+
+    fn bind_with(
+        &self,
+        pipe: &RolloutPipeline,
+        inputs: &Inputs,
+        output: &wgpu::Buffer,
+        recording: bool,
+        exec: Option<(&wgpu::Buffer, &wgpu::Buffer)>,
+    ) -> Result<wgpu::BindGroup> {
         let Some((phase, _)) = &self.phase else {
             return Err(Error::Gpu {
                 message: "internal: dispatch before the phase table was uploaded".into(),
@@ -205,6 +248,7 @@ impl Stream {
             }
             (_, false) => &self.ball_dummy,
         };
+        let (executed, geometry) = exec.unwrap_or((&self.exec_dummy.0, &self.exec_dummy.1));
         Ok(self
             .ctx
             .device
@@ -219,6 +263,8 @@ impl Stream {
                     entry(4, scores),
                     entry(5, traj),
                     entry(6, ball),
+                    entry(7, executed),
+                    entry(8, geometry),
                 ],
             }))
     }
