@@ -19,7 +19,7 @@ use sdmp::engine::workload::{self, WorkloadKind};
 use sdmp::engine::{Batch, Engine, Executed, Objective, Problem, RolloutSetup};
 use sdmp::model::Model;
 use sdmp::rollout::{rollout, RolloutSpec, StyleSchedule, Trajectory};
-use sdmp::task::Target;
+use sdmp::task::{Obstacle, Target};
 
 use crate::common::{require_gpu, root};
 
@@ -414,4 +414,79 @@ fn gpu_execution_equals_cpu_lanes_bitwise() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("no execution"), "{e}");
+}
+
+/// Every branch of the closed forms in the shader: arm4 with the torso (`shoulder`) and
+/// the `forearm` as cuRobo spheres (sphere-sphere, sphere-capsule both ways,
+/// capsule-capsule), boxes that the arm crosses and one that holds it whole (the
+/// segment-box breakpoints, the inside depth of a capsule and of a sphere), larger
+/// styles; GPU = CPU f32 bit for bit on every field.
+#[test]
+#[ignore = "needs a Vulkan adapter"]
+fn gpu_execution_bitwise_on_spheres_and_crossing_boxes() {
+    let model = model();
+    let (mut arm, _) = arm4();
+    let spheres = "collision_spheres:\n  shoulder:\n    - {center: [0.0, 0.1, -0.1], radius: 0.09}\n    - {center: [0.0, 0.3, -0.4], radius: 0.1}\n  forearm:\n    - {center: [0.0, 0.0, 0.0], radius: 0.04}\n    - {center: [0.0, 0.0, -0.13], radius: 0.035}\n    - {center: [0.0, 0.0, -0.26], radius: 0.035}\n";
+    let path = root().join("examples/arm4.srdf");
+    let srdf = std::fs::read_to_string(&path).unwrap();
+    let cm = CollisionModel::from_arm(&arm)
+        .unwrap()
+        .with_spheres(&arm, spheres, None)
+        .unwrap()
+        .with_srdf(&srdf, Some(&path))
+        .unwrap();
+    let mut e = arm.execution().unwrap().clone();
+    e.distances = Some(Arc::new(cm));
+    arm.set_execution(e).unwrap();
+    let styles = workload::styles(32, 4, 2.0);
+    let boxes = [
+        ([-0.3, -0.3], [0.3, 0.3], -0.5, 0.3),
+        ([0.0, -3.0], [3.0, 3.0], -0.4, 3.0),
+        ([-3.0, -3.0], [3.0, 3.0], -3.0, 3.0),
+    ];
+    let mut cpu = CpuEngine::new();
+    let mut gpu = require_gpu(GpuConfig::default());
+    let (mut kinds, mut inside) = (std::collections::BTreeSet::new(), 0);
+    for (lo, hi, floor, height) in boxes {
+        let target = Target::Obstacle(Obstacle {
+            height,
+            floor,
+            footprint_min: lo,
+            footprint_max: hi,
+            margin: 0.0,
+        });
+        let p = workload::problem(&model, &arm, WorkloadKind::Ball, STEPS)
+            .unwrap()
+            .with_execution(&arm, Some(&target))
+            .unwrap();
+        let t = p.execution().unwrap();
+        for &(a, b) in &t.pairs {
+            let kind = |l: u32| t.shapes[t.ranges[l as usize].0 as usize].kind;
+            kinds.insert((kind(a), kind(b)));
+        }
+        let batch = Batch::new(&styles);
+        let want = cpu.score_executed(&p, &batch).unwrap();
+        let got = gpu.score_executed(&p, &batch).unwrap();
+        assert_bitwise(&want, &got, &format!("box {lo:?}..{hi:?}"));
+        inside += got.iter().filter(|x| x.exec.clearance < 0.0).count();
+        eprintln!(
+            "box {lo:?}..{hi:?} z {floor}..{height}: clearance {:.4}..{:.4} m, \
+             self-distance {:.4}..{:.4} m",
+            got.iter()
+                .map(|x| x.exec.clearance)
+                .fold(f32::INFINITY, f32::min),
+            got.iter()
+                .map(|x| x.exec.clearance)
+                .fold(f32::NEG_INFINITY, f32::max),
+            got.iter()
+                .map(|x| x.exec.self_distance)
+                .fold(f32::INFINITY, f32::min),
+            got.iter()
+                .map(|x| x.exec.self_distance)
+                .fold(f32::NEG_INFINITY, f32::max),
+        );
+    }
+    eprintln!("pair kinds (0 sphere, 1 capsule): {kinds:?}; {inside} rollouts inside a box");
+    assert!(kinds.contains(&(0, 0)) || kinds.len() >= 3, "{kinds:?}");
+    assert!(inside > 0, "no rollout enters a box");
 }
