@@ -16,7 +16,7 @@ use sdmp::engine::cpu::CpuEngine;
 use sdmp::engine::gpu::chunk::ChunkConfig;
 use sdmp::engine::gpu::GpuConfig;
 use sdmp::engine::workload::{self, WorkloadKind};
-use sdmp::engine::{Batch, Engine, Executed, Objective, Problem, RolloutSetup};
+use sdmp::engine::{Batch, Engine, ExecTables, Executed, Objective, Problem, RolloutSetup};
 use sdmp::model::Model;
 use sdmp::rollout::{rollout, RolloutSpec, StyleSchedule, Trajectory};
 use sdmp::task::{Obstacle, Target};
@@ -446,7 +446,7 @@ fn gpu_execution_bitwise_on_spheres_and_crossing_boxes() {
     ];
     let mut cpu = CpuEngine::new();
     let mut gpu = require_gpu(GpuConfig::default());
-    let (mut kinds, mut inside) = (std::collections::BTreeSet::new(), 0);
+    let (mut kinds, mut inside, mut isolated_runs) = (std::collections::BTreeSet::new(), 0, 0);
     for (lo, hi, floor, height) in boxes {
         let target = Target::Obstacle(Obstacle {
             height,
@@ -469,6 +469,16 @@ fn gpu_execution_bitwise_on_spheres_and_crossing_boxes() {
         let got = gpu.score_executed(&p, &batch).unwrap();
         assert_bitwise(&want, &got, &format!("box {lo:?}..{hi:?}"));
         inside += got.iter().filter(|x| x.exec.clearance < 0.0).count();
+        if height < 1.0 {
+            // the minimum hides every other pair and link: each one alone, bit for bit
+            for one in isolated(t) {
+                let q = p.clone().with_exec_tables(one.clone()).unwrap();
+                let want = cpu.score_executed(&q, &batch).unwrap();
+                let got = gpu.score_executed(&q, &batch).unwrap();
+                assert_bitwise(&want, &got, &format!("pairs {:?}", one.pairs));
+                isolated_runs += 1;
+            }
+        }
         eprintln!(
             "box {lo:?}..{hi:?} z {floor}..{height}: clearance {:.4}..{:.4} m, \
              self-distance {:.4}..{:.4} m",
@@ -486,7 +496,40 @@ fn gpu_execution_bitwise_on_spheres_and_crossing_boxes() {
                 .fold(f32::NEG_INFINITY, f32::max),
         );
     }
-    eprintln!("pair kinds (0 sphere, 1 capsule): {kinds:?}; {inside} rollouts inside a box");
+    eprintln!(
+        "pair kinds (0 sphere, 1 capsule): {kinds:?}; {inside} rollouts inside a box; \
+         {isolated_runs} single pair / single link runs"
+    );
     assert!(kinds.contains(&(0, 0)) || kinds.len() >= 3, "{kinds:?}");
     assert!(inside > 0, "no rollout enters a box");
+}
+
+/// The tables with one checked pair and no box, then one moving link against the box
+/// and no pair (the other links' shape ranges emptied).
+fn isolated(t: &ExecTables) -> Vec<ExecTables> {
+    let mut out = Vec::new();
+    for &pair in &t.pairs {
+        out.push(ExecTables {
+            pairs: vec![pair],
+            obstacle: None,
+            ..t.clone()
+        });
+    }
+    for (l, r) in t.ranges.iter().enumerate() {
+        if r.2 == 0 || r.0 == r.1 {
+            continue;
+        }
+        let ranges = t
+            .ranges
+            .iter()
+            .enumerate()
+            .map(|(i, &(s0, s1, b))| if i == l { (s0, s1, b) } else { (s0, s0, b) })
+            .collect();
+        out.push(ExecTables {
+            pairs: Vec::new(),
+            ranges,
+            ..t.clone()
+        });
+    }
+    out
 }
