@@ -27,6 +27,7 @@ mod gait_demos;
 mod gait_leg;
 mod gpu;
 mod gpu_cli;
+mod gpu_execution;
 mod gpu_stream;
 mod harden_answers;
 mod harden_outputs;
