@@ -185,7 +185,6 @@ fn estimation_errors(walks: &[Walk], model: &RhythmicModel) -> (f64, f64) {
 /// Walks of one shape (so the phase truth is the generator's): every period, phase,
 /// sample rate, with noise, jittered sampling and standing starts.
 #[test]
-#[ignore = "known failure since the whole-cycle steady-start rule (13b17a7): synthetic walk 8 (0.5 s stand, fade-in over one period, 3 cycles) keeps half its fade: period 0.40 % off"]
 fn periods_and_phases_are_found_to_their_truth() {
     let walks: Vec<Walk> = walks()
         .into_iter()
@@ -224,7 +223,6 @@ fn walks_varied() -> Vec<Walk> {
 }
 
 #[test]
-#[ignore = "known failure since the whole-cycle steady-start rule (13b17a7): synthetic walk 8 keeps half its fade-in, peak |q''| 5.5x its demo's (the gait set passes: tests/rhythmic_gait.rs)"]
 fn every_walk_is_reproduced_within_one_percent_of_each_joint_range() {
     let (_, _, report) = learned();
     let mut worst: f64 = 0.0;

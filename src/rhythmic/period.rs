@@ -19,8 +19,12 @@
 //!   first sample: cycle k is compared with the last whole cycle, `e_k` the RMS of
 //!   `x(t + lag) - x(t)` over its samples and joints; the leading cycles with
 //!   `e_k > max(0.02, 2 min e)` are left out (2 % of each joint's range, or twice the
-//!   demo's steadiest cycle-to-cycle difference). It is found only in demos of at least
-//!   three whole cycles; a shorter demo has none.
+//!   demo's steadiest cycle-to-cycle difference). Inside the first kept cycle the start is
+//!   then refined at sub-cycle resolution by the phase-aligned deviation from the last
+//!   cycle (a fade-in ending mid-cycle): `m(t)`, the RMS over `[t, t + P/10]` every `P/40`,
+//!   and the start is the first t after which `m <= max(0.01, 2 m_25)` in that cycle
+//!   (`m_25` its lower quartile), leaving at least 1.5 periods. It is found only in demos
+//!   of at least three whole cycles; a shorter demo has none.
 //! * The cycles used are the whole periods that fit after the steady start (at least 1).
 //!
 //! A demonstration of fewer than 1.5 periods, or with no period, or without a whole
@@ -225,7 +229,8 @@ fn mismatch(u: &Uniform, x: &[f64], lag: f64, from: f64, to: f64) -> Option<f64>
     Some(s / ((k1 - k0 + 1) * dn) as f64)
 }
 
-/// The detected steady start (see the module docs).
+/// The detected steady start (see the module docs): whole cycles, then the first kept one
+/// at sub-cycle resolution ([`refine_start`]).
 fn steady_start(u: &Uniform, x: &[f64], p: f64) -> f64 {
     let whole = (u.duration() / p + 1e-9).floor() as usize;
     if whole < 3 {
@@ -241,7 +246,32 @@ fn steady_start(u: &Uniform, x: &[f64], p: f64) -> f64 {
     // the steadiest comparison's level: with few cycles a median would be the transient's
     let bar = STEADY_MISMATCH.max(2.0 * e.iter().copied().fold(f64::INFINITY, f64::min));
     let k = e.iter().position(|v| *v <= bar).unwrap_or(whole - 1);
-    k as f64 * p
+    if k + 1 >= whole {
+        return k as f64 * p;
+    }
+    refine_start(u, x, p, k, whole)
+}
+
+/// The steady start inside the first kept whole cycle k (compared with the last whole
+/// cycle, `lag = (W - 1 - k) P`): the windowed mismatch `m(t)`, RMS over `[t, t + P/10]`
+/// every `P/40`, and the first t after which `m <= max(STEADY_MISMATCH / 2, 2 m_25)`
+/// within the cycle (`m_25` its lower quartile: the cycle's steady level even where a
+/// fade-in covers half of it); never leaving fewer than 1.5 periods.
+fn refine_start(u: &Uniform, x: &[f64], p: f64, k: usize, whole: usize) -> f64 {
+    let lag = (whole - 1 - k) as f64 * p;
+    let (t0, w, h) = (k as f64 * p, p / 10.0, p / 40.0);
+    let m: Vec<f64> = (0..=36)
+        .map(|i| {
+            let t = t0 + i as f64 * h;
+            mismatch(u, x, lag, t, t + w).map_or(f64::INFINITY, f64::sqrt)
+        })
+        .collect();
+    let mut sorted = m.clone();
+    sorted.sort_by(f64::total_cmp);
+    let bar = (0.5 * STEADY_MISMATCH).max(2.0 * sorted[sorted.len() / 4]);
+    let last_bad = m.iter().rposition(|v| *v > bar);
+    let start = last_bad.map_or(t0, |i| t0 + (i + 1) as f64 * h);
+    start.min(u.duration() - 1.5 * p).max(t0)
 }
 
 /// The period minimising the cycle-to-cycle mismatch of the steady part, within +-5 % of `p0`.
