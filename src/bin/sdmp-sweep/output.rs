@@ -207,6 +207,8 @@ pub struct Results {
     /// Targets already in the `.jsonl` file (`--resume`), not failed.
     done: Vec<Value>,
     backend_choice: Option<String>,
+    /// The target whose search Ctrl-C cut, once it did.
+    interrupted: Option<usize>,
     /// Targets that failed.
     pub failed: usize,
     /// Targets searched but not met.
@@ -331,6 +333,7 @@ impl Results {
             values: Vec::new(),
             done,
             backend_choice,
+            interrupted: None,
             failed: 0,
             unmet: 0,
             met: 0,
@@ -382,6 +385,9 @@ impl Results {
                 m.insert("error".into(), Value::String(e.to_string()));
             }
             m.insert("target_index".into(), Value::from(index));
+            if self.interrupted == Some(index) {
+                m.insert("interrupted".into(), Value::Bool(true));
+            }
         }
         match (error, result) {
             (Some(_), _) | (None, None) => self.failed += 1,
@@ -398,6 +404,13 @@ impl Results {
         }
         self.values.push(v);
         Ok(())
+    }
+
+    /// Records target `index` as interrupted by Ctrl-C inside its search: an error
+    /// record (run again by `--resume`) with `"interrupted": true`.
+    pub fn record_interrupted(&mut self, index: usize, target: &Target, e: &Error) -> Result<()> {
+        self.interrupted = Some(index);
+        self.record(index, target, None, Some(e))
     }
 
     /// The records of this run so far (for `--view`), in target order.

@@ -287,7 +287,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         .iter()
         .map(|t| sink.results.already_done(t))
         .collect();
-    let stopped = answerer.run(&done, &mut sink)?;
+    let stopped = sink::run_interruptible(&mut answerer, &done, &mut sink)?;
     let results = sink.results;
     let n_targets = targets.len();
     results.finish(n_targets)?;

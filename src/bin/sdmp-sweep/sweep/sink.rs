@@ -55,6 +55,45 @@ impl BlockProgress for BlockBar {
     }
 }
 
+/// The payload of the unwind that leaves target `.0`'s search on Ctrl-C; caught by
+/// [`run_interruptible`].
+pub struct Interrupted(pub usize);
+
+/// Runs `answerer` into `sink`; returns whether Ctrl-C stopped it. A Ctrl-C inside a
+/// target's search leaves that search at its next progress event (a chunk of
+/// rollouts) and records the target as interrupted (an error record, run again by
+/// `--resume`), so the finished targets are written within a second of the signal.
+pub fn run_interruptible(
+    answerer: &mut sdmp::answer::Answerer<'_>,
+    done: &[bool],
+    sink: &mut CliSink<'_>,
+) -> Result<bool> {
+    let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        answerer.run(done, &mut *sink)
+    }));
+    match run {
+        Ok(r) => r,
+        Err(payload) => match payload.downcast::<Interrupted>() {
+            Ok(i) => {
+                if let Some(bar) = sink.bar.take() {
+                    bar.finish_and_clear();
+                }
+                let ti = i.0;
+                if !sink.args.quiet {
+                    eprintln!("target {}: interrupted (Ctrl-C) in its search", ti + 1);
+                }
+                let e = Error::invalid(
+                    "search",
+                    "interrupted (Ctrl-C) during this target's search; nothing of it is kept",
+                );
+                sink.results.record_interrupted(ti, &sink.targets[ti], &e)?;
+                Ok(true)
+            }
+            Err(other) => std::panic::resume_unwind(other),
+        },
+    }
+}
+
 /// The sink of `sdmp-sweep sweep`.
 pub struct CliSink<'a> {
     /// The flags (writers' paths, `--quiet`).
@@ -195,7 +234,12 @@ impl answer::Sink for CliSink<'_> {
         self.bar = Some(bar);
     }
 
-    fn progress(&mut self, _ti: usize, p: Progress<'_>) {
+    fn progress(&mut self, ti: usize, p: Progress<'_>) {
+        // Ctrl-C inside one target's search: leave the search at once (an unwind the
+        // caller of `Answerer::run` catches, not a panic: no hook runs).
+        if self.interrupted.load(Ordering::Relaxed) {
+            std::panic::resume_unwind(Box::new(Interrupted(ti)));
+        }
         let Some(bar) = &self.bar else { return };
         if p.stage != self.stage_now {
             self.stage_now = p.stage.to_string();
