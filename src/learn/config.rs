@@ -101,11 +101,12 @@ impl Default for KernelConfig {
 
 impl KernelConfig {
     /// N by the smoothness rule (see the module docs) for demonstrations whose median jerk
-    /// ripple is `ripple` (`None`: not measurable, too few samples) and whose shortest one
-    /// has `shortest` samples, with the reason (one line).
-    pub fn count_for(&self, ripple: Option<f64>, shortest: usize) -> (usize, String) {
-        match (self.smooth_count, ripple) {
-            (Some(n), Some(r)) if r <= SMOOTH_JERK_RIPPLE && n <= shortest => (
+    /// ripple is `ripple` (`None`: not measurable, too few samples), capped by the `grid`
+    /// samples of the nominal demonstration (the phase resolution: every demo is resampled
+    /// onto that grid, a coarse one by its spline), with the reason (one line).
+    pub fn count_for(&self, ripple: Option<f64>, grid: usize) -> (usize, String) {
+        let (n, why) = match (self.smooth_count, ripple) {
+            (Some(n), Some(r)) if r <= SMOOTH_JERK_RIPPLE => (
                 n,
                 format!("{n} kernels: the demos' jerk is smooth (median ripple {r:.3} <= {SMOOTH_JERK_RIPPLE})"),
             ),
@@ -116,7 +117,22 @@ impl KernelConfig {
                     self.count
                 ),
             ),
+            (Some(_), None) => (
+                self.count,
+                format!(
+                    "{} kernels: the demos' jerk is not measurable (too few samples)",
+                    self.count
+                ),
+            ),
             _ => (self.count, format!("{} kernels", self.count)),
+        };
+        if n > grid && grid >= 2 {
+            (
+                grid,
+                format!("{grid} kernels: {why}, capped by the {grid} samples of the nominal demonstration"),
+            )
+        } else {
+            (n, why)
         }
     }
 }

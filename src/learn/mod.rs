@@ -31,6 +31,7 @@ mod infer;
 pub mod rank;
 pub mod regress;
 mod settings;
+mod spline;
 pub(crate) mod svd;
 mod targets;
 
@@ -106,11 +107,19 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
     let nominal = nominal_index(demos, opts.nominal);
     let nd = &demos.demos()[nominal];
     let tn = nd.duration();
-    let cn = nd.samples();
+    // the learning grid: the nominal demo's samples, at most [`targets::MAX_GRID`]
+    let cn = nd.samples().min(targets::MAX_GRID);
     let tau = match opts.tau_rule {
         TauRule::Fixed => cfg.constants.tau,
         TauRule::PhaseAtEnd(xe) => cfg.constants.alpha_x * tn / (1.0 / xe).ln(),
     };
+    // refused before any heavy pass
+    if cfg.regressor == Regressor::Gpr && cn > MAX_GPR_SAMPLES {
+        return Err(Error::invalid(
+            "--regressor gpr",
+            format!("the nominal demonstration has {cn} samples; GPR factors a C x C matrix and handles at most {MAX_GPR_SAMPLES} (use --regressor ls)"),
+        ));
+    }
     let dt = tn / (cn - 1) as f64;
     let aligned: Vec<Vec<f64>> = demos.demos().iter().map(|d| align(d, cn)).collect();
     let start_fraction = start_fraction(&aligned, dn, dt);
@@ -130,10 +139,9 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
         ..cfg.constants
     };
     constants.validate()?;
-    let shortest = demos.demos().iter().map(|d| d.samples()).min().unwrap_or(0);
-    let (count, mut kernels_reason) = cfg
-        .kernels
-        .count_for(median_jerk_ripple(&aligned, dn, dt), shortest);
+    let (count, mut kernels_reason) =
+        cfg.kernels
+            .count_for(median_jerk_ripple(&aligned, dn, dt), cn);
     let kernels = Kernels::new(count, constants.alpha_x, tau, tn, cfg.kernels.width_factor)?;
     let kernels = if cfg.kernels.gate > 0.0
         && form == DmpForm::Acceleration
@@ -189,12 +197,6 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
         Regressor::Lwr => regress::lwr(&kernels, &x, &basis),
         Regressor::Ls => regress::least_squares(&kernels, &x, &basis, opts.ridge)?,
         Regressor::Gpr => {
-            if cn > MAX_GPR_SAMPLES {
-                return Err(Error::invalid(
-                    "--regressor gpr",
-                    format!("the nominal demonstration has {cn} samples; GPR factors a C x C matrix and handles at most {MAX_GPR_SAMPLES} (use --regressor ls)"),
-                ));
-            }
             let u: Vec<f64> = (0..cn).map(|c| c as f64 * dt).collect();
             // in spacings of the configured N: the smoothness rule keeps the length in time
             let length = opts.gpr_length * tn / (cfg.kernels.count - 1) as f64;
@@ -317,11 +319,14 @@ fn start_velocities(
 /// Rolls every demo out from its own style, start, goal and tau (the f64 reference,
 /// [`crate::rollout::rollout`]) and compares it with the demo at the demo's own sample
 /// times (linear interpolation of the rollout). The demo's velocities and accelerations
-/// are Savitzky-Golay estimates ([`crate::smoothness`]) at its mean sample interval.
+/// are Savitzky-Golay estimates ([`crate::smoothness`]) at its mean sample interval; a
+/// demo of more than [`targets::MAX_GRID`] samples is first resampled onto a
+/// uniform grid of that many.
 pub fn reconstruct(model: &Model, demos: &Demonstrations) -> Result<Vec<DemoReport>> {
     let dn = model.dofs();
     let mut out = Vec::with_capacity(demos.len());
     for (mm, demo) in demos.demos().iter().enumerate() {
+        let demo = &*targets::bounded(demo, targets::MAX_GRID)?;
         let spec = crate::rollout::RolloutSpec::for_demo(model, mm)?;
         let traj = crate::rollout::rollout(model, &spec)?;
         let n = demo.samples();

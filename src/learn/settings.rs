@@ -184,17 +184,24 @@ impl LearnSettings {
 
 impl LearnConfig {
     /// Checks the sizes against what the demonstrations support: N at most
-    /// [`MAX_KERNELS`] and the samples of the shortest demonstration, a fixed J at most
-    /// the number of demonstrations M.
+    /// [`MAX_KERNELS`] and the samples of the nominal demonstration (every demo is
+    /// resampled onto its grid, so that is the phase resolution), a fixed J at most the
+    /// number of demonstrations M. A default N (never asked for: the smoothness rule is
+    /// on) is not refused: learning caps it by the grid.
     pub fn check_sizes(&self, demos: &Demonstrations) -> Result<()> {
         let kernels = self.kernels.count;
-        let shortest = demos.demos().iter().map(|d| d.samples()).min().unwrap_or(0);
-        let max = MAX_KERNELS.min(shortest);
-        if !(2..=max).contains(&kernels) {
+        let nominal = super::nominal_index(demos, self.options.nominal);
+        let grid = demos
+            .demos()
+            .get(nominal)
+            .map_or(0, |d| d.samples().min(super::targets::MAX_GRID));
+        let max = MAX_KERNELS.min(grid);
+        let asked = self.kernels.smooth_count.is_none();
+        if !(2..=MAX_KERNELS).contains(&kernels) || (asked && kernels > max) || grid < 2 {
             return Err(Error::invalid(
                 "--kernels",
                 format!(
-                    "must be in 2..={max} (at most {MAX_KERNELS}, and at most the {shortest} samples of the shortest demonstration), got {kernels}"
+                    "must be in 2..={max} (at most {MAX_KERNELS}, and at most the {grid} samples of the nominal demonstration, the grid every demo is resampled onto), got {kernels}"
                 ),
             ));
         }
@@ -280,7 +287,7 @@ mod tests {
         );
         assert_eq!(
             with(|s| s.kernels = 61),
-            "invalid --kernels: must be in 2..=60 (at most 1000, and at most the 60 samples of the shortest demonstration), got 61"
+            "invalid --kernels: must be in 2..=60 (at most 1000, and at most the 60 samples of the nominal demonstration, the grid every demo is resampled onto), got 61"
         );
         assert_eq!(
             with(|s| s.alpha_z = -1.0),

@@ -25,12 +25,16 @@
 use super::Demonstration;
 use crate::dmp::{DmpConstants, DmpForm};
 use crate::smoothness::savitzky_golay;
+use crate::Result;
 
-/// Resamples `demo`, time-scaled onto `[0, T_m]` mapped to `c = 0..cn-1`, into `[c][d]`.
+/// Resamples `demo`, time-scaled onto `[0, T_m]` mapped to `c = 0..cn-1`, into `[c][d]`:
+/// linearly, or by its natural cubic spline ([`super::spline`]) when the demo is
+/// [`coarse`] against the grid.
 pub(super) fn align(demo: &Demonstration, cn: usize) -> Vec<f64> {
     let d = demo.dofs();
     let t0 = demo.times()[0];
     let tm = demo.duration();
+    let spline = coarse(demo, cn).then(|| super::spline::NaturalSpline::new(demo));
     let mut out = vec![0.0; cn * d];
     for c in 0..cn {
         let t = if c + 1 == cn {
@@ -38,9 +42,47 @@ pub(super) fn align(demo: &Demonstration, cn: usize) -> Vec<f64> {
         } else {
             t0 + tm * c as f64 / (cn - 1) as f64
         };
-        demo.interpolate(t, &mut out[c * d..(c + 1) * d]);
+        let o = &mut out[c * d..(c + 1) * d];
+        match &spline {
+            Some(s) => s.eval(t, o),
+            None => demo.interpolate(t, o),
+        }
     }
     out
+}
+
+/// Whether `demo` has fewer than half the `cn` samples of the grid (a 50 Hz recording
+/// beside 400 Hz ones): its spacing is then more than two grid samples, and linear
+/// interpolation's kinks reach the derivative estimate (see [`super::spline`]). Demos
+/// within 2x of the grid (every built-in set: the strikes' shortest has 187 samples
+/// against the nominal's 323) are interpolated linearly, as before.
+pub(super) fn coarse(demo: &Demonstration, cn: usize) -> bool {
+    demo.samples() >= 3 && 2 * demo.samples() < cn
+}
+
+/// The most samples of the learning grid (the nominal demo's samples, capped) and of a
+/// demonstration's reconstruction figures ([`super::reconstruct`]): a denser demo (a
+/// 1 MHz recorder) is resampled onto a uniform grid of this many samples first, so the derivative filter, whose window is a time span
+/// counted in samples, costs O(rows) to resample plus a bounded filter, not O(rows x
+/// window).
+pub const MAX_GRID: usize = 20_001;
+
+/// `demo` on a uniform grid of `cn` samples over its own duration (by [`align`]), or
+/// `demo` itself when it has at most `cn` samples.
+pub(super) fn bounded(
+    demo: &Demonstration,
+    cn: usize,
+) -> Result<std::borrow::Cow<'_, Demonstration>> {
+    if demo.samples() <= cn {
+        return Ok(std::borrow::Cow::Borrowed(demo));
+    }
+    let t0 = demo.times()[0];
+    let tm = demo.duration();
+    let times = (0..cn)
+        .map(|c| t0 + tm * c as f64 / (cn - 1) as f64)
+        .collect();
+    Demonstration::new(demo.name(), demo.dofs(), times, align(demo, cn))
+        .map(std::borrow::Cow::Owned)
 }
 
 /// Time span of the Savitzky-Golay derivative window, s of nominal time.
