@@ -46,9 +46,11 @@ pub struct Args {
     /// Where the forcing term enters.
     #[arg(long, value_enum, default_value_t = FormChoice::Auto)]
     pub form: FormChoice,
-    /// Number of Gaussian kernels N (2..=1000, and at most the samples of the shortest demonstration).
-    #[arg(long, value_name = "N", default_value_t = LearnSettings::default().kernels)]
-    pub kernels: usize,
+    /// Number of kernels N (2..=1000, and at most the samples of the nominal demonstration).
+    /// Default: 50 Gaussian kernels (100 on smooth demonstrations, by the smoothness rule);
+    /// with --rhythmic, 40 periodic kernels.
+    #[arg(long, value_name = "N")]
+    pub kernels: Option<usize>,
     /// Regressor for the basis targets.
     #[arg(long, value_enum, default_value_t = RegressorChoice::Gpr)]
     pub regressor: RegressorChoice,
@@ -93,7 +95,7 @@ impl Args {
         LearnSettings {
             styles: self.styles,
             energy: self.energy,
-            kernels: self.kernels,
+            kernels: self.kernels.unwrap_or(LearnSettings::default().kernels),
             regressor: match self.regressor {
                 RegressorChoice::Lwr => Regressor::Lwr,
                 RegressorChoice::Ls => Regressor::Ls,

@@ -42,7 +42,7 @@ pub fn learn(a: &crate::learn::Args) -> Result<ExitCode> {
     crate::output::check_output("--out", &a.out, &[Some(a.demos.as_path())])?;
     let s = a.settings();
     let cfg = RhythmicConfig {
-        kernels: a.kernels,
+        kernels: a.kernels.unwrap_or(RhythmicConfig::default().kernels),
         regressor: s.regressor,
         styles: match (a.styles, a.energy) {
             (Some(j), _) => StyleCount::Fixed(j),
