@@ -8,7 +8,9 @@
 //!   `energy = E` (checked by `learn`: `0 < E <= 1`), not both; neither: the
 //!   leave-one-out rule ([`StyleCount::CrossValidated`]).
 //! * N kernels: `2 <= N <= MAX_KERNELS` before the demonstrations are read, then also
-//!   `N <= C_min`, the sample count of the shortest demonstration. Default 50.
+//!   `N <= C_n`, the samples of the nominal demonstration's grid (at most 20 001) that
+//!   every demo is resampled onto. Default 50, and the smoothness rule's 100 on smooth
+//!   demos, capped by `C_n` (never refused: it was not asked for).
 //! * The regressor (default GPR) and the form (default [`FormRule::Auto`]), by name.
 //! * `alpha_z` (default 25), `beta_z` (default `alpha_z / 4`, critical damping),
 //!   `alpha_x` (default 3) and `tau`: finite and `> 0`. A given tau is kept
