@@ -49,6 +49,7 @@ mod rhythmic;
 mod rhythmic_cli;
 mod rhythmic_gait;
 mod rhythmic_rollout;
+mod rhythmic_settings;
 mod rollout;
 mod shared;
 mod smooth_start;

@@ -1,4 +1,5 @@
-//! `sdmp` for Python: the library's learning, rollouts, arm kinematics and style sweep
+//! `sdmp` for Python: the library's learning (discrete and rhythmic), rollouts, arm
+//! kinematics and style sweep
 //! with numpy arrays in and out (module `sdmp._sdmp`, re-exported by `sdmp`).
 //!
 //! This crate only converts: arrays to the library's validated types and back, library
@@ -12,8 +13,10 @@ use pyo3::prelude::*;
 
 mod arm;
 mod demos;
+mod learn;
 mod map;
 mod model;
+mod rhythmic;
 mod sweep;
 
 /// A library error as a Python exception, with the CLI's message (`sdmp-sweep` prints
@@ -53,10 +56,11 @@ fn _sdmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<demos::Demos>()?;
     m.add_class::<model::Model>()?;
     m.add_class::<model::Rollout>()?;
+    m.add_class::<rhythmic::RhythmicModel>()?;
     m.add_class::<arm::Arm>()?;
     m.add_class::<map::StyleMap>()?;
     m.add_function(wrap_pyfunction!(demos::load_demos, m)?)?;
-    m.add_function(wrap_pyfunction!(model::learn, m)?)?;
+    m.add_function(wrap_pyfunction!(learn::learn, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

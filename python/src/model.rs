@@ -1,5 +1,6 @@
-//! `sdmp.learn` and `sdmp.Model`: learning (paper II.C, steps (i)-(iv)), the model JSON of
-//! the CLI, style inference, the f64 reference rollout and batched f32 rollouts.
+//! `sdmp.Model`: a discrete SDMP learned by [`crate::learn`] (paper II.C, steps
+//! (i)-(iv)), the model JSON of the CLI, style inference, the f64 reference rollout and
+//! batched f32 rollouts.
 //!
 //! A rollout's situation is resolved as the CLI's `rollout` does
 //! ([`sdmp::sweep::situation`]): the demonstrations' mean start and goal and the nominal
@@ -12,8 +13,9 @@
 //! straight into the returned numpy array: full trajectories with the f32 twin per row,
 //! final states with the lane integrator.
 //!
-//! The learning options of [`learn`] are the library's [`LearnSettings`], checked there
-//! with the messages of `sdmp-sweep learn`.
+//! Learning itself is [`crate::learn`].
+
+use std::f64::consts::TAU;
 
 use numpy::ndarray::{Array1, Array2};
 use numpy::ndarray::{Ix1, Ix2};
@@ -21,15 +23,12 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyUntyped
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use sdmp::learn::{
-    self as sdmp_learn, form_from_name, regressor_from_name, Demonstration, LearnSettings,
-};
+use sdmp::learn::{self as sdmp_learn, Demonstration};
 use sdmp::rollout::batch::SetupBatch;
 use sdmp::rollout::{self as ro, RolloutSpec, StyleSchedule};
 use sdmp::sweep::situation::{Situation, SituationSpec, FLAGS};
 use sdmp::{Error, Result};
 
-use crate::demos::Demos;
 use crate::IntoPy;
 
 /// A learned SDMP (the library's `Model`, the JSON of `sdmp-sweep learn`).
@@ -38,13 +37,17 @@ pub struct Model {
     pub(crate) inner: sdmp::model::Model,
 }
 
-/// A rolled-out trajectory: `t` (T,), `q`, `qd`, `qdd` (T, D), rad, rad/s, rad/s^2.
+/// A rolled-out trajectory: `t` (T,), `q`, `qd`, `qdd` (T, D), rad, rad/s, rad/s^2;
+/// unpacks as `t, q, qd, qdd = rollout`. A rhythmic rollout also has `phase` and
+/// `period` (T,) (`None` for a discrete one).
 #[pyclass(module = "sdmp", frozen)]
 pub struct Rollout {
     t: Py<PyArray1<f64>>,
     q: Py<PyArray2<f64>>,
     qd: Py<PyArray2<f64>>,
     qdd: Py<PyArray2<f64>>,
+    phase: Option<Py<PyArray1<f64>>>,
+    period: Option<Py<PyArray1<f64>>>,
 }
 
 #[pymethods]
@@ -69,6 +72,32 @@ impl Rollout {
     fn qdd(&self, py: Python<'_>) -> Py<PyArray2<f64>> {
         self.qdd.clone_ref(py)
     }
+    /// A rhythmic rollout's phase at each sample, rad in [0, 2 pi) (the CLI's `phase`
+    /// column); `None` for a discrete rollout.
+    #[getter]
+    fn phase(&self, py: Python<'_>) -> Option<Py<PyArray1<f64>>> {
+        self.phase.as_ref().map(|a| a.clone_ref(py))
+    }
+    /// A rhythmic rollout's period at each sample, s (the CLI's `period` column); `None`
+    /// for a discrete rollout.
+    #[getter]
+    fn period(&self, py: Python<'_>) -> Option<Py<PyArray1<f64>>> {
+        self.period.as_ref().map(|a| a.clone_ref(py))
+    }
+    /// `t, q, qd, qdd = rollout`.
+    fn __iter__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let parts = (
+            self.t.clone_ref(py),
+            self.q.clone_ref(py),
+            self.qd.clone_ref(py),
+            self.qdd.clone_ref(py),
+        );
+        parts
+            .into_pyobject(py)?
+            .into_any()
+            .try_iter()
+            .map(|i| i.into_any())
+    }
     fn __repr__(&self, py: Python<'_>) -> String {
         let s = self.q.bind(py).shape();
         format!("Rollout(T={}, D={})", s[0], s[1])
@@ -76,7 +105,11 @@ impl Rollout {
 }
 
 /// `rows x cols` row-major values as a numpy array (moved, not copied).
-fn array2<'py>(py: Python<'py>, v: Vec<f64>, cols: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+pub(crate) fn array2<'py>(
+    py: Python<'py>,
+    v: Vec<f64>,
+    cols: usize,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let rows = v.len().checked_div(cols).unwrap_or(0);
     Array2::from_shape_vec((rows, cols), v)
         .map(|a| a.into_pyarray(py))
@@ -91,56 +124,22 @@ impl Rollout {
             q: array2(py, tr.positions, d)?.unbind(),
             qd: array2(py, tr.velocities, d)?.unbind(),
             qdd: array2(py, tr.accelerations, d)?.unbind(),
+            phase: None,
+            period: None,
         })
     }
-}
 
-/// Learns one SDMP from the demonstrations (paper II.C). Every `None` is the library's
-/// (and `sdmp-sweep learn`'s) default: J by leave-one-out (`styles` = J or `energy` = E
-/// instead), 50 kernels, GPR (`"lwr"`, `"ls"`), the form by the rest rule (`"paper"`,
-/// `"acceleration"`), alpha_z = 25, beta_z = alpha_z / 4, alpha_x = 3, tau such that
-/// x = 0.05 at the end of the nominal demonstration.
-#[pyfunction]
-#[pyo3(signature = (demos, styles=None, energy=None, kernels=None, regressor=None, form=None,
-    alpha_z=None, beta_z=None, alpha_x=None, tau=None, goal_scaling=false))]
-#[allow(clippy::too_many_arguments)]
-pub fn learn(
-    py: Python<'_>,
-    demos: &Demos,
-    styles: Option<usize>,
-    energy: Option<f64>,
-    kernels: Option<usize>,
-    regressor: Option<String>,
-    form: Option<String>,
-    alpha_z: Option<f64>,
-    beta_z: Option<f64>,
-    alpha_x: Option<f64>,
-    tau: Option<f64>,
-    goal_scaling: bool,
-) -> PyResult<Model> {
-    let d = &demos.inner;
-    let defaults = LearnSettings::default();
-    let settings = LearnSettings {
-        styles,
-        energy,
-        kernels: kernels.unwrap_or(defaults.kernels),
-        regressor: regressor
-            .as_deref()
-            .map_or(Ok(defaults.regressor), regressor_from_name)
-            .py()?,
-        form: form
-            .as_deref()
-            .map_or(Ok(defaults.form), form_from_name)
-            .py()?,
-        alpha_z: alpha_z.unwrap_or(defaults.alpha_z),
-        beta_z,
-        alpha_x: alpha_x.unwrap_or(defaults.alpha_x),
-        tau,
-        goal_scaling,
-    };
-    let cfg = settings.config_for(d).py()?;
-    let (model, _report) = py.detach(|| sdmp_learn::learn(d, &cfg)).py()?;
-    Ok(Model { inner: model })
+    /// A rhythmic rollout, its phase wrapped to [0, 2 pi) as the CLI writes it.
+    pub(crate) fn from_rhythmic(
+        py: Python<'_>,
+        r: sdmp::rhythmic::RhythmicTrajectory,
+    ) -> PyResult<Rollout> {
+        let phase: Vec<f64> = r.phase.iter().map(|p| p.rem_euclid(TAU)).collect();
+        let mut out = Rollout::from_trajectory(py, r.trajectory)?;
+        out.phase = Some(PyArray1::from_vec(py, phase).unbind());
+        out.period = Some(PyArray1::from_vec(py, r.period).unbind());
+        Ok(out)
+    }
 }
 
 /// [`situation`] of the Python arguments (`start`, `goal`: 1-D arrays or `None`).
@@ -196,6 +195,35 @@ pub(crate) fn vec1(a: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<Option<
     .transpose()
 }
 
+/// A new motion `t` (C,), `q` (C, D) with D = `dofs` as a validated demonstration
+/// named "motion" (the CLI's `style --motion`).
+pub(crate) fn motion(
+    t: &Bound<'_, PyAny>,
+    q: &Bound<'_, PyAny>,
+    dofs: usize,
+) -> PyResult<Demonstration> {
+    let t = crate::array::<f64, Ix1>(t, "t", "(C,)")?;
+    let q = crate::array::<f64, Ix2>(q, "q", "(C, D)")?;
+    let (t, q) = (t.as_array(), q.as_array());
+    if q.nrows() != t.len() {
+        return Err(PyValueError::new_err(format!(
+            "dimension mismatch in motion positions: expected {} rows (one per time), got {}",
+            t.len(),
+            q.nrows()
+        )));
+    }
+    if q.ncols() != dofs {
+        return Err(to_dim("motion DoFs", dofs, q.ncols()));
+    }
+    Demonstration::new(
+        "motion",
+        q.ncols(),
+        t.iter().copied().collect(),
+        q.iter().copied().collect(),
+    )
+    .py()
+}
+
 #[pymethods]
 impl Model {
     /// Loads a model JSON (written by `sdmp-sweep learn` or `Model.save`).
@@ -203,6 +231,15 @@ impl Model {
     fn load(path: std::path::PathBuf) -> PyResult<Model> {
         Ok(Model {
             inner: sdmp::model::Model::load(&path).py()?,
+        })
+    }
+
+    /// Parses model JSON text (what `to_json` gives), validated as `load` does; a
+    /// rhythmic model's JSON is a `ValueError` saying so.
+    #[staticmethod]
+    fn from_json(text: &str) -> PyResult<Model> {
+        Ok(Model {
+            inner: sdmp::model::Model::from_json(text, "<model json>".as_ref()).py()?,
         })
     }
 
@@ -276,26 +313,7 @@ impl Model {
         t: &Bound<'py, PyAny>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let t = crate::array::<f64, Ix1>(t, "t", "(C,)")?;
-        let q = crate::array::<f64, Ix2>(q, "q", "(C, D)")?;
-        let (t, q) = (t.as_array(), q.as_array());
-        if q.nrows() != t.len() {
-            return Err(PyValueError::new_err(format!(
-                "dimension mismatch in motion positions: expected {} rows (one per time), got {}",
-                t.len(),
-                q.nrows()
-            )));
-        }
-        if q.ncols() != self.inner.dofs() {
-            return Err(to_dim("motion DoFs", self.inner.dofs(), q.ncols()));
-        }
-        let demo = Demonstration::new(
-            "motion",
-            q.ncols(),
-            t.iter().copied().collect(),
-            q.iter().copied().collect(),
-        )
-        .py()?;
+        let demo = motion(t, q, self.inner.dofs())?;
         let s = sdmp_learn::infer_style(&self.inner, &demo).py()?;
         Ok(PyArray1::from_vec(py, s))
     }
@@ -415,7 +433,7 @@ impl Model {
     }
 }
 
-fn to_py_invalid(what: &str, msg: String) -> PyErr {
+pub(crate) fn to_py_invalid(what: &str, msg: String) -> PyErr {
     crate::to_py(Error::invalid(what, msg))
 }
 

@@ -6,6 +6,7 @@ import sys
 import types
 
 import numpy as np
+import pytest
 
 from conftest import ROOT
 
@@ -80,3 +81,22 @@ def test_readme_style_map_example_runs(monkeypatch, tmp_path):
     hit = ns["hit"]
     assert hit["met"] is True and hit["best"]["stage"] == "map"
     assert (tmp_path / "map.json").is_file()
+
+
+def test_readme_rhythmic_example_runs(monkeypatch, tmp_path):
+    """The README's rhythmic block (the one with `rhythmic=True`) runs as written."""
+    section = (ROOT / "README.md").read_text().split("\n## Python\n", 1)[1].split("\n## ", 1)[0]
+    blocks = [b for b in re.findall(r"```python\n(.*?)```", section, re.S) if "rhythmic=True" in b]
+    assert len(blocks) == 1, "the README's Python section lost its rhythmic example"
+    # its paths are relative to the repository root; the file it writes lands in tmp_path
+    (tmp_path / "examples").symlink_to(ROOT / "examples")
+    monkeypatch.chdir(tmp_path)
+    ns = {"sdmp": __import__("sdmp")}
+    exec(compile(blocks[0], "README.md (rhythmic example)", "exec"), ns)
+    assert ns["period"] == pytest.approx(1.2, abs=2e-3) and ns["phase"] == pytest.approx(0.5, abs=0.02)
+    # the style back within 1 % weighted by the singular values (test_rhythmic.py says why)
+    g = ns["gait"]
+    s3, sv = g.styles[3], g.singular_values[: g.n_styles]
+    assert np.linalg.norm(sv * (ns["style"] - s3)) < 0.01 * np.linalg.norm(sv * s3)
+    assert ns["walk"].q.shape == (ns["t"].size, 3)
+    assert (tmp_path / "gait.json").is_file()

@@ -94,23 +94,28 @@ pub fn form_from_name(name: &str) -> Result<FormRule> {
     }
 }
 
+/// J as given: `styles = J` (`J >= 1`), or `energy = E`, not both; neither: the
+/// leave-one-out rule ([`StyleCount::CrossValidated`]). Shared by the discrete and the
+/// rhythmic settings (`crate::rhythmic::RhythmicSettings`).
+pub fn style_count(styles: Option<usize>, energy: Option<f64>) -> Result<StyleCount> {
+    match (styles, energy) {
+        (Some(_), Some(_)) => Err(Error::invalid(
+            "--styles",
+            "give styles (J) or energy (E), not both",
+        )),
+        (Some(0), _) => Err(Error::invalid("--styles", "J must be at least 1")),
+        (Some(j), _) => Ok(StyleCount::Fixed(j)),
+        (None, Some(e)) => Ok(StyleCount::Energy(e)),
+        (None, None) => Ok(StyleCount::CrossValidated),
+    }
+}
+
 impl LearnSettings {
     /// Checks every rule that needs no demonstrations (J/E, J >= 1, the DMP constants,
     /// `2 <= N <= MAX_KERNELS`, in this order) and builds the configuration. Check it
     /// against the demonstrations with [`LearnConfig::check_sizes`].
     pub fn config(&self) -> Result<LearnConfig> {
-        if self.styles.is_some() && self.energy.is_some() {
-            return Err(Error::invalid(
-                "--styles",
-                "give styles (J) or energy (E), not both",
-            ));
-        }
-        let styles = match (self.styles, self.energy) {
-            (Some(0), _) => return Err(Error::invalid("--styles", "J must be at least 1")),
-            (Some(j), _) => StyleCount::Fixed(j),
-            (None, Some(e)) => StyleCount::Energy(e),
-            (None, None) => StyleCount::CrossValidated,
-        };
+        let styles = style_count(self.styles, self.energy)?;
         let constants = self.constants()?;
         if !(2..=MAX_KERNELS).contains(&self.kernels) {
             return Err(Error::invalid(

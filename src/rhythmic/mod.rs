@@ -35,7 +35,8 @@
 //!
 //! [`period`] (periods, start transients), [`fold`] (phase origin, targets on the phase
 //! grid), then the SVD styles and the regressors of the discrete path ([`learn`]).
-//! Bad data is an error naming the demo.
+//! Bad data is an error naming the demo. The options as a user gives them:
+//! [`settings`].
 //!
 //! # Rolling out
 //!
@@ -53,6 +54,7 @@ pub mod learn;
 mod model;
 pub mod period;
 pub mod rollout;
+pub mod settings;
 pub mod tables;
 
 pub use infer::{infer, RhythmicStyle};
@@ -63,3 +65,4 @@ pub use rollout::{
     on_cycle, on_discrete_cycle, rollout, PeriodKeyframe, PeriodSchedule, RhythmicSpec,
     RhythmicTrajectory,
 };
+pub use settings::{phase_origin_from_text, RhythmicSettings};

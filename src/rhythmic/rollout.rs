@@ -152,6 +152,24 @@ impl RhythmicSpec {
         })
     }
 
+    /// The defaults of a rollout (what `sdmp-sweep rollout` and Python's
+    /// `RhythmicModel.rollout` start from): the nominal style and period, phase 0, on the
+    /// cycle, about the model's anchor, at the nominal demonstration's sample interval,
+    /// for 3 cycles.
+    pub fn nominal(model: &RhythmicModel) -> RhythmicSpec {
+        RhythmicSpec {
+            style: StyleSchedule::Constant(model.nominal_style().to_vec()),
+            style_filter: None,
+            period: PeriodSchedule::Constant(model.period),
+            phase: 0.0,
+            start: None,
+            start_velocity: Vec::new(),
+            anchor: model.anchor.clone(),
+            dt: model.demos[model.nominal].dt,
+            cycles: 3.0,
+        }
+    }
+
     /// Checks the spec against a model.
     pub fn validate(&self, model: &RhythmicModel) -> Result<()> {
         let d = model.dofs();

@@ -4,57 +4,30 @@
 use std::f64::consts::TAU;
 use std::process::ExitCode;
 
-use sdmp::learn::StyleCount;
 use sdmp::report::trajectory::{write_csv, ExtraColumns};
 use sdmp::rhythmic::{
-    self, PeriodKeyframe, PeriodSchedule, PhaseOrigin, RhythmicConfig, RhythmicModel, RhythmicSpec,
+    self, PeriodKeyframe, PeriodSchedule, RhythmicModel, RhythmicSettings, RhythmicSpec,
 };
 use sdmp::rollout::StyleSchedule;
 use sdmp::{Error, Result};
 
 use crate::common::parse_list;
 
-/// `--phase-origin JOINT:max|min` as a phase origin.
-fn phase_origin(text: Option<&str>) -> Result<PhaseOrigin> {
-    let Some(text) = text else {
-        return Ok(PhaseOrigin::Correlation);
-    };
-    let bad = || {
-        Error::invalid(
-            "--phase-origin",
-            format!("`{text}` is not JOINT:max or JOINT:min"),
-        )
-    };
-    let (dof, which) = text.rsplit_once(':').ok_or_else(bad)?;
-    let max = match which {
-        "max" => true,
-        "min" => false,
-        _ => return Err(bad()),
-    };
-    Ok(PhaseOrigin::Landmark {
-        dof: dof.to_string(),
-        max,
-    })
-}
-
 /// `sdmp-sweep learn --rhythmic`.
 pub fn learn(a: &crate::learn::Args) -> Result<ExitCode> {
     crate::output::check_output("--out", &a.out, &[Some(a.demos.as_path())])?;
     let s = a.settings();
-    let cfg = RhythmicConfig {
-        kernels: a.kernels,
+    let cfg = RhythmicSettings {
+        styles: a.styles,
+        energy: a.energy,
+        kernels: Some(a.kernels),
         regressor: s.regressor,
-        styles: match (a.styles, a.energy) {
-            (Some(j), _) => StyleCount::Fixed(j),
-            (None, Some(e)) => StyleCount::Energy(e),
-            _ => StyleCount::CrossValidated,
-        },
         alpha_z: a.alpha_z,
-        beta_z: a.beta_z.unwrap_or(a.alpha_z / 4.0),
+        beta_z: a.beta_z,
         skip_cycles: a.skip_cycles,
-        phase_origin: phase_origin(a.phase_origin.as_deref())?,
-        ..RhythmicConfig::default()
-    };
+        phase_origin: a.phase_origin.clone(),
+    }
+    .config()?;
     let demos = sdmp::io::demos::load(&a.demos)?;
     let (model, report) = rhythmic::learn(&demos, &cfg)?;
     model.save(&a.out)?;
@@ -159,17 +132,7 @@ fn spec(a: &crate::rollout::Args, model: &RhythmicModel) -> Result<RhythmicSpec>
                 "demonstrations are numbered from 1",
             ))
         }
-        None => RhythmicSpec {
-            style: StyleSchedule::Constant(model.nominal_style().to_vec()),
-            style_filter: None,
-            period: PeriodSchedule::Constant(model.period),
-            phase: 0.0,
-            start: None,
-            start_velocity: Vec::new(),
-            anchor: model.anchor.clone(),
-            dt: model.demos[model.nominal].dt,
-            cycles: 3.0,
-        },
+        None => RhythmicSpec::nominal(model),
     };
     if let Some(s) = &a.style {
         sp.style = StyleSchedule::Constant(parse_list("--style", s)?);
