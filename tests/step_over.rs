@@ -6,6 +6,8 @@ use sdmp::io::target_step;
 use sdmp::task::step_over::{self, Body, Leg, LegPoints, StepOver};
 use std::path::{Path, PathBuf};
 
+use crate::common::leg3::planar;
+
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
@@ -71,22 +73,6 @@ fn a_sloping_shank_over_the_band_and_the_swing_gate() {
         (z - 0.075).abs() < 1e-12 && body == Body::Foot && (x - 0.1).abs() < 1e-12,
         "{z} {x}"
     );
-}
-
-/// Knee, ankle, toe, heel `[x, z]` by the planar FK of examples/leg3.urdf's comment.
-fn planar(q: &[f64]) -> [[f64; 2]; 4] {
-    let (a1, a2) = (q[0], q[0] - q[1]);
-    let a3 = a2 + q[2];
-    let knee = [0.44 * a1.sin(), 0.93 - 0.44 * a1.cos()];
-    let ankle = [knee[0] + 0.42 * a2.sin(), knee[1] - 0.42 * a2.cos()];
-    let (s, c) = a3.sin_cos();
-    let on = |f: [f64; 2]| {
-        [
-            ankle[0] + f[0] * c - f[1] * s,
-            ankle[1] + f[0] * s + f[1] * c,
-        ]
-    };
-    [knee, ankle, on([0.17, -0.07]), on([-0.05, -0.07])]
 }
 
 #[test]

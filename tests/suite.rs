@@ -56,6 +56,7 @@ mod smoothness;
 mod start;
 mod steer;
 mod step_over;
+mod step_sweep;
 mod strike;
 mod strikes;
 mod strikes_loo;

@@ -13,5 +13,6 @@ pub mod json;
 pub mod target;
 mod target_ball;
 mod target_entries;
+pub mod target_file;
 pub mod target_step;
 pub mod trajectory;

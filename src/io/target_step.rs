@@ -29,19 +29,35 @@ pub fn read(path: &Path) -> Result<StepOver> {
 
 /// A whole target value `{"step_over": {...}}`.
 pub fn target(v: &Value, path: &Path) -> Result<StepOver> {
+    target_at(v, path, "")
+}
+
+/// [`target`] for the value at field `prefix` of the file (`"[2]"` for the third of an
+/// array; `""`: the top level), which prefixes the fields its errors name.
+pub fn target_at(v: &Value, path: &Path, prefix: &str) -> Result<StepOver> {
+    let at = |k: &str| {
+        if prefix.is_empty() {
+            k.to_string()
+        } else {
+            format!("{prefix}.{k}")
+        }
+    };
     let err = |f: &str, m: String| Error::parse(path, Some(format!("field \"{f}\"")), m);
     match v {
         Value::Object(m) if m.len() == 1 && m.contains_key("step_over") => {
-            step_over(&m["step_over"], path, "step_over")
+            step_over(&m["step_over"], path, &at("step_over"))
         }
         Value::Object(m) => Err(err(
-            m.keys()
+            &at(m
+                .keys()
                 .find(|k| *k != "step_over")
-                .map_or("", |k| k.as_str()),
-            "expected exactly one key, `step_over`".into(),
+                .map_or("", |k| k.as_str())),
+            "expected exactly one key, `step_over` (a step target takes no situation keys: \
+             its period and cycles are flags)"
+                .into(),
         )),
         _ => Err(err(
-            "",
+            prefix,
             format!(
                 "expected an object {{\"step_over\": {{...}}}}, got {}",
                 kind(v)

@@ -27,6 +27,9 @@
 //! in [`report`].
 //!
 //! The same seed and backend give the same result.
+//!
+//! A rhythmic model's step-over target ([`crate::task::step_over`]) has its own sweep in
+//! [`step`]: the same three stages and the same most-natural rule, on the CPU.
 
 pub mod cem;
 pub mod config;
@@ -48,6 +51,7 @@ pub mod rng;
 pub mod scorer;
 pub mod shared;
 pub mod situation;
+pub mod step;
 pub mod strike;
 
 use std::time::Instant;

@@ -178,18 +178,21 @@ impl Leg {
     /// The points of posture `q`. Panics if `q.len() != arm.dof()`.
     pub fn points(&self, arm: &Arm, q: &[f64]) -> LegPoints {
         let z = arm.joint_frames(q);
-        // The tip link's URDF frame; a chain without a URDF: its z-form tip frame.
-        let tip_link = arm.links().last().is_some_and(|l| l.name == arm.tip_link());
-        let tip = match arm.frames(q).pop() {
-            Some(f) if tip_link => f,
-            _ => z[z.len() - 1].to_isometry(),
+        let tip_z = z[z.len() - 1];
+        // The tip link's URDF frame (its joint's z-form frame, then the link's offset; one
+        // FK, no rotation round trip); a chain without a URDF: its z-form tip frame.
+        let tip = match arm.links().last() {
+            Some(l) if l.name == arm.tip_link() => match l.joint {
+                Some(j) => z[j].then(&l.offset),
+                None => l.offset,
+            },
+            _ => tip_z,
         };
-        let heel = tip * nalgebra::Point3::from(self.heel);
         LegPoints {
             knee: z[self.knee].trans,
             ankle: z[self.ankle].trans,
-            toe: z[z.len() - 1].trans,
-            heel: [heel.x, heel.y, heel.z],
+            toe: tip_z.trans,
+            heel: tip.apply(self.heel),
         }
     }
 }

@@ -2,6 +2,7 @@
 
 #![allow(dead_code)]
 
+pub mod leg3;
 pub mod loo_ball;
 
 use std::path::Path;

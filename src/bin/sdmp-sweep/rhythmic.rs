@@ -53,6 +53,9 @@ pub fn learn(a: &crate::learn::Args) -> Result<ExitCode> {
         beta_z: a.beta_z.unwrap_or(a.alpha_z / 4.0),
         skip_cycles: a.skip_cycles,
         phase_origin: phase_origin(a.phase_origin.as_deref())?,
+        width_factor: a
+            .kernel_width
+            .unwrap_or(RhythmicConfig::default().width_factor),
         ..RhythmicConfig::default()
     };
     let demos = sdmp::io::demos::load(&a.demos)?;
@@ -225,15 +228,9 @@ fn spec(a: &crate::rollout::Args, model: &RhythmicModel) -> Result<RhythmicSpec>
     Ok(sp)
 }
 
-/// `sdmp-sweep rollout` of a rhythmic model: the f64 reference (`--backend cpu`).
-pub fn rollout(a: &crate::rollout::Args) -> Result<ExitCode> {
-    crate::output::check_output("--out", &a.out, &[Some(a.model.as_path())])?;
-    let model = RhythmicModel::load(&a.model)?;
-    if a.backend != crate::common::BackendChoice::Cpu {
-        return Err(Error::invalid("--backend", "a rhythmic rollout is written from the f64 reference path (--backend cpu); the engines run it in the library (sdmp::rhythmic::tables)"));
-    }
-    let sp = spec(a, &model)?;
-    let r = rhythmic::rollout(&model, &sp)?;
+/// Writes a rhythmic rollout as CSV: the trajectory's columns, then `phase` (rad, wrapped
+/// to `[0, 2 pi)`) and `period` (s) per sample.
+pub fn write_rhythmic_csv(path: &std::path::Path, r: &rhythmic::RhythmicTrajectory) -> Result<()> {
     let extra = ExtraColumns {
         names: vec!["phase".into(), "period".into()],
         values: r
@@ -243,7 +240,19 @@ pub fn rollout(a: &crate::rollout::Args) -> Result<ExitCode> {
             .flat_map(|(p, q)| [p.rem_euclid(TAU), *q])
             .collect(),
     };
-    write_csv(&a.out, &r.trajectory, Some(&extra))?;
+    write_csv(path, &r.trajectory, Some(&extra))
+}
+
+/// `sdmp-sweep rollout` of a rhythmic model: the f64 reference (`--backend cpu`).
+pub fn rollout(a: &crate::rollout::Args) -> Result<ExitCode> {
+    crate::output::check_output("--out", &a.out, &[Some(a.model.as_path())])?;
+    let model = RhythmicModel::load(&a.model)?;
+    if a.backend != crate::common::BackendChoice::Cpu {
+        return Err(Error::invalid("--backend", "a rhythmic rollout is written from the f64 reference path (--backend cpu); the engines run it in the library (sdmp::rhythmic::tables)"));
+    }
+    let sp = spec(a, &model)?;
+    let r = rhythmic::rollout(&model, &sp)?;
+    write_rhythmic_csv(&a.out, &r)?;
     if !sdmp::io::atomic::is_stdout(&a.out) {
         println!(
             "wrote {} samples ({} cycles, dt {} s) to {}",

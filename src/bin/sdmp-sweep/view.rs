@@ -126,16 +126,17 @@ pub fn export(
     report::export::write_json(path, &jt)
 }
 
-/// The URDF velocity limit of the joint each user DoF drives (`order` as in [`Fitted`]).
+/// The URDF velocity limit of the joint each user DoF (named `dof_names`) drives
+/// (`order` as in [`Fitted`]).
 pub fn velocity_limits(
     arm: &Arm,
-    user: &Model,
+    dof_names: &[String],
     order: Option<&[usize]>,
 ) -> Vec<(String, Option<f64>)> {
     (0..arm.dof())
         .filter_map(|a| {
             let u = order.map_or(a, |o| o[a]);
-            Some((user.dof_names.get(u)?.clone(), arm.velocity_limits()[a]))
+            Some((dof_names.get(u)?.clone(), arm.velocity_limits()[a]))
         })
         .collect()
 }

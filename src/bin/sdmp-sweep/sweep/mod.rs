@@ -23,6 +23,7 @@
 //! checked before any work ([`crate::output::check_output`]).
 
 mod sink;
+mod step;
 mod summary;
 
 use std::io::IsTerminal;
@@ -32,6 +33,7 @@ use std::time::Instant;
 
 use sdmp::answer::{self, Answerer, Options, Question};
 use sdmp::io;
+use sdmp::io::target_file::TargetFile;
 use sdmp::sweep::{self, SweepConfig};
 use sdmp::task::Target;
 use sdmp::{Error, Result};
@@ -41,7 +43,8 @@ use crate::common::{ArmArgs, BackendChoice, SituationArgs};
 /// Flags of `sdmp-sweep sweep`.
 #[derive(clap::Args, Debug, Default)]
 pub struct Args {
-    /// Target file: one target object or a JSON array of targets (ball or obstacle).
+    /// Target file: one target object or a JSON array of targets (ball or obstacle, for a
+    /// discrete model; or step_over, for a rhythmic model: `sdmp::sweep::step`).
     #[arg(long, value_name = "FILE")]
     pub target: Option<PathBuf>,
     /// More targets (a file holding one target or an array), swept after `--target`.
@@ -125,6 +128,14 @@ pub struct Args {
     /// animated along the best motion, every target in one file.
     #[arg(long, value_name = "FILE")]
     pub view: Option<PathBuf>,
+    /// A step_over target: the gait's period, s (default: the rhythmic model's nominal
+    /// period).
+    #[arg(long, value_name = "SECONDS")]
+    pub period: Option<f64>,
+    /// A step_over target: cycles rolled out from phase 0 on the cycle (> 1; the first is
+    /// not measured; default 3).
+    #[arg(long, value_name = "N")]
+    pub cycles: Option<f64>,
     /// No progress bar and no summary on stderr.
     #[arg(long)]
     pub quiet: bool,
@@ -217,21 +228,47 @@ fn check_flags(args: &Args, cfg: &SweepConfig) -> Result<()> {
     Ok(())
 }
 
+/// Refuses the step sweep's flags and a rhythmic `--model` for ball and obstacle targets.
+fn discrete_model_only(args: &Args) -> Result<()> {
+    for (given, flag) in [
+        (args.period.is_some(), "--period"),
+        (args.cycles.is_some(), "--cycles"),
+    ] {
+        if given {
+            return Err(Error::invalid(
+                flag,
+                "is for a step_over target (a rhythmic model); ball and obstacle targets \
+                 take --duration or --tau",
+            ));
+        }
+    }
+    if let Some(p) = &args.model {
+        // Unreadable or not JSON: the model loader says so, as before.
+        if let Ok(sdmp::model::ModelKind::Rhythmic) = sdmp::model::ModelKind::of_file(p) {
+            return Err(Error::invalid(
+                "--model",
+                format!(
+                    "a ball or obstacle target needs a discrete model (a rhythmic one sweeps \
+                     step_over targets): {}",
+                    sdmp::model::ModelKind::Rhythmic.refusal(p)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Runs `sdmp-sweep sweep`.
 pub fn run(args: Args) -> Result<ExitCode> {
     let t_start = Instant::now();
     let mut entries: Vec<(io::target::Entry, String)> = Vec::new();
+    let mut steps = Vec::new();
     for p in [&args.target, &args.targets].into_iter().flatten() {
         let source = p.display().to_string();
-        entries.extend(answer::situated(io::target::load_entries(p)?, &source));
-    }
-    let targets: Vec<Target> = entries.iter().map(|(e, _)| e.target.clone()).collect();
-    let flags = args.situation.spec()?;
-    if targets.is_empty() {
-        return Err(Error::invalid(
-            "--target",
-            "no target given (pass --target FILE or --targets FILE)",
-        ));
+        match io::target_file::load_any(p)? {
+            TargetFile::Discrete(e) => entries.extend(answer::situated(e, &source)),
+            TargetFile::Step(s) => steps.extend(s),
+        }
     }
     let cfg = SweepConfig {
         samples: args.samples,
@@ -241,7 +278,27 @@ pub fn run(args: Args) -> Result<ExitCode> {
         seed: args.seed,
         ..SweepConfig::default()
     };
+    if !steps.is_empty() {
+        if !entries.is_empty() {
+            return Err(Error::invalid(
+                "--targets",
+                "step_over targets (a rhythmic model) and ball/obstacle targets (a discrete \
+                 model) cannot be swept in one run",
+            ));
+        }
+        check_flags(&args, &cfg)?;
+        return step::run(&args, &steps, t_start);
+    }
+    let targets: Vec<Target> = entries.iter().map(|(e, _)| e.target.clone()).collect();
+    let flags = args.situation.spec()?;
+    if targets.is_empty() {
+        return Err(Error::invalid(
+            "--target",
+            "no target given (pass --target FILE or --targets FILE)",
+        ));
+    }
     check_flags(&args, &cfg)?;
+    discrete_model_only(&args)?;
     // Opened (and a `.jsonl` locked) before any work: a second run streaming into the
     // same file is refused at once.
     let mut results = crate::output::Results::open(&args.out, args.resume, None)?;

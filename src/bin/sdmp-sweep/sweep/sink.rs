@@ -129,7 +129,7 @@ impl<'a> CliSink<'a> {
             crate::view::export(
                 &report::result::numbered(p, ti, n_targets),
                 &sdmp::rollout::reordered(&m.trajectory, &src.user.dof_names)?,
-                &crate::view::velocity_limits(arm, &src.user, src.fit.order.as_deref()),
+                &crate::view::velocity_limits(arm, &src.user.dof_names, src.fit.order.as_deref()),
                 args.rate,
                 args.strict_limits,
                 Some((arm, src.fit.order.as_deref())),
