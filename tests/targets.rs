@@ -622,7 +622,18 @@ fn every_example_target_file_parses() {
         assert!(names.iter().any(|n| n == must), "{must} in {names:?}");
     }
     for f in &files {
-        let entries = sdmp::io::target::load_entries(f).unwrap();
+        // A step_over file (examples/step.json, a rhythmic model's) reads back to itself too.
+        let entries = match sdmp::io::target_file::load_any(f).unwrap() {
+            sdmp::io::target_file::TargetFile::Discrete(e) => e,
+            sdmp::io::target_file::TargetFile::Step(steps) => {
+                for s in steps {
+                    let back = serde_json::json!({ "step_over": s });
+                    let again = sdmp::io::target_step::target(&back, f).unwrap();
+                    assert_eq!(again, s, "{f:?}");
+                }
+                continue;
+            }
+        };
         let targets: Vec<Target> = entries.iter().map(|e| e.target.clone()).collect();
         let back = serde_json::to_string(&targets).unwrap();
         assert_eq!(parse_str(&back, "back.json").unwrap(), targets, "{f:?}");
