@@ -22,7 +22,7 @@ use crate::IntoPy;
 /// x = 0.05 at the end of the nominal demonstration.
 ///
 /// With `rhythmic=True` a rhythmic SDMP ([`RhythmicModel`], the CLI's
-/// `learn --rhythmic`): `None` is then the library's rhythmic default (40 periodic
+/// `learn --rhythmic`): `None` is then the library's rhythmic default (50 periodic
 /// kernels, the rhythmic J rule), `skip_cycles` and `phase_origin` (`"JOINT:max|min"`)
 /// are its options, and the discrete-only `form`, `alpha_x`, `tau`, `goal_scaling` are
 /// refused.
@@ -78,6 +78,7 @@ pub fn learn(
             beta_z,
             skip_cycles,
             phase_origin,
+            width_factor: None,
         };
         let m = RhythmicModel::learn(py, d, &settings)?;
         return Ok(Py::new(py, m)?.into_any());

@@ -93,7 +93,7 @@ def test_every_walk_reproduced_within_one_percent_of_each_joints_range(gait, dem
 
 
 def test_python_and_cli_models_are_the_same_file(gait, gait_file, tmp_path):
-    # the CLI's --kernels defaults to the library's for the model's kind (40 periodic)
+    # the CLI's --kernels defaults to the library's for the model's kind (50 periodic)
     cli = tmp_path / "cli.json"
     run_cli("learn", "--demos", GAIT, "--rhythmic", "--out", cli)
     assert json.loads(cli.read_text()) == json.loads(gait_file.read_text()) == json.loads(gait.to_json())

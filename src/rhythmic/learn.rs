@@ -34,9 +34,13 @@ use crate::{Error, Result};
 /// The choices of rhythmic learning, with their defaults.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RhythmicConfig {
-    /// Kernels N (default 40) and width factor (default 1).
+    /// Kernels N (default 50).
     pub kernels: usize,
-    /// Width factor of the kernels (1: neighbours cross at half height).
+    /// Width factor of the kernels (1: neighbours cross at half height; default 0.5, twice
+    /// as wide in `h`: on `examples/demos/gait` the reproductions are as close as with
+    /// 40 kernels at 1 (0.51 % against 0.52 % of a joint's range), their peak |q̈| 1.01x
+    /// the demos' against 1.49x, and the jerk ripple of the demos' own styles 0.01-0.32
+    /// against 0.16-1.19: narrow kernels fitted to every sample ripple between them).
     pub width_factor: f64,
     /// Regressor (default GPR).
     pub regressor: Regressor,
@@ -63,8 +67,8 @@ pub struct RhythmicConfig {
 impl Default for RhythmicConfig {
     fn default() -> Self {
         RhythmicConfig {
-            kernels: 40,
-            width_factor: 1.0,
+            kernels: 50,
+            width_factor: 0.5,
             regressor: Regressor::Gpr,
             styles: StyleCount::CrossValidated,
             alpha_z: 25.0,

@@ -7,7 +7,7 @@
 //! * J: `styles = J` or `energy = E`, not both, as in the discrete case
 //!   ([`crate::learn::style_count`]); neither: the rhythmic leave-one-out rule
 //!   ([`super::learn`]'s module docs).
-//! * N periodic kernels: `None` is [`RhythmicConfig`]'s default (40); the bounds
+//! * N periodic kernels: `None` is [`RhythmicConfig`]'s default (50, width factor 0.5); the bounds
 //!   `2 <= N <= C` (the phase grid) are checked by [`super::learn()`].
 //! * `alpha_z` (default 25), `beta_z` (default `alpha_z / 4`): checked by learning.
 //! * `skip_cycles`: leading cycles to leave out (`None`: the transient is detected).
@@ -39,6 +39,8 @@ pub struct RhythmicSettings {
     pub skip_cycles: Option<usize>,
     /// `JOINT:max|min`, or `None` (the cross-correlation origin).
     pub phase_origin: Option<String>,
+    /// The kernels' width factor; `None`: [`RhythmicConfig`]'s default.
+    pub width_factor: Option<f64>,
 }
 
 impl Default for RhythmicSettings {
@@ -53,6 +55,7 @@ impl Default for RhythmicSettings {
             beta_z: None,
             skip_cycles: None,
             phase_origin: None,
+            width_factor: None,
         }
     }
 }
@@ -64,6 +67,7 @@ impl RhythmicSettings {
         let defaults = RhythmicConfig::default();
         Ok(RhythmicConfig {
             kernels: self.kernels.unwrap_or(defaults.kernels),
+            width_factor: self.width_factor.unwrap_or(defaults.width_factor),
             regressor: self.regressor,
             styles: style_count(self.styles, self.energy)?,
             alpha_z: self.alpha_z,
