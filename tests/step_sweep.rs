@@ -19,24 +19,19 @@ const MARGIN: f64 = 0.01;
 /// The band of the gait manifest (`band`), m.
 const BAND: [f64; 2] = [0.0, 0.1];
 
-/// The gait model, learned once from examples/demos/gait and saved in a temp folder:
-/// 50 periodic kernels of width factor 0.5 (`sdmp-sweep learn --rhythmic --kernels 50
-/// --kernel-width 0.5`). Not the library's default (40 kernels crossing at half height):
-/// that model's reproductions of the demos themselves measure jerk ripple 0.16-1.19
-/// (median 0.86; `examples` probe on this branch), so none of its gaits can meet the 0.10
-/// bar and every sweep would exit 2; this one reproduces the walks as closely (worst
-/// 0.51 % of a joint's range against 0.52 %), with peak q'' 1.01x the demos' (1.49x).
+/// The gait model, learned once from examples/demos/gait with the defaults and saved in a
+/// temp folder: 50 periodic kernels of width factor 0.5 (`sdmp-sweep learn --rhythmic`).
+/// With 40 kernels crossing at half height (the defaults before the step sweep) the
+/// reproductions of the demos themselves measured jerk ripple 0.16-1.19 (median 0.86),
+/// so none of its gaits could meet the 0.10 bar; these reproduce the walks as closely
+/// (worst 0.51 % of a joint's range against 0.52 %), with peak q'' 1.01x the demos' (1.49x).
 fn gait_model() -> &'static Path {
     static MODEL: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
     &MODEL
         .get_or_init(|| {
             let dir = tempfile::tempdir().unwrap();
             let demos = sdmp::io::demos::load(common::root().join("examples/demos/gait")).unwrap();
-            let cfg = RhythmicConfig {
-                kernels: 50,
-                width_factor: 0.5,
-                ..RhythmicConfig::default()
-            };
+            let cfg = RhythmicConfig::default();
             let (model, _) = rhythmic::learn(&demos, &cfg).unwrap();
             let path = dir.path().join("gait.json");
             model.save(&path).unwrap();

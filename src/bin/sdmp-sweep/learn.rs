@@ -83,10 +83,10 @@ pub struct Args {
     /// `JOINT:max|min` (default: the nominal demo's cycle, others by cross-correlation).
     #[arg(long, value_name = "JOINT:max|min", requires = "rhythmic")]
     pub phase_origin: Option<String>,
-    /// With --rhythmic: width factor of the periodic kernels (> 0; default 1: neighbours
-    /// cross at half height). 0.5 overlaps them more: on examples/demos/gait with
-    /// --kernels 50 the reproductions are as close (0.51 %) and their jerk ripple drops
-    /// from 0.16-1.19 to 0.01-0.32 (the step_over sweep holds gaits to 0.10).
+    /// With --rhythmic: width factor of the periodic kernels (> 0; 1: neighbours cross at
+    /// half height; default 0.5, wider: on examples/demos/gait the walks' own styles then
+    /// measure jerk ripple 0.01-0.32 instead of 0.16-1.19, and the step_over sweep holds
+    /// gaits to 0.10).
     #[arg(long, value_name = "F", requires = "rhythmic")]
     pub kernel_width: Option<f64>,
     /// Where to write the model JSON (`-`: stdout, and the report goes to stderr).
