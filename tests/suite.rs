@@ -30,6 +30,7 @@ mod gpu_cli;
 mod gpu_execution;
 mod gpu_stream;
 mod harden_answers;
+mod harden_memory;
 mod harden_outputs;
 mod harden_sizes;
 mod harden_streams;

@@ -26,8 +26,10 @@ use crate::{Error, Result};
 /// Ball targets answered together in one block.
 pub const BLOCK: usize = 256;
 
-/// Answers computed ahead of their turn, one slot per target (`None`: not yet).
-pub type Pre = [Option<Result<SweepResult>>];
+/// Answers computed ahead of their turn, one slot per target (`None`: not yet); boxed,
+/// so an empty slot costs a pointer-sized word or two, not a whole `SweepResult`, and
+/// the slots of a run of many targets stay small next to the answers of one block.
+pub type Pre = [Option<Result<Box<SweepResult>>>];
 
 /// What every block of a run shares: the targets with their situation keys' labels,
 /// which are done, the situation flags and the search settings.
@@ -135,7 +137,7 @@ impl SharedBlock<'_> {
             .collect();
         bar.finish();
         for (ti, r) in answers {
-            pre[ti] = Some(r);
+            pre[ti] = Some(r.map(Box::new));
         }
     }
 }
@@ -198,7 +200,7 @@ impl MapBlock<'_> {
                     }
                 }
                 (Err(e), _) => pre[ti] = Some(Err(e)),
-                (Ok(_), r) => pre[ti] = Some(r),
+                (Ok(_), r) => pre[ti] = Some(r.map(Box::new)),
             }
         }
         let answers: Vec<(usize, Result<SweepResult>)> = fallbacks
@@ -211,7 +213,7 @@ impl MapBlock<'_> {
             .collect();
         bar.finish();
         for (ti, r) in answers {
-            pre[ti] = Some(r);
+            pre[ti] = Some(r.map(Box::new));
         }
     }
 }

@@ -291,7 +291,7 @@ impl<'a> Answerer<'a> {
     /// interrupted the run.
     pub fn run(&mut self, done: &[bool], sink: &mut dyn Sink) -> Result<bool> {
         let n = self.q.entries.len();
-        let mut pre: Vec<Option<Result<SweepResult>>> = (0..n).map(|_| None).collect();
+        let mut pre: Vec<Option<Result<Box<SweepResult>>>> = (0..n).map(|_| None).collect();
         for ti in 0..n {
             if sink.interrupted() {
                 return Ok(true);
@@ -373,7 +373,7 @@ impl<'a> Answerer<'a> {
         let flying = matches!(target, Target::Ball(b) if b.track.is_some());
         let mut situation = situation;
         let swept = match (self.q.map, pre[ti].take()) {
-            (_, Some(r)) => r,
+            (_, Some(r)) => r.map(|b| *b),
             (Some(m), None) if flying => {
                 let answered = if self.no_fallback {
                     m.query_strike(target, &situation, &opts)

@@ -10,6 +10,7 @@ pub mod atomic;
 pub mod demos;
 pub mod joint_limits;
 pub mod json;
+pub mod json_array;
 pub mod target;
 mod target_ball;
 mod target_entries;

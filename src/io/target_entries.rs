@@ -1,11 +1,17 @@
 //! The entries of a target file: each target with its own situation keys ([`Entry`]),
 //! and the top-level parse ([`load_entries`], [`parse_entries`]) with its JSON syntax
 //! errors. Re-exported from [`crate::io::target`], whose docs describe the format.
+//!
+//! An array is read one element at a time ([`crate::io::json_array`]): each element's
+//! `Value` is validated into its [`Entry`] and dropped, so a file of `n` targets holds
+//! its text and `n` small typed entries (a ball at rest with no situation keys: the
+//! `Entry` itself plus its `"[i]."` field label), never a `Value` of the whole file.
 
 use std::path::Path;
 
 use serde_json::Value;
 
+use super::json_array;
 use super::target::{join, kind, Ctx};
 use crate::task::{SituationSpec, Target};
 use crate::{Error, Result};
@@ -36,18 +42,11 @@ pub fn parse_entries(text: &str, path: impl AsRef<Path>) -> Result<Vec<Entry>> {
         path: path.as_ref().to_path_buf(),
     };
     let text = crate::io::json::strip_bom(text);
+    if json_array::is_array(text) {
+        return p.entries_of_array(text);
+    }
     let value: Value = serde_json::from_str(text).map_err(|e| p.syntax(text, &e))?;
     match value {
-        Value::Array(items) => {
-            if items.is_empty() {
-                return Err(p.err("(top level)", "the array holds no target"));
-            }
-            items
-                .iter()
-                .enumerate()
-                .map(|(i, v)| p.entry(v, &format!("[{i}]")))
-                .collect()
-        }
         v @ Value::Object(_) => Ok(vec![p.entry(&v, "")?]),
         _ => Err(p.err(
             "(top level)",
@@ -57,6 +56,31 @@ pub fn parse_entries(text: &str, path: impl AsRef<Path>) -> Result<Vec<Entry>> {
 }
 
 impl Ctx {
+    /// A top-level array, one element at a time ([`json_array::each_element`]): each
+    /// validated into an [`Entry`] as it is read and its `Value` dropped. As with the
+    /// whole-file parse, a syntax error anywhere wins over the first invalid target.
+    fn entries_of_array(&self, text: &str) -> Result<Vec<Entry>> {
+        let mut entries = Vec::new();
+        let mut invalid = None;
+        json_array::each_element(text, |i, v| {
+            if invalid.is_none() {
+                match self.entry(&v, &format!("[{i}]")) {
+                    Ok(e) => entries.push(e),
+                    Err(e) => invalid = Some(e),
+                }
+            }
+        })
+        .map_err(|e| self.syntax(text, &json_array::whole_file_error(text, e)))?;
+        if let Some(e) = invalid {
+            return Err(e);
+        }
+        if entries.is_empty() {
+            return Err(self.err("(top level)", "the array holds no target"));
+        }
+        entries.shrink_to_fit();
+        Ok(entries)
+    }
+
     fn syntax(&self, text: &str, e: &serde_json::Error) -> Error {
         crate::io::json::syntax_error_with(&self.path, text, e, crate::io::json::TARGET_TOKENS)
     }

@@ -10,14 +10,21 @@
 //! * [`Results`]: every finished target is recorded as it ends. A `.jsonl` `--out` gets
 //!   one compact line per target at once (one appended write per line, under an
 //!   exclusive lock that refuses a second run; `--resume` repairs a torn last line and
-//!   skips the targets already there); any other `--out` is written at the end,
-//!   atomically ([`sdmp::io::atomic`]): one object for a single target, a top-level array for several. A target that failed
+//!   skips the targets already there) and the record is dropped: the run keeps only its
+//!   counters (met, unmet, failed), so its memory is flat in the number of targets (the
+//!   first records `--view` draws are the one exception, at most
+//!   [`crate::view::DEFAULT_MAX_TARGETS`]). Any other `--out` is written at the end,
+//!   atomically ([`sdmp::io::atomic`]), streamed record by record into the temporary
+//!   file: one object for a single target, a top-level array for several; until then
+//!   each record is kept as its compact text (a few KB a target). A target that failed
 //!   is an object with `"met": false` and `"error"` (plus its result when the search
 //!   itself succeeded). Exit code: 130 interrupted, else 1 when a target failed, else 2
 //!   when one was not met, else 0.
-//! * [`read_results`]: a result file as its records; a `.jsonl` line that is not a whole
+//! * [`read_results`]: the first records of a result file (`view --max-targets`) and
+//!   how many it holds, read one record at a time; a `.jsonl` line that is not a whole
 //!   record (torn by an interruption) is skipped and named.
 
+use std::collections::HashMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -193,9 +200,10 @@ pub fn readable_numbers(text: &str) -> String {
 }
 
 enum Sink {
-    /// Written at the end (`.json`, `-`, any other name).
-    Whole,
-    /// One line per target, as it finishes.
+    /// Written at the end (`.json`, `-`, any other name): the records kept until then,
+    /// each as its compact text (about a fifth of its `Value`).
+    Whole(Vec<String>),
+    /// One line per target, as it finishes; nothing kept.
     Lines(std::fs::File),
 }
 
@@ -203,9 +211,13 @@ enum Sink {
 pub struct Results {
     out: PathBuf,
     sink: Sink,
-    values: Vec<Value>,
-    /// Targets already in the `.jsonl` file (`--resume`), not failed.
-    done: Vec<Value>,
+    /// The first records kept for `--view` (a `.jsonl` run keeps no other), at most
+    /// `view_cap`.
+    view: Vec<String>,
+    view_cap: usize,
+    /// Targets already in the `.jsonl` file (`--resume`), not failed: each target's
+    /// compact JSON and how many records it has left.
+    done: HashMap<String, usize>,
     backend_choice: Option<String>,
     /// The target whose search Ctrl-C cut, once it did.
     interrupted: Option<usize>,
@@ -254,7 +266,7 @@ fn lock(f: &std::fs::File, out: &Path) -> Result<()> {
 /// The targets recorded without an error in the `.jsonl` `f` (`--resume`), after
 /// repairing a torn last line (a kill between a record and its newline): a last line
 /// that is whole JSON gets its newline; one that is not is cut off. Says what it did.
-fn resume_records(f: &mut std::fs::File, out: &Path) -> Result<Vec<Value>> {
+fn resume_records(f: &mut std::fs::File, out: &Path) -> Result<HashMap<String, usize>> {
     use std::io::{Read, Seek};
     let io = |e| Error::io(out, e);
     let mut bytes = Vec::new();
@@ -280,12 +292,12 @@ fn resume_records(f: &mut std::fs::File, out: &Path) -> Result<Vec<Value>> {
             bytes.truncate(whole);
         }
     }
-    let mut done = Vec::new();
+    let mut done = HashMap::new();
     for line in bytes.split(|&b| b == b'\n') {
         if let Ok(v) = serde_json::from_slice::<Value>(line) {
             if v.get("error").is_none() {
                 if let Some(t) = v.get("target") {
-                    done.push(t.clone());
+                    *done.entry(t.to_string()).or_insert(0) += 1;
                 }
             }
         }
@@ -298,8 +310,14 @@ impl Results {
     /// (`O_APPEND`, one write per line) under an exclusive lock (a second run streaming
     /// into it is refused), and emptied unless `resume`; with `resume` its torn last line
     /// is repaired and the targets already recorded without an error are remembered.
-    pub fn open(out: &Path, resume: bool, backend_choice: Option<String>) -> Result<Results> {
-        let mut done = Vec::new();
+    /// The first `view_cap` records are kept for [`Results::for_view`] (0: none).
+    pub fn open(
+        out: &Path,
+        resume: bool,
+        backend_choice: Option<String>,
+        view_cap: usize,
+    ) -> Result<Results> {
+        let mut done = HashMap::new();
         let sink = if is_jsonl(out) {
             let mut f = match atomic::open_in_place(out)? {
                 Some(f) => f,
@@ -325,12 +343,13 @@ impl Results {
                     "needs a JSON Lines --out (a name ending in .jsonl)",
                 ));
             }
-            Sink::Whole
+            Sink::Whole(Vec::new())
         };
         Ok(Results {
             out: out.to_path_buf(),
             sink,
-            values: Vec::new(),
+            view: Vec::new(),
+            view_cap,
             done,
             backend_choice,
             interrupted: None,
@@ -351,12 +370,12 @@ impl Results {
         let Ok(t) = serde_json::to_value(target) else {
             return false;
         };
-        match self.done.iter().position(|d| *d == t) {
-            Some(i) => {
-                self.done.swap_remove(i);
+        match self.done.get_mut(&t.to_string()) {
+            Some(left) if *left > 0 => {
+                *left -= 1;
                 true
             }
-            None => false,
+            _ => false,
         }
     }
 
@@ -394,15 +413,22 @@ impl Results {
             (None, Some(r)) if r.met => self.met += 1,
             (None, Some(_)) => self.unmet += 1,
         }
-        if let Sink::Lines(f) = &mut self.sink {
-            // One write of the whole line and its newline (appended: never torn by a
-            // second writer; a kill leaves a line whole or cut, repaired by --resume).
-            let line = serde_json::to_string(&v).map_err(ser)? + "\n";
-            f.write_all(line.as_bytes())
-                .and_then(|()| f.flush())
-                .map_err(|e| Error::io(&self.out, e))?;
+        let text = serde_json::to_string(&v).map_err(ser)?;
+        drop(v);
+        match &mut self.sink {
+            Sink::Lines(f) => {
+                // One write of the whole line and its newline (appended: never torn by a
+                // second writer; a kill leaves a line whole or cut, repaired by --resume).
+                let line = text + "\n";
+                f.write_all(line.as_bytes())
+                    .and_then(|()| f.flush())
+                    .map_err(|e| Error::io(&self.out, e))?;
+                if self.view.len() < self.view_cap {
+                    self.view.push(line);
+                }
+            }
+            Sink::Whole(kept) => kept.push(text),
         }
-        self.values.push(v);
         Ok(())
     }
 
@@ -413,24 +439,40 @@ impl Results {
         self.record(index, target, None, Some(e))
     }
 
-    /// The records of this run so far (for `--view`), in target order.
-    pub fn recorded(&self) -> &[Value] {
-        &self.values
+    /// The first records of this run (at most the `view_cap` of [`Results::open`]), in
+    /// target order, and how many this run recorded in all (for `--view`).
+    pub fn for_view(&self) -> Result<(Vec<Value>, usize)> {
+        let kept = match &self.sink {
+            Sink::Whole(kept) => kept,
+            Sink::Lines(_) => &self.view,
+        };
+        let values = kept
+            .iter()
+            .take(self.view_cap)
+            .map(|t| serde_json::from_str(t))
+            .collect::<std::result::Result<Vec<Value>, _>>()
+            .map_err(|e| Error::invalid("result", format!("could not read back: {e}")))?;
+        Ok((values, self.met + self.unmet + self.failed))
     }
 
     /// Writes the whole file (not for `.jsonl`, which is already written): one object for
-    /// one target of one, else an array.
+    /// one target of one, else an array; streamed record by record into the temporary
+    /// file ([`atomic::replace_with`]), so no second copy of the whole text is built.
+    /// The text is that of `serde_json::to_string_pretty` of the records.
     pub fn finish(&self, n_targets: usize) -> Result<()> {
-        if let Sink::Lines(_) = self.sink {
+        let Sink::Whole(kept) = &self.sink else {
             return Ok(());
-        }
-        let text = if n_targets == 1 && self.values.len() == 1 {
-            serde_json::to_string_pretty(&self.values[0])
-        } else {
-            serde_json::to_string_pretty(&self.values)
-        }
-        .map_err(|e| Error::invalid("result", format!("could not serialise: {e}")))?;
-        write_text(&self.out, &(text + "\n"))
+        };
+        atomic::replace_with(&self.out, |tmp| {
+            let io = |e| Error::io(&self.out, e);
+            let f = std::fs::File::create(tmp).map_err(io)?;
+            let mut w = std::io::BufWriter::new(f);
+            write_pretty(&mut w, kept, n_targets == 1 && kept.len() == 1).map_err(io)?;
+            w.into_inner()
+                .map_err(|e| io(e.into_error()))?
+                .sync_all()
+                .map_err(io)
+        })
     }
 
     /// 130 when interrupted, else 1 when a target failed, else 2 when one was not met,
@@ -448,18 +490,57 @@ impl Results {
     }
 }
 
-/// The records of a `.jsonl` result: every line that is a JSON object; the others (a
-/// last line torn by an interruption, a line glued from two) are skipped and named on
-/// stderr. No record at all is an error.
-fn jsonl_records(path: &Path, text: &str) -> Result<Vec<Value>> {
+/// Writes the compact records `kept` as `serde_json::to_string_pretty` writes them: the
+/// one record alone when `single`, else an array whose elements are indented by two
+/// spaces (a JSON string holds no raw newline, so indenting lines is exact); then a
+/// newline.
+fn write_pretty(w: &mut impl Write, kept: &[String], single: bool) -> std::io::Result<()> {
+    let pretty = |t: &String| -> std::io::Result<String> {
+        let v: Value = serde_json::from_str(t)?;
+        Ok(serde_json::to_string_pretty(&v)?)
+    };
+    if single {
+        return writeln!(w, "{}", pretty(&kept[0])?);
+    }
+    if kept.is_empty() {
+        return writeln!(w, "[]");
+    }
+    w.write_all(b"[\n")?;
+    for (i, t) in kept.iter().enumerate() {
+        let text = pretty(t)?;
+        for (k, line) in text.lines().enumerate() {
+            if k > 0 {
+                w.write_all(b"\n")?;
+            }
+            write!(w, "  {line}")?;
+        }
+        w.write_all(if i + 1 < kept.len() { b",\n" } else { b"\n" })?;
+    }
+    w.write_all(b"]\n")
+}
+
+/// The first `keep` records of a `.jsonl` result and how many it holds: every line that
+/// is a JSON object, read one line at a time (the lines past `keep` only checked and
+/// counted); the others (a last line torn by an interruption, a line glued from two) are
+/// skipped and named on stderr. No record at all is an error.
+fn jsonl_records(path: &Path, keep: usize) -> Result<(Vec<Value>, usize)> {
+    use std::io::BufRead;
+    let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let mut values = Vec::new();
+    let mut total = 0;
     let mut skipped = Vec::new();
-    for (i, l) in text.lines().enumerate() {
+    for (i, l) in std::io::BufReader::new(f).lines().enumerate() {
+        let l = l.map_err(|e| Error::io(path, e))?;
         if l.trim().is_empty() {
             continue;
         }
-        match serde_json::from_str::<Value>(l) {
-            Ok(v) if v.is_object() => values.push(v),
+        match serde_json::from_str::<Value>(&l) {
+            Ok(v) if v.is_object() => {
+                total += 1;
+                if values.len() < keep {
+                    values.push(v);
+                }
+            }
             Ok(_) => skipped.push(format!("line {}: not a result object", i + 1)),
             Err(e) => skipped.push(format!("line {}: not JSON ({e})", i + 1)),
         }
@@ -472,26 +553,40 @@ fn jsonl_records(path: &Path, text: &str) -> Result<Vec<Value>> {
             skipped.join("; ")
         );
     }
-    if values.is_empty() {
+    if total == 0 {
         return Err(Error::invalid(
             "view",
             format!("{}: no whole record to draw", path.display()),
         ));
     }
-    Ok(values)
+    Ok((values, total))
 }
 
-/// The records of a sweep's result file (`view --result`): a `.json` object or array,
-/// or the lines of a `.jsonl` ([`jsonl_records`]).
-pub fn read_results(path: &Path) -> Result<Vec<Value>> {
+/// The first `keep` records of a sweep's result file (`view RESULT`) and how many it
+/// holds: a `.json` object or array (an array read one element at a time,
+/// [`sdmp::io::json_array`], the elements past `keep` dropped as they are read), or the
+/// lines of a `.jsonl` ([`jsonl_records`]).
+pub fn read_results(path: &Path, keep: usize) -> Result<(Vec<Value>, usize)> {
+    if is_jsonl(path) {
+        return jsonl_records(path, keep);
+    }
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let bad = |e: String| Error::invalid("view", format!("{}: {e}", path.display()));
-    if is_jsonl(path) {
-        return jsonl_records(path, &text);
+    if sdmp::io::json_array::is_array(&text) {
+        let mut values = Vec::new();
+        let total = sdmp::io::json_array::each_element(&text, |_, v| {
+            if values.len() < keep {
+                values.push(v);
+            }
+        })
+        .map_err(|e| {
+            let e = sdmp::io::json_array::whole_file_error(&text, e);
+            bad(format!("not JSON: {e}"))
+        })?;
+        return Ok((values, total));
     }
     match serde_json::from_str::<Value>(&text).map_err(|e| bad(format!("not JSON: {e}")))? {
-        Value::Array(v) => Ok(v),
-        v @ Value::Object(_) => Ok(vec![v]),
+        v @ Value::Object(_) => Ok((vec![v], 1)),
         _ => Err(bad("expected a sweep result (an object or an array)".into())),
     }
 }

@@ -48,9 +48,46 @@ pub struct Args {
     /// The arm, instead of the one the result records.
     #[command(flatten)]
     pub arm: ArmArgs,
+    /// Draw at most the first N records (1..=500; default 200): each drawn target costs
+    /// about 3 MB of memory while the page is built and about 90 KB of page. The records
+    /// past the cap are left out, and stderr says how many.
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_MAX_TARGETS)]
+    pub max_targets: usize,
     /// Nothing on stderr but warnings and errors.
     #[arg(long)]
     pub quiet: bool,
+}
+
+/// The records a page draws by default (`--max-targets`; the sweep's `--view` draws as
+/// many): the first 200, about 0.6 GB while the page is built and an 18 MB page.
+pub const DEFAULT_MAX_TARGETS: usize = 200;
+/// The largest `--max-targets`: 500 targets, about 1.5 GB while the page is built (a
+/// drawn target re-derives its best motion, its candidates and every demonstration's
+/// motion), inside a 4 GB address-space limit.
+pub const MAX_MAX_TARGETS: usize = 500;
+
+/// Checks `--max-targets`.
+fn check_max_targets(n: usize) -> Result<()> {
+    if n == 0 || n > MAX_MAX_TARGETS {
+        return Err(Error::invalid(
+            "--max-targets",
+            format!("must be in 1..={MAX_MAX_TARGETS}, got {n}"),
+        ));
+    }
+    Ok(())
+}
+
+/// Says on stderr which records the page left out: those past the first `drawn` of
+/// `total` (nothing when none was).
+fn left_out_note(drawn: usize, total: usize) {
+    if total > drawn {
+        eprintln!(
+            "view: drew the first {drawn} of {total} records; left out {} (targets {}-{total}); \
+             --max-targets N draws up to {MAX_MAX_TARGETS}",
+            total - drawn,
+            drawn + 1
+        );
+    }
 }
 
 /// Runs `sdmp-sweep view`.
@@ -62,7 +99,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
         args.arm.arm.as_deref(),
     ];
     crate::output::check_output("--out", &args.out, &inputs)?;
-    let values = crate::output::read_results(&args.result)?;
+    check_max_targets(args.max_targets)?;
+    let (values, total) = crate::output::read_results(&args.result, args.max_targets)?;
     let over = Overrides {
         model: args.model.clone(),
         demos: args.demos.clone(),
@@ -70,21 +108,25 @@ pub fn run(args: Args) -> Result<ExitCode> {
         result: args.result.display().to_string(),
         result_file: args.result.clone(),
     };
-    let n = write_page(&args.out, &values, &over)?;
+    let n = write_page(&args.out, &values, total, &over)?;
+    left_out_note(values.len(), total);
     if !args.quiet {
         eprintln!("{}: {n} target(s) drawn", args.out.display());
     }
     Ok(ExitCode::SUCCESS)
 }
 
-/// `--view` of a sweep: the page of the results just recorded.
-pub fn page_of_run(path: &Path, values: &[Value], result: &Path) -> Result<()> {
+/// `--view` of a sweep: the page of the first `values` of the `total` results just
+/// recorded (the sweep keeps [`DEFAULT_MAX_TARGETS`]).
+pub fn page_of_run(path: &Path, values: &[Value], total: usize, result: &Path) -> Result<()> {
     let over = Overrides {
         result: result.display().to_string(),
         result_file: result.to_path_buf(),
         ..Overrides::default()
     };
-    write_page(path, values, &over).map(|_| ())
+    write_page(path, values, total, &over)?;
+    left_out_note(values.len(), total);
+    Ok(())
 }
 
 /// `--export`: writes `traj` (user DoF order) as JointTrajectory JSON, after checking it
@@ -434,9 +476,9 @@ fn measure_rows(entry: &Value, target: &Target, motion: &Motion) -> Vec<(String,
     rows
 }
 
-/// Re-derives every recorded target's motions and writes the page; returns the number of
-/// targets drawn.
-fn write_page(path: &Path, values: &[Value], over: &Overrides) -> Result<usize> {
+/// Re-derives the motions of every target in `values` (the first of `total` records)
+/// and writes the page; returns the number of targets drawn.
+fn write_page(path: &Path, values: &[Value], total: usize, over: &Overrides) -> Result<usize> {
     let usable: Vec<(usize, &Value)> = values
         .iter()
         .enumerate()
@@ -451,7 +493,7 @@ fn write_page(path: &Path, values: &[Value], over: &Overrides) -> Result<usize> 
     let (arm, _) = arm_of(first, over)?;
     let mut models: HashMap<(bool, PathBuf), (Model, Fitted)> = HashMap::new();
     let mut out = Vec::with_capacity(usable.len());
-    let many = values.len() > 1;
+    let many = total > 1;
     for (i, entry) in usable {
         let key = model_source(entry, over)?;
         if !models.contains_key(&key) {

@@ -93,7 +93,10 @@ pub struct Args {
     /// sample) at most 1 GiB.
     #[arg(long, value_name = "N")]
     pub shared_samples: Option<usize>,
-    /// Result JSON (`-`: stdout); a name ending in `.jsonl` gets one line per finished target.
+    /// Result JSON (`-`: stdout); a name ending in `.jsonl` gets one line per finished
+    /// target, written and dropped (memory stays flat in the number of targets); any
+    /// other name is written at the end and keeps every record's compact text until then
+    /// (a few KB per target).
     #[arg(long, value_name = "FILE", default_value = "result.json")]
     pub out: PathBuf,
     /// With a `.jsonl` `--out`: skip the targets already recorded there, append the rest.
@@ -122,7 +125,8 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
     /// Write a self-contained 3-D page of the result (`sdmp-sweep view`): the arm
-    /// animated along the best motion, every target in one file.
+    /// animated along the best motion, the first 200 targets in one file (the rest left
+    /// out, named on stderr; `sdmp-sweep view --max-targets` draws up to 500).
     #[arg(long, value_name = "FILE")]
     pub view: Option<PathBuf>,
     /// No progress bar and no summary on stderr.
@@ -244,7 +248,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
     check_flags(&args, &cfg)?;
     // Opened (and a `.jsonl` locked) before any work: a second run streaming into the
     // same file is refused at once.
-    let mut results = crate::output::Results::open(&args.out, args.resume, None)?;
+    let view_cap = if args.view.is_some() {
+        crate::view::DEFAULT_MAX_TARGETS
+    } else {
+        0
+    };
+    let mut results = crate::output::Results::open(&args.out, args.resume, None, view_cap)?;
     let arm_spec = args.arm.spec()?;
     let style_map = match &args.map {
         Some(p) => Some(answer::load_map(p, args.model.as_deref(), &arm_spec)?),
@@ -292,7 +301,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let n_targets = targets.len();
     results.finish(n_targets)?;
     if let Some(p) = &args.view {
-        if let Err(e) = crate::view::page_of_run(p, results.recorded(), &args.out) {
+        let page = results
+            .for_view()
+            .and_then(|(values, total)| crate::view::page_of_run(p, &values, total, &args.out));
+        if let Err(e) = page {
             eprintln!("--view: {e}");
             return Ok(ExitCode::from(1));
         }
