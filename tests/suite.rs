@@ -32,6 +32,7 @@ mod gpu_stream;
 mod harden_answers;
 mod harden_demos;
 mod harden_interrupt;
+mod harden_memory;
 mod harden_outputs;
 mod harden_sizes;
 mod harden_streams;
