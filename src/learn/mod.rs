@@ -139,9 +139,9 @@ pub fn learn(demos: &Demonstrations, cfg: &LearnConfig) -> Result<(Model, LearnR
         ..cfg.constants
     };
     constants.validate()?;
-    let (count, mut kernels_reason) =
-        cfg.kernels
-            .count_for(median_jerk_ripple(&aligned, dn, dt), cn);
+    let (count, mut kernels_reason) = cfg
+        .kernels
+        .count_for(median_jerk_ripple(&aligned, dn, dt), cn);
     let kernels = Kernels::new(count, constants.alpha_x, tau, tn, cfg.kernels.width_factor)?;
     let kernels = if cfg.kernels.gate > 0.0
         && form == DmpForm::Acceleration

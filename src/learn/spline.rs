@@ -69,8 +69,14 @@ impl<'a> NaturalSpline<'a> {
         let a = ((ts[k + 1] - t) / hk).clamp(0.0, 1.0);
         let b = 1.0 - a;
         let (y0, y1) = (self.demo.position(k), self.demo.position(k + 1));
-        let (m0, m1) = (&self.m[k * dn..(k + 1) * dn], &self.m[(k + 1) * dn..(k + 2) * dn]);
-        let (ca, cb) = ((a * a * a - a) * hk * hk / 6.0, (b * b * b - b) * hk * hk / 6.0);
+        let (m0, m1) = (
+            &self.m[k * dn..(k + 1) * dn],
+            &self.m[(k + 1) * dn..(k + 2) * dn],
+        );
+        let (ca, cb) = (
+            (a * a * a - a) * hk * hk / 6.0,
+            (b * b * b - b) * hk * hk / 6.0,
+        );
         for d in 0..dn {
             out[d] = a * y0[d] + b * y1[d] + ca * m0[d] + cb * m1[d];
         }
@@ -85,7 +91,9 @@ mod tests {
     /// derivative between its knots to the truncation of the natural ends' influence.
     #[test]
     fn a_line_is_exact_and_a_sine_is_close() {
-        let times: Vec<f64> = (0..11).map(|k| k as f64 * 0.1 + 0.01 * (k % 3) as f64).collect();
+        let times: Vec<f64> = (0..11)
+            .map(|k| k as f64 * 0.1 + 0.01 * (k % 3) as f64)
+            .collect();
         let pos: Vec<f64> = times
             .iter()
             .flat_map(|t| [2.0 * t - 1.0, (3.0 * t).sin()])
@@ -96,10 +104,18 @@ mod tests {
         for i in 0..=100 {
             let t = d.times()[0] + d.duration() * i as f64 / 100.0;
             s.eval(t, &mut q);
-            assert!((q[0] - (2.0 * t - 1.0)).abs() < 1e-12, "line at {t}: {}", q[0]);
+            assert!(
+                (q[0] - (2.0 * t - 1.0)).abs() < 1e-12,
+                "line at {t}: {}",
+                q[0]
+            );
             // interior: a C² interpolant of a smooth function, h = 0.1
             if (0.2..0.8).contains(&t) {
-                assert!((q[1] - (3.0 * t).sin()).abs() < 2e-4, "sine at {t}: {}", q[1]);
+                assert!(
+                    (q[1] - (3.0 * t).sin()).abs() < 2e-4,
+                    "sine at {t}: {}",
+                    q[1]
+                );
             }
         }
         // at the knots it passes through the data
