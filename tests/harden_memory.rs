@@ -179,8 +179,11 @@ fn a_jsonl_run_stays_flat_in_the_number_of_targets() {
 }
 
 /// A 200 000-ball array (about 20 MB) is read whole and every target validated before
-/// `--samples 0` is refused: the peak is under 12 times the file. Measured: 187 MB for a
-/// 21 MB file (8.9 times): the text itself, and about 830 bytes a ball of typed entries
+/// `--samples 0` is refused: the peak is under 20 times the file. Measured: 354 MB for a
+/// 21 MB file (17 times; the same by `wait4`'s `ru_maxrss` from a small parent). The
+/// polled `VmHWM` can read less when the run exits right after its peak (187 MB once,
+/// which had set a bound of 12x that the true peak breaks), never more: the bound is on
+/// the true peak. The text itself, and about 1.7 kB a ball of typed entries
 /// (the entry with its situation keys and field label, the run's label and copy of the
 /// target, and the vectors' doubling) next to its ~100 bytes of text. A `Value` of the
 /// whole file plus the targets cost about 36 times (issue 25: 3.6 GB for 100 MB).
@@ -199,8 +202,8 @@ fn a_big_target_array_is_read_one_element_at_a_time() {
     assert!(text(&o).contains("samples"), "{}", text(&o));
     eprintln!("peak RSS {peak} kB reading a {size_kb} kB target file");
     assert!(
-        peak < 12 * size_kb,
-        "peak RSS {peak} kB reading a {size_kb} kB target file (bound 12x)"
+        peak < 20 * size_kb,
+        "peak RSS {peak} kB reading a {size_kb} kB target file (bound 20x)"
     );
     // an invalid ball deep in the array is still named by its index, as before
     let bad = dir.path().join("bad.json");
