@@ -46,16 +46,35 @@ pub fn infer_style(model: &Model, demo: &Demonstration) -> Result<Vec<f64>> {
             f[d * cn..(d + 1) * cn].iter_mut().for_each(|v| *v /= k);
         }
     }
+    project_style(&model.dof_scale, jn, cn, &f, "style inference", |c, out| {
+        let x = model
+            .constants
+            .phase(c as f64 * model.dt, model.constants.tau);
+        model.basis_forcing(x, out);
+    })
+}
+
+/// The weighted least-squares style of the targets `f` (`[d][c]`, `C = cn` points) on the
+/// basis forcings that `basis(c, out)` writes (`out[d * J + j]`): the normal equations of
+/// `sum_{c,d} w_d (f_dc - sum_j s_j B_dj(c))^2`, `w_d = 1 / scale_d^2`, with the relative
+/// ridge `1e-12 trace / J`, by Cholesky. Shared by the discrete and the rhythmic
+/// inference; `what` names the failing one.
+pub(crate) fn project_style(
+    dof_scale: &[f64],
+    jn: usize,
+    cn: usize,
+    f: &[f64],
+    what: &str,
+    mut basis: impl FnMut(usize, &mut [f64]),
+) -> Result<Vec<f64>> {
+    let dn = dof_scale.len();
     let mut a = Mat::<f64>::zeros(jn, jn);
     let mut b = Mat::<f64>::zeros(jn, 1);
     let mut row = vec![0.0; dn * jn];
     for c in 0..cn {
-        let x = model
-            .constants
-            .phase(c as f64 * model.dt, model.constants.tau);
-        model.basis_forcing(x, &mut row);
+        basis(c, &mut row);
         for d in 0..dn {
-            let w = 1.0 / (model.dof_scale[d] * model.dof_scale[d]);
+            let w = 1.0 / (dof_scale[d] * dof_scale[d]);
             for j in 0..jn {
                 let bj = row[d * jn + j];
                 b[(j, 0)] += w * bj * f[d * cn + c];
@@ -70,14 +89,14 @@ pub fn infer_style(model: &Model, demo: &Demonstration) -> Result<Vec<f64>> {
         a[(j, j)] += 1e-12 * trace / jn as f64;
     }
     let llt = a.llt(faer::Side::Lower).map_err(|e| Error::Numerical {
-        what: "style inference".into(),
+        what: what.into(),
         message: format!("normal equations are singular ({e:?})"),
     })?;
     let s = faer::linalg::solvers::Solve::solve(&llt, &b);
     let style: Vec<f64> = (0..jn).map(|j| s[(j, 0)]).collect();
     if style.iter().any(|v| !v.is_finite()) {
         return Err(Error::Numerical {
-            what: "style inference".into(),
+            what: what.into(),
             message: "non-finite style".into(),
         });
     }

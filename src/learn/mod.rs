@@ -44,6 +44,7 @@ pub use config::{
     DEFAULT_GATE, DEFAULT_SMOOTH_COUNT, MAX_GPR_SAMPLES, REST_FRACTION, SMOOTH_JERK_RIPPLE,
 };
 pub use infer::infer_style;
+pub(crate) use infer::project_style;
 pub use settings::{form_from_name, regressor_from_name, style_count, LearnSettings, MAX_KERNELS};
 
 use crate::dmp::{DmpConstants, DmpForm, ForcingScale, Kernels, StartTerm};

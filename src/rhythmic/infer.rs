@@ -13,7 +13,6 @@
 
 use std::f64::consts::TAU;
 
-use faer::Mat;
 use serde::Serialize;
 
 use super::fold::{correlation_shift, fold, landmark_shift, targets};
@@ -90,38 +89,15 @@ pub fn infer(model: &RhythmicModel, motion: &Demonstration) -> Result<RhythmicSt
         delta,
         cn,
     );
-    let mut a = Mat::<f64>::zeros(jn, jn);
-    let mut b = Mat::<f64>::zeros(jn, 1);
-    let (mut feat, mut row) = (vec![0.0; model.n_kernels()], vec![0.0; dn * jn]);
-    for c in 0..cn {
-        model.basis_with(TAU * c as f64 / cn as f64, &mut feat, &mut row);
-        for d in 0..dn {
-            let w = 1.0 / (model.dof_scale[d] * model.dof_scale[d]);
-            for j in 0..jn {
-                let bj = row[d * jn + j];
-                b[(j, 0)] += w * bj * f[d * cn + c];
-                for l in 0..jn {
-                    a[(j, l)] += w * bj * row[d * jn + l];
-                }
-            }
-        }
-    }
-    let trace: f64 = (0..jn).map(|j| a[(j, j)]).sum();
-    for j in 0..jn {
-        a[(j, j)] += 1e-12 * trace / jn as f64;
-    }
-    let llt = a.llt(faer::Side::Lower).map_err(|e| Error::Numerical {
-        what: "rhythmic style inference".into(),
-        message: format!("normal equations are singular ({e:?})"),
-    })?;
-    let s = faer::linalg::solvers::Solve::solve(&llt, &b);
-    let style: Vec<f64> = (0..jn).map(|j| s[(j, 0)]).collect();
-    if style.iter().any(|v| !v.is_finite()) {
-        return Err(Error::Numerical {
-            what: "rhythmic style inference".into(),
-            message: "non-finite style".into(),
-        });
-    }
+    let mut feat = vec![0.0; model.n_kernels()];
+    let style = crate::learn::project_style(
+        &model.dof_scale,
+        jn,
+        cn,
+        &f,
+        "rhythmic style inference",
+        |c, row| model.basis_with(TAU * c as f64 / cn as f64, &mut feat, row),
+    )?;
     Ok(RhythmicStyle {
         style,
         period: cyc.period,
