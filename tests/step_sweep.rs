@@ -25,7 +25,7 @@ const BAND: [f64; 2] = [0.0, 0.1];
 /// reproductions of the demos themselves measured jerk ripple 0.16-1.19 (median 0.86),
 /// so none of its gaits could meet the 0.10 bar; these reproduce the walks as closely
 /// (worst 0.51 % of a joint's range against 0.52 %), with peak q'' 1.01x the demos' (1.49x).
-fn gait_model() -> &'static Path {
+pub(crate) fn gait_model() -> &'static Path {
     static MODEL: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
     &MODEL
         .get_or_init(|| {

@@ -69,3 +69,4 @@ mod sweep_gpu;
 mod sweep_synthetic;
 mod targets;
 mod view;
+mod view_step;

@@ -314,7 +314,7 @@ fn a_seven_dof_thousand_sample_page_stays_small() {
     });
     let vt = sdmp::report::view::ViewTarget {
         label: "seven".into(),
-        target,
+        target: target.into(),
         top: (0..4)
             .map(|i| (format!("c{i}"), motion(0.1 * i as f64)))
             .collect(),
@@ -394,11 +394,19 @@ fn flying_ball() -> sdmp::task::Ball {
     }
 }
 
+/// The discrete task a page target is drawn against.
+fn task(vt: &sdmp::report::view::ViewTarget) -> &sdmp::task::Target {
+    match &vt.target {
+        sdmp::report::view::Scene::Task(t) => t,
+        sdmp::report::view::Scene::Step(_) => panic!("{}: a step scene", vt.label),
+    }
+}
+
 fn flying_view(r: &Run) -> (sdmp::arm::Arm, sdmp::report::view::ViewTarget) {
     let (arm, best) = best_motion(r);
     let vt = sdmp::report::view::ViewTarget {
         label: "flying".into(),
-        target: sdmp::task::Target::Ball(flying_ball()),
+        target: sdmp::task::Target::Ball(flying_ball()).into(),
         best,
         top: Vec::new(),
         demos: Vec::new(),
@@ -453,7 +461,7 @@ fn a_flying_balls_page_flies_the_ball_with_the_arm() {
     // the centre stays the label's position, as for a ball at rest
     assert_eq!(vec3(&tg["target"]["center"]), ball.position);
     // the hit: the measures' hit time and ball there, unit normals
-    let ms = sdmp::measure::Measures::of_motion(Some(&vt.best), &arm, &vt.target, f64::NAN);
+    let ms = sdmp::measure::Measures::of_motion(Some(&vt.best), &arm, task(&vt), f64::NAN);
     let st = &tg["hit"]["strike"];
     let hit_time = ms.hit_time.flatten().unwrap();
     assert!(
@@ -520,7 +528,7 @@ fn the_static_plot_draws_a_flying_balls_track() {
         })
         .unwrap()
     };
-    let flying = svg(&vt.target);
+    let flying = svg(task(&vt));
     let mut still = flying_ball();
     still.track = None;
     still.racket = None;
@@ -1017,4 +1025,68 @@ fn the_page_runs_in_chromium_and_draws_the_tip_where_the_fk_says() {
     sdmp::report::view::write(&flying, &arm, std::slice::from_ref(&vt)).unwrap();
     let data = sdmp::report::view::page_data(&arm, &[vt]).unwrap();
     check_flying(&drv, &flying, &data, &shots).unwrap();
+
+    // A step-over gait's page plays its cycles with the toe where the FK says.
+    check_step(&drv, &shots).unwrap();
+}
+
+/// The step-over page of `tests/view_step.rs`: the toe is drawn where leg3's planar FK of
+/// the written posture at the lowest pass puts it, in every view ([`check_page`]), and
+/// the page says which cycle it plays and whether the foot is in a measured swing.
+fn check_step(drv: &Driver, shots: &Path) -> Result<(), String> {
+    let r = crate::view_step::step_run();
+    let res: Value = serde_json::from_str(&std::fs::read_to_string(&r.result).unwrap()).unwrap();
+    let m = &res["best"]["measures"];
+    let (t, q) = crate::view_step::gait_csv(r);
+    let hit_time = m["time"].as_f64().unwrap() - t[0];
+    let k = (0..t.len())
+        .min_by(|&a, &b| {
+            (t[a] - t[0] - hit_time)
+                .abs()
+                .total_cmp(&(t[b] - t[0] - hit_time).abs())
+        })
+        .unwrap();
+    let toe = common::leg3::planar(&q[k])[2];
+    let want = Expect {
+        hit_time,
+        tip: [toe[0], 0.0, toe[1]],
+    };
+    let dir = shots.join("step");
+    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+    check_page(drv, &r.html, &want, Some(&dir))?;
+    let period = res["period"].as_f64().unwrap();
+    let cycles = res["cycles"].as_f64().unwrap() as u64;
+    for c in 1..=cycles {
+        let at = (c as f64 - 0.5) * period;
+        drv.exec(
+            "window.sdmpView.seek(arguments[0]); return null;",
+            json!([at]),
+        )?;
+        let s = drv.exec("return window.sdmpView.state();", json!([]))?;
+        let clock = drv.exec(
+            "return document.getElementById('clock').textContent;",
+            json!([]),
+        )?;
+        let said = format!("cycle {c} of {cycles}");
+        if s["cycle"].as_u64() != Some(c) || !clock.as_str().is_some_and(|x| x.contains(&said)) {
+            return Err(format!(
+                "at t = {at:.3} s the page says cycle {} ({clock}), expected {said}",
+                s["cycle"]
+            ));
+        }
+    }
+    for (at, swing) in [(hit_time, true), (0.05 * period, false)] {
+        drv.exec(
+            "window.sdmpView.seek(arguments[0]); return null;",
+            json!([at]),
+        )?;
+        let s = drv.exec("return window.sdmpView.state();", json!([]))?;
+        if s["swing"].as_bool() != Some(swing) {
+            return Err(format!(
+                "at t = {at:.3} s the page says swing {}, expected {swing}",
+                s["swing"]
+            ));
+        }
+    }
+    Ok(())
 }

@@ -14,7 +14,9 @@
 //! with the arm and dashes its track), and a strike's hit adds `hit.strike` (the hit
 //! time between samples, the tip and the racket's normal then, the wanted normal, the
 //! ball's centre then) and the panel rows hit time, racket speed and normal error; a
-//! ball at rest keeps exactly the data it had. Numbers are rounded (positions to
+//! ball at rest keeps exactly the data it had. A rhythmic gait over a step-over obstacle
+//! ([`Scene::Step`], [`step`]) adds its cycles, its swing samples and the heel per frame,
+//! and draws the ground and the obstacle. Numbers are rounded (positions to
 //! 0.1 mm, angles to 1e-4 rad, velocities to 1e-3 rad/s), which keeps a 7-DoF,
 //! 1000-sample motion at a few hundred kB.
 //!
@@ -42,6 +44,10 @@ use crate::task::ball::DEFAULT_RACKET_AXIS;
 use crate::task::{Ball, Outcome, Target};
 use crate::{Error, Result};
 
+pub mod step;
+
+pub use step::StepScene;
+
 const HTML: &str = include_str!("view/view.html");
 const CSS: &str = include_str!("view/view.css");
 const JS: &str = include_str!("view/view.js");
@@ -52,13 +58,28 @@ pub const MAX_FRAMES: usize = 2000;
 /// Points kept per faded path (demonstrations, top candidates).
 pub const PATH_POINTS: usize = 200;
 
+/// What a target's motion is drawn against.
+#[derive(Debug, Clone)]
+pub enum Scene {
+    /// A discrete task: a ball (at rest, flying, a strike) or an obstacle.
+    Task(Target),
+    /// A rhythmic gait over a step-over obstacle ([`step`]).
+    Step(StepScene),
+}
+
+impl From<Target> for Scene {
+    fn from(t: Target) -> Scene {
+        Scene::Task(t)
+    }
+}
+
 /// One target's part of the page.
 #[derive(Debug, Clone)]
 pub struct ViewTarget {
     /// The selector's label.
     pub label: String,
-    /// The target.
-    pub target: Target,
+    /// What the motion is drawn against.
+    pub target: Scene,
     /// The best motion (joints in the arm's order).
     pub best: Motion,
     /// The other distinct candidates, best first, with a label each.
@@ -276,13 +297,13 @@ fn strike_json(arm: &Arm, b: &Ball, m: &Motion, o: &Outcome, k: usize) -> Value 
 /// The measures panel's rows of a strike that the caller's rows lack: the hit time, the
 /// racket's speed and the normal's error at the hit ([`Measures`]), each when present.
 fn strike_rows(arm: &Arm, vt: &ViewTarget) -> Vec<(String, String)> {
-    let Target::Ball(b) = &vt.target else {
+    let Scene::Task(task @ Target::Ball(b)) = &vt.target else {
         return Vec::new();
     };
     if !b.is_strike() {
         return Vec::new();
     }
-    let ms = Measures::of_motion(Some(&vt.best), arm, &vt.target, f64::NAN);
+    let ms = Measures::of_motion(Some(&vt.best), arm, task, f64::NAN);
     let mut rows = Vec::new();
     if let Some(Some(t)) = ms.hit_time {
         rows.push(("hit time".to_string(), format!("{t:.3} s")));
@@ -312,9 +333,32 @@ fn motion_json(arm: &Arm, keep: &[usize], vt: &ViewTarget) -> Result<Value> {
             ),
         ));
     }
-    let outcome = vt.target.evaluate(&tr.t, &m.elbow, &m.tip);
-    let hit = outcome.index.filter(|&k| k < n);
-    let ks = frame_indices(n, hit);
+    if let Scene::Step(st) = &vt.target {
+        if st.heel.len() != n || st.swing.len() != n {
+            return Err(Error::invalid(
+                "view",
+                format!(
+                    "{}: the step scene does not match the motion's {n} samples",
+                    vt.label
+                ),
+            ));
+        }
+    }
+    // The marked sample: the task's closest approach, or the gait's lowest pass.
+    let (hit, outcome) = match &vt.target {
+        Scene::Task(t) => {
+            let o = t.evaluate(&tr.t, &m.elbow, &m.tip);
+            let k = o.index.filter(|&k| k < n);
+            (k.map(|k| (k, m.tip[k], o.measure)), Some((t, o)))
+        }
+        Scene::Step(st) => (
+            step::hit(st)
+                .filter(|&(k, _)| k < n)
+                .map(|(k, p)| (k, p, st.clearance.clearance)),
+            None,
+        ),
+    };
+    let ks = frame_indices(n, hit.map(|h| h.0));
     let mut points = Vec::new();
     let mut count = 0;
     for &k in &ks {
@@ -324,18 +368,18 @@ fn motion_json(arm: &Arm, keep: &[usize], vt: &ViewTarget) -> Result<Value> {
     }
     let t0 = tr.t[0];
     let hit_json = match hit {
-        Some(k) => {
+        Some((k, point, measure)) => {
             let frame = ks.binary_search(&k).unwrap_or(0);
             let mut h = json!({
                 "frame": frame,
                 "time": round(tr.t[k] - t0, 1e6),
-                "point": rounded(m.tip[k], MM10),
+                "point": rounded(point, MM10),
                 "elbow": rounded(m.elbow[k], MM10),
-                "measure": round(outcome.measure, 1e6),
+                "measure": round(measure, 1e6),
             });
-            if let Target::Ball(b) = &vt.target {
+            if let Some((Target::Ball(b), o)) = &outcome {
                 if b.is_strike() {
-                    h["strike"] = strike_json(arm, b, m, &outcome, k);
+                    h["strike"] = strike_json(arm, b, m, o, k);
                 }
             }
             h
@@ -345,9 +389,13 @@ fn motion_json(arm: &Arm, keep: &[usize], vt: &ViewTarget) -> Result<Value> {
     let times: Vec<f64> = ks.iter().map(|&k| tr.t[k]).collect();
     let mut measures = vt.measures.clone();
     measures.extend(strike_rows(arm, vt));
-    Ok(json!({
+    let target = match &vt.target {
+        Scene::Task(t) => target_json(t, &times),
+        Scene::Step(st) => step::target_json(st, step::reach(st, &m.tip)),
+    };
+    let mut out = json!({
         "label": vt.label,
-        "target": target_json(&vt.target, &times),
+        "target": target,
         "times": rounded(ks.iter().map(|&k| tr.t[k] - t0), 1e6),
         "pointCount": count,
         "points": rounded(points, MM10),
@@ -357,7 +405,13 @@ fn motion_json(arm: &Arm, keep: &[usize], vt: &ViewTarget) -> Result<Value> {
         "demos": vt.demos.iter().map(tip_path).collect::<Vec<_>>(),
         "top": vt.top.iter().map(|(l, m)| json!({"label": l, "tip": tip_path(m)})).collect::<Vec<_>>(),
         "measures": measures.iter().map(|(a, b)| json!([a, b])).collect::<Vec<_>>(),
-    }))
+    });
+    if let Scene::Step(st) = &vt.target {
+        for (k, v) in step::fields(st, &tr.t, &ks) {
+            out[k] = v;
+        }
+    }
+    Ok(out)
 }
 
 /// The page's data object (what the HTML embeds).

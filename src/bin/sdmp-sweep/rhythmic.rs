@@ -13,6 +13,17 @@ use sdmp::{Error, Result};
 
 use crate::common::parse_list;
 
+/// The rhythmic model of a model file (`is_file`; a discrete one is refused, naming the
+/// file) or learned with the default settings from a folder of periodic demonstrations.
+pub fn load_or_learn(is_file: bool, path: &std::path::Path) -> Result<RhythmicModel> {
+    if is_file {
+        RhythmicModel::load(path)
+    } else {
+        let demos = sdmp::io::demos::load(path)?;
+        Ok(rhythmic::learn(&demos, &rhythmic::RhythmicConfig::default())?.0)
+    }
+}
+
 /// `sdmp-sweep learn --rhythmic`.
 pub fn learn(a: &crate::learn::Args) -> Result<ExitCode> {
     crate::output::check_output("--out", &a.out, &[Some(a.demos.as_path())])?;

@@ -23,6 +23,9 @@
     boxEdge: "#b04020",
     normal: "#6a1b9a", // the racket's normal at the hit
     wanted: "#00897b", // the wanted normal
+    swing: "#0a9396", // a gait's measured swing samples on the toe path
+    ground: "#8d6e63",
+    unmeasured: "rgba(0,0,0,0.06)", // a gait's first cycle (rolled out, not measured)
   };
   var JOINT_COLORS = ["#1f77b4", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#17becf",
     "#bcbd22", "#7f7f7f", "#ff7f0e", "#393b79", "#637939", "#843c39"];
@@ -44,6 +47,16 @@
   };
 
   function cur() { return DATA.targets[S.ti]; }
+  // A gait's cycle (1-based) at time t, null for a discrete motion.
+  function cycleAt(tg, t) {
+    if (!tg.cycle) { return null; }
+    var k = Math.floor(t / tg.cycle.period + 1e-9) + 1;
+    return Math.max(1, Math.min(k, Math.ceil(tg.cycle.count - 1e-9)));
+  }
+  function cycleText(tg, t) {
+    var c = cycleAt(tg, t);
+    return c === null ? "" : " · cycle " + c + " of " + fmt(tg.cycle.count, 0);
+  }
   function duration(tg) { return tg.times[tg.times.length - 1]; }
 
   // ---- numbers -------------------------------------------------------------------
@@ -100,6 +113,7 @@
     } else {
       add([T.min[0], T.min[1], T.floor]);
       add([T.max[0], T.max[1], T.height + T.margin]);
+      if (T.ground) { add([T.ground[0], 0, 0]); add([T.ground[1], 0, 0]); }
     }
     S.center = [(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2];
     var diag = Math.sqrt(Math.pow(hi[0] - lo[0], 2) + Math.pow(hi[1] - lo[1], 2) + Math.pow(hi[2] - lo[2], 2));
@@ -172,6 +186,10 @@
       ctx.fillText("ball r = " + fmt(T.radius * 1000, 1) + " mm", c[0] + T.radius * S.scale + 4, c[1]);
       return;
     }
+    if (T.ground) {
+      ctx.strokeStyle = COLOR.ground; ctx.lineWidth = 2;
+      segment(ctx, [T.ground[0], 0, 0], [T.ground[1], 0, 0], W, H);
+    }
     var x = [T.min[0], T.max[0]], y = [T.min[1], T.max[1]], z = [T.floor, T.height];
     var foot = [[x[0], y[0], z[0]], [x[1], y[0], z[0]], [x[1], y[1], z[0]], [x[0], y[1], z[0]]];
     ctx.fillStyle = COLOR.box;
@@ -241,6 +259,15 @@
     // the tip path: the last point of every frame
     ctx.strokeStyle = COLOR.path; ctx.lineWidth = 2;
     polyline(ctx, tg.points, W, H, nf, P, P - 1);
+    // a gait's measured swings: those stretches of the toe path, thicker
+    if (tg.swing) {
+      ctx.strokeStyle = COLOR.swing; ctx.lineWidth = 4;
+      for (var s = 1; s < nf; s++) {
+        if (tg.swing[s] && tg.swing[s - 1]) {
+          segment(ctx, pt(tg.points, (s - 1) * P + P - 1), pt(tg.points, s * P + P - 1), W, H);
+        }
+      }
+    }
     // the closest approach, and the forearm there
     if (tg.hit) {
       var h = project(tg.hit.point, W, H);
@@ -254,7 +281,16 @@
     // the arm at the current frame
     var f = S.frame, base = f * P;
     ctx.strokeStyle = COLOR.arm; ctx.lineWidth = 5; ctx.lineCap = "round"; ctx.lineJoin = "round";
-    polyline(ctx, tg.points, W, H, P, 1, base);
+    if (tg.heel && P >= 3) {
+      // a leg: the base frame is on the ground under the hip (a treadmill frame); the
+      // hip's support is drawn thin and dashed, the leg from the hip on
+      ctx.lineWidth = 1; ctx.setLineDash([4, 4]);
+      segment(ctx, pt(tg.points, base), pt(tg.points, base + 1), W, H);
+      ctx.setLineDash([]); ctx.lineWidth = 5;
+      polyline(ctx, tg.points, W, H, P - 1, 1, base + 1);
+    } else {
+      polyline(ctx, tg.points, W, H, P, 1, base);
+    }
     ctx.lineCap = "butt";
     for (var j = 0; j < P - 1; j++) {
       var q = project(pt(tg.points, base + j), W, H);
@@ -263,12 +299,21 @@
       if (j === 0) { ctx.rect(q[0] - 5, q[1] - 5, 10, 10); } else { ctx.arc(q[0], q[1], 4.5, 0, 2 * Math.PI); }
       ctx.fill();
     }
+    // a leg's foot: the triangle ankle, heel, toe
+    if (tg.heel && P >= 2) {
+      ctx.strokeStyle = COLOR.arm; ctx.lineWidth = 3;
+      var ankle = pt(tg.points, base + P - 2), heel = pt(tg.heel, f), toe = pt(tg.points, base + P - 1);
+      segment(ctx, ankle, heel, W, H); segment(ctx, heel, toe, W, H);
+    }
     var tip = project(pt(tg.points, base + P - 1), W, H);
     ctx.fillStyle = COLOR.tip;
     ctx.beginPath(); ctx.arc(tip[0], tip[1], 6, 0, 2 * Math.PI); ctx.fill();
     S.tipPx = tip;
     ctx.fillStyle = "#333"; ctx.font = "12px sans-serif";
-    ctx.fillText("t = " + fmt(tg.times[f], 3) + " s", W - 95, H - 10);
+    ctx.textAlign = "right";
+    ctx.fillText("t = " + fmt(tg.times[f], 3) + " s" + cycleText(tg, tg.times[f]) +
+      (tg.swing && tg.swing[f] ? " · swing" : ""), W - 10, H - 10);
+    ctx.textAlign = "left";
   }
 
   // ---- joint curves ------------------------------------------------------------------
@@ -287,6 +332,15 @@
       var pad = 0.05 * (hi - lo); lo -= pad; hi += pad;
       var X = function (t) { return left + pw * t / T; };
       var Y = function (v) { return y0 + ph * (hi - v) / (hi - lo); };
+      if (tg.cycle) {
+        ctx.fillStyle = COLOR.unmeasured;
+        ctx.fillRect(left, y0, X(tg.cycle.measuredFrom) - left, ph);
+        ctx.strokeStyle = "#999"; ctx.setLineDash([2, 4]);
+        for (var c = tg.cycle.period; c < T - 1e-9; c += tg.cycle.period) {
+          ctx.beginPath(); ctx.moveTo(X(c), y0); ctx.lineTo(X(c), y0 + ph); ctx.stroke();
+        }
+        ctx.setLineDash([]);
+      }
       ctx.strokeStyle = "#bbb"; ctx.lineWidth = 1; ctx.strokeRect(left, y0, pw, ph);
       ctx.fillStyle = "#333"; ctx.textAlign = "left"; ctx.fillText(pn[0], left + 4, y0 - 5);
       ctx.textAlign = "right";
@@ -317,7 +371,8 @@
       [0, T / 2, T].forEach(function (t) { ctx.fillText(fmt(t, 2), X(t), y0 + ph + 13); });
     });
     ctx.textAlign = "left";
-    ctx.fillText("time (s); dashed: closest approach", left, H - 4);
+    ctx.fillText(tg.cycle ? "time (s); dashed: lowest pass over the obstacle; dotted: cycles; shaded: the first cycle (not measured)"
+      : "time (s); dashed: closest approach", left, H - 4);
     for (var d2 = 0; d2 < D; d2++) {
       var ly = top + 8 + d2 * 16;
       ctx.strokeStyle = JOINT_COLORS[d2 % JOINT_COLORS.length]; ctx.lineWidth = 3;
@@ -339,7 +394,12 @@
     });
     var legend = document.getElementById("legend");
     legend.innerHTML = "";
-    var items = [[COLOR.arm, "arm (" + DATA.arm.name + ", every link)"], [COLOR.joint, "joints"],
+    var step = tg.target.kind === "step";
+    var items = step ? [[COLOR.arm, "leg (" + DATA.arm.name + ", every link; foot: ankle, heel, toe; dashed: the hip's fixed support)"], [COLOR.joint, "joints"],
+      [COLOR.tip, "toe"], [COLOR.path, "toe path"], [COLOR.swing, "measured swings"], [COLOR.hit, "lowest pass over the obstacle, knee there"],
+      [COLOR.boxEdge, "obstacle to step over (across the walking plane: drawing only), margin"], [COLOR.ground, "ground"],
+      [COLOR.demo, "demonstrations' toe paths (same period)"]]
+      : [[COLOR.arm, "arm (" + DATA.arm.name + ", every link)"], [COLOR.joint, "joints"],
       [COLOR.tip, "tip"], [COLOR.path, "tip path"], [COLOR.hit, "closest approach, forearm there"],
       [tg.target.kind === "ball" ? COLOR.ballEdge : COLOR.boxEdge, tg.target.kind === "ball" ? "ball" : "obstacle box, footprint, margin"],
       [COLOR.demo, "demonstrations' tip paths"]];
@@ -370,7 +430,7 @@
   function render() {
     drawScene(); drawCurves();
     if (document.activeElement !== slider) { slider.value = String(S.t); }
-    clock.textContent = fmt(S.t, 3) + " s";
+    clock.textContent = fmt(S.t, 3) + " s" + cycleText(cur(), S.t);
     S.drawn++;
   }
   var last = null;
@@ -398,7 +458,10 @@
   });
   function select(i) {
     if (i < 0 || i >= DATA.targets.length) { return; }
-    S.ti = i; pick.value = String(i); fillPanel(); fit(); seek(0); render();
+    S.ti = i; pick.value = String(i);
+    // a planar gait is seen from the side, a little from above
+    if (cur().target.kind === "step") { S.yaw = -Math.PI / 2 + 0.3; S.pitch = 0.15; }
+    fillPanel(); fit(); seek(0); render();
   }
   DATA.targets.forEach(function (tg, i) {
     var o = document.createElement("option"); o.value = String(i); o.textContent = tg.label; pick.appendChild(o);
@@ -447,6 +510,7 @@
       return {
         target: S.ti, targets: DATA.targets.length, t: S.t, frame: S.frame,
         frames: cur().times.length, playing: S.playing, speed: S.speed, drawn: S.drawn,
+        cycle: cycleAt(cur(), S.t), swing: cur().swing ? cur().swing[S.frame] === 1 : null,
         camera: { yaw: S.yaw, pitch: S.pitch, scale: S.scale, center: S.center.slice(), width: +css[0], height: +css[1] },
         tipPx: S.tipPx.slice(), ballPx: S.ballPx ? S.ballPx.slice() : null, dpr: window.devicePixelRatio || 1, tipColor: COLOR.tip,
       };

@@ -26,7 +26,7 @@ use crate::rhythmic::{self, PeriodSchedule, RhythmicModel, RhythmicSpec};
 use crate::rollout::StyleSchedule;
 use crate::smoothness;
 use crate::task::step_over::{self, Leg, LegPoints, StepClearance, StepOver};
-use crate::{Error, Result};
+use crate::Result;
 
 /// What one style scores against a step-over target.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -99,22 +99,7 @@ impl StepAffine {
         let mut unit = vec![0.0; jn];
         let zero = rhythmic::rollout(model, &clock.spec(model, &unit))?.trajectory;
         let n = zero.len();
-        let first = zero
-            .t
-            .iter()
-            .position(|&t| t >= clock.period - 1e-9 * clock.dt);
-        let first = match first {
-            Some(k) if n - k >= 3 => k,
-            _ => {
-                return Err(Error::invalid(
-                    "cycles",
-                    format!(
-                        "{} cycles leave nothing to measure after the first (give more than 1)",
-                        clock.cycles
-                    ),
-                ))
-            }
-        };
+        let first = super::motion::first_measured(&zero.t, clock)?;
         let m = n - first;
         let user = |a: usize| order.map_or(a, |o| o[a]);
         let mut out = StepAffine {

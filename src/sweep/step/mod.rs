@@ -44,12 +44,14 @@
 //! none is), and the result says why (`met: false`, `reason`).
 
 pub mod affine;
+pub mod motion;
 
 use std::time::Instant;
 
 use rayon::prelude::*;
 
 pub use affine::{StepAffine, StepClock, StepScore};
+pub use motion::{step_motion, StepMotion};
 
 use super::lowdisc::Sobol;
 use super::natural::{most_natural_feasible, NaturalOptions};
@@ -59,7 +61,7 @@ use super::rng::Rng;
 use crate::arm::Arm;
 use crate::rhythmic::{self, RhythmicModel, RhythmicTrajectory};
 use crate::smoothness;
-use crate::task::step_over::{self, Leg, StepOver};
+use crate::task::step_over::{Leg, StepOver};
 use crate::task::{DemoRange, Naturalness};
 use crate::{Error, Result};
 
@@ -467,20 +469,16 @@ fn finish(
 ) -> Result<StepSweep> {
     let (style, stage) = best;
     let motion = rhythmic::rollout(model, &clock.spec(model, &style))?;
-    let tr = &motion.trajectory;
-    let (dn, first) = (model.dofs(), search.affine.first);
-    let order = search.arm.joint_order(&model.dof_names)?;
-    let user = |a: usize| order.as_ref().map_or(a, |o| o[a]);
-    let q: Vec<Vec<f64>> = (first..tr.len())
-        .map(|k| (0..dn).map(|a| tr.positions[k * dn + user(a)]).collect())
-        .collect();
+    let sm = motion::measure_rolled(model, search.arm, search.target, clock, &motion.trajectory)?;
+    let tr = &sm.motion.trajectory;
+    let (dn, first) = (model.dofs(), sm.first);
     let affine_error = search.affine.positions(&style)[first..]
         .iter()
         .flatten()
-        .zip(q.iter().flatten())
+        .zip(&tr.positions[first * dn..])
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max);
-    let c = step_over::measure(search.target, &search.leg, search.arm, &tr.t[first..], &q)?;
+    let c = sm.clearance;
     let peak = tr.accelerations[first * dn..]
         .iter()
         .fold(0.0f64, |m, v| m.max(v.abs()));

@@ -14,7 +14,7 @@ use std::time::Instant;
 use sdmp::arm::Arm;
 use sdmp::model::ModelKind;
 use sdmp::report::result::numbered;
-use sdmp::rhythmic::{self, RhythmicConfig, RhythmicModel};
+use sdmp::rhythmic::RhythmicModel;
 use sdmp::sweep::step::{self, StepConfig, StepSweep};
 use sdmp::task::step_over::StepOver;
 use sdmp::{Error, Result};
@@ -34,11 +34,10 @@ fn model(args: &Args) -> Result<RhythmicModel> {
                 ),
             ));
         }
-        return RhythmicModel::load(p);
+        return crate::rhythmic::load_or_learn(true, p);
     }
     if let Some(d) = &args.demos {
-        let demos = sdmp::io::demos::load(d)?;
-        return Ok(rhythmic::learn(&demos, &RhythmicConfig::default())?.0);
+        return crate::rhythmic::load_or_learn(false, d);
     }
     Err(Error::invalid(
         "--model",
@@ -54,7 +53,6 @@ fn refuse_discrete_flags(args: &Args) -> Result<()> {
     for (given, flag) in [
         (args.map.is_some(), "--map"),
         (args.plot.is_some(), "--plot"),
-        (args.view.is_some(), "--view"),
         (args.resume, "--resume"),
         (args.shared_samples.is_some(), "--shared-samples"),
         (args.search != Search::Auto, "--search"),
@@ -69,7 +67,7 @@ fn refuse_discrete_flags(args: &Args) -> Result<()> {
                 flag,
                 "is for ball and obstacle targets (a discrete model); a step_over target \
                  takes --model, --arm, --period, --cycles, --samples/--min-samples, --seed, \
-                 --out, --trajectory and --export",
+                 --out, --trajectory, --export and --view",
             ));
         }
     }
@@ -163,6 +161,7 @@ pub fn run(args: &Args, targets: &[StepOver], t_start: Instant) -> Result<ExitCo
     let order = arm.joint_order(&model.dof_names)?;
     let n = targets.len();
     let mut values = Vec::with_capacity(n);
+    let mut drawn = Vec::new();
     let mut unmet = 0;
     for (ti, target) in targets.iter().enumerate() {
         let r = step::sweep_step(&model, &arm, target, &cfg)?;
@@ -187,6 +186,9 @@ pub fn run(args: &Args, targets: &[StepOver], t_start: Instant) -> Result<ExitCo
             );
         }
         values.push(v);
+        if args.view.is_some() && drawn.len() < crate::view::DEFAULT_MAX_TARGETS {
+            drawn.push(r);
+        }
     }
     let whole = if n == 1 {
         values.pop().unwrap_or_default()
@@ -196,6 +198,9 @@ pub fn run(args: &Args, targets: &[StepOver], t_start: Instant) -> Result<ExitCo
     let text = serde_json::to_string_pretty(&whole)
         .map_err(|e| Error::invalid("result", format!("could not serialise: {e}")))?;
     crate::output::write_text(&args.out, &(text + "\n"))?;
+    if let Some(p) = &args.view {
+        crate::view::step_page_of_run(p, &drawn, n, &model, &arm)?;
+    }
     if !args.quiet {
         if n > 1 {
             eprintln!("{} of {n} targets cleared", n - unmet);

@@ -23,12 +23,17 @@ use sdmp::map::{MapFile, StyleMap};
 use sdmp::measure::{self, Motion};
 use sdmp::model::Model;
 use sdmp::report::{self, view::ViewTarget};
-use sdmp::rollout::Trajectory;
 use sdmp::task::Target;
 use sdmp::{Error, Result};
 use serde_json::Value;
 
 use crate::common::{ArmArgs, Fitted};
+
+mod export;
+mod step;
+
+pub use export::{export, velocity_limits};
+pub use step::page_of_run as step_page_of_run;
 
 /// Flags of `sdmp-sweep view`.
 #[derive(clap::Args, Debug)]
@@ -127,60 +132,6 @@ pub fn page_of_run(path: &Path, values: &[Value], total: usize, result: &Path) -
     write_page(path, values, total, &over)?;
     left_out_note(values.len(), total);
     Ok(())
-}
-
-/// `--export`: writes `traj` (user DoF order) as JointTrajectory JSON, after checking it
-/// against the joint velocity limits (a warning, or with `strict` an error and no file);
-/// on an `arm` with an execution (`order` as in [`Fitted`]) against all of its limits,
-/// on the exported points.
-pub fn export(
-    path: &Path,
-    traj: &Trajectory,
-    limits: &[(String, Option<f64>)],
-    rate: Option<f64>,
-    strict: bool,
-    arm: Option<(&Arm, Option<&[usize]>)>,
-) -> Result<()> {
-    let jt = report::export::from_trajectory(traj, rate)?;
-    let text: Vec<String> = match arm.filter(|(a, _)| a.execution().is_some()) {
-        Some((a, order)) => report::export::execution_violations(&jt, a, order)
-            .iter()
-            .map(ToString::to_string)
-            .collect(),
-        None => report::export::velocity_excess(&jt, limits)
-            .iter()
-            .map(ToString::to_string)
-            .collect(),
-    };
-    if !text.is_empty() {
-        if strict {
-            return Err(Error::invalid(
-                "--strict-limits",
-                format!("{} not written: {}", path.display(), text.join("; ")),
-            ));
-        }
-        eprintln!(
-            "warning: {}: {} (--strict-limits makes this an error)",
-            path.display(),
-            text.join("; ")
-        );
-    }
-    report::export::write_json(path, &jt)
-}
-
-/// The URDF velocity limit of the joint each user DoF (named `dof_names`) drives
-/// (`order` as in [`Fitted`]).
-pub fn velocity_limits(
-    arm: &Arm,
-    dof_names: &[String],
-    order: Option<&[usize]>,
-) -> Vec<(String, Option<f64>)> {
-    (0..arm.dof())
-        .filter_map(|a| {
-            let u = order.map_or(a, |o| o[a]);
-            Some((dof_names.get(u)?.clone(), arm.velocity_limits()[a]))
-        })
-        .collect()
 }
 
 #[derive(Default)]
@@ -493,9 +444,14 @@ fn write_page(path: &Path, values: &[Value], total: usize, over: &Overrides) -> 
     };
     let (arm, _) = arm_of(first, over)?;
     let mut models: HashMap<(bool, PathBuf), (Model, Fitted)> = HashMap::new();
+    let mut gaits = step::Models::new();
     let mut out = Vec::with_capacity(usable.len());
     let many = total > 1;
     for (i, entry) in usable {
+        if step::is_step(entry) {
+            out.push(step::view_target(entry, i, many, over, &arm, &mut gaits)?);
+            continue;
+        }
         let key = model_source(entry, over)?;
         if !models.contains_key(&key) {
             let user = load_model(key.0, &key.1)?;
@@ -551,7 +507,7 @@ fn write_page(path: &Path, values: &[Value], total: usize, over: &Overrides) -> 
         out.push(ViewTarget {
             label,
             measures: measure_rows(entry, &target, &best),
-            target,
+            target: target.into(),
             best,
             top,
             demos,
