@@ -17,6 +17,7 @@ mod learn;
 mod map;
 mod model;
 mod rhythmic;
+mod schedule;
 mod sweep;
 
 /// A library error as a Python exception, with the CLI's message (`sdmp-sweep` prints

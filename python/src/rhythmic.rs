@@ -19,19 +19,25 @@
 //! psi_i(phi)  = exp(h_i (cos(phi - c_i) - 1))
 //! ```
 //!
+//! The style and the period may change while moving ([`crate::schedule`]): `s(t)` and
+//! `P(t)` blended linearly between keyframes, and with a style filter of time constant
+//! `T` the forcing sees `s_f`, `T^2 s_f'' + 2 T s_f' + s_f = s(t)` (critically damped,
+//! unit gain, from `s_f(0) = s(0)` at rest), so a style change costs no acceleration spike.
+//!
 //! A rollout starts from [`RhythmicSpec::nominal`] (the CLI's `rollout` defaults: the
 //! nominal period, phase 0, on the cycle, about the anchor, at the nominal demo's sample
 //! interval, 3 cycles), replaced by the keyword arguments, then one call of
-//! [`sdmp::rhythmic::rollout`]: the same numbers as `sdmp-sweep rollout`'s CSV.
+//! [`sdmp::rhythmic::rollout`]: the same numbers as `sdmp-sweep rollout`'s CSV, with
+//! `keyframes`, `style_filter` and `period_keyframes` those of `--keyframe`,
+//! `--style-filter` and `--period-keyframe`.
 
-use numpy::ndarray::Ix1;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use sdmp::rhythmic::{self as rh, PeriodSchedule, RhythmicReport, RhythmicSettings, RhythmicSpec};
-use sdmp::rollout::StyleSchedule;
+use sdmp::rhythmic::{self as rh, RhythmicReport, RhythmicSettings, RhythmicSpec};
 
 use crate::model::{array2, motion, to_py_invalid, vec1, Rollout};
+use crate::schedule;
 use crate::IntoPy;
 
 /// Label of model JSON given as text (the place of a file name in messages).
@@ -211,17 +217,23 @@ impl RhythmicModel {
         Ok(d)
     }
 
-    /// The f64 reference rollout of one style (J,) (module docs): `period` (s), `cycles`,
-    /// `phase` (rad at t = 0), `start` (D,) a posture to settle from (default: on the
-    /// cycle) with `start_velocity` (D,) (default at rest), `anchor` (D,), `dt` (s).
-    /// Returns a `Rollout` with `t`, `q`, `qd`, `qdd`, `phase`, `period`.
-    #[pyo3(signature = (style, period=None, cycles=None, phase=None, start=None,
-        start_velocity=None, anchor=None, dt=None))]
+    /// The f64 reference rollout (module docs): one `style` (J,), or a style schedule
+    /// `keyframes`, a list of `(t, style (J,))` pairs (t in s, blended linearly, held
+    /// outside; the CLI's `--keyframe T:S1,...`), exactly one of the two; `style_filter`
+    /// (s), the time constant of a critically damped filter on the style (`--style-filter`);
+    /// `period` (s), or a period schedule `period_keyframes`, a list of `(t, period)` pairs
+    /// (`--period-keyframe T:P`), at most one of the two; `cycles`, `phase` (rad at t = 0),
+    /// `start` (D,) a posture to settle from (default: on the cycle) with `start_velocity`
+    /// (D,) (default at rest), `anchor` (D,), `dt` (s). Returns a `Rollout` with `t`, `q`,
+    /// `qd`, `qdd`, `phase`, `period`.
+    #[pyo3(signature = (style=None, period=None, cycles=None, phase=None, start=None,
+        start_velocity=None, anchor=None, dt=None, keyframes=None, style_filter=None,
+        period_keyframes=None))]
     #[allow(clippy::too_many_arguments)]
     fn rollout(
         &self,
         py: Python<'_>,
-        style: &Bound<'_, PyAny>,
+        style: Option<&Bound<'_, PyAny>>,
         period: Option<f64>,
         cycles: Option<f64>,
         phase: Option<f64>,
@@ -229,13 +241,16 @@ impl RhythmicModel {
         start_velocity: Option<&Bound<'_, PyAny>>,
         anchor: Option<&Bound<'_, PyAny>>,
         dt: Option<f64>,
+        keyframes: Option<&Bound<'_, PyAny>>,
+        style_filter: Option<f64>,
+        period_keyframes: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Rollout> {
         let m = &self.inner;
         let mut sp = RhythmicSpec::nominal(m);
-        let style = crate::array::<f64, Ix1>(style, "style", "(J,)")?;
-        sp.style = StyleSchedule::Constant(style.as_array().to_vec());
-        if let Some(p) = period {
-            sp.period = PeriodSchedule::Constant(p);
+        sp.style = schedule::style_schedule(style, keyframes)?;
+        sp.style_filter = style_filter;
+        if let Some(p) = schedule::period_schedule(period, period_keyframes)? {
+            sp.period = p;
         }
         sp.cycles = cycles.unwrap_or(sp.cycles);
         sp.phase = phase.unwrap_or(sp.phase);

@@ -228,3 +228,152 @@ def test_bad_arguments_raise_with_the_libraries_message(gait, gait_file, demos, 
         sdmp.learn(demos, rhythmic=True, styles=2, energy=0.9)
     with pytest.raises(ValueError, match="--kernels"):
         sdmp.learn(demos, rhythmic=True, kernels=1)
+
+
+# --- style and period schedules (the CLI's --keyframe, --style-filter, --period-keyframe)
+
+SCHED = dict(phase=0.7, dt=0.005)
+
+
+def keyframe_args(frames):
+    return [a for t, s in frames for a in ("--keyframe", f"{float(t)!r}:{nums(s)}")]
+
+
+def period_args(frames):
+    return [a for t, p in frames for a in ("--period-keyframe", f"{float(t)!r}:{float(p)!r}")]
+
+
+def peak_qdd(r, check=True):
+    """Peak |q''| over all joints; with `check`, the library's accelerations re-measured
+    against the central second differences of the positions (measured: within 1.6 % of
+    the peak on a smooth walk at dt = 5 ms, their O(dt^2) error, so 3 % is the bound)."""
+    peak = np.abs(r.qdd).max()
+    if check:
+        dt = r.t[1] - r.t[0]
+        fd = np.diff(r.q, 2, axis=0) / dt**2
+        assert np.abs(fd - r.qdd[1:-1]).max() <= 0.03 * peak
+    return peak
+
+
+def maxima(t, y, half_window):
+    """Times of the samples that are the largest within +-half_window s, refined by the
+    parabola through them and their two neighbours."""
+    w = int(round(half_window / (t[1] - t[0])))
+    out = []
+    for k in range(w, y.size - w):
+        if y[k] == y[k - w : k + w + 1].max():
+            a, b, c = y[k - 1], y[k], y[k + 1]
+            out.append(t[k] + 0.5 * (a - c) / (a - 2 * b + c) * (t[1] - t[0]))
+    return np.array(out)
+
+
+def test_scheduled_rollout_matches_cli_rollout(gait, gait_file, tmp_path):
+    a, b = gait.styles[0], gait.styles[10]
+    frames = [(2.0, a), (3.0, b)]
+    periods = [(1.5, 1.0), (3.0, 1.5)]
+    csv = tmp_path / "sched.csv"
+    run_cli(
+        "rollout", "--model", gait_file, *keyframe_args(frames), "--style-filter", 0.1,
+        *period_args(periods), "--cycles", 6, "--phase", nums(SCHED["phase"]), "--dt", nums(SCHED["dt"]),
+        "--out", csv,
+    )
+    cols, data = read_csv(csv)
+    r = gait.rollout(keyframes=frames, style_filter=0.1, period_keyframes=periods, cycles=6, **SCHED)
+    names = gait.dof_names
+    col = lambda ns: data[:, [cols.index(n) for n in ns]]  # noqa: E731
+    assert r.t.size == data.shape[0]
+    # the CSV holds every number in its shortest round-trip form, so it is the same f64
+    np.testing.assert_allclose(r.t, data[:, cols.index("t")], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(r.q, col(names), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(r.qd, col([n + "_dot" for n in names]), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(r.qdd, col([n + "_ddot" for n in names]), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(r.phase, data[:, cols.index("phase")], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(r.period, data[:, cols.index("period")], rtol=0, atol=1e-12)
+    # the schedules took effect: the period ramps 1.0 -> 1.5 s, and the motion differs
+    # from style a held
+    assert r.period[0] == 1.0 and r.period[-1] == 1.5
+    held = gait.rollout(a, period_keyframes=periods, cycles=6, **SCHED)
+    assert np.abs(held.q - r.q).max() > 1e-2
+    # lists, tuples and arrays are the same pairs
+    r2 = gait.rollout(
+        keyframes=[[2.0, list(a)], (3.0, tuple(b))], style_filter=0.1, period_keyframes=np.array(periods),
+        cycles=6, **SCHED,
+    )
+    np.testing.assert_array_equal(r2.q, r.q)
+
+
+def test_filtered_style_change_over_one_period_has_no_acceleration_spike(gait):
+    # walks 3 and 14, the pair whose instant change is the largest spike; over all 552
+    # ordered pairs of the 24 walks the filtered change over one period measured at most
+    # 1.016x (the held larger style's peak is the bar's 1.0)
+    a, b = gait.styles[2], gait.styles[13]
+    kw = dict(period=1.0, cycles=6, **SCHED)
+    larger = max(peak_qdd(gait.rollout(a, **kw)), peak_qdd(gait.rollout(b, **kw)))
+    filtered = peak_qdd(gait.rollout(keyframes=[(2.0, a), (3.0, b)], style_filter=0.1, **kw))
+    # the same change in 10 ms: a spike the second differences only blur (no check)
+    instant = peak_qdd(gait.rollout(keyframes=[(2.0, a), (2.01, b)], **kw), check=False)
+    instant_filtered = peak_qdd(gait.rollout(keyframes=[(2.0, a), (2.01, b)], style_filter=0.1, **kw))
+    print(f"peak |q''| {larger:.2f}: filtered over one period {filtered / larger:.3f}x, "
+          f"instant {instant / larger:.3f}x, instant filtered {instant_filtered / larger:.3f}x")
+    assert filtered <= 1.2 * larger, (filtered, larger)  # the issue's bar
+    # unfiltered the instant change is a spike (measured 5.7x), and the filter alone
+    # removes it (measured 1.000x)
+    assert instant > 3 * larger, (instant, larger)
+    assert instant_filtered <= 1.2 * larger, (instant_filtered, larger)
+
+
+def test_period_keyframes_change_the_measured_cycle_length(gait):
+    dt = SCHED["dt"]
+    r = gait.rollout(gait.styles[2], period_keyframes=[(3.0, 1.0), (4.5, 1.5)], cycles=10, **SCHED)
+    # each cycle's top of the hip: the largest sample within +-0.45 s (under half of the
+    # shortest period, so one per cycle)
+    tops = maxima(r.t, r.q[:, 0], 0.45)
+    before = np.diff(tops[tops < 3.0])
+    after = np.diff(tops[tops > 4.5])
+    print("cycle lengths before", before, "after", after)
+    assert before.size >= 1 and after.size >= 3
+    # measured: within 1e-13 s of 1.0 and 1.5 (the parabola through a peak is exact enough)
+    np.testing.assert_allclose(before, 1.0, rtol=0, atol=2 * dt)
+    np.testing.assert_allclose(after, 1.5, rtol=0, atol=2 * dt)
+    assert r.period[-1] == 1.5
+
+
+def test_schedule_errors_name_the_argument(gait, gait_file, tmp_path):
+    a, b = gait.styles[0], gait.styles[10]
+    out = ["--out", tmp_path / "x.csv"]
+    for kw, what in [
+        (dict(style=a, keyframes=[(0.0, a)]), "both"),
+        (dict(), "neither"),
+    ]:
+        with pytest.raises(ValueError, match=what) as e:
+            gait.rollout(**kw)
+        assert "style" in str(e.value) and "keyframes" in str(e.value)
+    with pytest.raises(ValueError, match="period / period_keyframes") as e:
+        gait.rollout(a, period=1.0, period_keyframes=[(0.0, 1.0)])
+    # the values: the library's message naming the keyframe, the CLI's word for word
+    cases = [
+        (dict(keyframes=[(1.0, a), (1.0, b)]), keyframe_args([(1.0, a), (1.0, b)]), "keyframe 1"),
+        (dict(keyframes=[(0.0, a), (1.0, b[:2])]), keyframe_args([(0.0, a), (1.0, b[:2])]), "style of keyframe 1"),
+        (dict(style=a, period_keyframes=[(0.0, 1.0), (2.0, -1.0)]),
+         ["--style", nums(a), *period_args([(0.0, 1.0), (2.0, -1.0)])], "period: keyframe 1"),
+        (dict(style=a, period_keyframes=[(0.0, 1.0), (2.0, 0.0)]),
+         ["--style", nums(a), *period_args([(0.0, 1.0), (2.0, 0.0)])], "period: keyframe 1"),
+        (dict(style=a, period_keyframes=[(2.0, 1.0), (1.0, 1.2)]),
+         ["--style", nums(a), *period_args([(2.0, 1.0), (1.0, 1.2)])], "period schedule"),
+        (dict(keyframes=[(0.0, a)], style_filter=0.0), [*keyframe_args([(0.0, a)]), "--style-filter", 0], "style filter"),
+    ]
+    for kw, args, what in cases:
+        with pytest.raises(ValueError, match=what) as e:
+            gait.rollout(**kw)
+        assert str(e.value) == cli_error("rollout", "--model", gait_file, *args, *out)
+    # bad shapes name the argument and the item
+    for kw, what in [
+        (dict(keyframes=5), "keyframes"),
+        (dict(keyframes=[(0.0, a, 1.0)]), "keyframes: item 0"),
+        (dict(keyframes=[("x", a)]), "keyframes: item 0: the time"),
+        (dict(keyframes=[(0.0, a), (1.0, [[0.0]])]), r"keyframes \(item 1's style\)"),
+        (dict(style=a, period_keyframes=[(0.0, "slow")]), "period_keyframes: item 0: the period"),
+        (dict(style=a, period_keyframes=[1.0]), "period_keyframes: item 0"),
+    ]:
+        with pytest.raises(ValueError, match=what):
+            gait.rollout(**kw)

@@ -12,7 +12,8 @@ Everything computes in the Rust library ``sdmp`` (the same code as the ``sdmp-sw
 ``learn`` / ``Model.load`` give the CLI's model JSON, ``sweep`` with the same seed the CLI's
 best style, ``StyleMap`` the CLI's style map (``sdmp-sweep map`` / ``--map``),
 ``learn(demos, rhythmic=True)`` / ``RhythmicModel.load`` the CLI's rhythmic model
-(``sdmp-sweep learn --rhythmic``; ``rollout`` with a period and cycles, ``infer_style``
+(``sdmp-sweep learn --rhythmic``; ``rollout`` with a period and cycles, or style and
+period keyframes and a style filter, ``infer_style``
 giving style, period and phase). Bad input raises ``ValueError`` with the CLI's message, unreadable files
 ``OSError``.
 """
