@@ -57,6 +57,20 @@ fn every_gait_walk_is_reproduced_within_one_percent_and_j_is_stable() {
     eprintln!("worst reproduction {:.3} % of a joint's range; worst peak |q''| {worst_acc:.3}x the demo's", 100.0 * worst);
     assert!(worst < 0.01);
     assert!(worst_acc <= 1.5);
+    // The discrete primitive's other bar (tests/smoothness.rs): acceleration ripple
+    // <= 0.10 on every reproduction (its own style, period and phase, on the cycle).
+    let ripples: Vec<f64> = (0..model.demos.len())
+        .map(|k| {
+            let sp = RhythmicSpec::for_demo(&model, k).unwrap();
+            let tr = rhythmic::rollout(&model, &sp).unwrap().trajectory;
+            sdmp::smoothness::measure(&tr.velocities, tr.dofs(), sp.dt)
+                .unwrap()
+                .ripple
+        })
+        .collect();
+    let worst_ripple = ripples.iter().copied().fold(0.0f64, f64::max);
+    eprintln!("worst acceleration ripple of a reproduction {worst_ripple:.4}");
+    assert!(worst_ripple <= 0.10, "{ripples:?}");
     let js: Vec<usize> = (0..demos.len())
         .map(|k| rhythmic::learn(&without(&demos, k), &cfg).unwrap().1.styles)
         .collect();

@@ -202,13 +202,24 @@ fn step_over_ten_held_out_heights_are_cleared_on_the_written_gait() {
         let dt = t[1] - t[0];
         let pos: Vec<f64> = q.iter().flatten().copied().collect();
         let jerk = smoothness::jerk_figures(&pos, 3, dt).unwrap();
+        // The discrete primitive's bar: acceleration ripple <= 0.10, of the written
+        // velocities (tests/smoothness.rs).
+        let vel: Vec<f64> = rows.iter().flat_map(|r| [r[4], r[5], r[6]]).collect();
+        assert_eq!(head[4..7], ["hip_dot", "knee_dot", "ankle_dot"]);
+        let acc = smoothness::measure(&vel, 3, dt).unwrap();
+        assert!(
+            acc.ripple <= 0.10,
+            "height {h}: acceleration ripple {}",
+            acc.ripple
+        );
         let peak = smoothness::demo_peak_acceleration(&pos, 3, dt).unwrap();
         let demos = *bars.get_or_insert_with(|| demos_peak_acceleration(period));
         eprintln!(
-            "height {h:.4} m: clearance {c:.5} m, naturalness {:.3} ({}), jerk ripple {:.4}, peak q'' {peak:.2} ({:.2}x the demos' largest {demos:.2})",
+            "height {h:.4} m: clearance {c:.5} m, naturalness {:.3} ({}), jerk ripple {:.4}, acceleration ripple {:.4}, peak q'' {peak:.2} ({:.2}x the demos' largest {demos:.2})",
             r["best"]["measures"]["naturalness"],
             r["best"]["stage"],
             jerk.ripple,
+            acc.ripple,
             peak / demos
         );
         assert!(
