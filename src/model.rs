@@ -71,6 +71,24 @@ impl ModelKind {
     }
 }
 
+/// The checks every model kind makes of its DoF scales (`d` finite positive values) and
+/// its nominal demonstration (an index below `m`): the field and the message of the first
+/// that fails.
+pub(crate) fn check_scale_and_nominal(
+    dof_scale: &[f64],
+    d: usize,
+    nominal: usize,
+    m: usize,
+) -> std::result::Result<(), (&'static str, String)> {
+    if dof_scale.len() != d || dof_scale.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+        return Err(("dof_scale", format!("expected {d} finite positive values")));
+    }
+    if nominal >= m {
+        return Err(("nominal", format!("index {nominal} out of range (M = {m})")));
+    }
+    Ok(())
+}
+
 /// The regressor of learning step (iv) that produced a model's weights (see
 /// [`crate::learn::regress`]); stored in the model file as `"lwr"`, `"ls"` or `"gpr"`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -379,19 +397,7 @@ impl Model {
             check_velocity(&demo.v0, d).map_err(|m| bad(&format!("demos[{k}].v0"), m))?;
         }
         check_velocity(&self.start_velocity, d).map_err(|m| bad("start_velocity", m))?;
-        if self.dof_scale.len() != d || self.dof_scale.iter().any(|v| !(v.is_finite() && *v > 0.0))
-        {
-            return Err(bad(
-                "dof_scale",
-                format!("expected {d} finite positive values"),
-            ));
-        }
-        if self.nominal >= m {
-            return Err(bad(
-                "nominal",
-                format!("index {} out of range (M = {m})", self.nominal),
-            ));
-        }
+        check_scale_and_nominal(&self.dof_scale, d, self.nominal, m).map_err(|(f, e)| bad(f, e))?;
         if self.samples < 2 {
             return Err(bad("samples", "need at least 2".into()));
         }

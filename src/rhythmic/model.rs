@@ -11,7 +11,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::PeriodicKernels;
-use crate::model::{ModelKind, Regressor, FORMAT_VERSION};
+use crate::model::{check_scale_and_nominal, ModelKind, Regressor, FORMAT_VERSION};
 use crate::{Error, Result};
 
 /// Where phase 0 is (learning step (i)).
@@ -241,19 +241,7 @@ impl RhythmicModel {
                 ));
             }
         }
-        if self.dof_scale.len() != d || self.dof_scale.iter().any(|v| !(v.is_finite() && *v > 0.0))
-        {
-            return Err(bad(
-                "dof_scale",
-                format!("expected {d} finite positive values"),
-            ));
-        }
-        if self.nominal >= m {
-            return Err(bad(
-                "nominal",
-                format!("index {} out of range (M = {m})", self.nominal),
-            ));
-        }
+        check_scale_and_nominal(&self.dof_scale, d, self.nominal, m).map_err(|(f, e)| bad(f, e))?;
         if self.samples < 4 {
             return Err(bad("samples", "need at least 4 phase points".into()));
         }

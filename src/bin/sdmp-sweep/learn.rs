@@ -142,7 +142,6 @@ pub fn run(a: Args) -> Result<ExitCode> {
         );
         return Ok(ExitCode::SUCCESS);
     }
-    let total: f64 = report.singular_values.iter().map(|s| s * s).sum();
     println!(
         "{} demonstrations, {} DoFs ({}), nominal: {} (tau = {:.6} s)",
         demos.len(),
@@ -151,18 +150,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         model.demos[report.nominal].name,
         report.tau
     );
-    println!("singular spectrum (sigma, cumulative energy):");
-    let mut acc = 0.0;
-    for (i, s) in report.singular_values.iter().enumerate() {
-        acc += s * s;
-        let mark = if i + 1 == report.styles { "  <- J" } else { "" };
-        println!(
-            "  {:>3}  {:>14.6e}  {:>9.6}{mark}",
-            i + 1,
-            s,
-            if total > 0.0 { acc / total } else { 1.0 }
-        );
-    }
+    print_spectrum(&report.singular_values, report.styles);
     println!(
         "chosen J = {} ({}); energy {:.6}\n{}; regressor {}, {} kernels",
         report.styles,
@@ -196,4 +184,22 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     println!("wrote {}", a.out.display());
     Ok(ExitCode::SUCCESS)
+}
+
+/// Prints the singular spectrum with each value's cumulative energy and the chosen J
+/// marked (the discrete and the rhythmic `learn`).
+pub fn print_spectrum(singular_values: &[f64], styles: usize) {
+    let total: f64 = singular_values.iter().map(|s| s * s).sum();
+    println!("singular spectrum (sigma, cumulative energy):");
+    let mut acc = 0.0;
+    for (i, s) in singular_values.iter().enumerate() {
+        acc += s * s;
+        let mark = if i + 1 == styles { "  <- J" } else { "" };
+        println!(
+            "  {:>3}  {:>14.6e}  {:>9.6}{mark}",
+            i + 1,
+            s,
+            if total > 0.0 { acc / total } else { 1.0 }
+        );
+    }
 }

@@ -85,19 +85,7 @@ pub fn learn(a: &crate::learn::Args) -> Result<ExitCode> {
         );
     }
     println!("  (phase: at the demo's first sample; error: the worst joint's RMS over the steady cycles, reproduced from its own style, period and phase; peak q'': the reproduction's over the demo's)");
-    let total: f64 = report.singular_values.iter().map(|s| s * s).sum();
-    println!("singular spectrum (sigma, cumulative energy):");
-    let mut acc = 0.0;
-    for (i, s) in report.singular_values.iter().enumerate() {
-        acc += s * s;
-        let mark = if i + 1 == report.styles { "  <- J" } else { "" };
-        println!(
-            "  {:>3}  {:>14.6e}  {:>9.6}{mark}",
-            i + 1,
-            s,
-            if total > 0.0 { acc / total } else { 1.0 }
-        );
-    }
+    crate::learn::print_spectrum(&report.singular_values, report.styles);
     println!(
         "chosen J = {} ({}); regressor {}, {} periodic kernels",
         report.styles,

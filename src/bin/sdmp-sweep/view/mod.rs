@@ -398,18 +398,35 @@ fn measure_rows(entry: &Value, target: &Target, motion: &Motion) -> Vec<(String,
     if let Some(v) = m["limit_margin"].as_f64() {
         rows.push(("limit margin".into(), format!("{v:.3} rad")));
     }
-    if let Some(n) = m["naturalness"].as_f64() {
-        let r = &entry["naturalness_demos"];
-        let range = match (r["min"].as_f64(), r["max"].as_f64()) {
+    rows.extend(style_rows(
+        entry,
+        &entry["naturalness_demos"],
+        entry["naturalness_outside_demos"].as_bool() == Some(true),
+    ));
+    // The model and arm labels name their files: file names only on the page.
+    for k in ["model", "arm"] {
+        if let Some(v) = entry[k].as_str() {
+            rows.push((k.to_string(), report::view::file_names(v)));
+        }
+    }
+    rows
+}
+
+/// The naturalness row (with the demos' `range` `{min, max}`, and `outside` said) and the
+/// style row of a record.
+fn style_rows(entry: &Value, range: &Value, outside: bool) -> Vec<(String, String)> {
+    let mut rows = Vec::new();
+    if let Some(n) = entry["best"]["measures"]["naturalness"].as_f64() {
+        let span = match (range["min"].as_f64(), range["max"].as_f64()) {
             (Some(a), Some(b)) => format!(" (demos {a:.2} to {b:.2})"),
             _ => String::new(),
         };
-        let out = if entry["naturalness_outside_demos"].as_bool() == Some(true) {
+        let out = if outside {
             ", OUTSIDE the demos' range"
         } else {
             ""
         };
-        rows.push(("naturalness".into(), format!("{n:.2}{range}{out}")));
+        rows.push(("naturalness".into(), format!("{n:.2}{span}{out}")));
     }
     if let Some(s) = entry["best"]["style"].as_array() {
         let s: Vec<String> = s
@@ -418,12 +435,6 @@ fn measure_rows(entry: &Value, target: &Target, motion: &Motion) -> Vec<(String,
             .map(|v| format!("{v:.3}"))
             .collect();
         rows.push(("style".into(), format!("[{}]", s.join(", "))));
-    }
-    // The model and arm labels name their files: file names only on the page.
-    for k in ["model", "arm"] {
-        if let Some(v) = entry[k].as_str() {
-            rows.push((k.to_string(), report::view::file_names(v)));
-        }
     }
     rows
 }

@@ -152,22 +152,7 @@ fn rows(entry: &Value, target: &StepOver, clock: &StepClock) -> Vec<(String, Str
     if let Some(r) = m["jerk_ripple"].as_f64() {
         rows.push(("jerk ripple".into(), format!("{r:.3} (bar 0.10)")));
     }
-    if let Some(n) = m["naturalness"].as_f64() {
-        let r = &entry["demo_range"];
-        let range = match (r["min"].as_f64(), r["max"].as_f64()) {
-            (Some(a), Some(b)) => format!(" (demos {a:.2} to {b:.2})"),
-            _ => String::new(),
-        };
-        rows.push(("naturalness".into(), format!("{n:.2}{range}")));
-    }
-    if let Some(s) = entry["best"]["style"].as_array() {
-        let s: Vec<String> = s
-            .iter()
-            .filter_map(Value::as_f64)
-            .map(|v| format!("{v:.3}"))
-            .collect();
-        rows.push(("style".into(), format!("[{}]", s.join(", "))));
-    }
+    rows.extend(super::style_rows(entry, &entry["demo_range"], false));
     if let Some(r) = entry["reason"].as_str() {
         rows.push(("why not".into(), r.to_string()));
     }
