@@ -525,6 +525,7 @@ fn the_static_plot_draws_a_flying_balls_track() {
             joint_names: arm.joint_names(),
             measure_time: ms.measure_time(),
             arm: Some(&arm),
+            limb: sdmp::report::plot::Limb::Arm,
         })
         .unwrap()
     };

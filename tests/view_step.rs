@@ -4,7 +4,8 @@
 //! (`tests/common/leg3.rs`, not the library's): every frame's knee, ankle, toe and heel,
 //! the cycles (period, count, the unmeasured first), the swing samples by the measure's
 //! own rule re-applied to the CSV, and the lowest pass over the obstacle. The chromium test
-//! in `tests/view.rs` plays the same page in a browser.
+//! in `tests/view.rs` plays the same page in a browser. The sweep's `--plot` names the leg's
+//! parts and marks the lowest pass at its recorded time.
 
 use std::path::PathBuf;
 use std::sync::OnceLock;
@@ -25,6 +26,8 @@ pub struct StepRun {
     pub csv: PathBuf,
     /// `sdmp-sweep view RESULT --out` of the result.
     pub reviewed: PathBuf,
+    /// The sweep's `--plot` (SVG).
+    pub svg: PathBuf,
 }
 
 /// The height of the obstacle here, m (inside the gait demos' range).
@@ -46,6 +49,7 @@ pub fn step_run() -> &'static StepRun {
             html: d.join("gait.html"),
             csv: d.join("gait.csv"),
             reviewed: d.join("again.html"),
+            svg: d.join("gait.svg"),
             _dir: tmp,
         };
         let leg = common::root().join("examples/leg3.urdf");
@@ -57,6 +61,7 @@ pub fn step_run() -> &'static StepRun {
             .args(["--out", r.result.to_str().unwrap()])
             .args(["--trajectory", r.csv.to_str().unwrap()])
             .args(["--view", r.html.to_str().unwrap()])
+            .args(["--plot", r.svg.to_str().unwrap()])
             .output()
             .unwrap();
         assert_eq!(
@@ -221,4 +226,26 @@ fn the_step_page_draws_the_written_gait_cycle_by_cycle() {
         tg["demos"].as_array().unwrap().len(),
         model["demos"].as_array().unwrap().len()
     );
+}
+
+#[test]
+fn the_step_plot_names_the_legs_parts_and_the_lowest_pass() {
+    let r = step_run();
+    let res: Value = serde_json::from_str(&std::fs::read_to_string(&r.result).unwrap()).unwrap();
+    let svg = std::fs::read_to_string(&r.svg).unwrap();
+    let time = f(&res["best"]["measures"]["time"]);
+    for label in [
+        "toe path".to_string(),
+        "thigh at least clearance".into(),
+        "shank and foot at least clearance".into(),
+        format!("least clearance, t = {time:.3} s"),
+        "obstacle box, margin dashed".into(),
+        "demonstrations".into(),
+        "knee".into(),
+        "ankle".into(),
+    ] {
+        assert!(svg.contains(&label), "no `{label}` in the step plot");
+    }
+    // An arm's names are not used for a leg.
+    assert!(!svg.contains("forearm") && !svg.contains("upper arm") && !svg.contains("tip path"));
 }

@@ -33,11 +33,15 @@
 //! first sample on ties), `+inf` when nothing passes over the band in a swing. Cleared when
 //! `clearance >= m`.
 
+use super::Obstacle;
 use crate::arm::Arm;
 use crate::{Error, Result};
 
 /// Default swing threshold: the toe's forward speed in the base frame, m/s.
 pub const DEFAULT_SWING_SPEED: f64 = 0.1;
+/// Half the drawn obstacle's extent across the walking plane, m: pictures only (the leg is
+/// planar and the measure ignores y).
+pub const DRAWN_HALF_WIDTH: f64 = 0.15;
 /// examples/leg3.urdf's heel in the frame of its tip link `toe`, m.
 pub const LEG3_HEEL: [f64; 3] = [-0.22, 0.0, 0.0];
 
@@ -66,6 +70,19 @@ impl StepOver {
         };
         s.validate()?;
         Ok(s)
+    }
+
+    /// The obstacle as the box a picture draws: `x0..x1` by `±`[`DRAWN_HALF_WIDTH`] in y,
+    /// from the ground (`z = 0`) to the height, with the margin (drawing only: the measure
+    /// is [`clearance`]'s).
+    pub fn drawn_box(&self) -> Obstacle {
+        Obstacle {
+            height: self.height,
+            floor: 0.0_f64.min(self.height - 1e-3),
+            footprint_min: [self.x[0], -DRAWN_HALF_WIDTH],
+            footprint_max: [self.x[1], DRAWN_HALF_WIDTH],
+            margin: self.margin,
+        }
     }
 
     /// Checks the fields: finite, `x0 < x1`, `margin >= 0`, `swing_speed > 0`.

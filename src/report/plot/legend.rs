@@ -28,8 +28,9 @@ pub(super) fn legend_row<DB: DrawingBackend>(
         Some(t) => format!("{hit}, t = {t:.3} s"),
         None => hit.to_string(),
     };
+    let (path, upper, lower) = input.limb.names();
     let mut items: Vec<(u8, RGBColor, String)> = vec![
-        (0, BLUE, "tip path".into()),
+        (0, BLUE, path.into()),
         (1, BLUE, "start".into()),
         (2, BLUE, "end".into()),
         (
@@ -44,9 +45,9 @@ pub(super) fn legend_row<DB: DrawingBackend>(
         (4, BLACK, hit),
     ];
     if input.arm.is_some() {
-        items.push((0, UPPER, format!("upper arm {when}")));
+        items.push((0, UPPER, format!("{upper} {when}")));
     }
-    items.push((0, FOREARM, format!("forearm {when}")));
+    items.push((0, FOREARM, format!("{lower} {when}")));
     if !input.demos.is_empty() {
         items.push((0, DEMO, "demonstrations".into()));
     }

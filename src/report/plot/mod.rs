@@ -52,6 +52,29 @@ pub struct PlotInput<'a> {
     pub measure_time: Option<f64>,
     /// The arm, to draw every link of the upper arm at the hit (`None`: the forearm only).
     pub arm: Option<&'a Arm>,
+    /// What the chain is, for the legend's names ([`Limb`]).
+    pub limb: Limb,
+}
+
+/// What the chain drawn is: the legend names its path and its two parts by it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Limb {
+    /// An arm: the tip path, the upper arm (base to elbow) and the forearm.
+    #[default]
+    Arm,
+    /// A leg (a step-over gait, [`crate::task::step_over`]): the toe path, the thigh (base
+    /// to knee, the elbow point) and the shank and foot (knee, ankle, toe).
+    Leg,
+}
+
+impl Limb {
+    /// The legend's names of the path, the part up to the elbow point and the rest.
+    pub fn names(self) -> (&'static str, &'static str, &'static str) {
+        match self {
+            Limb::Arm => ("tip path", "upper arm", "forearm"),
+            Limb::Leg => ("toe path", "thigh", "shank and foot"),
+        }
+    }
 }
 
 /// Picture size in pixels.
@@ -209,6 +232,7 @@ mod tests {
             joint_names: arm.joint_names(),
             measure_time: Some(m.trajectory.t[120]),
             arm: Some(&arm),
+            limb: Limb::Arm,
         };
         let svg = svg_string(&input).unwrap();
         for label in [

@@ -4,7 +4,7 @@
 //! motion re-derived by [`crate::sweep::step::step_motion`]):
 //!
 //! * `target`: `kind: "step"`, the obstacle drawn as a box `x0..x1` by
-//!   `±`[`BOX_HALF_WIDTH`] in y (the leg is planar and the measure ignores y: the width is
+//!   `±`[`DRAWN_HALF_WIDTH`](crate::task::step_over::DRAWN_HALF_WIDTH) in y (the leg is planar and the measure ignores y: the width is
 //!   drawing only) from the ground (`floor: 0`) to the height, the margin above it, and
 //!   `ground`, the x extent of the ground line (the foot's and the heel's reach, 10 cm
 //!   more each side);
@@ -22,9 +22,6 @@ use serde_json::{json, Value};
 use super::{round, rounded, MM10};
 use crate::sweep::step::StepMotion;
 use crate::task::step_over::{StepClearance, StepOver};
-
-/// Half the drawn obstacle's extent across the walking plane, m (drawing only).
-pub const BOX_HALF_WIDTH: f64 = 0.15;
 
 /// What a step scene draws besides the motion (module docs).
 #[derive(Debug, Clone)]
@@ -79,13 +76,14 @@ pub fn label(t: &StepOver) -> String {
 /// The target's part of the data; `reach` is the motion's toe and heel x range.
 pub(super) fn target_json(s: &StepScene, reach: [f64; 2]) -> Value {
     let t = &s.target;
+    let b = t.drawn_box();
     json!({
         "kind": "step",
-        "min": rounded([t.x[0], -BOX_HALF_WIDTH, 0.0], MM10),
-        "max": rounded([t.x[1], BOX_HALF_WIDTH, 0.0], MM10),
-        "floor": 0.0,
-        "height": round(t.height, MM10),
-        "margin": round(t.margin, MM10),
+        "min": rounded(b.footprint_min, MM10),
+        "max": rounded(b.footprint_max, MM10),
+        "floor": round(b.floor, MM10),
+        "height": round(b.height, MM10),
+        "margin": round(b.margin, MM10),
         "ground": rounded([reach[0].min(t.x[0]) - 0.1, reach[1].max(t.x[1]) + 0.1], MM10),
     })
 }

@@ -194,6 +194,7 @@ impl<'a> CliSink<'a> {
                 joint_names: arm.joint_names(),
                 measure_time: res.best.measures.measure_time(),
                 arm: Some(arm),
+                limb: report::plot::Limb::Arm,
             };
             report::plot::plot(report::result::numbered(p, ti, n_targets), &input)?;
         }

@@ -52,7 +52,6 @@ fn refuse_discrete_flags(args: &Args) -> Result<()> {
     let s = &args.situation;
     for (given, flag) in [
         (args.map.is_some(), "--map"),
-        (args.plot.is_some(), "--plot"),
         (args.resume, "--resume"),
         (args.shared_samples.is_some(), "--shared-samples"),
         (args.search != Search::Auto, "--search"),
@@ -67,7 +66,7 @@ fn refuse_discrete_flags(args: &Args) -> Result<()> {
                 flag,
                 "is for ball and obstacle targets (a discrete model); a step_over target \
                  takes --model, --arm, --period, --cycles, --samples/--min-samples, --seed, \
-                 --out, --trajectory, --export and --view",
+                 --out, --trajectory, --export, --plot and --view",
             ));
         }
     }
@@ -168,7 +167,7 @@ pub fn run(args: &Args, targets: &[StepOver], t_start: Instant) -> Result<ExitCo
         if !r.met {
             unmet += 1;
         }
-        write_motion(args, &r, &arm, order.as_deref(), ti, n)?;
+        write_motion(args, &r, (&model, &arm), order.as_deref(), ti, n)?;
         if !args.quiet {
             summary(&r);
         }
@@ -218,11 +217,11 @@ pub fn run(args: &Args, targets: &[StepOver], t_start: Instant) -> Result<ExitCo
     })
 }
 
-/// `--trajectory` and `--export` of target `ti` of `n`.
+/// `--trajectory`, `--export` and `--plot` of target `ti` of `n`.
 fn write_motion(
     args: &Args,
     r: &StepSweep,
-    arm: &Arm,
+    (model, arm): (&RhythmicModel, &Arm),
     order: Option<&[usize]>,
     ti: usize,
     n: usize,
@@ -239,6 +238,9 @@ fn write_motion(
             args.strict_limits,
             Some((arm, order)),
         )?;
+    }
+    if let Some(p) = &args.plot {
+        crate::view::step_plot(&numbered(p, ti, n), r, model, arm)?;
     }
     Ok(())
 }

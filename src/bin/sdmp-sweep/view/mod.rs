@@ -33,7 +33,7 @@ mod export;
 mod step;
 
 pub use export::{export, velocity_limits};
-pub use step::page_of_run as step_page_of_run;
+pub use step::{page_of_run as step_page_of_run, plot as step_plot};
 
 /// Flags of `sdmp-sweep view`.
 #[derive(clap::Args, Debug)]

@@ -84,13 +84,7 @@ fn page_target(
     many: bool,
 ) -> Result<(ViewTarget, f64)> {
     let clock = clock_of(entry)?;
-    let best = step_motion(model, arm, target, &clock, style)?;
-    let demos: Vec<Motion> = model
-        .styles
-        .iter()
-        .filter_map(|s| step_motion(model, arm, target, &clock, s).ok())
-        .map(|d| d.motion)
-        .collect();
+    let (best, demos) = gait_motions(model, arm, target, &clock, style)?;
     let scene = StepScene::of(target, &best);
     let label = if many {
         format!("target {}: {}", i + 1, scene.label())
@@ -109,6 +103,47 @@ fn page_target(
         },
         got,
     ))
+}
+
+/// `style`'s gait measured against `target` on `clock`, and the demonstrations' styles'
+/// motions on the same clock (their toe paths).
+fn gait_motions(
+    model: &RhythmicModel,
+    arm: &Arm,
+    target: &StepOver,
+    clock: &StepClock,
+    style: &[f64],
+) -> Result<(sdmp::sweep::step::StepMotion, Vec<Motion>)> {
+    let best = step_motion(model, arm, target, clock, style)?;
+    let demos = model
+        .styles
+        .iter()
+        .filter_map(|s| step_motion(model, arm, target, clock, s).ok())
+        .map(|d| d.motion)
+        .collect();
+    Ok((best, demos))
+}
+
+/// `--plot` of a step sweep's record `r`: the static picture (`sdmp::report::plot`) of its
+/// gait, the obstacle as its drawn box, the leg at the lowest pass, the demos' toe paths.
+pub fn plot(path: &Path, r: &StepSweep, model: &RhythmicModel, arm: &Arm) -> Result<()> {
+    let clock = StepClock {
+        period: r.period,
+        cycles: r.cycles,
+        dt: r.dt,
+    };
+    let (best, demos) = gait_motions(model, arm, &r.target, &clock, &r.best.style)?;
+    let target = sdmp::task::Target::Obstacle(r.target.drawn_box());
+    let input = sdmp::report::plot::PlotInput {
+        target: &target,
+        best: &best.motion,
+        demos: &demos,
+        joint_names: arm.joint_names(),
+        measure_time: best.clearance.index.map(|k| best.motion.trajectory.t[k]),
+        arm: Some(arm),
+        limb: sdmp::report::plot::Limb::Leg,
+    };
+    sdmp::report::plot::plot(path, &input)
 }
 
 /// The measures panel of a step-over record.
