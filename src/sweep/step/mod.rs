@@ -288,6 +288,10 @@ fn stage(name: &str, rollouts: usize, t: Instant, best: f64) -> StageReport {
     }
 }
 
+/// Styles scored between two looks at the stop flag of [`sweep_step_until`] (about 30 ms
+/// of the cover on one core).
+pub const STOP_BLOCK: usize = 4096;
+
 /// Sweeps `model`'s style space for the most natural gait of the leg `arm` that clears
 /// `target` (see the module docs). The model's DoFs drive the arm's joints by name.
 pub fn sweep_step(
@@ -296,6 +300,20 @@ pub fn sweep_step(
     target: &StepOver,
     cfg: &StepConfig,
 ) -> Result<StepSweep> {
+    sweep_step_until(model, arm, target, cfg, &|| false)?
+        .ok_or_else(|| Error::invalid("search", "stopped"))
+}
+
+/// [`sweep_step`] that looks at `stop` between blocks of [`STOP_BLOCK`] cover styles, between
+/// refine rays and between polish batches, and returns `None` soon after it says stop
+/// (Ctrl-C): nothing of the unfinished search is kept.
+pub fn sweep_step_until(
+    model: &RhythmicModel,
+    arm: &Arm,
+    target: &StepOver,
+    cfg: &StepConfig,
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Result<Option<StepSweep>> {
     cfg.validate()?;
     target.validate()?;
     let leg = Leg::from_arm(arm)?;
@@ -337,7 +355,13 @@ pub fn sweep_step(
         region.map_unit(&u, &mut s);
         styles.extend_from_slice(&s);
     }
-    let scores = search.scores(&styles, j);
+    let mut scores = Vec::with_capacity(styles.len() / j);
+    for block in styles.chunks(STOP_BLOCK * j) {
+        if stop() {
+            return Ok(None);
+        }
+        scores.extend(search.scores(block, j));
+    }
     let n = scores.len();
     let natural: Vec<f64> = styles.chunks(j).map(|s| stats.distance(s)).collect();
     let mut feasible: Vec<usize> = (0..n).filter(|&i| search.feasible(&scores[i])).collect();
@@ -393,7 +417,8 @@ pub fn sweep_step(
             highest,
             stages,
             Some(reason),
-        );
+        )
+        .map(Some);
     };
     if first == 0 {
         // The mean itself clears: nothing is more natural.
@@ -407,7 +432,8 @@ pub fn sweep_step(
             highest,
             stages,
             None,
-        );
+        )
+        .map(Some);
     }
 
     // Stage 2: bisection from the mean towards the most natural feasible cover styles.
@@ -419,6 +445,9 @@ pub fn sweep_step(
         .par_iter()
         .map(|&&i| bisect(&search, &mu, &row(i)))
         .collect();
+    if stop() {
+        return Ok(None);
+    }
     let mut best = (row(first), "cover");
     let mut best_n = natural[first];
     let mut spent = 0;
@@ -436,14 +465,21 @@ pub fn sweep_step(
     let t = Instant::now();
     let mut rng = Rng::new(cfg.seed);
     let u0 = stats.whiten(&best.0);
-    let rep = most_natural_feasible(&u0, &cfg.polish, &mut rng, |us| {
+    let polished = most_natural_feasible(&u0, &cfg.polish, &mut rng, |us| {
+        if stop() {
+            return Err(Error::invalid("search", "stopped"));
+        }
         let ss: Vec<f64> = us.chunks(j).flat_map(|u| stats.unwhiten(u)).collect();
         Ok(search
             .scores(&ss, j)
             .iter()
             .map(|sc| search.feasible(sc))
             .collect())
-    })?;
+    });
+    if stop() {
+        return Ok(None);
+    }
+    let rep = polished?;
     if rep.norm < best_n {
         best = (stats.unwhiten(&rep.u), "polish");
         best_n = rep.norm;
@@ -452,6 +488,7 @@ pub fn sweep_step(
     finish(
         model, &search, &clock, &stats, demo_range, best, highest, stages, None,
     )
+    .map(Some)
 }
 
 /// The f64 reference rollout of the answer and its report.

@@ -162,8 +162,30 @@ pub fn run(args: &Args, targets: &[StepOver], t_start: Instant) -> Result<ExitCo
     let mut values = Vec::with_capacity(n);
     let mut drawn = Vec::new();
     let mut unmet = 0;
+    let flag = crate::output::interrupt_flag();
+    let stop = || flag.load(std::sync::atomic::Ordering::Relaxed);
+    let mut interrupted = false;
     for (ti, target) in targets.iter().enumerate() {
-        let r = step::sweep_step(&model, &arm, target, &cfg)?;
+        let found = if stop() {
+            None
+        } else {
+            step::sweep_step_until(&model, &arm, target, &cfg, &stop)?
+        };
+        let Some(r) = found else {
+            interrupted = true;
+            if !args.quiet {
+                eprintln!("target {}: interrupted (Ctrl-C) in its search", ti + 1);
+            }
+            values.push(serde_json::json!({
+                "task": "step_over",
+                "target_index": ti,
+                "target": target,
+                "met": false,
+                "interrupted": true,
+                "error": "interrupted (Ctrl-C) during this target's search; nothing of it is kept",
+            }));
+            break;
+        };
         if !r.met {
             unmet += 1;
         }
@@ -197,11 +219,16 @@ pub fn run(args: &Args, targets: &[StepOver], t_start: Instant) -> Result<ExitCo
     let text = serde_json::to_string_pretty(&whole)
         .map_err(|e| Error::invalid("result", format!("could not serialise: {e}")))?;
     crate::output::write_text(&args.out, &(text + "\n"))?;
-    if let Some(p) = &args.view {
+    if let (Some(p), false) = (&args.view, drawn.is_empty()) {
         crate::view::step_page_of_run(p, &drawn, n, &model, &arm)?;
     }
     if !args.quiet {
-        if n > 1 {
+        if interrupted {
+            eprintln!(
+                "interrupted: {} of {n} targets searched",
+                values_done(n, &whole)
+            );
+        } else if n > 1 {
             eprintln!("{} of {n} targets cleared", n - unmet);
         }
         eprintln!(
@@ -210,7 +237,9 @@ pub fn run(args: &Args, targets: &[StepOver], t_start: Instant) -> Result<ExitCo
             args.out.display()
         );
     }
-    Ok(if unmet > 0 {
+    Ok(if interrupted {
+        ExitCode::from(130)
+    } else if unmet > 0 {
         ExitCode::from(2)
     } else {
         ExitCode::SUCCESS
@@ -243,4 +272,14 @@ fn write_motion(
         crate::view::step_plot(&numbered(p, ti, n), r, model, arm)?;
     }
     Ok(())
+}
+
+/// The targets searched to the end in the written result `whole` of `n` targets.
+fn values_done(n: usize, whole: &serde_json::Value) -> usize {
+    let done = |v: &serde_json::Value| v.get("best").is_some();
+    match whole {
+        serde_json::Value::Array(a) => a.iter().filter(|v| done(v)).count(),
+        v if n == 1 => usize::from(done(v)),
+        _ => 0,
+    }
 }
