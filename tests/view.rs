@@ -1055,6 +1055,12 @@ fn check_step(drv: &Driver, shots: &Path) -> Result<(), String> {
     let dir = shots.join("step");
     std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
     check_page(drv, &r.html, &want, Some(&dir))?;
+    if std::env::var("SDMP_WRITE_DOCS").is_ok_and(|v| v == "1") {
+        let docs = common::root().join("docs/img");
+        std::fs::create_dir_all(&docs).map_err(|e| e.to_string())?;
+        std::fs::copy(dir.join("hit-side.png"), docs.join("gait-view.png"))
+            .map_err(|e| e.to_string())?;
+    }
     let period = res["period"].as_f64().unwrap();
     let cycles = res["cycles"].as_f64().unwrap() as u64;
     for c in 1..=cycles {
