@@ -21,9 +21,9 @@
 //! start is where the swing gate's one-sided difference sits; every later swing is whole.
 //! The jerk ripple ([`smoothness::jerk_figures`]) is of the whole motion, as written.
 
+use super::clock::StepClock;
 use crate::arm::Arm;
-use crate::rhythmic::{self, PeriodSchedule, RhythmicModel, RhythmicSpec};
-use crate::rollout::StyleSchedule;
+use crate::rhythmic::{self, RhythmicModel};
 use crate::smoothness;
 use crate::task::step_over::{self, Leg, LegPoints, StepClearance, StepOver};
 use crate::Result;
@@ -37,35 +37,6 @@ pub struct StepScore {
     pub peak_acceleration: f64,
     /// The jerk ripple of the whole motion (`+inf` when it cannot be measured).
     pub jerk_ripple: f64,
-}
-
-/// The rollout settings of a step sweep: the period, cycles and step, on the cycle from
-/// phase 0 with the model's anchor.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StepClock {
-    /// Period, s.
-    pub period: f64,
-    /// Cycles rolled out (> 1: the first is not measured).
-    pub cycles: f64,
-    /// Step, s.
-    pub dt: f64,
-}
-
-impl StepClock {
-    /// The rollout spec of a constant `style`.
-    pub fn spec(&self, model: &RhythmicModel, style: &[f64]) -> RhythmicSpec {
-        RhythmicSpec {
-            style: StyleSchedule::Constant(style.to_vec()),
-            style_filter: None,
-            period: PeriodSchedule::Constant(self.period),
-            phase: 0.0,
-            start: None,
-            start_velocity: Vec::new(),
-            anchor: model.anchor.clone(),
-            dt: self.dt,
-            cycles: self.cycles,
-        }
-    }
 }
 
 /// The affine form of the measured samples, in the arm's joint order.
@@ -99,7 +70,7 @@ impl StepAffine {
         let mut unit = vec![0.0; jn];
         let zero = rhythmic::rollout(model, &clock.spec(model, &unit))?.trajectory;
         let n = zero.len();
-        let first = super::motion::first_measured(&zero.t, clock)?;
+        let first = super::clock::first_measured(&zero.t, clock)?;
         let m = n - first;
         let user = |a: usize| order.map_or(a, |o| o[a]);
         let mut out = StepAffine {

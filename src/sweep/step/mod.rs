@@ -44,13 +44,15 @@
 //! none is), and the result says why (`met: false`, `reason`).
 
 pub mod affine;
+pub mod clock;
 pub mod motion;
 
 use std::time::Instant;
 
 use rayon::prelude::*;
 
-pub use affine::{StepAffine, StepClock, StepScore};
+pub use affine::{StepAffine, StepScore};
+pub use clock::StepClock;
 pub use motion::{step_motion, StepMotion};
 
 use super::lowdisc::Sobol;

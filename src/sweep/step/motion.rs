@@ -15,14 +15,14 @@
 //! (its one-sided differences at their first sample included), placed at their indices in
 //! the whole motion; the unmeasured first cycle has none.
 
-use super::affine::StepClock;
+use super::clock::{first_measured, StepClock};
 use crate::arm::Arm;
 use crate::measure::Motion;
 use crate::rhythmic::{self, RhythmicModel};
 use crate::rollout::reordered;
 use crate::rollout::Trajectory;
 use crate::task::step_over::{self, Leg, StepClearance, StepOver};
-use crate::{Error, Result};
+use crate::Result;
 
 /// A style's step-over motion (module docs).
 #[derive(Debug, Clone)]
@@ -42,25 +42,6 @@ pub struct StepMotion {
     pub period: f64,
     /// The cycles rolled out.
     pub cycles: f64,
-}
-
-/// The first sample at `t >= period` (the affine form's rule, [`super::StepAffine`]),
-/// with at least 3 samples from it.
-pub fn first_measured(times: &[f64], clock: &StepClock) -> Result<usize> {
-    let n = times.len();
-    match times
-        .iter()
-        .position(|&t| t >= clock.period - 1e-9 * clock.dt)
-    {
-        Some(k) if n - k >= 3 => Ok(k),
-        _ => Err(Error::invalid(
-            "cycles",
-            format!(
-                "{} cycles leave nothing to measure after the first (give more than 1)",
-                clock.cycles
-            ),
-        )),
-    }
 }
 
 /// Rolls `style` out on `clock` and measures it against `target` on the leg `arm`
