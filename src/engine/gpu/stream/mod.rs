@@ -364,11 +364,35 @@ impl Stream {
         if blocked {
             self.wait(&f)?;
         }
+        // A wait on the submission can return before the mapping's callback has run
+        // (seen on lavapipe under load, with several chunks in flight): then wait for the
+        // whole queue, which runs every pending callback, before calling it failed.
+        if state_of(&f.state) == MapState::Requested {
+            self.ctx
+                .device
+                .poll(wgpu::PollType::Wait {
+                    submission_index: None,
+                    timeout: None,
+                })
+                .map_err(|e| Error::Gpu {
+                    message: format!("waiting for the read-back mapping: {e}"),
+                })?;
+        }
         let t1 = Instant::now();
-        if state_of(&f.state) != MapState::Mapped {
-            return Err(Error::Gpu {
-                message: "mapping the read-back buffer failed".into(),
-            });
+        match state_of(&f.state) {
+            MapState::Mapped => {}
+            MapState::Failed => {
+                return Err(Error::Gpu {
+                    message: "mapping the read-back buffer failed (the driver refused it)".into(),
+                })
+            }
+            MapState::Requested => {
+                return Err(Error::Gpu {
+                    message:
+                        "mapping the read-back buffer never completed after the queue was idle"
+                            .into(),
+                })
+            }
         }
         {
             let view = f
