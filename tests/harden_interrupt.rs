@@ -36,33 +36,7 @@ fn ctrl_c_inside_one_long_search_exits_130_within_a_second_with_the_result_writt
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
-    assert!(
-        child.try_wait().unwrap().is_none(),
-        "the search ended before the signal: the test no longer measures anything"
-    );
-    // SAFETY: kill(2) on the child's pid, no memory passed.
-    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
-    let t0 = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if t0.elapsed() > Duration::from_secs(10) {
-            let _ = child.kill();
-            panic!("still running 10 s after Ctrl-C");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    };
-    let took = t0.elapsed();
-    let mut err = String::new();
-    use std::io::Read;
-    child
-        .stderr
-        .take()
-        .unwrap()
-        .read_to_string(&mut err)
-        .unwrap();
+    let (status, took, err) = interrupt_after(&mut child, Duration::from_millis(1500));
     assert_eq!(status.code(), Some(130), "stderr: {err}");
     assert!(took < Duration::from_secs(1), "exit {took:?} after Ctrl-C");
     let text = std::fs::read_to_string(&out).expect("the result file is written");
@@ -95,7 +69,26 @@ fn ctrl_c_inside_a_step_over_search_exits_130_within_a_second_with_the_result_wr
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
+    let (status, took, err) = interrupt_after(&mut child, Duration::from_millis(1500));
+    assert_eq!(status.code(), Some(130), "stderr: {err}");
+    assert!(took < Duration::from_secs(1), "exit {took:?} after Ctrl-C");
+    let text = std::fs::read_to_string(&out).expect("the result file is written");
+    let v: serde_json::Value = serde_json::from_str(&text).expect("valid JSON");
+    assert_eq!(v["interrupted"], serde_json::Value::Bool(true), "{text}");
+    assert_eq!(v["task"], "step_over", "{text}");
+    assert_eq!(v["target_index"], 0, "{text}");
+    assert_eq!(v["target"]["height"], 0.06, "{text}");
+    assert!(err.contains("interrupted (Ctrl-C)"), "stderr: {err}");
+}
+
+/// Sends Ctrl-C (SIGINT) to `child` after `delay` (asserting it still runs then) and waits
+/// for its exit (at most 10 s): its status, the time from the signal, its stderr.
+#[cfg(unix)]
+fn interrupt_after(
+    child: &mut std::process::Child,
+    delay: Duration,
+) -> (std::process::ExitStatus, Duration, String) {
+    std::thread::sleep(delay);
     assert!(
         child.try_wait().unwrap().is_none(),
         "the search ended before the signal: the test no longer measures anything"
@@ -122,13 +115,5 @@ fn ctrl_c_inside_a_step_over_search_exits_130_within_a_second_with_the_result_wr
         .unwrap()
         .read_to_string(&mut err)
         .unwrap();
-    assert_eq!(status.code(), Some(130), "stderr: {err}");
-    assert!(took < Duration::from_secs(1), "exit {took:?} after Ctrl-C");
-    let text = std::fs::read_to_string(&out).expect("the result file is written");
-    let v: serde_json::Value = serde_json::from_str(&text).expect("valid JSON");
-    assert_eq!(v["interrupted"], serde_json::Value::Bool(true), "{text}");
-    assert_eq!(v["task"], "step_over", "{text}");
-    assert_eq!(v["target_index"], 0, "{text}");
-    assert_eq!(v["target"]["height"], 0.06, "{text}");
-    assert!(err.contains("interrupted (Ctrl-C)"), "stderr: {err}");
+    (status, took, err)
 }
